@@ -1,0 +1,31 @@
+# `make demo` and `make test` each set up what is missing (Debian packages, .venv, the package).
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.relief-installed
+
+.PHONY: demo test setup system-deps lint clean
+
+demo: $(STAMP)
+	@mkdir -p out
+	$(BIN)/relief-wgpu render -o out/demo.png
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+setup: $(STAMP)
+
+system-deps:
+	@tools/system-deps.sh
+
+$(STAMP): pyproject.toml tools/system-deps.sh
+	@tools/system-deps.sh
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test]'
+	touch $(STAMP)
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

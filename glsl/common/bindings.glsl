@@ -1,0 +1,57 @@
+// The one bind-group layout every technique shares (relief_wgpu/material.py builds its
+// Python side with the same names). Switching technique swaps the pipeline, never these.
+
+// Group 0, binding 0: per-frame camera and light, world space.
+layout(std140, set = 0, binding = 0) uniform Frame {
+    mat4 viewMatrix;         // world -> eye
+    mat4 projectionMatrix;   // eye -> clip (z in [0, 1])
+    vec4 eyeWorld;           // xyz: the eye in world coordinates
+    vec4 lightPosition;      // xyz: a point light in world coordinates
+    vec4 lightColor;         // rgb: light colour, a: ambient intensity
+    vec4 viewport;           // width, height, 1/width, 1/height in pixels
+} frame;
+
+// Group 1, binding 0: the material's parameter block.
+layout(std140, set = 1, binding = 0) uniform Material {
+    vec4 heightSize;         // height map width, height, 1/width, 1/height (texels)
+    vec4 specular;           // rgb: specular colour, a: Blinn-Phong exponent
+    float depthScale;        // depth of H = 0 below the polygon, in uv units (DESIGN §3)
+    float tiling;            // texture repeats per uv unit
+    int minSteps;            // linear search steps at normal incidence
+    int maxSteps;            // linear search steps at grazing incidence
+    int refineSteps;         // binary or secant refinement steps
+    int iterations;          // iterative parallax / tracer iteration budget
+    int shadowMode;          // 0 none, 1 hard, 2 soft
+    int flags;               // bit 0: clamp (discard hits outside the tile)
+} material;
+
+// Group 1, binding 1: the material sampler (trilinear; repeat when tiled, clamp-to-edge otherwise).
+layout(set = 1, binding = 1) uniform sampler materialSampler;
+// Group 1, binding 2: albedo (sRGB, decoded to linear on sampling).
+layout(set = 1, binding = 2) uniform texture2D albedoMap;
+// Group 1, binding 3: height map, H in [0, 1], H = 1 on the polygon.
+layout(set = 1, binding = 3) uniform texture2D heightMap;
+// Group 1, binding 4: tangent-space normal map, xyz encoded from [-1, 1] to [0, 1].
+layout(set = 1, binding = 4) uniform texture2D normalMap;
+// Group 1, binding 5: offset map, the normal's two lateral displacements (x, y) in [0, 1].
+layout(set = 1, binding = 5) uniform texture2D offsetMap;
+// Group 1, binding 6: cone map (cone ratios), for the cone-stepping tracers.
+layout(set = 1, binding = 6) uniform texture2D coneMap;
+// Group 1, binding 7: 3-D distance map, for sphere tracing.
+layout(set = 1, binding = 7) uniform texture3D distanceMap;
+// Group 1, binding 8: environment cube map.
+layout(set = 1, binding = 8) uniform textureCube environmentMap;
+
+// Group 2, binding 0: the object's transforms.
+layout(std140, set = 2, binding = 0) uniform Object {
+    mat4 modelMatrix;        // model -> world
+    mat4 normalMatrix;       // inverse transpose of the model matrix (upper 3x3 used)
+} object;
+
+#define MATERIAL_FLAG_CLAMP 1
+
+// Combined samplers do not exist in WebGPU: build them at the point of use.
+#define ALBEDO sampler2D(albedoMap, materialSampler)
+#define HEIGHT sampler2D(heightMap, materialSampler)
+#define NORMALS sampler2D(normalMap, materialSampler)
+#define OFFSETS sampler2D(offsetMap, materialSampler)

@@ -1,0 +1,228 @@
+"""The ``relief-wgpu`` command: render, techniques, shaders, info.
+
+Every user error (a :class:`~relief_wgpu.errors.ReliefError`) is printed as one
+message without a traceback and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+
+from .errors import ParameterError, ReliefError
+
+
+def _vector(text: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected x,y,z numbers, got {text!r}") from None
+    if len(values) != 3:
+        raise argparse.ArgumentTypeError(f"expected three numbers x,y,z, got {text!r}")
+    return values  # type: ignore[return-value]
+
+
+def _size(text: str) -> tuple[int, int]:
+    parts = text.lower().split("x")
+    try:
+        numbers = [int(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH or N, got {text!r}") from None
+    if len(numbers) == 1:
+        numbers *= 2
+    if len(numbers) != 2 or min(numbers) < 1 or max(numbers) > 16384:
+        raise argparse.ArgumentTypeError(f"size must be WxH with sides from 1 to 16384, got {text!r}")
+    return numbers[0], numbers[1]
+
+
+def _add_device_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--adapter", help="use the adapter whose name contains this (also RELIEF_WGPU_ADAPTER)")
+    parser.add_argument("--compiler", choices=("naga", "glslang"), help="GLSL compiler (also RELIEF_WGPU_COMPILER)")
+
+
+def add_scene_options(parser: argparse.ArgumentParser) -> None:
+    """The scene options shared by render and the other image-making commands."""
+    from .camera import Camera
+    from .material import SHADOW_MODES, Light
+    from .mesh import MESH_NAMES
+    from .patterns import pattern_names
+    from .techniques import PARAMETERS, TECHNIQUES
+
+    cam, light = Camera(), Light()
+    parser.add_argument("--technique", "-t", default="texture", help=f"one of: {', '.join(TECHNIQUES)}")
+    parser.add_argument("--mesh", default="plane", help=f"{'|'.join(MESH_NAMES)} or FILE.obj")
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument("--height", help="height map image (first channel; H = 1 on the polygon)")
+    source.add_argument("--pattern", help=f"procedural height field: {', '.join(pattern_names())} (default bricks)")
+    parser.add_argument("--albedo", help="albedo image (sRGB)")
+    for name, p in PARAMETERS.items():
+        kind = int if p.integer else float
+        parser.add_argument("--" + name.replace("_", "-"), type=kind, help=f"{p.help} (default {p.default:g})")
+    parser.add_argument("--shadows", default="none", choices=SHADOW_MODES, help="self-shadowing")
+    parser.add_argument("--eye", type=_vector, default=cam.eye, help="camera position x,y,z")
+    parser.add_argument("--target", type=_vector, default=cam.target, help="point looked at x,y,z")
+    parser.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
+    parser.add_argument("--size", type=_size, default=(cam.width, cam.height), help="image size WxH or N")
+    parser.add_argument("--light", type=_vector, default=light.position, help="point light position x,y,z")
+    _add_device_options(parser)
+
+
+def scene_from_args(args: argparse.Namespace) -> object:
+    """A validated Scene from parsed ``render``-style options."""
+    from .camera import Camera
+    from .material import Light
+    from .renderer import Scene
+    from .techniques import PARAMETERS
+
+    camera = Camera(eye=args.eye, target=args.target, fov=args.fov, width=args.size[0], height=args.size[1])
+    params = {name: getattr(args, name) for name in PARAMETERS}
+    scene = Scene(
+        technique=args.technique,
+        mesh=args.mesh,
+        pattern=None if args.height else (args.pattern or "bricks"),
+        height=args.height,
+        albedo=args.albedo,
+        shadows=args.shadows,
+        camera=camera,
+        light=Light(position=args.light),
+        **params,
+    )
+    return scene.validated()
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """Render one image (and aux buffers) to files."""
+    from . import images
+    from .renderer import Renderer, check_aux
+
+    aux = check_aux(tuple(a for a in (args.aux or "").split(",") if a))
+    scene = scene_from_args(args)
+    output = args.output
+    if not output.lower().endswith(".png"):
+        raise ParameterError(f"-o/--output must be a .png file (got {output!r})")
+    npz = output[:-4] + ".npz"
+    images.check_writable(output)
+    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
+    start = time.perf_counter()
+    result = renderer.render(scene, aux)
+    elapsed = time.perf_counter() - start
+    images.save_png(output, result.color)
+    if aux:
+        images.save_npz(npz, **result.aux)
+    print(output + (f" (+ {npz})" if aux else "") + f"  [{scene.technique}, {elapsed * 1000:.0f} ms]")
+    return 0
+
+
+def cmd_techniques(args: argparse.Namespace) -> int:
+    """Print the registry."""
+    from .techniques import REGISTRY
+
+    if args.json:
+        print(json.dumps([t.as_dict() for t in REGISTRY], indent=2))
+        return 0
+    width = max(len(t.name) for t in REGISTRY)
+    for t in REGISTRY:
+        print(f"{t.name:<{width}}  {t.description}  [{t.paper}]")
+    return 0
+
+
+def cmd_shaders(args: argparse.Namespace) -> int:
+    """Compile every shader with one or both compilers; one line per shader."""
+    from . import shaders
+    from .gpu import get_gpu
+
+    if not args.check:
+        raise ParameterError("say what to do: `relief-wgpu shaders --check [--compiler naga|glslang|both]`")
+    gpu = get_gpu(args.adapter)
+    compilers = shaders.COMPILERS if args.compiler == "both" else (shaders.check_compiler(args.compiler),)
+    root = shaders.glsl_root()
+    failures = 0
+    for compiler in compilers:
+        for path in shaders.shader_files():
+            name = path.relative_to(root)
+            try:
+                shaders.create_module(gpu.device, shaders.preprocess(path), compiler)
+                print(f"ok    {compiler:<7} glsl/{name}")
+            except ReliefError as exc:
+                failures += 1
+                print(f"FAIL  {compiler:<7} glsl/{name}\n      {str(exc).replace(chr(10), chr(10) + '      ')}")
+    for path in sorted(shaders.wgsl_root().glob("*.wgsl")):
+        try:
+            shaders.create_wgsl_module(gpu.device, path.name)
+            print(f"ok    wgsl    wgsl/{path.name}")
+        except ReliefError as exc:
+            failures += 1
+            print(f"FAIL  wgsl    wgsl/{path.name}\n      {exc}")
+    if failures:
+        print(f"{failures} shader(s) failed", file=sys.stderr)
+    return 1 if failures else 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """Print the adapter, library versions, Mesa and glslang versions."""
+    from .gpu import get_gpu, glslang_version, mesa_version, wgpu_versions
+
+    gpu = get_gpu(args.adapter)
+    info = gpu.info
+    wgpu_py, native = wgpu_versions()
+    print(f"adapter:         {gpu.name}")
+    print(f"backend:         {info.get('backend_type')}")
+    print(f"type:            {info.get('adapter_type')}")
+    print(f"driver:          {info.get('description')}")
+    print(f"wgpu-py:         {wgpu_py}")
+    print(f"wgpu-native:     {native}")
+    if gpu.is_lavapipe:
+        print(f"mesa:            {mesa_version(gpu) or 'unknown'}")
+    print(f"glslangValidator: {glslang_version() or 'not found'}")
+    print(f"features:        {', '.join(sorted(gpu.device.features))}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every sub-command."""
+    parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("render", help="render one image offscreen")
+    add_scene_options(p)
+    p.add_argument("-o", "--output", default="out/render.png", help="PNG to write")
+    p.add_argument("--aux", help="also write NAME.npz with these float32 arrays: uv,depth,normal,steps")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("techniques", help="list the technique registry")
+    p.add_argument("--json", action="store_true", help="as JSON")
+    p.set_defaults(func=cmd_techniques)
+
+    p = sub.add_parser("shaders", help="compile every shader")
+    p.add_argument("--check", action="store_true", help="compile and report one line per shader")
+    p.add_argument("--compiler", default="naga", choices=("naga", "glslang", "both"))
+    p.add_argument("--adapter", help="adapter name substring")
+    p.set_defaults(func=cmd_shaders)
+
+    p = sub.add_parser("info", help="print the adapter and versions")
+    p.add_argument("--adapter", help="adapter name substring")
+    p.set_defaults(func=cmd_info)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``relief-wgpu``; returns the exit status."""
+    os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ReliefError as exc:
+        print(f"relief-wgpu: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("relief-wgpu: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,234 @@
+"""The adapter, the device, offscreen targets and readback: the one place that talks to wgpu.
+
+Adapter choice: a real GPU when there is one (discrete, then integrated, then
+virtual), else a CPU adapter such as Mesa's lavapipe. ``RELIEF_WGPU_ADAPTER``
+or ``--adapter NAME`` picks the first adapter whose name contains NAME
+(case-insensitive). Only Vulkan adapters are considered when any exist, since
+that is the backend the project is tested on.
+
+Colour is rendered into ``rgba8unorm-srgb``: shading happens in linear light and
+the hardware encodes to sRGB on store, so the bytes read back are the bytes a
+PNG viewer expects. Albedo textures are uploaded as ``rgba8unorm-srgb`` too, so
+sampling decodes them to linear. Aux buffers are ``rgba32float``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from .errors import DeviceError
+
+COLOR_FORMAT = "rgba8unorm-srgb"
+DEPTH_FORMAT = "depth32float"
+AUX_FORMAT = "rgba32float"
+
+# Features a shader may use; each is requested only when the adapter has it.
+# float32-filterable: bilinear r32float height fields (1.5x faster than r8 on lavapipe).
+# subgroup + subgroup-barrier: naga lowers GLSL barrier() to a barrier that includes them.
+WANTED_FEATURES = ("float32-filterable", "subgroup", "subgroup-barrier")
+
+INSTALL_HINT = (
+    "install a Vulkan driver: on Debian or Ubuntu `sudo apt-get install mesa-vulkan-drivers "
+    "libvulkan1` gives lavapipe, a CPU Vulkan device (or run `make demo`, which installs it)"
+)
+
+_TYPE_RANK = {"DiscreteGPU": 0, "IntegratedGPU": 1, "VirtualGPU": 2, "CPU": 3, "Unknown": 4}
+
+
+@dataclass(frozen=True)
+class Gpu:
+    """An adapter and the device made from it."""
+
+    adapter: object
+    device: object
+
+    @property
+    def info(self) -> dict:
+        """The adapter's info dict (vendor, device, description, adapter_type, backend_type)."""
+        return dict(self.adapter.info)
+
+    @property
+    def name(self) -> str:
+        """A human-readable adapter name."""
+        return self.adapter.info.get("device") or self.adapter.info.get("description") or "?"
+
+    @property
+    def is_lavapipe(self) -> bool:
+        """True on Mesa's CPU Vulkan driver, the renderer the golden images come from."""
+        return "llvmpipe" in self.name.lower() or self.adapter.info.get("vendor") == "llvmpipe"
+
+    def has(self, feature: str) -> bool:
+        """Whether the device was created with ``feature``."""
+        return feature in self.device.features
+
+
+def _adapter_label(adapter: object) -> str:
+    info = adapter.info
+    return f"{info.get('device', '?')} ({info.get('backend_type', '?')}, {info.get('adapter_type', '?')})"
+
+
+def select_adapter(adapters: list, name: str | None) -> object:
+    """Pick an adapter: by case-insensitive substring ``name`` if given, else the best GPU.
+
+    Raises DeviceError when no adapter matches.
+    """
+    vulkan = [a for a in adapters if a.info.get("backend_type") == "Vulkan"]
+    candidates = vulkan or list(adapters)
+    if not candidates:
+        raise DeviceError(f"no GPU or Vulkan adapter found; {INSTALL_HINT}")
+    if name:
+        wanted = name.lower()
+        matching = [
+            a for a in candidates
+            if wanted in " ".join(str(a.info.get(k, "")) for k in ("device", "description", "vendor")).lower()
+        ]
+        if not matching:
+            found = "; ".join(_adapter_label(a) for a in candidates)
+            raise DeviceError(f"no adapter matches {name!r} (from --adapter or RELIEF_WGPU_ADAPTER); found: {found}")
+        candidates = matching
+    return min(candidates, key=lambda a: _TYPE_RANK.get(a.info.get("adapter_type", "Unknown"), 4))
+
+
+@cache
+def _get_gpu_cached(name: str | None) -> Gpu:
+    try:
+        import wgpu
+    except ImportError as exc:  # pragma: no cover - the package depends on wgpu
+        raise DeviceError(f"wgpu is not installed ({exc}); run `make demo` or `pip install -e .`") from exc
+    # lavapipe complains on stderr when XDG_RUNTIME_DIR is unset although offscreen work needs none.
+    os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+    try:
+        adapters = wgpu.gpu.enumerate_adapters_sync()
+    except Exception as exc:
+        raise DeviceError(f"could not enumerate GPU adapters ({exc}); {INSTALL_HINT}") from exc
+    adapter = select_adapter(adapters, name)
+    features = [f for f in WANTED_FEATURES if f in adapter.features]
+    try:
+        device = adapter.request_device_sync(required_features=features, label="relief-wgpu")
+    except Exception as exc:
+        raise DeviceError(f"could not create a device on {_adapter_label(adapter)}: {exc}") from exc
+    return Gpu(adapter, device)
+
+
+def get_gpu(adapter: str | None = None) -> Gpu:
+    """The shared adapter and device, made once per process (per adapter name).
+
+    ``adapter`` selects by substring; when None, ``RELIEF_WGPU_ADAPTER`` is read.
+    """
+    name = adapter or os.environ.get("RELIEF_WGPU_ADAPTER") or None
+    return _get_gpu_cached(name)
+
+
+def mesa_version(gpu: Gpu) -> str | None:
+    """The Mesa version of a lavapipe adapter ('22.3.6'), or None on other drivers."""
+    match = re.search(r"Mesa (\d+\.\d+(?:\.\d+)?)", gpu.info.get("description", ""))
+    return match.group(1) if match else None
+
+
+def glslang_version() -> str | None:
+    """glslangValidator's version string, or None when it is not installed."""
+    try:
+        out = subprocess.run(["glslangValidator", "--version"], capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    match = re.search(r"Glslang Version: (\S+)", out.stdout)
+    return match.group(1) if match else (out.stdout.splitlines() or ["unknown"])[0]
+
+
+def wgpu_versions() -> tuple[str, str]:
+    """(wgpu-py version, wgpu-native version)."""
+    import wgpu
+    import wgpu.backends.wgpu_native as native
+
+    return wgpu.__version__, native.__version__
+
+
+def _padded_bytes_per_row(width: int, bytes_per_pixel: int) -> int:
+    # WebGPU requires buffer copy rows to be a multiple of 256 bytes.
+    return (width * bytes_per_pixel + 255) // 256 * 256
+
+
+def read_texture(device: object, texture: object, channels: int, dtype: type) -> np.ndarray:
+    """Copy a 2-D texture to the CPU as an (H, W, channels) array, row 0 at the top.
+
+    Handles WebGPU's 256-byte row alignment by copying padded rows and dropping the pad.
+    """
+    import wgpu
+
+    width, height = texture.size[0], texture.size[1]
+    pixel_bytes = channels * np.dtype(dtype).itemsize
+    stride = _padded_bytes_per_row(width, pixel_bytes)
+    buffer = device.create_buffer(size=stride * height, usage=wgpu.BufferUsage.COPY_DST | wgpu.BufferUsage.MAP_READ)
+    encoder = device.create_command_encoder()
+    encoder.copy_texture_to_buffer(
+        {"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+        {"buffer": buffer, "offset": 0, "bytes_per_row": stride, "rows_per_image": height},
+        (width, height, 1),
+    )
+    device.queue.submit([encoder.finish()])
+    buffer.map_sync(wgpu.MapMode.READ)
+    try:
+        raw = np.frombuffer(buffer.read_mapped(), dtype=np.uint8).reshape(height, stride)
+        pixels = raw[:, : width * pixel_bytes].copy()
+    finally:
+        buffer.unmap()
+        buffer.destroy()
+    return pixels.view(dtype).reshape(height, width, channels)
+
+
+class OffscreenTarget:
+    """Colour (sRGB), depth and two float aux attachments of one size.
+
+    aux 0 holds (u, v, eye distance, hit flag) and aux 1 (world normal xyz, step count);
+    every technique writes all of them, so one pipeline serves every output choice.
+    """
+
+    # Formats of the colour attachments, in attachment order: colour, aux 0, aux 1.
+    color_formats = (COLOR_FORMAT, AUX_FORMAT, AUX_FORMAT)
+
+    def __init__(self, device: object, width: int, height: int) -> None:
+        import wgpu
+
+        self.device, self.width, self.height = device, width, height
+        usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
+        size = (width, height, 1)
+        self.color = device.create_texture(size=size, format=COLOR_FORMAT, usage=usage, label="colour")
+        self.aux = [device.create_texture(size=size, format=AUX_FORMAT, usage=usage, label=f"aux{i}") for i in range(2)]
+        self.depth = device.create_texture(size=size, format=DEPTH_FORMAT, usage=usage, label="depth")
+        self.color_view = self.color.create_view()
+        self.aux_views = [t.create_view() for t in self.aux]
+        self.depth_view = self.depth.create_view()
+
+    def color_attachments(self, clear_color: tuple[float, float, float, float]) -> list[dict]:
+        """Attachment descriptors that clear colour to ``clear_color`` and aux to zero (no hit)."""
+        import wgpu
+
+        def attachment(view: object, clear: tuple[float, ...]) -> dict:
+            return {"view": view, "clear_value": clear, "load_op": wgpu.LoadOp.clear, "store_op": wgpu.StoreOp.store}
+
+        return [attachment(self.color_view, clear_color)] + [attachment(v, (0, 0, 0, 0)) for v in self.aux_views]
+
+    def depth_attachment(self) -> dict:
+        """A depth attachment cleared to the far plane."""
+        import wgpu
+
+        return {
+            "view": self.depth_view,
+            "depth_clear_value": 1.0,
+            "depth_load_op": wgpu.LoadOp.clear,
+            "depth_store_op": wgpu.StoreOp.store,
+        }
+
+    def read_color(self) -> np.ndarray:
+        """The colour attachment as (H, W, 4) uint8, sRGB-encoded."""
+        return read_texture(self.device, self.color, 4, np.uint8)
+
+    def read_aux(self, index: int) -> np.ndarray:
+        """Aux attachment ``index`` as (H, W, 4) float32."""
+        return read_texture(self.device, self.aux[index], 4, np.float32)

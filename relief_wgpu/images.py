@@ -1,0 +1,269 @@
+"""Loading height maps and albedo textures, and writing outputs atomically.
+
+Loaders accept anything imageio can read (PNG, JPEG, TIFF, BMP, ...) and turn
+every failure into an :class:`ImageError` that names the file and says what to
+do. Writers put the data in a temporary file next to the target and rename it
+into place, so a failed or interrupted write never leaves a partial output.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+
+from relief_wgpu.errors import ImageError, ParameterError
+
+DEFAULT_MAX_SIZE = 16384
+
+PathLike = str | os.PathLike[str]
+
+
+# --------------------------------------------------------------------------
+# reading
+
+
+def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
+    """Read ``path`` into an array of shape (H, W) or (H, W, C), C in 1..4."""
+    p = Path(path)
+    label = f"{what} '{p}'"
+    if not p.exists():
+        raise ImageError(f"{label} does not exist: check the path")
+    if p.is_dir():
+        raise ImageError(f"{label} is a directory: give the path of an image file")
+    try:
+        size_bytes = p.stat().st_size
+    except OSError as exc:
+        raise ImageError(f"{label} cannot be accessed ({exc.strerror}): check it") from exc
+    if size_bytes == 0:
+        raise ImageError(f"{label} is an empty file (0 bytes): re-export the image")
+    try:
+        data = iio.imread(p)
+    except PermissionError as exc:
+        raise ImageError(f"{label} is not readable (permission denied): check its permissions") from exc
+    except Exception as exc:
+        # Pillow refuses huge images before decoding them; say "too large"
+        # rather than "corrupt". Matched by name: PIL is imageio's dependency,
+        # not ours.
+        if type(exc).__name__ == "DecompressionBombError":
+            raise ImageError(
+                f"{label} is too large to decode: downscale it to at most {max_size} pixels per side"
+            ) from exc
+        # imageio reports a corrupt file as "could not find a backend", which
+        # misleads; the original error stays chained for debugging.
+        raise ImageError(
+            f"{label} cannot be read as an image (corrupt, truncated or an unsupported format): re-export it as PNG"
+        ) from exc
+
+    arr = np.asarray(data)
+    # Single-frame animations (GIF, APNG) come back as a stack of one frame.
+    if arr.ndim == 4 and arr.shape[0] == 1:
+        arr = arr[0]
+    if arr.ndim == 3 and arr.shape[-1] > 4:
+        raise ImageError(
+            f"{label} has shape {arr.shape}: it looks like a stack of "
+            f"{arr.shape[0]} images or a volume, but a 2-D image is needed: "
+            f"save a single image"
+        )
+    if arr.ndim not in (2, 3):
+        raise ImageError(
+            f"{label} has {arr.ndim} dimensions {arr.shape}, but a 2-D image "
+            f"(optionally with 1 to 4 channels) is needed: save a single image"
+        )
+    height, width = arr.shape[:2]
+    if height == 0 or width == 0 or (arr.ndim == 3 and arr.shape[2] == 0):
+        raise ImageError(f"{label} is empty ({width}x{height} pixels): re-export the image")
+    if height > max_size or width > max_size:
+        raise ImageError(
+            f"{label} is {width}x{height} pixels; the device allows at most {max_size} per side: downscale it"
+        )
+    return arr
+
+
+def _to_unit(arr: np.ndarray, label: str) -> np.ndarray:
+    """Scale pixel values to float32 in [0, 1] by the dtype's maximum."""
+    if arr.dtype == np.bool_:
+        return arr.astype(np.float32)
+    if arr.dtype == np.uint8:
+        return arr.astype(np.float32) / np.float32(255)
+    if arr.dtype == np.uint16:
+        return arr.astype(np.float32) / np.float32(65535)
+    if np.issubdtype(arr.dtype, np.integer):
+        # Some readers widen 16-bit data to int32; beyond 16 bits the scale is
+        # unknowable, so refuse rather than guess.
+        lo, hi = int(arr.min()), int(arr.max())
+        if lo < 0 or hi > 65535:
+            raise ImageError(
+                f"{label} has {arr.dtype} values in [{lo}, {hi}]; only 8- and "
+                f"16-bit images are supported: save it as an 8- or 16-bit PNG"
+            )
+        return arr.astype(np.float32) / np.float32(65535)
+    if np.issubdtype(arr.dtype, np.floating):
+        values = arr.astype(np.float32)
+        if not np.all(np.isfinite(values)):
+            raise ImageError(f"{label} contains NaN or infinite values: fix the image")
+        lo, hi = float(values.min()), float(values.max())
+        if lo < 0.0 or hi > 1.0:
+            raise ImageError(
+                f"{label} is a floating-point image with values in "
+                f"[{lo:g}, {hi:g}]; they must lie in [0, 1]: rescale it"
+            )
+        return values
+    raise ImageError(f"{label} has unsupported pixel type {arr.dtype}: save it as an 8- or 16-bit PNG")
+
+
+def load_height(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+    """Load a height map as float32 (H, W) in [0, 1].
+
+    Accepts 8- or 16-bit grayscale, gray + alpha, RGB or RGBA images, and
+    float images already in [0, 1]. Integer values are divided by the dtype's
+    maximum (255 or 65535). The height is the first channel: a colour image's
+    red channel is taken, which is the luminance when a grey image was stored
+    as RGB; alpha is ignored. Row 0 of the result is v = 0.
+
+    Raises ImageError naming the file when it is missing, a directory,
+    unreadable, corrupt, empty, not 2-D, or larger than ``max_size`` pixels
+    per side.
+    """
+    label = f"height map '{Path(path)}'"
+    arr = _read(path, "height map", max_size)
+    if arr.ndim == 3:
+        arr = arr[..., 0]
+    return np.ascontiguousarray(_to_unit(arr, label))
+
+
+def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+    """Load an albedo texture as uint8 (H, W, 4) sRGB-encoded RGBA.
+
+    Gray expands to RGB, gray + alpha to RGB + alpha, a missing alpha becomes
+    255; 16-bit values are scaled to 8 bits with rounding and float images in
+    [0, 1] are scaled by 255 with rounding. The stored values are taken as
+    already sRGB-encoded.
+
+    Raises ImageError naming the file for the same cases as :func:`load_height`.
+    """
+    label = f"albedo '{Path(path)}'"
+    arr = _read(path, "albedo", max_size)
+    if arr.dtype == np.uint8:
+        rgba8 = arr
+    else:
+        rgba8 = np.rint(_to_unit(arr, label) * np.float32(255)).astype(np.uint8)
+    if rgba8.ndim == 2:
+        rgba8 = rgba8[..., None]
+    h, w, c = rgba8.shape
+    out = np.empty((h, w, 4), dtype=np.uint8)
+    if c in (1, 2):
+        out[..., :3] = rgba8[..., :1]
+    else:
+        out[..., :3] = rgba8[..., :3]
+    if c in (2, 4):
+        out[..., 3] = rgba8[..., -1]
+    else:
+        out[..., 3] = 255
+    return out
+
+
+# --------------------------------------------------------------------------
+# writing
+
+
+def check_writable(path: PathLike) -> None:
+    """Raise ImageError unless a file can be written at ``path``.
+
+    Meant to run before rendering, so a typo in the output path fails in a
+    second instead of after the work is done. Checks that ``path`` is not a
+    directory and that its directory exists, is a directory and is writable.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise ImageError(f"output '{p}' is a directory: give a file name, e.g. '{p / 'out.png'}'")
+    parent = p.parent
+    if not parent.exists():
+        raise ImageError(
+            f"cannot write '{p}': directory '{parent}' does not exist: create it first or choose another output path"
+        )
+    if not parent.is_dir():
+        raise ImageError(f"cannot write '{p}': '{parent}' is not a directory: choose another output path")
+    # os.access is only advisory (root passes it always); the atomic writer
+    # still reports the real failure, this just catches the common case early.
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ImageError(
+            f"cannot write '{p}': directory '{parent}' is not writable: fix its "
+            f"permissions or choose another output path"
+        )
+
+
+def _new_file_mode() -> int:
+    """The permissions a plainly created file would get under the umask."""
+    # mkstemp creates 0600 files; outputs should look like any other file the
+    # user writes. There is no way to read the umask without setting it.
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def _atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> None:
+    """Call ``write(tmp_path)`` on a temporary file beside ``path``, then
+    rename it onto ``path``; on any failure remove it and raise ImageError."""
+    check_writable(path)
+    p = Path(path)
+    try:
+        fd, tmp = tempfile.mkstemp(suffix=suffix, prefix=f".{p.name}.", dir=p.parent)
+    except OSError as exc:
+        raise ImageError(
+            f"cannot write '{p}': cannot create a file in '{p.parent}' "
+            f"({exc.strerror}): check the directory is writable"
+        ) from exc
+    os.close(fd)
+    try:
+        write(tmp)
+        mode = p.stat().st_mode & 0o7777 if p.is_file() else _new_file_mode()
+        os.chmod(tmp, mode)
+        os.replace(tmp, p)
+    except BaseException as exc:
+        # BaseException too: Ctrl-C mid-write must not leave the temp file.
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        if not isinstance(exc, Exception):
+            raise
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise ImageError(
+            f"cannot write '{p}' ({reason}): check the disk has space and the directory is writable"
+        ) from exc
+
+
+def save_png(path: PathLike, image: np.ndarray) -> None:
+    """Write a uint8 (H, W, 3) RGB, (H, W, 4) RGBA or (H, W) gray image as PNG,
+    atomically (nothing is left at ``path`` unless the write succeeded).
+
+    The data is PNG whatever ``path``'s extension. Raises ParameterError for an
+    array of the wrong dtype or shape and ImageError naming ``path`` when it
+    cannot be written.
+    """
+    arr = np.asarray(image)
+    if arr.dtype != np.uint8:
+        raise ParameterError(f"save_png needs a uint8 array, got {arr.dtype}")
+    if not (arr.ndim == 2 or (arr.ndim == 3 and arr.shape[2] in (3, 4))):
+        raise ParameterError(f"save_png needs shape (H, W), (H, W, 3) or (H, W, 4), got {arr.shape}")
+    if arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise ParameterError(f"save_png got an empty image of shape {arr.shape}")
+    arr = np.ascontiguousarray(arr)
+    _atomic_write(path, ".png", lambda tmp: iio.imwrite(tmp, arr, extension=".png"))
+
+
+def save_npz(path: PathLike, **arrays: np.ndarray) -> None:
+    """Write ``arrays`` to a compressed ``.npz`` archive at exactly ``path``
+    (no ``.npz`` is appended), atomically. Raises ImageError naming ``path``
+    when it cannot be written."""
+
+    def write(tmp: str) -> None:
+        # A file object, not a name: np.savez would append ".npz" to a name.
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, **arrays)
+
+    _atomic_write(path, ".npz", write)

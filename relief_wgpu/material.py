@@ -1,0 +1,184 @@
+"""The shared material interface: one bind-group layout for every technique.
+
+The names and bindings mirror ``glsl/common/bindings.glsl`` one for one:
+
+* group 0 ``Frame``: camera and light (:func:`pack_frame`);
+* group 1 ``Material``: parameter block, sampler and every map a technique may read;
+  a technique that needs no cone map still gets a 1x1 placeholder in that slot, so
+  switching technique changes the pipeline and nothing else;
+* group 2 ``Object``: model and normal matrices (:func:`pack_object`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import Camera, gpu_matrix
+from .gpu import Gpu
+from .textures import height_format
+
+FRAME_BYTES = 2 * 64 + 4 * 16
+MATERIAL_BYTES = 2 * 16 + 8 * 4
+OBJECT_BYTES = 2 * 64
+
+# std140 layout of the Material block, field for field.
+MATERIAL_DTYPE = np.dtype(
+    [
+        ("heightSize", "<f4", 4),
+        ("specular", "<f4", 4),
+        ("depthScale", "<f4"),
+        ("tiling", "<f4"),
+        ("minSteps", "<i4"),
+        ("maxSteps", "<i4"),
+        ("refineSteps", "<i4"),
+        ("iterations", "<i4"),
+        ("shadowMode", "<i4"),
+        ("flags", "<i4"),
+    ]
+)
+assert MATERIAL_DTYPE.itemsize == MATERIAL_BYTES
+
+FLAG_CLAMP = 1  # MATERIAL_FLAG_CLAMP: discard hits that leave the tile
+SHADOW_MODES = ("none", "hard", "soft")
+
+
+@dataclass(frozen=True)
+class Light:
+    """A point light in world space; ``ambient`` scales the albedo where the light does not reach."""
+
+    position: tuple[float, float, float] = (0.6, 1.6, 0.9)
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    ambient: float = 0.12
+
+
+def pack_frame(camera: Camera, light: Light) -> bytes:
+    """The Frame block (std140) for ``camera`` and ``light``."""
+    vec4s = np.array(
+        [
+            [*camera.eye, 1.0],
+            [*light.position, 1.0],
+            [*light.color, light.ambient],
+            [camera.width, camera.height, 1.0 / camera.width, 1.0 / camera.height],
+        ],
+        np.float32,
+    )
+    return gpu_matrix(camera.view).tobytes() + gpu_matrix(camera.projection).tobytes() + vec4s.tobytes()
+
+
+def pack_object(model: np.ndarray) -> bytes:
+    """The Object block (std140) for a model matrix."""
+    normal = np.eye(4)
+    normal[:3, :3] = np.linalg.inv(model[:3, :3]).T
+    return gpu_matrix(model).tobytes() + gpu_matrix(normal).tobytes()
+
+
+@dataclass(frozen=True)
+class MaterialParams:
+    """The values of the Material block that techniques read."""
+
+    height_size: tuple[int, int] = (1, 1)
+    depth_scale: float = 0.08
+    tiling: float = 1.0
+    min_steps: int = 8
+    max_steps: int = 32
+    refine_steps: int = 6
+    iterations: int = 4
+    shadows: str = "none"
+    clamp: bool = True
+    specular: tuple[float, float, float] = (0.25, 0.25, 0.25)
+    shininess: float = 48.0
+
+    def pack(self) -> bytes:
+        """The Material block (std140)."""
+        block = np.zeros((), MATERIAL_DTYPE)
+        w, h = self.height_size
+        block["heightSize"] = (w, h, 1.0 / w, 1.0 / h)
+        block["specular"] = (*self.specular, self.shininess)
+        block["depthScale"] = self.depth_scale
+        block["tiling"] = self.tiling
+        block["minSteps"] = self.min_steps
+        block["maxSteps"] = self.max_steps
+        block["refineSteps"] = self.refine_steps
+        block["iterations"] = self.iterations
+        block["shadowMode"] = SHADOW_MODES.index(self.shadows)
+        block["flags"] = FLAG_CLAMP if self.clamp else 0
+        return block.tobytes()
+
+
+class Layouts:
+    """The three bind-group layouts and the pipeline layout, made once per device."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        import wgpu
+
+        device = gpu.device
+        stages = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
+        def ubo(binding: int) -> dict:
+            return {"binding": binding, "visibility": stages, "buffer": {"type": wgpu.BufferBindingType.uniform}}
+
+        # Every map is filterable: height_format() picks r16float where r32float cannot be filtered.
+        def tex(binding: int, dim: str = "2d") -> dict:
+            texture = {"sample_type": "float", "view_dimension": dim}
+            return {"binding": binding, "visibility": stages, "texture": texture}
+
+        self.frame = device.create_bind_group_layout(label="Frame", entries=[ubo(0)])
+        self.material = device.create_bind_group_layout(
+            label="Material",
+            entries=[
+                ubo(0),                                   # Material parameter block
+                {"binding": 1, "visibility": stages, "sampler": {"type": "filtering"}},  # materialSampler
+                tex(2),                                   # albedoMap
+                tex(3),                                   # heightMap
+                tex(4),                                   # normalMap
+                tex(5),                                   # offsetMap
+                tex(6),                                   # coneMap
+                tex(7, "3d"),                             # distanceMap
+                tex(8, "cube"),                           # environmentMap
+            ],
+        )
+        self.object = device.create_bind_group_layout(label="Object", entries=[ubo(0)])
+        self.pipeline = device.create_pipeline_layout(bind_group_layouts=[self.frame, self.material, self.object])
+
+
+@dataclass
+class MaterialMaps:
+    """GPU textures of a material; any map left None is bound as a 1x1 placeholder."""
+
+    albedo: object
+    height: object
+    normal: object | None = None
+    offset: object | None = None
+    cone: object | None = None
+    distance: object | None = None
+    environment: object | None = None
+
+
+def placeholder_textures(gpu: Gpu) -> dict[str, object]:
+    """1x1 stand-ins for the maps a technique does not use (zeros; the cube has 6 layers)."""
+    import wgpu
+
+    usage = wgpu.TextureUsage.TEXTURE_BINDING
+    fmt = height_format(gpu)
+    device = gpu.device
+    return {
+        "rgba": device.create_texture(size=(1, 1, 1), format="rgba8unorm", usage=usage, label="placeholder"),
+        "float": device.create_texture(size=(1, 1, 1), format=fmt, usage=usage, label="placeholder"),
+        "volume": device.create_texture(size=(1, 1, 1), format=fmt, dimension="3d", usage=usage, label="placeholder"),
+        "cube": device.create_texture(size=(1, 1, 6), format="rgba8unorm", usage=usage, label="placeholder"),
+    }
+
+
+def create_sampler(gpu: Gpu, repeat: bool) -> object:
+    """The material sampler: trilinear, repeat for tiled materials, clamp-to-edge otherwise."""
+    mode = "repeat" if repeat else "clamp-to-edge"
+    return gpu.device.create_sampler(
+        address_mode_u=mode,
+        address_mode_v=mode,
+        address_mode_w="clamp-to-edge",
+        mag_filter="linear",
+        min_filter="linear",
+        mipmap_filter="linear",
+        label=f"material sampler ({mode})",
+    )

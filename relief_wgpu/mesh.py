@@ -1,0 +1,841 @@
+"""Triangle meshes for relief mapping: builders, an OBJ reader, tangent frames.
+
+Conventions (binding; the shaders and outside checks rely on them):
+
+* World space is right-handed with +y up.
+* Triangles are counter-clockwise seen from the side the normal points to
+  (the outside), so back-face culling with ``front_face=ccw`` works.
+* Every vertex carries a tangent ``(tx, ty, tz, w)``: ``xyz`` is the unit
+  direction of dP/du made orthogonal to the normal, and ``w`` (+1 or -1) is
+  the handedness.  The binormal is always rebuilt as ``B = w * cross(N, T)``
+  and then points along dP/dv.
+* Texture row 0 is at v = 0.
+
+The standard plane (:func:`plane`) is the square x, z in [-0.5, 0.5] at
+y = 0 with normal +y and u = x + 0.5, v = z + 0.5, so T = +x, B = +z and,
+because (+x, +z, +y) is left-handed, w = -1.  All builders here are
+parametrised so that they share that handedness (w = -1 everywhere): seen
+from outside, u grows to the right and v grows downwards, as in an image,
+so no builder shows a texture mirrored.
+
+Every builder derives its tangents with :func:`compute_tangents` instead of
+writing them by hand, so comparing them with analytic derivatives in the
+tests checks that one routine for real.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+from types import MappingProxyType
+from typing import ClassVar
+
+import numpy as np
+import numpy.typing as npt
+
+from relief_wgpu.errors import MeshError
+
+__all__ = [
+    "MESH_NAMES",
+    "Mesh",
+    "compute_tangents",
+    "cube",
+    "cylinder",
+    "grid",
+    "load_obj",
+    "make_mesh",
+    "plane",
+    "sphere",
+    "torus",
+]
+
+MESH_NAMES: tuple[str, ...] = ("plane", "grid", "cube", "sphere", "torus", "cylinder")
+
+# A uv triangle counts as degenerate when the sine of the angle between its
+# two uv edges is below this.  Float32 uvs of collinear points are rarely
+# exactly collinear after rounding, and such near-zero determinants would
+# otherwise inject huge, arbitrary dP/du vectors into the accumulation.
+_UV_DEGENERATE_SIN = 1e-6
+
+# A vertex whose accumulated tangent, once made orthogonal to the normal,
+# is this small relative to the sum of the contributions has no usable
+# tangent direction (contributions cancelled or were all along the normal).
+_TANGENT_CANCEL_REL = 1e-6
+
+# Largest group of coincident vertices whose tangent sums are pooled; the
+# pairing is quadratic in the group size.
+_WELD_MAX_GROUP = 256
+# Cosine above which two coincident vertices' tangent sums count as agreeing.
+_WELD_MIN_COS = 1e-6
+
+# Mesh validation tolerance: loose enough for float32 round-off and for
+# normals written to OBJ files with few digits.
+_UNIT_TOL = 1e-3
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """An indexed triangle mesh ready for upload to the GPU.
+
+    Attributes:
+        name: Human-readable name (builder name or OBJ file stem).
+        positions: (N, 3) float32 vertex positions.
+        normals: (N, 3) float32 unit normals.
+        uvs: (N, 2) float32 texture coordinates, row 0 of a texture at v = 0.
+        tangents: (N, 4) float32; xyz is a unit vector orthogonal to the
+            normal along dP/du, w = +-1 with ``w * cross(N, T)`` along dP/dv.
+        indices: (M, 3) uint32 triangles, counter-clockwise seen from outside.
+
+    The arrays are converted to the dtypes above, validated, and made
+    read-only, so a frozen mesh really cannot change under the renderer.
+    Equality is identity (``eq=False``): element-wise array comparison has
+    no single truth value.
+    """
+
+    name: str
+    positions: np.ndarray
+    normals: np.ndarray
+    uvs: np.ndarray
+    tangents: np.ndarray
+    indices: np.ndarray
+
+    #: Bytes per vertex of :attr:`interleaved`: 12 float32 values.
+    vertex_stride: ClassVar[int] = 48
+    #: Byte offset of each attribute inside one interleaved vertex.
+    attribute_offsets: ClassVar[Mapping[str, int]] = MappingProxyType(
+        {"position": 0, "normal": 12, "uv": 24, "tangent": 32}
+    )
+
+    def __post_init__(self) -> None:
+        """Convert the arrays to their dtypes and check shapes and ranges."""
+        columns = {"positions": 3, "normals": 3, "uvs": 2, "tangents": 4}
+        n = None
+        for attr, width in columns.items():
+            a = np.array(getattr(self, attr), dtype=np.float32, copy=True, order="C")
+            if a.ndim != 2 or a.shape[1] != width:
+                raise MeshError(f"mesh {self.name!r}: {attr} must have shape (N, {width}), got {a.shape}")
+            if n is None:
+                n = a.shape[0]
+            elif a.shape[0] != n:
+                raise MeshError(f"mesh {self.name!r}: {attr} has {a.shape[0]} rows but positions has {n}")
+            if not np.all(np.isfinite(a)):
+                raise MeshError(f"mesh {self.name!r}: {attr} contains NaN or infinity")
+            object.__setattr__(self, attr, _readonly(a))
+        assert n is not None
+        if n == 0:
+            raise MeshError(f"mesh {self.name!r} has no vertices")
+
+        idx = np.asarray(self.indices)
+        if idx.dtype.kind not in "iu":
+            raise MeshError(f"mesh {self.name!r}: indices must be integers, got dtype {idx.dtype}")
+        if idx.ndim != 2 or idx.shape[1] != 3:
+            raise MeshError(f"mesh {self.name!r}: indices must have shape (M, 3), got {idx.shape}")
+        if idx.shape[0] == 0:
+            raise MeshError(f"mesh {self.name!r} has no triangles")
+        # Range-check before the uint32 cast, which would wrap negatives.
+        if idx.min() < 0 or idx.max() >= n:
+            raise MeshError(f"mesh {self.name!r}: index out of range [0, {n}) (min {idx.min()}, max {idx.max()})")
+        object.__setattr__(self, "indices", _readonly(np.array(idx, dtype=np.uint32, order="C")))
+
+        if np.any(np.abs(np.linalg.norm(self.normals, axis=1) - 1.0) > _UNIT_TOL):
+            raise MeshError(f"mesh {self.name!r}: normals must be unit length")
+        t = self.tangents
+        if np.any(np.abs(np.linalg.norm(t[:, :3], axis=1) - 1.0) > _UNIT_TOL):
+            raise MeshError(f"mesh {self.name!r}: tangents must be unit length")
+        if not np.all(np.abs(t[:, 3]) == 1.0):
+            raise MeshError(f"mesh {self.name!r}: tangent w must be +1 or -1")
+
+    @property
+    def vertex_count(self) -> int:
+        """Number of vertices N."""
+        return int(self.positions.shape[0])
+
+    @property
+    def triangle_count(self) -> int:
+        """Number of triangles M."""
+        return int(self.indices.shape[0])
+
+    @cached_property
+    def interleaved(self) -> np.ndarray:
+        """The (N, 12) float32 vertex array for one interleaved vertex buffer.
+
+        Each row is position(3) normal(3) uv(2) tangent(4), in that order;
+        its byte size is :attr:`vertex_stride` (48) and the attribute byte
+        offsets are in :attr:`attribute_offsets` (0, 12, 24, 32).  The array
+        is C-contiguous and read-only, so ``.tobytes()`` is the buffer.
+        """
+        data = np.concatenate([self.positions, self.normals, self.uvs, self.tangents], axis=1)
+        return _readonly(np.ascontiguousarray(data, dtype=np.float32))
+
+
+def _as_float_array(a: npt.ArrayLike, width: int, what: str) -> np.ndarray:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise MeshError(f"{what} must have shape (N, {width}), got {arr.shape}")
+    return arr
+
+
+def _unit_or_zero(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.divide(v, length, out=np.zeros_like(v), where=length > 0.0)
+
+
+def _weld_seams(
+    p: np.ndarray,
+    nrm: np.ndarray,
+    t_acc: np.ndarray,
+    b_acc: np.ndarray,
+    t_mag: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pool the sums of coincident vertices whose frames agree.
+
+    A uv seam splits one surface point into several vertices, each seeing
+    only the triangles on its side, so each would get a one-sided tangent
+    (off by half a segment angle on a sphere) and the shading would show
+    the seam.  Vertices with exactly equal position and normal whose summed
+    tangents and bitangents both point the same way (positive dot) pool
+    their sums; a mirrored seam (opposite tangents or bitangents) stays
+    split, as it must.  Groups larger than _WELD_MAX_GROUP (degenerate
+    geometry piled on one point) are left alone to bound the pair count.
+    """
+    count = p.shape[0]
+    key = np.concatenate([p, nrm], axis=1)
+    _, gid, sizes = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    gid = gid.reshape(-1)
+    size_v = sizes[gid]
+    if not np.any((size_v > 1) & (size_v <= _WELD_MAX_GROUP)):
+        return t_acc, b_acc, t_mag
+    order = np.argsort(gid, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    # Every (i, j) pair within a group, built without a Python loop.
+    reps = np.where(size_v <= _WELD_MAX_GROUP, size_v, 1)
+    pi = np.repeat(np.arange(count), reps)
+    offs = np.arange(pi.size) - np.repeat(np.cumsum(reps) - reps, reps)
+    pj = np.where(reps[pi] > 1, order[starts[gid[pi]] + offs], pi)
+    tu, bu = _unit_or_zero(t_acc), _unit_or_zero(b_acc)
+    # A small positive margin rather than > 0: sums exactly 90 degrees apart
+    # (a sphere pole with segments divisible by 4) would otherwise be paired
+    # or not by round-off, breaking the symmetry of the pooled result.
+    agree = (np.sum(tu[pi] * tu[pj], axis=1) > _WELD_MIN_COS) & (np.sum(bu[pi] * bu[pj], axis=1) > _WELD_MIN_COS)
+    take = agree & (pi != pj)
+    t_out, b_out, m_out = t_acc.copy(), b_acc.copy(), t_mag.copy()
+    np.add.at(t_out, pi[take], t_acc[pj[take]])
+    np.add.at(b_out, pi[take], b_acc[pj[take]])
+    np.add.at(m_out, pi[take], t_mag[pj[take]])
+    return t_out, b_out, m_out
+
+
+def compute_tangents(
+    positions: npt.ArrayLike,
+    normals: npt.ArrayLike,
+    uvs: npt.ArrayLike,
+    indices: npt.ArrayLike,
+) -> np.ndarray:
+    """Per-vertex tangents with handedness by Lengyel's method.
+
+    For every triangle the edge vectors are written in terms of the uv
+    deltas and solved for dP/du (tangent) and dP/dv (bitangent).  Their
+    directions are summed per vertex, weighted by the triangle's angle at
+    that vertex; vertices that coincide in position and normal (a uv seam)
+    and whose sums agree in direction pool them.  The tangent sum is made
+    orthogonal to the vertex normal (Gram-Schmidt) and normalised, and
+    ``w = sign(dot(cross(N, T), B_sum))`` so that ``w * cross(N, T)``
+    points along dP/dv.
+
+    Triangles whose uv area is zero contribute nothing.  A vertex left
+    without a usable tangent (no contributing triangle, or contributions
+    that cancel or lie along the normal) gets an arbitrary unit vector
+    perpendicular to its normal and w = +1.
+
+    Args:
+        positions: (N, 3) vertex positions.
+        normals: (N, 3) vertex normals (normalised here; must be non-zero).
+        uvs: (N, 2) texture coordinates.
+        indices: (M, 3) vertex indices of the triangles.
+
+    Returns:
+        (N, 4) float32 array: unit tangent xyz and w in {-1, +1}.
+
+    Raises:
+        MeshError: on mismatched shapes, out-of-range indices or zero normals.
+    """
+    p = _as_float_array(positions, 3, "positions")
+    nrm = _as_float_array(normals, 3, "normals")
+    uv = _as_float_array(uvs, 2, "uvs")
+    tri = np.asarray(indices)
+    count = p.shape[0]
+    if nrm.shape[0] != count or uv.shape[0] != count:
+        raise MeshError(
+            f"positions, normals and uvs must have the same length, got {count}, {nrm.shape[0]} and {uv.shape[0]}"
+        )
+    if tri.size == 0:
+        tri = tri.reshape(0, 3)
+    if tri.ndim != 2 or tri.shape[1] != 3 or tri.dtype.kind not in "iu":
+        raise MeshError(f"indices must be an integer array of shape (M, 3), got {tri.dtype} {tri.shape}")
+    if tri.size and (tri.min() < 0 or tri.max() >= count):
+        raise MeshError(f"indices out of range [0, {count})")
+    tri = tri.astype(np.intp)
+
+    length = np.linalg.norm(nrm, axis=1)
+    if np.any(length == 0.0) or not np.all(np.isfinite(length)):
+        raise MeshError("normals must be finite and non-zero")
+    nrm = nrm / length[:, None]
+
+    i0, i1, i2 = tri[:, 0], tri[:, 1], tri[:, 2]
+    e1 = p[i1] - p[i0]
+    e2 = p[i2] - p[i0]
+    d1 = uv[i1] - uv[i0]
+    d2 = uv[i2] - uv[i0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    scale = np.linalg.norm(d1, axis=1) * np.linalg.norm(d2, axis=1)
+    usable = np.abs(det) > _UV_DEGENERATE_SIN * scale
+    inv = np.divide(1.0, det, out=np.zeros_like(det), where=usable)[:, None]
+    # Solve [e1 e2] = [dP/du dP/dv] [[du1 du2], [dv1 dv2]] by Cramer's rule.
+    t_tri = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) * inv
+    b_tri = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) * inv
+
+    t_unit = _unit_or_zero(t_tri)
+    b_unit = _unit_or_zero(b_tri)
+    has_t = np.any(t_unit != 0.0, axis=1)
+
+    t_acc = np.zeros((count, 3))
+    b_acc = np.zeros((count, 3))
+    t_mag = np.zeros(count)
+    for corner, a, b in ((i0, e1, e2), (i1, p[i2] - p[i1], -e1), (i2, -e2, p[i1] - p[i2])):
+        # Unit directions weighted by the corner angle (as MikkTSpace does)
+        # rather than Lengyel's raw sum: the raw sum lets the diagonal of
+        # each quad tilt the result (1.6e-2 off the analytic dP/du on the
+        # default sphere), the angle-weighted one is within 1e-7 there.
+        angle = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
+        angle = np.where(has_t, angle, 0.0)[:, None]
+        np.add.at(t_acc, corner, t_unit * angle)
+        np.add.at(b_acc, corner, b_unit * angle)
+        np.add.at(t_mag, corner, angle[:, 0])
+
+    t_acc, b_acc, t_mag = _weld_seams(p, nrm, t_acc, b_acc, t_mag)
+
+    t = t_acc - nrm * np.sum(nrm * t_acc, axis=1, keepdims=True)
+    t_norm = np.linalg.norm(t, axis=1)
+    good = t_norm > _TANGENT_CANCEL_REL * t_mag
+    good &= t_mag > 0.0
+    t = np.divide(t, t_norm[:, None], out=np.zeros_like(t), where=good[:, None])
+
+    handed = np.sum(np.cross(nrm, t) * b_acc, axis=1)
+    w = np.where(handed < 0.0, -1.0, 1.0)
+
+    bad = ~good
+    if np.any(bad):
+        # Project the world axis least aligned with each normal: it is never
+        # close to parallel, so the result is well conditioned.
+        nb = nrm[bad]
+        axis = np.zeros_like(nb)
+        axis[np.arange(nb.shape[0]), np.argmin(np.abs(nb), axis=1)] = 1.0
+        fb = axis - nb * np.sum(nb * axis, axis=1, keepdims=True)
+        t[bad] = fb / np.linalg.norm(fb, axis=1, keepdims=True)
+        w[bad] = 1.0
+
+    return np.concatenate([t, w[:, None]], axis=1).astype(np.float32)
+
+
+def _build(
+    name: str,
+    positions: np.ndarray,
+    normals: np.ndarray,
+    uvs: np.ndarray,
+    indices: np.ndarray,
+) -> Mesh:
+    """Normalise normals, derive tangents and wrap everything in a Mesh."""
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    tangents = compute_tangents(positions, normals, uvs, indices)
+    return Mesh(name, positions, normals, uvs, tangents, indices)
+
+
+def _grid_indices(rows: int, cols: int, first: int = 0) -> np.ndarray:
+    """Two triangles per cell of a (rows+1) x (cols+1) vertex grid.
+
+    Vertex (i, j) is ``first + i * (cols + 1) + j`` with j along u and i
+    along v.  Every builder here has w = -1, i.e. (dP/du, dP/dv, N) is
+    left-handed, so a cell that is counter-clockwise in the uv plane is
+    clockwise seen from the normal; hence the order (a, c, b), (a, d, c).
+    """
+    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    a = first + i * (cols + 1) + j
+    b = a + 1
+    d = a + (cols + 1)
+    c = d + 1
+    quads = np.stack([np.stack([a, c, b], axis=-1), np.stack([a, d, c], axis=-1)], axis=2)
+    return quads.reshape(-1, 3)
+
+
+def _check_count(what: str, value: object, minimum: int) -> int:
+    # bool is an int subclass but True as a segment count is surely a slip.
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise MeshError(f"{what} must be an integer >= {minimum}, got {value!r}")
+    if value < minimum:
+        raise MeshError(f"{what} must be >= {minimum}, got {value}")
+    return int(value)
+
+
+def _check_length(what: str, value: object) -> float:
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise MeshError(f"{what} must be a positive number, got {value!r}") from None
+    if not math.isfinite(x) or x <= 0.0:
+        raise MeshError(f"{what} must be a positive finite number, got {value!r}")
+    return x
+
+
+def _around(phi: np.ndarray) -> np.ndarray:
+    """Horizontal unit direction at longitude phi (-z, -x, +z, +x each 1/4 turn).
+
+    Starting at -z puts the texture seam (u = 0 = 1) at the back and u = 0.5
+    facing the default +z viewer; the direction of travel makes dP/du point
+    to the viewer's right when seen from outside.  Callers pass angles of
+    ``u % 1`` so both seam columns get bit-identical positions and normals,
+    which is what lets :func:`compute_tangents` weld the seam.
+    """
+    return np.stack([-np.sin(phi), np.zeros_like(phi), -np.cos(phi)], axis=-1)
+
+
+def grid(n: int) -> Mesh:
+    """The standard plane split into n x n square cells.
+
+    Same square and mapping as :func:`plane`: x, z in [-0.5, 0.5], y = 0,
+    normal +y, u = x + 0.5, v = z + 0.5 (so T = +x, w = -1, B = +z).
+    Vertex (i, j), with i, j in 0..n, is at u = j / n, v = i / n and has
+    index ``i * (n + 1) + j``; there are (n + 1)**2 vertices and 2 n**2
+    triangles.
+
+    Raises:
+        MeshError: if n is not an integer >= 1.
+    """
+    n = _check_count("grid cell count", n, 1)
+    u, v = np.meshgrid(np.linspace(0.0, 1.0, n + 1), np.linspace(0.0, 1.0, n + 1))
+    u, v = u.ravel(), v.ravel()
+    positions = np.stack([u - 0.5, np.zeros_like(u), v - 0.5], axis=1)
+    normals = np.tile([0.0, 1.0, 0.0], (u.size, 1))
+    uvs = np.stack([u, v], axis=1)
+    return _build("grid", positions, normals, uvs, _grid_indices(n, n))
+
+
+def plane() -> Mesh:
+    """The standard plane: 4 vertices, 2 triangles.
+
+    x, z in [-0.5, 0.5], y = 0, normal +y, u = x + 0.5, v = z + 0.5;
+    T = dP/du = +x, B = dP/dv = +z, handedness w = -1.  Vertices are in the
+    order (u, v) = (0, 0), (1, 0), (0, 1), (1, 1).
+    """
+    g = grid(1)
+    return Mesh("plane", g.positions, g.normals, g.uvs, g.tangents, g.indices)
+
+
+# Per cube face: outward normal N, dP/du direction T and dP/dv direction B,
+# chosen with B = cross(T, N) so every face has w = -1 like the plane, and
+# v runs downwards on the four side faces as it does on the sphere.
+_CUBE_FACES: tuple[tuple[tuple[int, int, int], ...], ...] = (
+    ((1, 0, 0), (0, 0, -1), (0, -1, 0)),  # +x
+    ((-1, 0, 0), (0, 0, 1), (0, -1, 0)),  # -x
+    ((0, 1, 0), (1, 0, 0), (0, 0, 1)),  # +y, same mapping as plane()
+    ((0, -1, 0), (1, 0, 0), (0, 0, -1)),  # -y
+    ((0, 0, 1), (1, 0, 0), (0, -1, 0)),  # +z
+    ((0, 0, -1), (-1, 0, 0), (0, -1, 0)),  # -z
+)
+
+
+def cube(size: float = 1.0) -> Mesh:
+    """An axis-aligned cube of edge ``size`` centred at the origin.
+
+    24 vertices (4 per face, so each face has its own normal and uvs) and
+    12 triangles.  Each face maps uv [0, 1]^2 onto the whole face with
+    P = centre + (u - 0.5) * size * T + (v - 0.5) * size * B, with
+    (T, B) per face normal: +x: (-z, -y), -x: (+z, -y), +z: (+x, -y),
+    -z: (-x, -y), +y: (+x, +z) as on the plane, -y: (+x, -z).  Seen from
+    outside, u grows rightwards and v downwards on the side faces; w = -1
+    on every face.  Faces are in the order +x, -x, +y, -y, +z, -z.
+
+    Raises:
+        MeshError: if size is not a positive finite number.
+    """
+    size = _check_length("cube size", size)
+    positions, normals, uvs, indices = [], [], [], []
+    corners = ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0))
+    for f, (n, t, b) in enumerate(_CUBE_FACES):
+        nv, tv, bv = (np.array(x, dtype=np.float64) for x in (n, t, b))
+        for u, v in corners:
+            positions.append(size * (0.5 * nv + (u - 0.5) * tv + (v - 0.5) * bv))
+            normals.append(nv)
+            uvs.append((u, v))
+        indices.append(_grid_indices(1, 1, first=4 * f))
+    return _build(
+        "cube",
+        np.array(positions),
+        np.array(normals),
+        np.array(uvs),
+        np.concatenate(indices),
+    )
+
+
+def sphere(radius: float = 0.5, segments: int = 64, rings: int = 32) -> Mesh:
+    """A UV sphere centred at the origin.
+
+    With longitude phi = 2 pi u and polar angle theta = pi v::
+
+        P(u, v) = radius * (-sin(theta) sin(phi), cos(theta), -sin(theta) cos(phi))
+
+    so v = 0 is the north pole (+y), v = 1 the south pole, and u = 0 (the
+    seam, duplicated at u = 1) lies at -z with u = 0.5 facing +z.  dP/du
+    points east (to the right seen from outside), dP/dv points south
+    (downwards), and w = -1 as on the plane.
+
+    Vertices: ``segments`` at each pole, one per pole triangle with
+    u = (j + 0.5) / segments so the pole texture is not sheared, then
+    ``rings - 1`` latitude rows of ``segments + 1`` vertices.  The pole
+    rows get one triangle per segment, so no triangle has zero area.
+
+    Raises:
+        MeshError: if radius is not positive, segments < 3 or rings < 2.
+    """
+    radius = _check_length("sphere radius", radius)
+    segments = _check_count("sphere segments", segments, 3)
+    rings = _check_count("sphere rings", rings, 2)
+
+    pole_u = (np.arange(segments) + 0.5) / segments
+    row_u = np.arange(segments + 1) / segments
+    row_v = np.arange(1, rings) / rings
+    u = np.concatenate([pole_u, np.tile(row_u, rings - 1), pole_u])
+    v = np.concatenate([np.zeros(segments), np.repeat(row_v, segments + 1), np.ones(segments)])
+    theta = np.pi * v
+    sin_t = np.sin(theta)
+    cos_t = np.cos(theta)
+    # Exact poles: sin(pi) is 1.2e-16, which would tilt the pole normal.
+    sin_t[v == 0.0] = 0.0
+    sin_t[v == 1.0] = 0.0
+    cos_t[v == 1.0] = -1.0
+    normals = _around(2.0 * np.pi * (u % 1.0)) * sin_t[:, None]
+    normals[:, 1] = cos_t
+    positions = radius * normals
+
+    top = 0
+    first_row = segments
+    bottom = first_row + (rings - 1) * (segments + 1)
+    j = np.arange(segments)
+    # Pole fans follow the same winding as _grid_indices with the two pole
+    # corners of each cell merged into one vertex.
+    north = np.stack([top + j, first_row + j, first_row + j + 1], axis=1)
+    last_row = first_row + (rings - 2) * (segments + 1)
+    south = np.stack([last_row + j, bottom + j, last_row + j + 1], axis=1)
+    parts = [north]
+    if rings > 2:
+        parts.append(_grid_indices(rings - 2, segments, first=first_row))
+    parts.append(south)
+    uvs = np.stack([u, v], axis=1)
+    return _build("sphere", positions, normals, uvs, np.concatenate(parts))
+
+
+def torus(major: float = 0.35, minor: float = 0.15, segments: int = 64, sides: int = 32) -> Mesh:
+    """A torus around the y axis, centred at the origin.
+
+    With phi = 2 pi u around the axis, psi = 2 pi v around the tube and
+    D(phi) = (-sin(phi), 0, -cos(phi)) (the sphere's longitude direction)::
+
+        P(u, v) = (major + minor sin(psi)) D(phi) + minor cos(psi) (0, 1, 0)
+        N(u, v) = sin(psi) D(phi) + cos(psi) (0, 1, 0)
+
+    so v = 0 is the top of the tube, v = 0.25 the outer equator, v = 0.5
+    the bottom and v = 0.75 the inner equator.  Like the sphere, u = 0 is
+    at -z and dP/du points to the right and dP/dv downwards on the outer
+    side seen from outside; w = -1.  Vertices form a (sides + 1) x
+    (segments + 1) grid with duplicated seams at u = 0 = 1 and v = 0 = 1.
+
+    Raises:
+        MeshError: if a radius is not positive, minor >= major (the tube
+            would intersect itself), segments < 3 or sides < 3.
+    """
+    major = _check_length("torus major radius", major)
+    minor = _check_length("torus minor radius", minor)
+    if minor >= major:
+        raise MeshError(f"torus minor radius ({minor}) must be smaller than the major radius ({major})")
+    segments = _check_count("torus segments", segments, 3)
+    sides = _check_count("torus sides", sides, 3)
+    u, v = np.meshgrid(np.arange(segments + 1) / segments, np.arange(sides + 1) / sides)
+    u, v = u.ravel(), v.ravel()
+    around = _around(2.0 * np.pi * (u % 1.0))
+    psi = 2.0 * np.pi * (v % 1.0)
+    up = np.array([0.0, 1.0, 0.0])
+    normals = np.sin(psi)[:, None] * around + np.cos(psi)[:, None] * up
+    positions = major * around + minor * normals
+    uvs = np.stack([u, v], axis=1)
+    return _build("torus", positions, normals, uvs, _grid_indices(sides, segments))
+
+
+def cylinder(radius: float = 0.5, height: float = 1.0, segments: int = 64) -> Mesh:
+    """A closed cylinder with axis +y, centred at the origin.
+
+    Side: with phi = 2 pi u and D(phi) = (-sin(phi), 0, -cos(phi)) (as on
+    the sphere: seam u = 0 = 1 at -z, u = 0.5 facing +z)::
+
+        P(u, v) = radius D(phi) + (0.5 - v) height (0, 1, 0),  N = D(phi)
+
+    so v = 0 is the top rim and v = 1 the bottom rim; dP/du points right and
+    dP/dv down seen from outside.  Two rows of ``segments + 1`` vertices.
+
+    Caps: planar maps of the disc onto uv [0, 1]^2, a centre vertex plus a
+    ring of ``segments`` vertices (not shared with the side, whose normals
+    differ).  Top (N = +y): u = 0.5 + x / (2 radius), v = 0.5 + z / (2 radius),
+    like the plane.  Bottom (N = -y): u = 0.5 + x / (2 radius),
+    v = 0.5 - z / (2 radius).  Every part has w = -1.
+
+    Raises:
+        MeshError: if radius or height is not positive or segments < 3.
+    """
+    radius = _check_length("cylinder radius", radius)
+    height = _check_length("cylinder height", height)
+    segments = _check_count("cylinder segments", segments, 3)
+
+    side_u = np.tile(np.arange(segments + 1) / segments, 2)
+    side_v = np.repeat([0.0, 1.0], segments + 1)
+    side_n = _around(2.0 * np.pi * (side_u % 1.0))
+    side_p = radius * side_n
+    side_p[:, 1] = (0.5 - side_v) * height
+    side_idx = _grid_indices(1, segments)
+
+    ring = _around(2.0 * np.pi * np.arange(segments) / segments)
+    positions = [side_p]
+    normals = [side_n]
+    uvs = [np.stack([side_u, side_v], axis=1)]
+    indices = [side_idx]
+    first = side_p.shape[0]
+    k = np.arange(segments)
+    for sign in (1.0, -1.0):
+        centre_and_ring = np.concatenate([np.zeros((1, 3)), radius * ring])
+        cap_p = centre_and_ring + np.array([0.0, 0.5 * height * sign, 0.0])
+        cap_uv = np.stack(
+            [
+                0.5 + centre_and_ring[:, 0] / (2.0 * radius),
+                0.5 + sign * centre_and_ring[:, 2] / (2.0 * radius),
+            ],
+            axis=1,
+        )
+        ring_a = first + 1 + k
+        ring_b = first + 1 + (k + 1) % segments
+        centre = np.full(segments, first)
+        # The ring runs counter-clockwise seen from +y, so the bottom cap
+        # reverses the fan to face -y.
+        fan = (centre, ring_a, ring_b) if sign > 0 else (centre, ring_b, ring_a)
+        positions.append(cap_p)
+        normals.append(np.tile([0.0, sign, 0.0], (segments + 1, 1)))
+        uvs.append(cap_uv)
+        indices.append(np.stack(fan, axis=1))
+        first += segments + 1
+    return _build(
+        "cylinder",
+        np.concatenate(positions),
+        np.concatenate(normals),
+        np.concatenate(uvs),
+        np.concatenate(indices),
+    )
+
+
+def _obj_floats(where: str, keyword: str, tokens: list[str], need: int, keep: int) -> list[float]:
+    """Parse the first ``keep`` of at least ``need`` finite numbers."""
+    if len(tokens) < need:
+        raise MeshError(f"{where}: '{keyword}' needs at least {need} numbers, got {len(tokens)}")
+    values = []
+    for tok in tokens[:keep]:
+        try:
+            x = float(tok)
+        except ValueError:
+            raise MeshError(f"{where}: bad number {tok!r} in '{keyword}' statement") from None
+        if not math.isfinite(x):
+            raise MeshError(f"{where}: non-finite number {tok!r} in '{keyword}' statement")
+        values.append(x)
+    return values
+
+
+def _obj_index(where: str, tok: str, count: int, kind: str) -> int:
+    """Resolve a 1-based or negative (relative) OBJ index to 0-based."""
+    try:
+        i = int(tok)
+    except ValueError:
+        raise MeshError(f"{where}: bad {kind} index {tok!r}") from None
+    # Negative indices count back from the most recent element, so they must
+    # be resolved against the count at this line, not the file's final count.
+    resolved = i - 1 if i > 0 else count + i
+    if i == 0 or not 0 <= resolved < count:
+        raise MeshError(
+            f"{where}: {kind} index {i} out of range ({count} {kind}s defined "
+            f"so far; indices are 1..{count} or -1..-{count})"
+        )
+    return resolved
+
+
+def load_obj(path: str | os.PathLike[str]) -> Mesh:
+    """Read a Wavefront OBJ file into a :class:`Mesh`.
+
+    Supported: ``v x y z`` (extra values such as w or colours ignored),
+    ``vt u [v [w]]``, ``vn x y z`` and ``f`` with corners ``v``, ``v/vt``,
+    ``v//vn`` or ``v/vt/vn``; indices are 1-based, or negative to count
+    back from the last element defined before that line.  An index must
+    refer to an element defined earlier in the file.  Polygons are
+    fan-triangulated (a convex-polygon assumption) keeping the file's
+    counter-clockwise winding.  All other statements (``o``, ``g``, ``s``,
+    ``usemtl``, ``mtllib``, ``l``, ...), comments and blank lines are
+    ignored.
+
+    Vertices are de-duplicated per unique (v, vt, vn) triple.  Corners
+    without a normal (or whose normal has zero length) get the area-weighted
+    average of the face normals around their position; corners without a
+    texture coordinate get uv (0, 0), so their tangents fall back to an
+    arbitrary perpendicular.  OBJ's vt has v pointing up with image row 0
+    at v = 1, whereas our textures have row 0 at v = 0, so the stored
+    coordinate is ``v' = 1 - v``.
+
+    Args:
+        path: the .obj file.
+
+    Returns:
+        The mesh, named after the file's stem.
+
+    Raises:
+        MeshError: the file is missing or unreadable, has no faces, or a line
+            is malformed (bad number, index out of range, face with fewer
+            than 3 corners); line errors read ``"{path}:{lineno}: ..."``.
+    """
+    verts: list[list[float]] = []
+    texcoords: list[tuple[float, float]] = []
+    vnormals: list[list[float]] = []
+    corner_ids: dict[tuple[int, int, int], int] = {}
+    corners: list[tuple[int, int, int]] = []
+    triangles: list[tuple[int, int, int]] = []
+
+    try:
+        # errors="replace": stray non-UTF-8 bytes live in names and comments,
+        # which are ignored anyway; numbers are ASCII.
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            lines = fh.readlines()
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise MeshError(f"{path}: cannot read mesh file: {reason}") from None
+
+    for lineno, raw in enumerate(lines, start=1):
+        tokens = raw.split("#", 1)[0].split()
+        if not tokens:
+            continue
+        keyword, args = tokens[0], tokens[1:]
+        where = f"{path}:{lineno}"
+        if keyword == "v":
+            verts.append(_obj_floats(where, keyword, args, 3, 3))
+        elif keyword == "vt":
+            uvw = _obj_floats(where, keyword, args, 1, 2)
+            texcoords.append((uvw[0], uvw[1] if len(uvw) > 1 else 0.0))
+        elif keyword == "vn":
+            vnormals.append(_obj_floats(where, keyword, args, 3, 3))
+        elif keyword == "f":
+            if len(args) < 3:
+                raise MeshError(f"{where}: face needs at least 3 vertices, got {len(args)}")
+            face = []
+            for tok in args:
+                parts = tok.split("/")
+                if len(parts) > 3 or not parts[0]:
+                    raise MeshError(f"{where}: bad face vertex {tok!r} (expected v, v/vt, v//vn or v/vt/vn)")
+                vi = _obj_index(where, parts[0], len(verts), "vertex")
+                ti = -1
+                ni = -1
+                if len(parts) > 1 and parts[1]:
+                    ti = _obj_index(where, parts[1], len(texcoords), "texture coordinate")
+                if len(parts) > 2 and parts[2]:
+                    ni = _obj_index(where, parts[2], len(vnormals), "normal")
+                key = (vi, ti, ni)
+                if key not in corner_ids:
+                    corner_ids[key] = len(corners)
+                    corners.append(key)
+                face.append(corner_ids[key])
+            for k in range(1, len(face) - 1):
+                triangles.append((face[0], face[k], face[k + 1]))
+
+    if not triangles:
+        raise MeshError(f"{path}: no faces ('f' statements) in mesh file")
+
+    key_arr = np.array(corners, dtype=np.intp)
+    tri = np.array(triangles, dtype=np.intp)
+    pos_all = np.array(verts, dtype=np.float64)
+    positions = pos_all[key_arr[:, 0]]
+
+    # Smooth normals are accumulated per position index rather than per
+    # corner, so corners split only by their uv still share one normal.
+    pos_tri = key_arr[:, 0][tri]
+    p0, p1, p2 = pos_all[pos_tri[:, 0]], pos_all[pos_tri[:, 1]], pos_all[pos_tri[:, 2]]
+    face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
+    smooth = np.zeros_like(pos_all)
+    for k in range(3):
+        np.add.at(smooth, pos_tri[:, k], face_n)
+    normals = smooth[key_arr[:, 0]]
+    if vnormals:
+        given = np.array(vnormals, dtype=np.float64)
+        has_n = key_arr[:, 2] >= 0
+        from_file = given[key_arr[has_n, 2]]
+        ok = np.linalg.norm(from_file, axis=1) > 0.0
+        sel = np.flatnonzero(has_n)[ok]
+        normals[sel] = from_file[ok]
+    length = np.linalg.norm(normals, axis=1)
+    # A position touched only by zero-area faces has no defined normal;
+    # any unit vector keeps the mesh valid and such faces are invisible.
+    normals[length == 0.0] = (0.0, 1.0, 0.0)
+    length[length == 0.0] = 1.0
+    normals /= length[:, None]
+
+    uvs = np.zeros((len(corners), 2))
+    if texcoords:
+        tex = np.array(texcoords, dtype=np.float64)
+        has_t = key_arr[:, 1] >= 0
+        uvs[has_t] = tex[key_arr[has_t, 1]]
+        uvs[has_t, 1] = 1.0 - uvs[has_t, 1]
+
+    tangents = compute_tangents(positions, normals, uvs, tri)
+    return Mesh(Path(path).stem, positions, normals, uvs, tangents, tri)
+
+
+def make_mesh(spec: str | os.PathLike[str], subdiv: int = 64) -> Mesh:
+    """Build a mesh from a name in :data:`MESH_NAMES` or load a ``.obj`` path.
+
+    ``subdiv`` is the grid's cell count per side and the curved shapes'
+    resolution around their axis: sphere ``segments=subdiv,
+    rings=subdiv // 2``, torus ``segments=subdiv, sides=subdiv // 2``,
+    cylinder ``segments=subdiv`` (raised to the builders' minimums where
+    smaller), so the default 64 gives exactly the builders' defaults.
+    Names are case-insensitive; any spec ending in ``.obj`` (any case) is
+    read with :func:`load_obj`.
+
+    Raises:
+        MeshError: for an unknown name (the message lists the valid names),
+            a subdiv below 1, or any error of the builder or OBJ reader.
+    """
+    text = os.fspath(spec)
+    if text.lower().endswith(".obj"):
+        return load_obj(text)
+    name = text.strip().lower()
+    subdiv = _check_count("mesh subdivision", subdiv, 1)
+    around = max(subdiv, 3)
+    if name == "plane":
+        return plane()
+    if name == "grid":
+        return grid(subdiv)
+    if name == "cube":
+        return cube()
+    if name == "sphere":
+        return sphere(segments=around, rings=max(subdiv // 2, 2))
+    if name == "torus":
+        return torus(segments=around, sides=max(subdiv // 2, 3))
+    if name == "cylinder":
+        return cylinder(segments=around)
+    raise MeshError(f"unknown mesh {spec!r}: use one of {', '.join(MESH_NAMES)} or a path to a .obj file")

@@ -1,0 +1,350 @@
+"""The offscreen renderer: a :class:`Renderer` keeps the device, pipelines, meshes and maps
+between calls, and :meth:`Renderer.render` turns a :class:`Scene` into colour and aux arrays.
+
+Caches, so that a batch of images pays set-up costs once:
+pipelines by (technique, compiler); mesh buffers by (mesh, subdivision); material
+textures and bind groups by their sources; targets by size. Uniform buffers are
+rewritten per frame; bind groups are never rebuilt for a technique change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import images, patterns, shaders
+from . import mesh as meshes
+from .camera import Camera
+from .errors import ParameterError
+from .gpu import Gpu, OffscreenTarget, get_gpu
+from .material import (
+    FRAME_BYTES,
+    MATERIAL_BYTES,
+    OBJECT_BYTES,
+    SHADOW_MODES,
+    Layouts,
+    Light,
+    MaterialMaps,
+    MaterialParams,
+    create_sampler,
+    pack_frame,
+    pack_object,
+    placeholder_textures,
+)
+from .techniques import PARAMETERS, Technique, get_technique
+from .textures import upload_albedo, upload_height
+
+AUX_NAMES = ("uv", "depth", "normal", "steps")
+# Linear-light background: a dark blue-grey that no shaded surface is likely to match.
+BACKGROUND = (0.02, 0.025, 0.035, 1.0)
+DEFAULT_PATTERN_SIZE = 256
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything one image depends on. Numbers are checked by :meth:`validated`."""
+
+    technique: str = "texture"
+    mesh: str = "plane"
+    pattern: str | None = "bricks"
+    height: str | None = None
+    albedo: str | None = None
+    pattern_size: int = DEFAULT_PATTERN_SIZE
+    depth_scale: float | None = None
+    tiling: float | None = None
+    steps: int | None = None
+    min_steps: int | None = None
+    refine: int | None = None
+    iters: int | None = None
+    subdiv: int | None = None
+    shadows: str = "none"
+    camera: Camera = field(default_factory=Camera)
+    light: Light = field(default_factory=Light)
+
+    def value(self, name: str) -> float:
+        """Parameter ``name``: the scene's value, else the technique's default."""
+        given = getattr(self, name)
+        return get_technique(self.technique).default(name) if given is None else given
+
+    def validated(self) -> Scene:
+        """This scene with every parameter checked (ParameterError naming the first bad one)."""
+        get_technique(self.technique)
+        for name in PARAMETERS:
+            if getattr(self, name) is not None:
+                PARAMETERS[name].check(getattr(self, name))
+        if self.shadows not in SHADOW_MODES:
+            raise ParameterError(f"--shadows must be one of {', '.join(SHADOW_MODES)} (got {self.shadows!r})")
+        if self.height is None and self.pattern is None:
+            raise ParameterError("give a height map (--height FILE) or a pattern (--pattern NAME)")
+        if self.height is None:
+            patterns.make_pattern(self.pattern, 8)  # checks the name cheaply
+        return self
+
+
+@dataclass
+class RenderResult:
+    """A rendered frame: sRGB colour and, when asked for, the aux buffers of DESIGN §3."""
+
+    color: np.ndarray
+    aux: dict[str, np.ndarray]
+
+
+def _aux_arrays(hit: np.ndarray, normal: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    missed = hit[..., 3] < 0.5
+    out: dict[str, np.ndarray] = {}
+    if "uv" in names:
+        uv = hit[..., :2].copy()
+        uv[missed] = np.nan
+        out["uv"] = uv
+    if "depth" in names:
+        depth = hit[..., 2].copy()
+        depth[missed] = np.nan
+        out["depth"] = depth
+    if "normal" in names:
+        n = normal[..., :3].copy()
+        n[missed] = np.nan
+        out["normal"] = n
+    if "steps" in names:
+        steps = normal[..., 3].copy()
+        steps[missed] = np.nan
+        out["steps"] = steps
+    return out
+
+
+def check_aux(names: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """Validate aux buffer names (``--aux uv,depth,normal,steps``)."""
+    for name in names:
+        if name not in AUX_NAMES:
+            raise ParameterError(f"unknown aux buffer {name!r}; choose from: {', '.join(AUX_NAMES)}")
+    return tuple(names)
+
+
+class _GpuMesh:
+    def __init__(self, gpu: Gpu, mesh: meshes.Mesh) -> None:
+        import wgpu
+
+        vertices = np.ascontiguousarray(mesh.interleaved, np.float32)
+        indices = np.ascontiguousarray(mesh.indices, np.uint32).reshape(-1)
+        device = gpu.device
+        self.vertex_buffer = device.create_buffer_with_data(data=vertices, usage=wgpu.BufferUsage.VERTEX)
+        self.index_buffer = device.create_buffer_with_data(data=indices, usage=wgpu.BufferUsage.INDEX)
+        self.index_count = int(indices.size)
+
+
+@dataclass
+class _Material:
+    maps: MaterialMaps
+    size: tuple[int, int]
+    params_buffer: object
+    bind_group: object
+
+
+class Renderer:
+    """Renders scenes offscreen; keep one and call :meth:`render` many times.
+
+    ``adapter`` selects the device by name substring; ``compiler`` is 'naga' or 'glslang'
+    (default: ``RELIEF_WGPU_COMPILER`` or naga).
+    """
+
+    def __init__(self, adapter: str | None = None, compiler: str | None = None) -> None:
+        self.gpu = get_gpu(adapter)
+        self.compiler = shaders.check_compiler(compiler) if compiler else shaders.default_compiler()
+        self.layouts = Layouts(self.gpu)
+        self._placeholders = placeholder_textures(self.gpu)
+        self._samplers = {repeat: create_sampler(self.gpu, repeat) for repeat in (False, True)}
+        self._pipelines: dict[tuple, object] = {}
+        self._meshes: dict[tuple, _GpuMesh] = {}
+        self._materials: dict[tuple, _Material] = {}
+        self._targets: dict[tuple[int, int], OffscreenTarget] = {}
+        import wgpu
+
+        usage = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
+        device = self.gpu.device
+        self._frame_buffer = device.create_buffer(size=FRAME_BYTES, usage=usage, label="Frame")
+        self._object_buffer = device.create_buffer(size=OBJECT_BYTES, usage=usage, label="Object")
+        self._frame_group = self._uniform_group(self.layouts.frame, self._frame_buffer)
+        self._object_group = self._uniform_group(self.layouts.object, self._object_buffer)
+
+    def _uniform_group(self, layout: object, buffer: object) -> object:
+        return self.gpu.device.create_bind_group(
+            layout=layout, entries=[{"binding": 0, "resource": {"buffer": buffer, "offset": 0, "size": buffer.size}}]
+        )
+
+    # -- pipelines ---------------------------------------------------------------------------
+
+    def pipeline(self, technique: Technique, compiler: str | None = None) -> object:
+        """The render pipeline of ``technique`` (built on first use)."""
+        compiler = compiler or self.compiler
+        key = (technique.name, compiler)
+        if key not in self._pipelines:
+            self._pipelines[key] = self._build_pipeline(technique, compiler)
+        return self._pipelines[key]
+
+    def _build_pipeline(self, technique: Technique, compiler: str) -> object:
+        import wgpu
+
+        device = self.gpu.device
+        vertex = shaders.create_module(device, shaders.preprocess(technique.vertex), compiler)
+        fragment = shaders.create_module(device, shaders.preprocess(technique.fragment), compiler)
+        attributes = [
+            {"format": "float32x3", "offset": 0, "shader_location": 0},   # vp
+            {"format": "float32x3", "offset": 12, "shader_location": 1},  # norm
+            {"format": "float32x2", "offset": 24, "shader_location": 2},  # texCoord
+            {"format": "float32x4", "offset": 32, "shader_location": 3},  # tangent
+        ]
+        formats = OffscreenTarget.color_formats
+        try:
+            return device.create_render_pipeline(
+                label=technique.name,
+                layout=self.layouts.pipeline,
+                vertex={
+                    "module": vertex,
+                    "entry_point": "main",
+                    "buffers": [{"array_stride": meshes.Mesh.vertex_stride, "step_mode": "vertex",
+                                 "attributes": attributes}],
+                },
+                primitive={"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"},
+                depth_stencil={"format": "depth32float", "depth_write_enabled": True, "depth_compare": "less"},
+                multisample={"count": 1},
+                fragment={"module": fragment, "entry_point": "main", "targets": [{"format": f} for f in formats]},
+            )
+        except wgpu.GPUError as exc:
+            raise shaders.ShaderError(
+                f"pipeline of technique {technique.name!r} ({technique.vertex} + {technique.fragment}, "
+                f"{compiler}) was refused: {exc}"
+            ) from exc
+
+    # -- resources ---------------------------------------------------------------------------
+
+    def _mesh(self, spec: str, subdiv: int) -> _GpuMesh:
+        key = (spec, subdiv if spec == "grid" else 0)
+        if key not in self._meshes:
+            self._meshes[key] = _GpuMesh(self.gpu, meshes.make_mesh(spec, subdiv))
+        return self._meshes[key]
+
+    def _material(self, scene: Scene) -> _Material:
+        max_size = self.gpu.device.limits["max-texture-dimension-2d"]
+        height_key = ("file", str(Path(scene.height).resolve())) if scene.height else ("pattern", scene.pattern,
+                                                                                       scene.pattern_size)
+        key = (height_key, scene.albedo, scene.value("tiling") != 1.0)
+        if key in self._materials:
+            return self._materials[key]
+        if scene.height:
+            height = images.load_height(scene.height, max_size=max_size)
+            albedo = None
+        else:
+            pattern = patterns.make_pattern(scene.pattern, scene.pattern_size)
+            height, albedo = pattern.height, pattern.albedo
+        if scene.albedo:
+            albedo = images.load_albedo(scene.albedo, max_size=max_size)
+        if albedo is None:
+            albedo = np.full((*height.shape, 4), 200, np.uint8)
+            albedo[..., 3] = 255
+        maps = MaterialMaps(albedo=upload_albedo(self.gpu, albedo), height=upload_height(self.gpu, height))
+        import wgpu
+
+        params_buffer = self.gpu.device.create_buffer(
+            size=MATERIAL_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST, label="Material"
+        )
+        group = self._material_group(maps, params_buffer, repeat=key[2])
+        material = _Material(maps, (height.shape[1], height.shape[0]), params_buffer, group)
+        self._materials[key] = material
+        return material
+
+    def _material_group(self, maps: MaterialMaps, params_buffer: object, repeat: bool) -> object:
+        ph = self._placeholders
+
+        def view(texture: object | None, fallback: str, dimension: str = "2d") -> object:
+            return (texture or ph[fallback]).create_view(dimension=dimension)
+
+        entries = [
+            {"binding": 0, "resource": {"buffer": params_buffer, "offset": 0, "size": MATERIAL_BYTES}},
+            {"binding": 1, "resource": self._samplers[repeat]},
+            {"binding": 2, "resource": view(maps.albedo, "rgba")},
+            {"binding": 3, "resource": view(maps.height, "float")},
+            {"binding": 4, "resource": view(maps.normal, "rgba")},
+            {"binding": 5, "resource": view(maps.offset, "rgba")},
+            {"binding": 6, "resource": view(maps.cone, "float")},
+            {"binding": 7, "resource": view(maps.distance, "volume", "3d")},
+            {"binding": 8, "resource": view(maps.environment, "cube", "cube")},
+        ]
+        return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
+
+    def _target(self, width: int, height: int) -> OffscreenTarget:
+        if (width, height) not in self._targets:
+            self._targets[(width, height)] = OffscreenTarget(self.gpu.device, width, height)
+        return self._targets[(width, height)]
+
+    # -- drawing -----------------------------------------------------------------------------
+
+    def material_params(self, scene: Scene, size: tuple[int, int]) -> MaterialParams:
+        """The Material block values for ``scene`` on a height map of ``size`` texels."""
+        tiling = float(scene.value("tiling"))
+        return MaterialParams(
+            height_size=size,
+            depth_scale=float(scene.value("depth_scale")),
+            tiling=tiling,
+            min_steps=int(scene.value("min_steps")),
+            max_steps=int(scene.value("steps")),
+            refine_steps=int(scene.value("refine")),
+            iterations=int(scene.value("iters")),
+            shadows=scene.shadows,
+            clamp=tiling == 1.0 and scene.mesh == "plane",
+        )
+
+    def encode(self, scene: Scene) -> tuple[OffscreenTarget, object]:
+        """Write the uniforms and record the draw of ``scene``; returns (target, command buffer)."""
+        scene = scene.validated()
+        technique = get_technique(scene.technique)
+        pipeline = self.pipeline(technique)
+        gpu_mesh = self._mesh(scene.mesh, int(scene.value("subdiv")))
+        material = self._material(scene)
+        camera = scene.camera
+        target = self._target(camera.width, camera.height)
+        queue = self.gpu.device.queue
+        queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light))
+        queue.write_buffer(self._object_buffer, 0, pack_object(np.eye(4)))
+        queue.write_buffer(material.params_buffer, 0, self.material_params(scene, material.size).pack())
+
+        encoder = self.gpu.device.create_command_encoder()
+        rpass = encoder.begin_render_pass(
+            color_attachments=target.color_attachments(BACKGROUND), depth_stencil_attachment=target.depth_attachment()
+        )
+        rpass.set_pipeline(pipeline)
+        rpass.set_bind_group(0, self._frame_group)
+        rpass.set_bind_group(1, material.bind_group)
+        rpass.set_bind_group(2, self._object_group)
+        rpass.set_vertex_buffer(0, gpu_mesh.vertex_buffer)
+        rpass.set_index_buffer(gpu_mesh.index_buffer, "uint32")
+        rpass.draw_indexed(gpu_mesh.index_count)
+        rpass.end()
+        return target, encoder.finish()
+
+    def render(self, scene: Scene, aux: tuple[str, ...] = ()) -> RenderResult:
+        """Render ``scene``; returns sRGB colour (H, W, 4) uint8 and the requested aux arrays."""
+        aux = check_aux(aux)
+        target, commands = self.encode(scene)
+        self.gpu.device.queue.submit([commands])
+        color = target.read_color()
+        arrays: dict[str, np.ndarray] = {}
+        if aux:
+            arrays = _aux_arrays(target.read_aux(0), target.read_aux(1), aux)
+        return RenderResult(color, arrays)
+
+
+def render(scene: Scene | None = None, aux: tuple[str, ...] = (), **changes: object) -> RenderResult:
+    """Render one image with a fresh-or-shared :class:`Renderer` (see its docstring for reuse)."""
+    scene = replace(scene or Scene(), **changes)
+    return _default_renderer().render(scene, aux)
+
+
+_RENDERER: Renderer | None = None
+
+
+def _default_renderer() -> Renderer:
+    global _RENDERER
+    if _RENDERER is None:
+        _RENDERER = Renderer()
+    return _RENDERER

@@ -1,0 +1,109 @@
+"""The technique registry: the one list the CLI, viewer, compare grid, benchmark and docs read.
+
+Entries are ordered from fastest to best, as the survey's comparison figure and
+three.js's parallax modes are. A technique is a fragment shader in ``glsl/`` (and
+optionally its own vertex shader) plus the maps and parameters it uses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .errors import ParameterError
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A tunable number: its default, inclusive valid range and meaning."""
+
+    name: str
+    default: float
+    low: float
+    high: float
+    help: str
+    integer: bool = False
+
+    def check(self, value: float) -> float | int:
+        """``value`` validated against the range (ParameterError naming the parameter otherwise)."""
+        flag = "--" + self.name.replace("_", "-")
+        try:
+            number = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{flag} must be a number (got {value!r})") from None
+        if not math.isfinite(number) or not self.low <= number <= self.high:
+            raise ParameterError(f"{flag} must be between {self.low:g} and {self.high:g} (got {value!r}): {self.help}")
+        if self.integer:
+            if number != int(number):
+                raise ParameterError(f"{flag} must be a whole number (got {value!r})")
+            return int(number)
+        return number
+
+
+PARAMETERS: dict[str, Parameter] = {
+    p.name: p
+    for p in (
+        Parameter("depth_scale", 0.08, 0.0, 1.0, "depth of H = 0 below the polygon, in uv units"),
+        Parameter("tiling", 1.0, 0.01, 1000.0, "texture repeats per uv unit"),
+        Parameter("steps", 32, 1, 1024, "linear search steps at grazing incidence", integer=True),
+        Parameter("min_steps", 8, 1, 1024, "linear search steps at normal incidence", integer=True),
+        Parameter("refine", 6, 0, 64, "binary or secant refinement steps", integer=True),
+        Parameter("iters", 4, 1, 256, "iterations of iterative parallax / tracer budget", integer=True),
+        Parameter("subdiv", 256, 1, 2048, "grid cells per side for per-vertex displacement", integer=True),
+    )
+}
+
+
+@dataclass(frozen=True)
+class Technique:
+    """One registry entry."""
+
+    name: str
+    fragment: str
+    description: str
+    paper: str
+    maps: tuple[str, ...] = ()
+    parameters: tuple[str, ...] = ("depth_scale", "tiling")
+    vertex: str = "mesh.vert"
+    defaults: dict[str, float] = field(default_factory=dict)
+
+    def default(self, name: str) -> float:
+        """This technique's default for parameter ``name``."""
+        return self.defaults.get(name, PARAMETERS[name].default)
+
+    def as_dict(self) -> dict:
+        """A JSON-ready description."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "paper": self.paper,
+            "vertex": f"glsl/{self.vertex}",
+            "fragment": f"glsl/{self.fragment}",
+            "maps": list(self.maps),
+            "parameters": {
+                p: {"default": self.default(p), "low": PARAMETERS[p].low, "high": PARAMETERS[p].high,
+                    "help": PARAMETERS[p].help}
+                for p in self.parameters
+            },
+        }
+
+
+REGISTRY: tuple[Technique, ...] = (
+    Technique(
+        "texture",
+        "texture.frag",
+        "plain texture mapping lit with the geometric normal: the baseline",
+        "Catmull 1974, A subdivision algorithm for computer display of curved surfaces",
+        maps=("albedo",),
+    ),
+)
+
+TECHNIQUES: dict[str, Technique] = {t.name: t for t in REGISTRY}
+
+
+def get_technique(name: str) -> Technique:
+    """The registry entry called ``name``; ParameterError listing the valid names otherwise."""
+    try:
+        return TECHNIQUES[name]
+    except KeyError:
+        raise ParameterError(f"unknown technique {name!r}; choose one of: {', '.join(TECHNIQUES)}") from None

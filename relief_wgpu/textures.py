@@ -1,0 +1,101 @@
+"""Upload of images to GPU textures, with mipmaps built on the CPU.
+
+Albedo is ``rgba8unorm-srgb`` and its mips are averaged in linear light (averaging
+sRGB bytes darkens edges). Height fields are ``r32float`` when the device can
+filter it (``float32-filterable``), else ``r16float``; their mips are plain box
+averages of H. Mip levels of a non-power-of-two image halve with floor, as
+WebGPU expects, each texel averaging the source texels it covers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gpu import Gpu
+
+
+def mip_count(width: int, height: int) -> int:
+    """Number of mip levels down to 1x1."""
+    return int(np.floor(np.log2(max(width, height)))) + 1
+
+
+def _downsample(image: np.ndarray) -> np.ndarray:
+    """Half-size box filter (floor sizes); works for odd sizes by weighting the covered texels."""
+    h, w = image.shape[:2]
+    nh, nw = max(h // 2, 1), max(w // 2, 1)
+    rows = np.minimum((np.arange(nh)[:, None] * h) // nh + np.arange(-(-h // nh))[None, :], h - 1)
+    cols = np.minimum((np.arange(nw)[:, None] * w) // nw + np.arange(-(-w // nw))[None, :], w - 1)
+    # Average the block of source texels under each destination texel.
+    block = image[rows[:, :, None, None], cols[None, None, :, :]]
+    return block.mean(axis=(1, 3))
+
+
+def mip_chain(image: np.ndarray) -> list[np.ndarray]:
+    """``image`` (float, (H, W[, C])) and its successively halved box-filtered levels down to 1x1."""
+    levels = [image]
+    while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
+        levels.append(_downsample(levels[-1]))
+    return levels
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """sRGB-encoded values in [0, 1] to linear light."""
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    """Linear light in [0, 1] to sRGB encoding."""
+    c = np.clip(c, 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+def _upload(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str) -> object:
+    import wgpu
+
+    h, w = levels[0].shape[:2]
+    texture = gpu.device.create_texture(
+        size=(w, h, 1),
+        format=fmt,
+        mip_level_count=len(levels),
+        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
+        label=label,
+    )
+    for level, data in enumerate(levels):
+        data = np.ascontiguousarray(data)
+        lh, lw = data.shape[:2]
+        gpu.device.queue.write_texture(
+            {"texture": texture, "mip_level": level, "origin": (0, 0, 0)},
+            data,
+            {"offset": 0, "bytes_per_row": data.nbytes // lh, "rows_per_image": lh},
+            (lw, lh, 1),
+        )
+    return texture
+
+
+def upload_albedo(gpu: Gpu, rgba: np.ndarray, label: str = "albedo") -> object:
+    """An sRGB RGBA uint8 image (H, W, 4) as an ``rgba8unorm-srgb`` texture with mipmaps."""
+    linear = srgb_to_linear(rgba[..., :3].astype(np.float64) / 255.0)
+    alpha = rgba[..., 3:].astype(np.float64) / 255.0
+    levels = []
+    for rgb, a in zip(mip_chain(linear), mip_chain(alpha), strict=True):
+        encoded = np.concatenate([linear_to_srgb(rgb), a], axis=-1)
+        levels.append(np.round(encoded * 255.0).astype(np.uint8))
+    return _upload(gpu, levels, "rgba8unorm-srgb", label)
+
+
+def height_format(gpu: Gpu) -> str:
+    """The height-field texture format this device can filter."""
+    return "r32float" if gpu.has("float32-filterable") else "r16float"
+
+
+def upload_height(gpu: Gpu, height: np.ndarray, label: str = "height") -> object:
+    """A height field (H, W) float in [0, 1] as a filterable float texture with box-filtered mips."""
+    fmt = height_format(gpu)
+    dtype = np.float32 if fmt == "r32float" else np.float16
+    levels = [level.astype(dtype) for level in mip_chain(height.astype(np.float64))]
+    return _upload(gpu, levels, fmt, label)
+
+
+def upload_rgba8(gpu: Gpu, rgba: np.ndarray, label: str) -> object:
+    """A linear RGBA uint8 image (H, W, 4) as a single-level ``rgba8unorm`` texture."""
+    return _upload(gpu, [np.ascontiguousarray(rgba, dtype=np.uint8)], "rgba8unorm", label)

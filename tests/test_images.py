@@ -1,0 +1,404 @@
+"""Tests of image loading and atomic output writing."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from relief_wgpu import images
+from relief_wgpu.errors import ImageError, ParameterError
+from relief_wgpu.images import check_writable, load_albedo, load_height, save_npz, save_png
+
+LOADERS = [load_height, load_albedo]
+IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+
+
+def ramp8(h: int = 6, w: int = 10) -> np.ndarray:
+    return (np.arange(h * w).reshape(h, w) * 4).astype(np.uint8)
+
+
+# --------------------------------------------------------------------------
+# round trips
+
+
+def test_gray8_height_and_albedo(tmp_path: Path) -> None:
+    gray = ramp8()
+    path = tmp_path / "g8.png"
+    iio.imwrite(path, gray)
+    h = load_height(path)
+    assert h.dtype == np.float32 and h.shape == gray.shape
+    assert np.allclose(h, gray / 255.0, atol=1e-7)
+    a = load_albedo(path)
+    assert a.dtype == np.uint8 and a.shape == (*gray.shape, 4)
+    for c in range(3):
+        assert np.array_equal(a[..., c], gray)
+    assert np.all(a[..., 3] == 255)
+
+
+def test_gray16_height_scale(tmp_path: Path) -> None:
+    gray = np.array([[0, 32768, 65535], [1, 257, 65534]], dtype=np.uint16)
+    path = tmp_path / "g16.png"
+    iio.imwrite(path, gray)
+    h = load_height(path)
+    assert h.dtype == np.float32
+    assert h[0, 0] == 0.0
+    assert h[0, 2] == 1.0
+    assert abs(h[0, 1] - 0.5) < 1e-4
+    assert np.allclose(h, gray / 65535.0, atol=1e-7)
+
+
+def test_gray16_albedo_rounds_to_8_bit(tmp_path: Path) -> None:
+    # 200/65535*255 = 0.78: rounding gives 1 where dropping the low byte gives 0.
+    gray = np.array([[0, 200, 257 * 100, 65535]], dtype=np.uint16)
+    path = tmp_path / "g16a.png"
+    iio.imwrite(path, gray)
+    a = load_albedo(path)
+    assert a[0, :, 0].tolist() == [0, 1, 100, 255]
+    assert np.all(a[..., 3] == 255)
+
+
+def test_rgb_height_is_first_channel(tmp_path: Path) -> None:
+    rgb = np.zeros((5, 7, 3), dtype=np.uint8)
+    rgb[..., 0] = ramp8(5, 7)
+    rgb[..., 1] = 200
+    rgb[..., 2] = 17
+    path = tmp_path / "rgb.png"
+    iio.imwrite(path, rgb)
+    assert np.allclose(load_height(path), rgb[..., 0] / 255.0, atol=1e-7)
+    a = load_albedo(path)
+    assert np.array_equal(a[..., :3], rgb)
+    assert np.all(a[..., 3] == 255)
+
+
+def test_rgba_round_trip(tmp_path: Path) -> None:
+    rng = np.random.default_rng(7)
+    rgba = rng.integers(0, 256, size=(9, 4, 4), dtype=np.uint8)
+    path = tmp_path / "rgba.png"
+    iio.imwrite(path, rgba)
+    assert np.array_equal(load_albedo(path), rgba)
+    # Alpha must not leak into the height.
+    assert np.allclose(load_height(path), rgba[..., 0] / 255.0, atol=1e-7)
+
+
+def test_gray_alpha_albedo(tmp_path: Path) -> None:
+    ga = np.zeros((3, 5, 2), dtype=np.uint8)
+    ga[..., 0] = 90
+    ga[..., 1] = 30
+    path = tmp_path / "ga.png"
+    iio.imwrite(path, ga)
+    a = load_albedo(path)
+    assert np.all(a[..., :3] == 90) and np.all(a[..., 3] == 30)
+    assert np.allclose(load_height(path), 90 / 255.0)
+
+
+def test_rows_are_not_flipped(tmp_path: Path) -> None:
+    gray = np.zeros((4, 3), dtype=np.uint8)
+    gray[0, :] = 255  # row 0 is v = 0 and must stay row 0
+    path = tmp_path / "top.png"
+    iio.imwrite(path, gray)
+    h = load_height(path)
+    assert np.all(h[0] == 1.0) and np.all(h[1:] == 0.0)
+
+
+@pytest.mark.filterwarnings("ignore:.*vendored tifffile:DeprecationWarning")
+def test_float_image_in_unit_range(tmp_path: Path) -> None:
+    data = np.linspace(0.0, 1.0, 12, dtype=np.float32).reshape(3, 4)
+    path = tmp_path / "f.tif"
+    iio.imwrite(path, data)
+    assert np.allclose(load_height(path), data)
+    assert load_albedo(path)[..., 0].tolist()[2] == [round(v * 255) for v in data[2].tolist()]
+
+
+@pytest.mark.filterwarnings("ignore:.*vendored tifffile:DeprecationWarning")
+def test_float_image_out_of_range(tmp_path: Path) -> None:
+    path = tmp_path / "hdr.tif"
+    iio.imwrite(path, np.full((3, 4), 2.5, dtype=np.float32))
+    for loader in LOADERS:
+        with pytest.raises(ImageError, match=r"hdr\.tif.*\[0, 1\]"):
+            loader(path)
+
+
+# --------------------------------------------------------------------------
+# load errors: each names the file
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_missing_file(tmp_path: Path, loader) -> None:
+    with pytest.raises(ImageError, match=r"nope\.png.*does not exist"):
+        loader(tmp_path / "nope.png")
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_directory(tmp_path: Path, loader) -> None:
+    d = tmp_path / "adir.png"
+    d.mkdir()
+    with pytest.raises(ImageError, match=r"adir\.png.*directory"):
+        loader(d)
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_corrupt_file(tmp_path: Path, loader) -> None:
+    path = tmp_path / "broken.png"
+    path.write_bytes(b"\x89PNG\r\n\x1a\nthis is not a png at all")
+    with pytest.raises(ImageError, match=r"broken\.png.*cannot be read"):
+        loader(path)
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_truncated_png(tmp_path: Path, loader) -> None:
+    good = tmp_path / "good.png"
+    iio.imwrite(good, np.random.default_rng(1).integers(0, 256, (64, 64), dtype=np.uint8))
+    path = tmp_path / "cut.png"
+    path.write_bytes(good.read_bytes()[:100])
+    with pytest.raises(ImageError, match=r"cut\.png"):
+        loader(path)
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_zero_byte_file(tmp_path: Path, loader) -> None:
+    path = tmp_path / "zero.png"
+    path.write_bytes(b"")
+    with pytest.raises(ImageError, match=r"zero\.png.*empty"):
+        loader(path)
+
+
+@pytest.mark.parametrize("shape", [(0, 5), (5, 0), (0, 0, 3)])
+@pytest.mark.parametrize("loader", LOADERS)
+def test_zero_sized_image(tmp_path: Path, loader, shape, monkeypatch) -> None:
+    # No common writer produces a 0-pixel image, so the reader is stubbed.
+    path = tmp_path / "nothing.png"
+    path.write_bytes(b"placeholder")
+    monkeypatch.setattr(images.iio, "imread", lambda *a, **k: np.zeros(shape, np.uint8))
+    with pytest.raises(ImageError, match=r"nothing\.png.*empty"):
+        loader(path)
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_stack_of_images(tmp_path: Path, loader) -> None:
+    path = tmp_path / "stack.tif"
+    iio.imwrite(path, np.zeros((3, 10, 12), dtype=np.uint8))
+    assert iio.imread(path).shape == (3, 10, 12)  # the writer really made 3 pages
+    with pytest.raises(ImageError, match=r"stack\.tif.*2-D"):
+        loader(path)
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_too_many_dims(tmp_path: Path, loader, monkeypatch) -> None:
+    path = tmp_path / "vol.png"
+    path.write_bytes(b"placeholder")
+    monkeypatch.setattr(images.iio, "imread", lambda *a, **k: np.zeros((2, 3, 4, 4), np.uint8))
+    with pytest.raises(ImageError, match=r"vol\.png.*4 dimensions"):
+        loader(path)
+
+
+@pytest.mark.parametrize("loader", LOADERS)
+def test_too_large(tmp_path: Path, loader) -> None:
+    path = tmp_path / "wide.png"
+    iio.imwrite(path, np.zeros((10, 20), dtype=np.uint8))
+    with pytest.raises(ImageError, match=r"wide\.png' is 20x10 pixels.*at most 16 per side.*downscale"):
+        loader(path, max_size=16)
+    assert loader(path, max_size=20).shape[:2] == (10, 20)
+
+
+def test_default_max_size_is_16384() -> None:
+    assert images.DEFAULT_MAX_SIZE == 16384
+
+
+def test_error_names_kind_of_input(tmp_path: Path) -> None:
+    with pytest.raises(ImageError, match=r"^height map"):
+        load_height(tmp_path / "x.png")
+    with pytest.raises(ImageError, match=r"^albedo"):
+        load_albedo(tmp_path / "x.png")
+
+
+def test_single_frame_stack_is_accepted(tmp_path: Path) -> None:
+    path = tmp_path / "one.gif"
+    frame = np.zeros((1, 6, 8, 3), dtype=np.uint8)
+    frame[0, :, :4] = 255
+    iio.imwrite(path, frame)
+    a = load_albedo(path)
+    assert a.shape == (6, 8, 4)
+    assert np.all(a[:, :4, :3] == 255) and np.all(a[:, 4:, :3] == 0)
+
+
+# --------------------------------------------------------------------------
+# writing
+
+
+def test_save_png_round_trip_and_no_temp(tmp_path: Path) -> None:
+    rgba = np.random.default_rng(3).integers(0, 256, size=(8, 5, 4), dtype=np.uint8)
+    out = tmp_path / "out.png"
+    save_png(out, rgba)
+    assert sorted(os.listdir(tmp_path)) == ["out.png"]
+    assert np.array_equal(iio.imread(out), rgba)
+    rgb = rgba[..., :3].copy()
+    save_png(out, rgb)  # overwriting an existing output works too
+    assert np.array_equal(iio.imread(out), rgb)
+    assert sorted(os.listdir(tmp_path)) == ["out.png"]
+
+
+def test_save_png_file_mode_follows_umask(tmp_path: Path) -> None:
+    out = tmp_path / "mode.png"
+    save_png(out, np.zeros((2, 2, 3), np.uint8))
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_save_png_writes_png_whatever_the_suffix(tmp_path: Path) -> None:
+    out = tmp_path / "frame.out"
+    save_png(out, np.full((2, 3, 3), 9, np.uint8))
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_save_png_missing_directory(tmp_path: Path) -> None:
+    out = tmp_path / "missing" / "out.png"
+    with pytest.raises(ImageError, match=r"out\.png.*does not exist"):
+        save_png(out, np.zeros((2, 2, 3), np.uint8))
+    assert sorted(os.listdir(tmp_path)) == []
+
+
+def test_save_png_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
+    out = tmp_path / "out.png"
+    old = np.full((2, 2, 3), 7, np.uint8)
+    save_png(out, old)
+
+    def half_write(uri, *args, **kwargs):
+        Path(uri).write_bytes(b"\x89PNG partial")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(images.iio, "imwrite", half_write)
+    with pytest.raises(ImageError, match=r"out\.png.*No space left"):
+        save_png(out, np.zeros((2, 2, 3), np.uint8))
+    monkeypatch.undo()
+    # The previous output survives untouched and no temporary is left.
+    assert sorted(os.listdir(tmp_path)) == ["out.png"]
+    assert np.array_equal(iio.imread(out), old)
+
+    fresh = tmp_path / "fresh.png"
+    monkeypatch.setattr(images.iio, "imwrite", half_write)
+    with pytest.raises(ImageError, match=r"fresh\.png"):
+        save_png(fresh, np.zeros((2, 2, 3), np.uint8))
+    assert not fresh.exists()
+    assert sorted(os.listdir(tmp_path)) == ["out.png"]
+
+
+def test_save_png_interrupt_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
+    def interrupted(uri, *args, **kwargs):
+        Path(uri).write_bytes(b"partial")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(images.iio, "imwrite", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        save_png(tmp_path / "out.png", np.zeros((2, 2, 3), np.uint8))
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.skipif(IS_ROOT, reason="root can write into read-only directories")
+def test_save_png_unwritable_directory(tmp_path: Path) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        with pytest.raises(ImageError, match=r"out\.png.*not writable"):
+            save_png(locked / "out.png", np.zeros((2, 2, 3), np.uint8))
+        assert os.listdir(locked) == []
+    finally:
+        locked.chmod(0o700)
+
+
+def test_unwritable_directory_reported_early(tmp_path: Path, monkeypatch) -> None:
+    # Runs even as root, where a chmod-ed directory stays writable.
+    monkeypatch.setattr(images.os, "access", lambda *a, **k: False)
+    with pytest.raises(ImageError, match=r"out\.png.*not writable"):
+        save_png(tmp_path / "out.png", np.zeros((2, 2, 3), np.uint8))
+    assert os.listdir(tmp_path) == []
+
+
+def test_temp_file_creation_refused(tmp_path: Path, monkeypatch) -> None:
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(images.tempfile, "mkstemp", refuse)
+    with pytest.raises(ImageError, match=r"out\.npz.*Permission denied"):
+        save_npz(tmp_path / "out.npz", a=np.zeros(3))
+    assert os.listdir(tmp_path) == []
+
+
+def test_temp_file_is_beside_the_output(tmp_path: Path, monkeypatch) -> None:
+    seen: list[Path] = []
+    real = images.iio.imwrite
+
+    def spy(uri, *args, **kwargs):
+        seen.append(Path(uri))
+        return real(uri, *args, **kwargs)
+
+    monkeypatch.setattr(images.iio, "imwrite", spy)
+    save_png(tmp_path / "out.png", np.zeros((2, 2, 3), np.uint8))
+    # Same directory, so os.replace is an atomic rename on one file system.
+    assert len(seen) == 1 and seen[0].parent == tmp_path and seen[0].suffix == ".png"
+    assert seen[0].name != "out.png" and not seen[0].exists()
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.zeros((2, 2, 3), np.float32),
+        np.zeros((2, 2, 2), np.uint8),
+        np.zeros((2, 2, 3, 1), np.uint8),
+        np.zeros((0, 2, 3), np.uint8),
+    ],
+)
+def test_save_png_rejects_bad_arrays(tmp_path: Path, bad: np.ndarray) -> None:
+    with pytest.raises(ParameterError):
+        save_png(tmp_path / "x.png", bad)
+    assert os.listdir(tmp_path) == []
+
+
+def test_save_npz_round_trip_exact_path(tmp_path: Path) -> None:
+    out = tmp_path / "stats.data"  # no ".npz" may be appended
+    depth = np.linspace(0, 1, 12, dtype=np.float32).reshape(3, 4)
+    save_npz(out, depth=depth, steps=np.arange(5))
+    assert sorted(os.listdir(tmp_path)) == ["stats.data"]
+    with np.load(out) as z:
+        assert sorted(z.files) == ["depth", "steps"]
+        assert np.array_equal(z["depth"], depth)
+        assert np.array_equal(z["steps"], np.arange(5))
+
+
+def test_save_npz_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
+    def broken(file, **arrays):
+        file.write(b"PK partial")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(images.np, "savez_compressed", broken)
+    with pytest.raises(ImageError, match=r"out\.npz"):
+        save_npz(tmp_path / "out.npz", a=np.zeros(3))
+    assert os.listdir(tmp_path) == []
+
+
+def test_save_npz_missing_directory(tmp_path: Path) -> None:
+    with pytest.raises(ImageError, match=r"gone.*does not exist"):
+        save_npz(tmp_path / "gone" / "out.npz", a=np.zeros(3))
+
+
+def test_check_writable(tmp_path: Path) -> None:
+    check_writable(tmp_path / "new.png")  # fine: directory exists
+    with pytest.raises(ImageError, match="is a directory"):
+        check_writable(tmp_path)
+    with pytest.raises(ImageError, match="does not exist"):
+        check_writable(tmp_path / "no" / "x.png")
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    with pytest.raises(ImageError, match="not a directory"):
+        check_writable(afile / "x.png")
+    assert sorted(os.listdir(tmp_path)) == ["afile"]
+
+
+def test_check_writable_relative_path(tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    check_writable("out.png")  # parent is "." and exists

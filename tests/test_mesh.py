@@ -1,0 +1,595 @@
+"""Tests of relief_wgpu.mesh: conventions, tangent frames, builders, OBJ reader."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+# Import the module directly: the package __init__ may pull in GPU code.
+from relief_wgpu.errors import MeshError
+from relief_wgpu.mesh import (
+    MESH_NAMES,
+    Mesh,
+    compute_tangents,
+    cube,
+    cylinder,
+    grid,
+    load_obj,
+    make_mesh,
+    plane,
+    sphere,
+    torus,
+)
+
+# Builders under test, including odd, coarse resolutions so that nothing
+# only works for the defaults.  Each entry: id -> (factory, outward), where
+# outward(corners) takes the (M, 3, 3) triangle corner positions and gives a
+# direction per triangle that points out of the surface there, derived from
+# positions alone (not from the stored normals).
+_UP = np.array([0.0, 1.0, 0.0])
+
+
+def _from_origin(corners: np.ndarray) -> np.ndarray:
+    return corners.mean(axis=1)
+
+
+def _plane_up(corners: np.ndarray) -> np.ndarray:
+    return np.broadcast_to(_UP, (corners.shape[0], 3))
+
+
+def _from_tube(major: float) -> Callable[[np.ndarray], np.ndarray]:
+    def outward(corners: np.ndarray) -> np.ndarray:
+        # Away from the tube's centre line, taken below each corner: the
+        # centroid's own radial projection is off on a very coarse torus.
+        ring = corners * np.array([1.0, 0.0, 1.0])
+        ring *= major / np.linalg.norm(ring, axis=2, keepdims=True)
+        return (corners - ring).mean(axis=1)
+
+    return outward
+
+
+BUILDERS: dict[str, tuple[Callable[[], Mesh], Callable[[np.ndarray], np.ndarray]]] = {
+    "plane": (plane, _plane_up),
+    "grid4": (lambda: grid(4), _plane_up),
+    "grid1": (lambda: grid(1), _plane_up),
+    "cube": (cube, _from_origin),
+    "cube3": (lambda: cube(3.0), _from_origin),
+    "sphere": (sphere, _from_origin),
+    "sphere_coarse": (lambda: sphere(1.5, segments=7, rings=3), _from_origin),
+    "sphere_min": (lambda: sphere(segments=3, rings=2), _from_origin),
+    "torus": (torus, _from_tube(0.35)),
+    "torus_coarse": (lambda: torus(1.0, 0.25, segments=5, sides=3), _from_tube(1.0)),
+    "cylinder": (cylinder, _from_origin),
+    "cylinder_coarse": (lambda: cylinder(0.3, 2.0, segments=5), _from_origin),
+}
+
+
+@pytest.fixture(params=list(BUILDERS), scope="module")
+def built(request: pytest.FixtureRequest) -> tuple[Mesh, Callable[[np.ndarray], np.ndarray]]:
+    factory, outward = BUILDERS[request.param]
+    return factory(), outward
+
+
+def _f64(m: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    return (
+        m.positions.astype(np.float64),
+        m.normals.astype(np.float64),
+        m.uvs.astype(np.float64),
+        m.tangents[:, :3].astype(np.float64),
+        m.tangents[:, 3].astype(np.float64),
+        m.indices.astype(np.intp),
+    )
+
+
+def _triangle_derivatives(m: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per-triangle dP/du, dP/dv, geometric normal and a non-degenerate mask.
+
+    Written independently of compute_tangents (plain 2x2 solve) so the
+    checks do not just repeat the code under test.
+    """
+    p, _, uv, _, _, idx = _f64(m)
+    e = np.stack([p[idx[:, 1]] - p[idx[:, 0]], p[idx[:, 2]] - p[idx[:, 0]]], axis=1)  # (M, 2, 3)
+    d = np.stack([uv[idx[:, 1]] - uv[idx[:, 0]], uv[idx[:, 2]] - uv[idx[:, 0]]], axis=1)  # (M, 2, 2)
+    face_n = np.cross(e[:, 0], e[:, 1])
+    det = np.linalg.det(d)
+    ok = (np.abs(det) > 1e-9) & (np.linalg.norm(face_n, axis=1) > 1e-12)
+    # e = d @ [dP/du; dP/dv]  =>  [dP/du; dP/dv] = d^-1 e
+    inv = np.linalg.inv(np.where(ok[:, None, None], d, np.eye(2)))
+    duv = inv @ e
+    return duv[:, 0], duv[:, 1], face_n, ok
+
+
+# --- fixed conventions ------------------------------------------------------
+
+
+def test_plane_is_the_standard_plane() -> None:
+    m = plane()
+    assert m.vertex_count == 4
+    assert m.triangle_count == 2
+    corners = {tuple(map(float, p)) for p in m.positions}
+    assert corners == {(-0.5, 0.0, -0.5), (0.5, 0.0, -0.5), (-0.5, 0.0, 0.5), (0.5, 0.0, 0.5)}
+    np.testing.assert_array_equal(m.uvs[:, 0], m.positions[:, 0] + 0.5)
+    np.testing.assert_array_equal(m.uvs[:, 1], m.positions[:, 2] + 0.5)
+    np.testing.assert_array_equal(m.normals, np.tile([0.0, 1.0, 0.0], (4, 1)))
+    np.testing.assert_allclose(m.tangents, np.tile([1.0, 0.0, 0.0, -1.0], (4, 1)), atol=1e-7)
+    b = m.tangents[:, 3:4] * np.cross(m.normals, m.tangents[:, :3])
+    np.testing.assert_allclose(b, np.tile([0.0, 0.0, 1.0], (4, 1)), atol=1e-7)
+
+
+def test_grid_uses_the_plane_mapping() -> None:
+    m = grid(4)
+    assert m.vertex_count == 25
+    assert m.triangle_count == 32
+    np.testing.assert_allclose(m.uvs[:, 0], m.positions[:, 0] + 0.5, atol=1e-7)
+    np.testing.assert_allclose(m.uvs[:, 1], m.positions[:, 2] + 0.5, atol=1e-7)
+    np.testing.assert_array_equal(m.positions[:, 1], 0.0)
+    assert m.positions.min() == -0.5
+    assert m.positions.max() == 0.5
+    # All 25 lattice points are present, spaced 1/4 apart.
+    lattice = {(round(float(x) * 4), round(float(z) * 4)) for x, _, z in m.positions}
+    assert lattice == {(i, j) for i in range(-2, 3) for j in range(-2, 3)}
+    np.testing.assert_allclose(m.tangents, np.broadcast_to(plane().tangents[0], (25, 4)), atol=1e-6)
+
+
+@pytest.mark.parametrize("n", [0, -1, 2.5, True, "4"])
+def test_grid_rejects_bad_cell_counts(n: object) -> None:
+    with pytest.raises(MeshError):
+        grid(n)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    "factory",
+    [
+        lambda: cube(0.0),
+        lambda: cube(float("nan")),
+        lambda: sphere(radius=-1.0),
+        lambda: sphere(segments=2),
+        lambda: sphere(rings=1),
+        lambda: torus(major=0.2, minor=0.2),
+        lambda: torus(sides=2),
+        lambda: cylinder(height=0.0),
+        lambda: cylinder(segments=2),
+    ],
+)
+def test_builders_reject_bad_parameters(factory: Callable[[], Mesh]) -> None:
+    with pytest.raises(MeshError):
+        factory()
+
+
+# --- invariants of every builder --------------------------------------------
+
+
+def test_dtypes_shapes_and_ranges(built: tuple[Mesh, object]) -> None:
+    m, _ = built
+    n = m.vertex_count
+    assert m.positions.dtype == np.float32 and m.positions.shape == (n, 3)
+    assert m.normals.dtype == np.float32 and m.normals.shape == (n, 3)
+    assert m.uvs.dtype == np.float32 and m.uvs.shape == (n, 2)
+    assert m.tangents.dtype == np.float32 and m.tangents.shape == (n, 4)
+    assert m.indices.dtype == np.uint32 and m.indices.shape[1] == 3
+    assert m.indices.max() < n
+    # Every vertex is used by some triangle.
+    assert np.unique(m.indices).size == n
+
+
+def test_unit_orthogonal_frames(built: tuple[Mesh, object]) -> None:
+    m, _ = built
+    _, nrm, _, t, w, _ = _f64(m)
+    np.testing.assert_allclose(np.linalg.norm(nrm, axis=1), 1.0, atol=1e-5)
+    np.testing.assert_allclose(np.linalg.norm(t, axis=1), 1.0, atol=1e-5)
+    np.testing.assert_allclose(np.sum(nrm * t, axis=1), 0.0, atol=1e-5)
+    assert set(np.unique(w)) <= {-1.0, 1.0}
+
+
+def test_all_builders_share_the_plane_handedness(built: tuple[Mesh, object]) -> None:
+    # Documented: every builder is parametrised like the plane (w = -1), so
+    # a texture is never mirrored on one shape relative to another.
+    m, _ = built
+    np.testing.assert_array_equal(m.tangents[:, 3], -1.0)
+
+
+def test_triangles_are_ccw_seen_from_outside(built: tuple[Mesh, Callable[[np.ndarray], np.ndarray]]) -> None:
+    m, outward = built
+    p, nrm, _, _, _, idx = _f64(m)
+    face_n = np.cross(p[idx[:, 1]] - p[idx[:, 0]], p[idx[:, 2]] - p[idx[:, 0]])
+    ok = np.linalg.norm(face_n, axis=1) > 1e-12
+    assert ok.all(), "builders should emit no zero-area triangles"
+    vertex_n = nrm[idx].sum(axis=1)
+    assert np.all(np.sum(face_n * vertex_n, axis=1) > 0.0)
+    assert np.all(np.sum(face_n * outward(p[idx]), axis=1) > 0.0)
+
+
+def test_tangent_frames_follow_the_triangle_derivatives(built: tuple[Mesh, object]) -> None:
+    m, _ = built
+    _, nrm, _, t, w, idx = _f64(m)
+    dpdu, dpdv, _, ok = _triangle_derivatives(m)
+    assert ok.any()
+    b = w[:, None] * np.cross(nrm, t)
+    for k in range(3):
+        v = idx[ok, k]
+        assert np.all(np.sum(dpdu[ok] * t[v], axis=1) > 0.0)
+        assert np.all(np.sum(dpdv[ok] * b[v], axis=1) > 0.0)
+
+
+def test_interleaved_layout() -> None:
+    m = cube()
+    data = m.interleaved
+    assert Mesh.vertex_stride == 48
+    assert data.shape == (24, 12)
+    assert data.dtype == np.float32
+    assert data.flags.c_contiguous
+    assert data.itemsize * data.shape[1] == m.vertex_stride
+    np.testing.assert_array_equal(data[:, 0:3], m.positions)
+    np.testing.assert_array_equal(data[:, 3:6], m.normals)
+    np.testing.assert_array_equal(data[:, 6:8], m.uvs)
+    np.testing.assert_array_equal(data[:, 8:12], m.tangents)
+    assert dict(Mesh.attribute_offsets) == {"position": 0, "normal": 12, "uv": 24, "tangent": 32}
+    assert len(data.tobytes()) == m.vertex_count * m.vertex_stride
+
+
+def test_mesh_is_immutable() -> None:
+    m = plane()
+    with pytest.raises(ValueError):
+        m.positions[0, 0] = 1.0
+    with pytest.raises(AttributeError):
+        m.name = "other"  # type: ignore[misc]
+
+
+def test_mesh_validates_its_arrays() -> None:
+    g = plane()
+    with pytest.raises(MeshError, match="out of range"):
+        Mesh("bad", g.positions, g.normals, g.uvs, g.tangents, np.array([[0, 1, 4]]))
+    with pytest.raises(MeshError, match="rows"):
+        Mesh("bad", g.positions[:3], g.normals, g.uvs, g.tangents, g.indices)
+    with pytest.raises(MeshError, match="unit"):
+        Mesh("bad", g.positions, 2.0 * g.normals, g.uvs, g.tangents, g.indices)
+
+
+# --- analytic tangent frames --------------------------------------------------
+
+
+def _sphere_p(u: np.ndarray, v: np.ndarray, r: float) -> np.ndarray:
+    phi, theta = 2.0 * np.pi * u, np.pi * v
+    return r * np.stack([-np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], axis=-1)
+
+
+def _torus_p(u: np.ndarray, v: np.ndarray, major: float, minor: float) -> np.ndarray:
+    phi, psi = 2.0 * np.pi * u, 2.0 * np.pi * v
+    d = np.stack([-np.sin(phi), np.zeros_like(phi), -np.cos(phi)], axis=-1)
+    return (major + minor * np.sin(psi))[:, None] * d + (minor * np.cos(psi))[:, None] * _UP
+
+
+def _cylinder_side_p(u: np.ndarray, v: np.ndarray, r: float, h: float) -> np.ndarray:
+    phi = 2.0 * np.pi * u
+    return np.stack([-r * np.sin(phi), (0.5 - v) * h, -r * np.cos(phi)], axis=-1)
+
+
+def _check_against_parametrisation(m: Mesh, sel: np.ndarray, param: Callable[..., np.ndarray]) -> None:
+    """Positions match P(u, v); T and w*cross(N, T) match finite differences."""
+    p, nrm, uv, t, w, _ = _f64(m)
+    u, v = uv[sel, 0], uv[sel, 1]
+    np.testing.assert_allclose(p[sel], param(u, v), atol=1e-6)
+    h = 1e-5
+    dpdu = param(u + h, v) - param(u - h, v)
+    dpdv = param(u, v + h) - param(u, v - h)
+    dpdu /= np.linalg.norm(dpdu, axis=1, keepdims=True)
+    dpdv /= np.linalg.norm(dpdv, axis=1, keepdims=True)
+    np.testing.assert_allclose(t[sel], dpdu, atol=1e-3)
+    b = w[sel, None] * np.cross(nrm[sel], t[sel])
+    np.testing.assert_allclose(b, dpdv, atol=1e-3)
+
+
+@pytest.mark.parametrize(("segments", "rings"), [(64, 32), (24, 12), (9, 5)])
+def test_sphere_tangents_match_the_analytic_derivatives(segments: int, rings: int) -> None:
+    m = sphere(0.5, segments, rings)
+    v = m.uvs[:, 1]
+    # Everywhere except the poles, seam columns (u = 0 and u = 1) included.
+    sel = (v > 0.0) & (v < 1.0)
+    assert sel.sum() == (rings - 1) * (segments + 1)
+    _check_against_parametrisation(m, sel, lambda u, v: _sphere_p(u, v, 0.5))
+
+
+def test_sphere_poles_and_normals() -> None:
+    m = sphere(2.0, 16, 8)
+    _, nrm, uv, _, _, _ = _f64(m)
+    np.testing.assert_allclose(nrm, m.positions / 2.0, atol=1e-6)
+    north = uv[:, 1] == 0.0
+    assert north.sum() == 16
+    np.testing.assert_allclose(m.positions[north], np.tile([0.0, 2.0, 0.0], (16, 1)), atol=1e-6)
+    assert np.all((uv[:, 0] >= 0.0) & (uv[:, 0] <= 1.0))
+
+
+def test_torus_tangents_match_the_analytic_derivatives() -> None:
+    m = torus(0.35, 0.15, 32, 16)
+    sel = np.ones(m.vertex_count, dtype=bool)
+    _check_against_parametrisation(m, sel, lambda u, v: _torus_p(u, v, 0.35, 0.15))
+
+
+def test_cylinder_side_matches_the_analytic_derivatives() -> None:
+    m = cylinder(0.5, 1.0, 32)
+    side = np.abs(m.normals[:, 1]) < 0.5
+    assert side.sum() == 2 * 33
+    _check_against_parametrisation(m, side, lambda u, v: _cylinder_side_p(u, v, 0.5, 1.0))
+    top = m.normals[:, 1] > 0.5
+    np.testing.assert_allclose(m.positions[top, 1], 0.5)
+    np.testing.assert_allclose(m.tangents[top], np.tile([1.0, 0.0, 0.0, -1.0], (top.sum(), 1)), atol=1e-6)
+
+
+def test_cube_faces() -> None:
+    m = cube(2.0)
+    assert m.vertex_count == 24
+    assert m.triangle_count == 12
+    np.testing.assert_allclose(np.abs(m.positions), 1.0)
+    normals = {tuple(map(int, n)) for n in m.normals}
+    assert len(normals) == 6
+    for n in normals:
+        face = np.all(m.normals == np.array(n, dtype=np.float32), axis=1)
+        assert face.sum() == 4
+        assert {tuple(map(float, uv)) for uv in m.uvs[face]} == {(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)}
+        # Each face lies on its own side of the cube.
+        np.testing.assert_allclose(m.positions[face] @ np.array(n, dtype=np.float32), 1.0)
+
+
+# --- compute_tangents ----------------------------------------------------------
+
+
+def _quad(uvs: list[tuple[float, float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    p = np.array([[-0.5, 0, -0.5], [0.5, 0, -0.5], [-0.5, 0, 0.5], [0.5, 0, 0.5]])
+    n = np.tile([0.0, 1.0, 0.0], (4, 1))
+    idx = np.array([[0, 3, 1], [0, 2, 3]])
+    return p, n, np.array(uvs, dtype=np.float64), idx
+
+
+def test_compute_tangents_mirrored_uvs_flip_handedness() -> None:
+    # u = 0.5 - x: T = -x, B = dP/dv = +z, cross(N, T) = +z, so w = +1.
+    p, n, uv, idx = _quad([(1, 0), (0, 0), (1, 1), (0, 1)])
+    t = compute_tangents(p, n, uv, idx)
+    np.testing.assert_allclose(t, np.tile([-1.0, 0.0, 0.0, 1.0], (4, 1)), atol=1e-7)
+
+
+def test_compute_tangents_ignores_uv_scale_and_rotation() -> None:
+    # u along z, v along -x: T = +z, B = -x; cross(N, T) = cross(+y, +z) = +x, so w = -1.
+    p, n, _, idx = _quad([(0, 0)] * 4)
+    uv = 7.0 * np.stack([p[:, 2], -p[:, 0]], axis=1)
+    t = compute_tangents(p, n, uv, idx)
+    np.testing.assert_allclose(t, np.tile([0.0, 0.0, 1.0, -1.0], (4, 1)), atol=1e-6)
+
+
+def test_compute_tangents_degenerate_uvs_fall_back() -> None:
+    p, n, uv, idx = _quad([(0.3, 0.3)] * 4)
+    n = n + np.array([0.2, 0.0, -0.1])  # tilted, not normalised: the routine normalises
+    t = compute_tangents(p, n, uv, idx)
+    nn = n / np.linalg.norm(n, axis=1, keepdims=True)
+    np.testing.assert_allclose(np.linalg.norm(t[:, :3], axis=1), 1.0, atol=1e-6)
+    np.testing.assert_allclose(np.sum(t[:, :3] * nn, axis=1), 0.0, atol=1e-6)
+    np.testing.assert_array_equal(t[:, 3], 1.0)
+
+
+def test_compute_tangents_degenerate_triangle_contributes_nothing() -> None:
+    # Triangle 0 has a good mapping; triangle 1 has zero uv area (collinear
+    # uvs) and would add a wild dP/du to vertices 0 and 2 if it counted.
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]], dtype=np.float64)
+    n = np.tile([0.0, 1.0, 0.0], (4, 1))
+    uv = np.array([[0, 0], [1, 0], [0, 1], [0.5, 0.5]])
+    idx = np.array([[0, 2, 1], [2, 3, 1]])
+    t = compute_tangents(p, n, uv, idx)
+    np.testing.assert_allclose(t[[0, 1, 2]], np.tile([1.0, 0.0, 0.0, -1.0], (3, 1)), atol=1e-7)
+    # Vertex 3 is only in the degenerate triangle: perpendicular fallback, w = +1.
+    assert abs(float(t[3, 1])) < 1e-7
+    assert abs(float(np.linalg.norm(t[3, :3])) - 1.0) < 1e-6
+    assert t[3, 3] == 1.0
+
+
+def test_compute_tangents_keeps_a_mirrored_seam_apart() -> None:
+    # Two quads side by side; the right one has its u mirrored, so the
+    # shared edge's vertices are duplicated with T = +x on the left and
+    # T = -x on the right.  Pooling them would cancel the tangent.
+    p = np.array([[-1, 0, 0], [0, 0, 0], [-1, 0, 1], [0, 0, 1], [0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]], float)
+    n = np.tile([0.0, 1.0, 0.0], (8, 1))
+    uv = np.array([[0, 0], [1, 0], [0, 1], [1, 1], [1, 0], [0, 0], [1, 1], [0, 1]], float)
+    idx = np.array([[0, 3, 1], [0, 2, 3], [4, 7, 5], [4, 6, 7]])
+    t = compute_tangents(p, n, uv, idx)
+    np.testing.assert_allclose(t[:4], np.tile([1.0, 0.0, 0.0, -1.0], (4, 1)), atol=1e-7)
+    np.testing.assert_allclose(t[4:], np.tile([-1.0, 0.0, 0.0, 1.0], (4, 1)), atol=1e-7)
+
+
+def test_compute_tangents_rejects_bad_input() -> None:
+    p, n, uv, idx = _quad([(0, 0), (1, 0), (0, 1), (1, 1)])
+    with pytest.raises(MeshError):
+        compute_tangents(p[:3], n, uv, idx)
+    with pytest.raises(MeshError):
+        compute_tangents(p, n, uv, idx + 2)
+    with pytest.raises(MeshError):
+        compute_tangents(p, np.zeros_like(n), uv, idx)
+    with pytest.raises(MeshError):
+        compute_tangents(p, n, uv[:, :1], idx)
+
+
+# --- OBJ reader ----------------------------------------------------------------
+
+QUAD_OBJ = """\
+# a unit quad in the xz plane, facing +y
+mtllib quad.mtl
+o Quad
+v -0.5 0 0.5
+v 0.5 0 0.5
+v 0.5 0 -0.5
+v -0.5 0 -0.5
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+vn 0 1 0
+g side
+usemtl stone
+s off
+
+f 1/1/1 2/2/1 3/3/1 4/4/1
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "m.obj") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_obj_quad_with_uvs_and_normals(tmp_path: Path) -> None:
+    m = load_obj(_write(tmp_path, QUAD_OBJ, "quad.obj"))
+    assert m.name == "quad"
+    assert m.vertex_count == 4
+    assert m.triangle_count == 2
+    np.testing.assert_array_equal(m.normals, np.tile([0.0, 1.0, 0.0], (4, 1)))
+    # vt v is flipped: v' = 1 - v, so the back edge (z = -0.5, vt v = 1) has v' = 0.
+    np.testing.assert_allclose(m.uvs, [[0, 1], [1, 1], [1, 0], [0, 0]])
+    # With the flip this file's mapping is exactly the standard plane's.
+    np.testing.assert_allclose(m.uvs[:, 0], m.positions[:, 0] + 0.5)
+    np.testing.assert_allclose(m.uvs[:, 1], m.positions[:, 2] + 0.5)
+    np.testing.assert_allclose(m.tangents, np.tile([1.0, 0.0, 0.0, -1.0], (4, 1)), atol=1e-6)
+    # File winding is kept: counter-clockwise seen from +y.
+    p = m.positions.astype(np.float64)
+    for a, b, c in m.indices:
+        assert np.cross(p[b] - p[a], p[c] - p[a])[1] > 0.0
+
+
+def test_obj_polygon_is_fan_triangulated(tmp_path: Path) -> None:
+    text = "v 0 0 0\nv 1 0 0\nv 1.5 1 0\nv 0.5 2 0\nv -0.5 1 0\nf 1 2 3 4 5\n"
+    m = load_obj(_write(tmp_path, text))
+    assert m.vertex_count == 5
+    np.testing.assert_array_equal(m.indices, [[0, 1, 2], [0, 2, 3], [0, 3, 4]])
+    np.testing.assert_allclose(m.normals, np.tile([0.0, 0.0, 1.0], (5, 1)), atol=1e-6)
+
+
+def test_obj_negative_indices_equal_positive_ones(tmp_path: Path) -> None:
+    positive = load_obj(_write(tmp_path, QUAD_OBJ, "pos.obj"))
+    relative = QUAD_OBJ.replace("f 1/1/1 2/2/1 3/3/1 4/4/1", "f -4/-4/-1 -3/-3/-1 -2/-2/-1 -1/-1/-1")
+    assert relative != QUAD_OBJ
+    negative = load_obj(_write(tmp_path, relative, "neg.obj"))
+    for attr in ("positions", "normals", "uvs", "tangents", "indices"):
+        np.testing.assert_array_equal(getattr(negative, attr), getattr(positive, attr))
+
+
+def test_obj_negative_indices_are_relative_to_the_line(tmp_path: Path) -> None:
+    # The second face's -3 refers to the third-last vertex *at that line*.
+    text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 1 1 0\nf -3 -1 -2\n"
+    m = load_obj(_write(tmp_path, text))
+    p = m.positions
+    np.testing.assert_array_equal(p[m.indices[1]], [[1, 0, 0], [1, 1, 0], [0, 1, 0]])
+
+
+def test_obj_missing_normals_are_area_weighted(tmp_path: Path) -> None:
+    # Two faces sharing the edge 1-2, tilted differently and of different area.
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0.5, 1, 0.3], [0.5, -2, 1]], dtype=np.float64)
+    text = "".join(f"v {x} {y} {z}\n" for x, y, z in pts) + "f 1 2 3\nf 2 1 4\n"
+    m = load_obj(_write(tmp_path, text))
+    n1 = np.cross(pts[1] - pts[0], pts[2] - pts[0])
+    n2 = np.cross(pts[0] - pts[1], pts[3] - pts[1])
+    shared = (n1 + n2) / np.linalg.norm(n1 + n2)
+    assert m.vertex_count == 4
+    np.testing.assert_allclose(m.normals[0], shared, atol=1e-6)
+    np.testing.assert_allclose(m.normals[1], shared, atol=1e-6)
+    np.testing.assert_allclose(m.normals[2], n1 / np.linalg.norm(n1), atol=1e-6)
+    np.testing.assert_allclose(m.normals[3], n2 / np.linalg.norm(n2), atol=1e-6)
+    # No uvs: zero uvs and the perpendicular fallback.
+    np.testing.assert_array_equal(m.uvs, 0.0)
+    np.testing.assert_array_equal(m.tangents[:, 3], 1.0)
+    np.testing.assert_allclose(np.sum(m.tangents[:, :3] * m.normals, axis=1), 0.0, atol=1e-6)
+
+
+def test_obj_deduplicates_corner_triples(tmp_path: Path) -> None:
+    # A cube-corner-like case: v 1 is used with two different uvs (a seam).
+    text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n"
+    text += "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\nf 1/5 3/3 4/4\n"
+    m = load_obj(_write(tmp_path, text))
+    assert m.vertex_count == 5
+    assert m.triangle_count == 3
+
+
+def test_obj_v_vn_form(tmp_path: Path) -> None:
+    text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 2\nf 1//1 2//1 3//1\n"
+    m = load_obj(_write(tmp_path, text))
+    np.testing.assert_allclose(m.normals, np.tile([0.0, 0.0, 1.0], (3, 1)))
+
+
+BAD_OBJ = [
+    ("v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n", 2, "bad number"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1\nf 1 2 3\n", 3, "needs at least 3"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", 4, "out of range"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", 4, "out of range"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", 4, "out of range"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\n\n# c\nf 1 2\n", 6, "at least 3"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 three\n", 4, "bad vertex index"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n", 5, "texture coordinate index 2 out of range"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n", 4, "normal index 1 out of range"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n", 4, "bad face vertex"),
+    ("v 0 0 0\nvt nan 0\n", 2, "non-finite"),
+]
+
+
+@pytest.mark.parametrize(("text", "lineno", "what"), BAD_OBJ)
+def test_obj_malformed_lines_name_path_and_line(tmp_path: Path, text: str, lineno: int, what: str) -> None:
+    path = _write(tmp_path, text, "bad.obj")
+    with pytest.raises(MeshError) as info:
+        load_obj(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}:{lineno}: ")
+    assert what in message
+
+
+def test_obj_missing_file(tmp_path: Path) -> None:
+    path = tmp_path / "nowhere.obj"
+    with pytest.raises(MeshError, match=r"nowhere\.obj"):
+        load_obj(path)
+    with pytest.raises(MeshError, match="cannot read"):
+        load_obj(tmp_path)  # a directory
+
+
+def test_obj_without_faces(tmp_path: Path) -> None:
+    path = _write(tmp_path, "# only points\nv 0 0 0\nv 1 0 0\nv 0 1 0\n", "empty.obj")
+    with pytest.raises(MeshError, match="no faces") as info:
+        load_obj(path)
+    assert str(path) in str(info.value)
+
+
+# --- make_mesh -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", MESH_NAMES)
+def test_make_mesh_every_name(name: str) -> None:
+    m = make_mesh(name, subdiv=8)
+    assert isinstance(m, Mesh)
+    assert m.name == name
+    assert m.triangle_count > 0
+
+
+def test_make_mesh_subdiv() -> None:
+    assert make_mesh("grid", 3).vertex_count == 16
+    assert make_mesh("grid").vertex_count == 65 * 65
+    assert make_mesh("sphere").vertex_count == sphere().vertex_count
+    assert make_mesh("torus").vertex_count == torus().vertex_count
+    assert make_mesh("cylinder").vertex_count == cylinder().vertex_count
+    # Small values are raised to the builders' minimums instead of failing.
+    assert make_mesh("sphere", 1).vertex_count == sphere(segments=3, rings=2).vertex_count
+    with pytest.raises(MeshError):
+        make_mesh("grid", 0)
+
+
+def test_make_mesh_unknown_name_lists_the_valid_ones() -> None:
+    with pytest.raises(MeshError) as info:
+        make_mesh("teapot")
+    message = str(info.value)
+    assert "teapot" in message
+    for name in MESH_NAMES:
+        assert name in message
+    assert ".obj" in message
+
+
+def test_make_mesh_loads_obj_paths(tmp_path: Path) -> None:
+    path = _write(tmp_path, QUAD_OBJ, "Quad.OBJ")
+    m = make_mesh(str(path))
+    assert m.vertex_count == 4
+    with pytest.raises(MeshError, match=r"missing\.obj"):
+        make_mesh(str(tmp_path / "missing.obj"))
