@@ -369,11 +369,12 @@ def test_compute_tangents_degenerate_uvs_fall_back() -> None:
 
 
 def test_compute_tangents_degenerate_triangle_contributes_nothing() -> None:
-    # Triangle 0 has a good mapping; triangle 1 has zero uv area (collinear
-    # uvs) and would add a wild dP/du to vertices 0 and 2 if it counted.
+    # Triangle 0 has a good mapping; triangle 1 has (all but) zero uv area:
+    # its uvs are collinear up to 1e-9, as float round-off leaves them, and
+    # would tilt the tangents of vertices 1 and 2 if it counted.
     p = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 1], [1, 0, 1]], dtype=np.float64)
     n = np.tile([0.0, 1.0, 0.0], (4, 1))
-    uv = np.array([[0, 0], [1, 0], [0, 1], [0.5, 0.5]])
+    uv = np.array([[0, 0], [1, 0], [0, 1], [0.5, 0.5 + 1e-9]])
     idx = np.array([[0, 2, 1], [2, 3, 1]])
     t = compute_tangents(p, n, uv, idx)
     np.testing.assert_allclose(t[[0, 1, 2]], np.tile([1.0, 0.0, 0.0, -1.0], (3, 1)), atol=1e-7)

@@ -1,0 +1,62 @@
+"""The command line: info, techniques, render, and clean failures on bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from relief_wgpu.cli import main
+
+
+def test_info_names_the_adapter_and_versions(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    for field in ("adapter:", "backend:", "wgpu-py:", "wgpu-native:", "glslangValidator:"):
+        assert field in out
+
+
+def test_techniques_json_lists_the_registry(capsys):
+    from relief_wgpu.techniques import REGISTRY
+
+    assert main(["techniques", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [t["name"] for t in listed] == [t.name for t in REGISTRY]
+
+
+def test_render_writes_png_and_aux(tmp_path):
+    out = tmp_path / "x.png"
+    assert main(["render", "-o", str(out), "--size", "64", "--aux", "uv,depth,normal"]) == 0
+    import imageio.v3 as iio
+
+    assert iio.imread(out).shape == (64, 64, 4)
+    aux = np.load(tmp_path / "x.npz")
+    assert aux["uv"].shape == (64, 64, 2) and aux["uv"].dtype == np.float32
+    assert aux["depth"].shape == (64, 64) and aux["normal"].shape == (64, 64, 3)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--technique", "nope"], "unknown technique 'nope'; choose one of: texture"),
+        (["--depth-scale", "nan"], "--depth-scale must be between"),
+        (["--depth-scale", "-1"], "--depth-scale must be between"),
+        (["--pattern", "zebra"], "zebra"),
+        (["--height", "missing.png"], "missing.png"),
+        (["--mesh", "blob"], "blob"),
+        (["--aux", "colour"], "unknown aux buffer 'colour'"),
+        (["--eye", "0,0,0"], "eye and target coincide"),
+    ],
+)
+def test_bad_input_exits_2_with_a_clear_message_and_no_output(tmp_path, capsys, args, message):
+    out = tmp_path / "x.png"
+    assert main(["render", "-o", str(out), "--size", "32", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_unwritable_output_is_refused_before_rendering(tmp_path, capsys):
+    assert main(["render", "-o", str(tmp_path / "no" / "such" / "x.png"), "--size", "32"]) == 2
+    assert "does not exist" in capsys.readouterr().err
