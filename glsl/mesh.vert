@@ -13,9 +13,7 @@ void main() {
     normalOut = (object.normalMatrix * vec4(norm, 0.0)).xyz;
     tangentOut = vec4((object.modelMatrix * vec4(tangent.xyz, 0.0)).xyz, tangent.w);
     posWorld = (object.modelMatrix * vec4(vp, 1.0)).xyz;
-    // The slide's lightOut = posWorld - lightPosition points away from the light; we keep
-    // the name but point toward it, as the lighting formulas want.
-    lightOut = frame.lightPosition.xyz - posWorld;
+    // The slide's lightOut is not passed on: every technique lights its own (displaced) hit point.
     // eye is at the origin in the view coordinates: view vector in world space
     viewOut = (inverse(frame.viewMatrix) * vec4(vec3(0.0), 1.0)).xyz - posWorld;
     texCoordOut = texCoord;

@@ -184,6 +184,16 @@ def _as_float_array(a: npt.ArrayLike, width: int, what: str) -> np.ndarray:
     return arr
 
 
+def _scatter_add(index: np.ndarray, values: np.ndarray, count: int) -> np.ndarray:
+    """Sum rows of ``values`` into ``count`` bins by ``index``.
+
+    np.bincount per column: several times faster than np.add.at.
+    """
+    if values.ndim == 1:
+        return np.bincount(index, weights=values, minlength=count)
+    return np.stack([np.bincount(index, weights=values[:, k], minlength=count) for k in range(values.shape[1])], axis=1)
+
+
 def _unit_or_zero(v: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(v, axis=1, keepdims=True)
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0.0)
@@ -208,14 +218,29 @@ def _weld_seams(
     geometry piled on one point) are left alone to bound the pair count.
     """
     count = p.shape[0]
-    key = np.concatenate([p, nrm], axis=1)
-    _, gid, sizes = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    gid = gid.reshape(-1)
+    # Group equal rows by sorting a 64-bit hash of their bits: an argsort of
+    # one integer column is several times faster than np.unique(axis=0) or a
+    # six-key lexsort, which matters for million-vertex grids.  Adjacent
+    # rows are then compared exactly, so a hash collision can only split a
+    # group (a missed weld), never merge different points.
+    key = np.ascontiguousarray(np.concatenate([p, nrm], axis=1) + 0.0)  # + 0.0 turns -0.0 into 0.0
+    bits = key.view(np.uint64)
+    mix = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9] * 2, dtype=np.uint64)
+    h = (bits * mix).sum(axis=1, dtype=np.uint64)
+    h ^= h >> np.uint64(31)
+    order = np.argsort(h, kind="stable")
+    ordered = key[order]
+    new_group = np.ones(count, dtype=bool)
+    new_group[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    if new_group.all():
+        return t_acc, b_acc, t_mag
+    gid = np.empty(count, dtype=np.intp)
+    gid[order] = np.cumsum(new_group) - 1
+    sizes = np.bincount(gid)
     size_v = sizes[gid]
     if not np.any((size_v > 1) & (size_v <= _WELD_MAX_GROUP)):
         return t_acc, b_acc, t_mag
-    order = np.argsort(gid, kind="stable")
-    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    starts = np.flatnonzero(new_group)
     # Every (i, j) pair within a group, built without a Python loop.
     reps = np.where(size_v <= _WELD_MAX_GROUP, size_v, 1)
     pi = np.repeat(np.arange(count), reps)
@@ -227,11 +252,12 @@ def _weld_seams(
     # or not by round-off, breaking the symmetry of the pooled result.
     agree = (np.sum(tu[pi] * tu[pj], axis=1) > _WELD_MIN_COS) & (np.sum(bu[pi] * bu[pj], axis=1) > _WELD_MIN_COS)
     take = agree & (pi != pj)
-    t_out, b_out, m_out = t_acc.copy(), b_acc.copy(), t_mag.copy()
-    np.add.at(t_out, pi[take], t_acc[pj[take]])
-    np.add.at(b_out, pi[take], b_acc[pj[take]])
-    np.add.at(m_out, pi[take], t_mag[pj[take]])
-    return t_out, b_out, m_out
+    dst, src = pi[take], pj[take]
+    return (
+        t_acc + _scatter_add(dst, t_acc[src], count),
+        b_acc + _scatter_add(dst, b_acc[src], count),
+        t_mag + _scatter_add(dst, t_mag[src], count),
+    )
 
 
 def compute_tangents(
@@ -317,9 +343,9 @@ def compute_tangents(
         # default sphere), the angle-weighted one is within 1e-7 there.
         angle = np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
         angle = np.where(has_t, angle, 0.0)[:, None]
-        np.add.at(t_acc, corner, t_unit * angle)
-        np.add.at(b_acc, corner, b_unit * angle)
-        np.add.at(t_mag, corner, angle[:, 0])
+        t_acc += _scatter_add(corner, t_unit * angle, count)
+        b_acc += _scatter_add(corner, b_unit * angle, count)
+        t_mag += _scatter_add(corner, angle[:, 0], count)
 
     t_acc, b_acc, t_mag = _weld_seams(p, nrm, t_acc, b_acc, t_mag)
 
@@ -776,9 +802,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     pos_tri = key_arr[:, 0][tri]
     p0, p1, p2 = pos_all[pos_tri[:, 0]], pos_all[pos_tri[:, 1]], pos_all[pos_tri[:, 2]]
     face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
-    smooth = np.zeros_like(pos_all)
-    for k in range(3):
-        np.add.at(smooth, pos_tri[:, k], face_n)
+    smooth = sum(_scatter_add(pos_tri[:, k], face_n, pos_all.shape[0]) for k in range(3))
     normals = smooth[key_arr[:, 0]]
     if vnormals:
         given = np.array(vnormals, dtype=np.float64)
@@ -808,34 +832,24 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
 def make_mesh(spec: str | os.PathLike[str], subdiv: int = 64) -> Mesh:
     """Build a mesh from a name in :data:`MESH_NAMES` or load a ``.obj`` path.
 
-    ``subdiv`` is the grid's cell count per side and the curved shapes'
-    resolution around their axis: sphere ``segments=subdiv,
-    rings=subdiv // 2``, torus ``segments=subdiv, sides=subdiv // 2``,
-    cylinder ``segments=subdiv`` (raised to the builders' minimums where
-    smaller), so the default 64 gives exactly the builders' defaults.
-    Names are case-insensitive; any spec ending in ``.obj`` (any case) is
-    read with :func:`load_obj`.
+    ``subdiv`` is the grid's cell count per side and is used by the grid
+    only; every other name gives its builder's defaults, so callers may
+    cache those meshes by name alone.  Names must match exactly (the same
+    reason: "Grid" must not be a second spelling of "grid" for a cache
+    keyed on the spec); any spec ending in ``.obj`` (any case) is read with
+    :func:`load_obj`.
 
     Raises:
         MeshError: for an unknown name (the message lists the valid names),
-            a subdiv below 1, or any error of the builder or OBJ reader.
+            a grid subdiv below 1, or any error of the OBJ reader.
     """
     text = os.fspath(spec)
     if text.lower().endswith(".obj"):
         return load_obj(text)
-    name = text.strip().lower()
-    subdiv = _check_count("mesh subdivision", subdiv, 1)
-    around = max(subdiv, 3)
-    if name == "plane":
-        return plane()
+    name = text
     if name == "grid":
-        return grid(subdiv)
-    if name == "cube":
-        return cube()
-    if name == "sphere":
-        return sphere(segments=around, rings=max(subdiv // 2, 2))
-    if name == "torus":
-        return torus(segments=around, sides=max(subdiv // 2, 3))
-    if name == "cylinder":
-        return cylinder(segments=around)
+        return grid(_check_count("grid subdivision", subdiv, 1))
+    builders = {"plane": plane, "cube": cube, "sphere": sphere, "torus": torus, "cylinder": cylinder}
+    if name in builders:
+        return builders[name]()
     raise MeshError(f"unknown mesh {spec!r}: use one of {', '.join(MESH_NAMES)} or a path to a .obj file")

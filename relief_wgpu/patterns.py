@@ -260,11 +260,12 @@ def bumps(size: int = 256) -> Pattern:
 
 
 def noise(size: int = 256) -> Pattern:
-    """Smooth fBm value noise (6 octaves from a 4x4 lattice), normalised to
-    [0, 1], with a terrain-like colour ramp."""
+    """Smooth fBm value noise (4 octaves from a 4x4 lattice, so the finest
+    lattice cell is 8 texels at size 256), normalised to [0, 1], with a
+    terrain-like colour ramp."""
     n = _check_size(size)
     u, v = _grid(n)
-    height = _fbm(u, v, base_cells=4, octaves=6, seed=4001)
+    height = _fbm(u, v, base_cells=4, octaves=4, seed=4001)
     stops = np.array([0.0, 0.35, 0.7, 1.0])
     colours = np.array(
         [

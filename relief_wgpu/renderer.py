@@ -33,6 +33,7 @@ from .material import (
     pack_object,
     placeholder_textures,
 )
+from .precompute import SurfaceMaps
 from .techniques import PARAMETERS, Technique, get_technique
 from .textures import upload_albedo, upload_height
 
@@ -134,6 +135,13 @@ class _GpuMesh:
 
 
 @dataclass
+class _Sources:
+    albedo: object
+    height: object
+    size: tuple[int, int]
+
+
+@dataclass
 class _Material:
     maps: MaterialMaps
     size: tuple[int, int]
@@ -156,7 +164,9 @@ class Renderer:
         self._samplers = {repeat: create_sampler(self.gpu, repeat) for repeat in (False, True)}
         self._pipelines: dict[tuple, object] = {}
         self._meshes: dict[tuple, _GpuMesh] = {}
+        self._source_cache: dict[tuple, _Sources] = {}
         self._materials: dict[tuple, _Material] = {}
+        self._surface_maps: SurfaceMaps | None = None
         self._targets: dict[tuple[int, int], OffscreenTarget] = {}
         import wgpu
 
@@ -224,34 +234,50 @@ class Renderer:
             self._meshes[key] = _GpuMesh(self.gpu, meshes.make_mesh(spec, subdiv))
         return self._meshes[key]
 
+    def _sources(self, scene: Scene) -> _Sources:
+        """Albedo and height textures of the scene's images or pattern (uploaded once)."""
+        height_key = (
+            ("file", str(Path(scene.height).resolve())) if scene.height else ("pattern", scene.pattern,
+                                                                              scene.pattern_size)
+        )
+        key = (height_key, scene.albedo)
+        if key not in self._source_cache:
+            max_size = self.gpu.device.limits["max-texture-dimension-2d"]
+            if scene.height:
+                height, albedo = images.load_height(scene.height, max_size=max_size), None
+            else:
+                pattern = patterns.make_pattern(scene.pattern, scene.pattern_size)
+                height, albedo = pattern.height, pattern.albedo
+            if scene.albedo:
+                albedo = images.load_albedo(scene.albedo, max_size=max_size)
+            if albedo is None:
+                albedo = np.full((*height.shape, 4), 200, np.uint8)  # a neutral light grey
+                albedo[..., 3] = 255
+            self._source_cache[key] = _Sources(
+                upload_albedo(self.gpu, albedo), upload_height(self.gpu, height), (height.shape[1], height.shape[0])
+            )
+        return self._source_cache[key]
+
     def _material(self, scene: Scene) -> _Material:
-        max_size = self.gpu.device.limits["max-texture-dimension-2d"]
-        height_key = ("file", str(Path(scene.height).resolve())) if scene.height else ("pattern", scene.pattern,
-                                                                                       scene.pattern_size)
-        key = (height_key, scene.albedo, scene.value("tiling") != 1.0)
-        if key in self._materials:
-            return self._materials[key]
-        if scene.height:
-            height = images.load_height(scene.height, max_size=max_size)
-            albedo = None
-        else:
-            pattern = patterns.make_pattern(scene.pattern, scene.pattern_size)
-            height, albedo = pattern.height, pattern.albedo
-        if scene.albedo:
-            albedo = images.load_albedo(scene.albedo, max_size=max_size)
-        if albedo is None:
-            albedo = np.full((*height.shape, 4), 200, np.uint8)
-            albedo[..., 3] = 255
-        maps = MaterialMaps(albedo=upload_albedo(self.gpu, albedo), height=upload_height(self.gpu, height))
+        """The bind group of the scene's maps; derived maps are rebuilt only when depth or tiling change."""
         import wgpu
 
-        params_buffer = self.gpu.device.create_buffer(
-            size=MATERIAL_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST, label="Material"
-        )
-        group = self._material_group(maps, params_buffer, repeat=key[2])
-        material = _Material(maps, (height.shape[1], height.shape[0]), params_buffer, group)
-        self._materials[key] = material
-        return material
+        sources = self._sources(scene)
+        tiling = float(scene.value("tiling"))
+        scale = float(scene.value("depth_scale")) * tiling  # depth in texture-uv units
+        repeat = tiling != 1.0
+        key = (id(sources), scale, repeat)
+        if key not in self._materials:
+            if self._surface_maps is None:
+                self._surface_maps = SurfaceMaps(self.gpu)
+            normal, offset = self._surface_maps.run(sources.height, scale, wrap=repeat)
+            maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=normal, offset=offset)
+            params_buffer = self.gpu.device.create_buffer(
+                size=MATERIAL_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST, label="Material"
+            )
+            group = self._material_group(maps, params_buffer, repeat)
+            self._materials[key] = _Material(maps, sources.size, params_buffer, group)
+        return self._materials[key]
 
     def _material_group(self, maps: MaterialMaps, params_buffer: object, repeat: bool) -> object:
         ph = self._placeholders
@@ -299,7 +325,8 @@ class Renderer:
         scene = scene.validated()
         technique = get_technique(scene.technique)
         pipeline = self.pipeline(technique)
-        gpu_mesh = self._mesh(scene.mesh, int(scene.value("subdiv")))
+        mesh_name = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
+        gpu_mesh = self._mesh(mesh_name, int(scene.value("subdiv")))
         material = self._material(scene)
         camera = scene.camera
         target = self._target(camera.width, camera.height)

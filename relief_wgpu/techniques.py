@@ -67,6 +67,11 @@ class Technique:
     vertex: str = "mesh.vert"
     defaults: dict[str, float] = field(default_factory=dict)
 
+    @property
+    def per_vertex(self) -> bool:
+        """Whether the technique moves vertices (and so wants a dense mesh: the plane becomes a grid)."""
+        return self.vertex != "mesh.vert"
+
     def default(self, name: str) -> float:
         """This technique's default for parameter ``name``."""
         return self.defaults.get(name, PARAMETERS[name].default)
@@ -95,6 +100,37 @@ REGISTRY: tuple[Technique, ...] = (
         "plain texture mapping lit with the geometric normal: the baseline",
         "Catmull 1974, A subdivision algorithm for computer display of curved surfaces",
         maps=("albedo",),
+        parameters=("tiling",),
+    ),
+    Technique(
+        "bump",
+        "bump.frag",
+        "bump mapping: normal from three height lookups and a scale (course slide)",
+        "Blinn 1978, Simulation of wrinkled surfaces",
+        maps=("albedo", "height"),
+    ),
+    Technique(
+        "normal",
+        "normal.frag",
+        "normal mapping: normal from a precomputed normal map",
+        "Cohen, Olano, Manocha 1998, Appearance-preserving simplification",
+        maps=("albedo", "normal"),
+    ),
+    Technique(
+        "offset",
+        "offset.frag",
+        "normal from an offset map: the normal's two lateral displacements (course)",
+        "Jacquemin, GLSL course: normal displacement storage",
+        maps=("albedo", "offset"),
+    ),
+    Technique(
+        "displacement",
+        "normal.frag",
+        "per-vertex displacement of a dense mesh along its normal; real silhouettes",
+        "Szirmay-Kalos & Umenhoffer 2008, per-vertex displacement mapping",
+        maps=("albedo", "height", "normal"),
+        parameters=("depth_scale", "tiling", "subdiv"),
+        vertex="displacement.vert",
     ),
 )
 

@@ -94,8 +94,3 @@ def upload_height(gpu: Gpu, height: np.ndarray, label: str = "height") -> object
     dtype = np.float32 if fmt == "r32float" else np.float16
     levels = [level.astype(dtype) for level in mip_chain(height.astype(np.float64))]
     return _upload(gpu, levels, fmt, label)
-
-
-def upload_rgba8(gpu: Gpu, rgba: np.ndarray, label: str) -> object:
-    """A linear RGBA uint8 image (H, W, 4) as a single-level ``rgba8unorm`` texture."""
-    return _upload(gpu, [np.ascontiguousarray(rgba, dtype=np.uint8)], "rgba8unorm", label)

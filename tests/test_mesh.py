@@ -566,14 +566,15 @@ def test_make_mesh_every_name(name: str) -> None:
     assert m.triangle_count > 0
 
 
-def test_make_mesh_subdiv() -> None:
+def test_make_mesh_subdiv_only_affects_the_grid() -> None:
     assert make_mesh("grid", 3).vertex_count == 16
     assert make_mesh("grid").vertex_count == 65 * 65
-    assert make_mesh("sphere").vertex_count == sphere().vertex_count
-    assert make_mesh("torus").vertex_count == torus().vertex_count
-    assert make_mesh("cylinder").vertex_count == cylinder().vertex_count
-    # Small values are raised to the builders' minimums instead of failing.
-    assert make_mesh("sphere", 1).vertex_count == sphere(segments=3, rings=2).vertex_count
+    # The renderer caches non-grid meshes by name alone, so subdiv must not
+    # change them.
+    for name, factory in (("sphere", sphere), ("torus", torus), ("cylinder", cylinder), ("cube", cube)):
+        assert make_mesh(name, 5).vertex_count == factory().vertex_count
+    with pytest.raises(MeshError):
+        make_mesh("Grid", 5)
     with pytest.raises(MeshError):
         make_mesh("grid", 0)
 

@@ -10,4 +10,3 @@ layout(location = 1) VARYING vec3 normalOut;    // geometric normal
 layout(location = 2) VARYING vec4 tangentOut;   // xyz: tangent (dP/du), w: handedness
 layout(location = 3) VARYING vec2 texCoordOut;  // mesh uv
 layout(location = 4) VARYING vec3 viewOut;      // surface -> eye
-layout(location = 5) VARYING vec3 lightOut;     // surface -> light

@@ -1,0 +1,113 @@
+"""Ground truth: a CPU ray caster of the exact relief surface of DESIGN §3 on the standard plane.
+
+The surface is P(u, v) = (u − 0.5, −s·(1 − H(u, v)), v − 0.5) with H bilinear (texel centres at
+((i + 0.5)/W, (j + 0.5)/H), clamp-to-edge). A camera ray enters the relief where it crosses the
+polygon (y = 0) inside the tile; from there it is marched in steps of at most ``step_texels``
+texels of uv travel until it first falls below the surface, and the bracketing interval is then
+bisected to float64 precision. Along one step the ray sees at most a quadratic of the bilinear
+patch it is in, so a quarter-texel step can only miss a feature narrower than a quarter texel
+where the ray grazes it; :func:`trace` with a smaller step converges to the same answer, which
+the tests check. A ray that leaves the tile before hitting misses, as on the GPU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import Camera
+
+
+@dataclass(frozen=True)
+class ReferenceHits:
+    """Per-pixel results in the layout of the aux buffers: NaN where the ray misses."""
+
+    uv: np.ndarray      # (H, W, 2) float32
+    depth: np.ndarray   # (H, W) float32, Euclidean distance from the eye
+    point: np.ndarray   # (H, W, 3) float64 world-space hit points
+
+
+def bilinear(height: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """H at (u, v) with texel centres at (i + 0.5)/W and clamp-to-edge, as the GPU samples it."""
+    rows, cols = height.shape
+    x = np.clip(u * cols - 0.5, 0.0, cols - 1.0)
+    y = np.clip(v * rows - 0.5, 0.0, rows - 1.0)
+    x0 = np.minimum(np.floor(x).astype(np.int64), cols - 2) if cols > 1 else np.zeros_like(x, np.int64)
+    y0 = np.minimum(np.floor(y).astype(np.int64), rows - 2) if rows > 1 else np.zeros_like(y, np.int64)
+    x1, y1 = np.minimum(x0 + 1, cols - 1), np.minimum(y0 + 1, rows - 1)
+    fx, fy = x - x0, y - y0
+    top = height[y0, x0] * (1 - fx) + height[y0, x1] * fx
+    bottom = height[y1, x0] * (1 - fx) + height[y1, x1] * fx
+    return top * (1 - fy) + bottom * fy
+
+
+def trace(
+    height: np.ndarray, depth_scale: float, camera: Camera, step_texels: float = 0.25, bisections: int = 40
+) -> ReferenceHits:
+    """First hit of every camera ray with the relief surface of ``height`` on the standard plane."""
+    h = np.asarray(height, np.float64)
+    texels = max(h.shape)
+    origin, dirs = camera.rays()
+    shape = dirs.shape[:2]
+    d = dirs.reshape(-1, 3)
+    uv_out = np.full((d.shape[0], 2), np.nan)
+    point_out = np.full((d.shape[0], 3), np.nan)
+
+    def gap(t: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Ray height minus surface height (> 0: above the surface)."""
+        p = origin + t[:, None] * d[rows]
+        return p[:, 1] + depth_scale * (1.0 - bilinear(h, p[:, 0] + 0.5, p[:, 2] + 0.5))
+
+    def inside(t: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        p = origin + t[:, None] * d[rows]
+        return (np.abs(p[:, 0]) <= 0.5) & (np.abs(p[:, 2]) <= 0.5)
+
+    down = d[:, 1] < 0
+    rows = np.nonzero(down)[0]
+    t_top = -origin[1] / d[rows, 1]
+    keep = (t_top > 0) & inside(t_top, rows)
+    rows, t_top = rows[keep], t_top[keep]
+    t_bottom = (-depth_scale - origin[1]) / d[rows, 1]
+    # Steps sized so that uv moves at most step_texels texels per step.
+    uv_length = (t_bottom - t_top) * np.hypot(d[rows, 0], d[rows, 2])
+    n_steps = np.maximum(np.ceil(uv_length * texels / step_texels).astype(np.int64), 1)
+    dt = (t_bottom - t_top) / n_steps
+
+    active = np.arange(rows.size)
+    t_prev = t_top.copy()
+    lo = np.full(rows.size, np.nan)
+    hi = np.full(rows.size, np.nan)
+    at_top = gap(t_top, rows) <= 0.0  # H = 1 at the entry point: hit on the polygon itself
+    lo[at_top] = hi[at_top] = t_top[at_top]
+    active = active[~at_top]
+    k = 0
+    while active.size:
+        k += 1
+        t = t_top[active] + k * dt[active]
+        r = rows[active]
+        left = ~inside(t, r)
+        below = (gap(t, r) <= 0.0) & ~left
+        hit = active[below]
+        lo[hit], hi[hit] = t_prev[hit], t[below]
+        t_prev[active] = t
+        done = below | left | (k >= n_steps[active])
+        active = active[~done]
+
+    found = ~np.isnan(hi)
+    idx = np.nonzero(found)[0]
+    a, b, r = lo[idx], hi[idx], rows[idx]
+    for _ in range(bisections):
+        m = 0.5 * (a + b)
+        above = gap(m, r) > 0.0
+        a = np.where(above, m, a)
+        b = np.where(above, b, m)
+    p = origin + b[:, None] * d[r]
+    point_out[r] = p
+    uv_out[r] = np.stack([p[:, 0] + 0.5, p[:, 2] + 0.5], axis=-1)
+    depth = np.linalg.norm(point_out - origin, axis=-1)
+    return ReferenceHits(
+        uv=uv_out.reshape(*shape, 2).astype(np.float32),
+        depth=depth.reshape(shape).astype(np.float32),
+        point=point_out.reshape(*shape, 3),
+    )

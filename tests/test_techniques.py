@@ -1,0 +1,100 @@
+"""The shading techniques of issue 3: registry, goldens, flat-field identity, bump = normal, displacement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import compare_golden, small_camera
+from test_camera import plane_hits
+
+from relief_wgpu import patterns, reference
+from relief_wgpu.camera import Camera
+from relief_wgpu.errors import ParameterError
+from relief_wgpu.renderer import Scene
+from relief_wgpu.techniques import REGISTRY, TECHNIQUES, get_technique
+
+NAMES = [t.name for t in REGISTRY]
+SPHERE_EYE = (0.0, 0.6, 1.4)
+
+
+def test_unknown_technique_lists_the_valid_ones():
+    with pytest.raises(ParameterError, match="choose one of: " + ", ".join(NAMES)):
+        get_technique("sphere_tracing_v2")
+
+
+def test_registry_entries_are_complete():
+    for t in REGISTRY:
+        assert t.description and t.paper and t.fragment.endswith(".frag")
+        for p in t.parameters:
+            assert t.default(p) is not None
+
+
+@pytest.mark.parametrize("mesh", ["plane", "sphere"])
+@pytest.mark.parametrize("pattern", ["bricks", "noise"])
+@pytest.mark.parametrize("name", NAMES)
+def test_golden(renderer, name, pattern, mesh):
+    eye = SPHERE_EYE if mesh == "sphere" else Camera().eye
+    depth = 0.04 if mesh == "sphere" else None
+    scene = Scene(technique=name, mesh=mesh, pattern=pattern, depth_scale=depth, camera=small_camera(eye=eye))
+    compare_golden(f"{name}-{pattern}-{mesh}", renderer.render(scene).color)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_flat_height_field_reduces_to_the_polygon(renderer, name):
+    cam = small_camera(eye=(0.3, 0.7, 0.9), target=(0.0, 0.0, -0.05))
+    result = renderer.render(Scene(technique=name, pattern="flat", camera=cam), aux=("uv", "normal"))
+    expected = plane_hits(cam)
+    uv = result.aux["uv"]
+    both = ~np.isnan(uv[..., 0]) & ~np.isnan(expected[..., 0])
+    assert both.mean() > 0.3
+    assert np.mean(np.isnan(uv[..., 0]) != np.isnan(expected[..., 0])) < 0.02
+    texels = 256  # the default pattern size
+    assert np.max(np.abs(uv[both] - expected[both])) * texels < 0.05
+    # ... and the shading normal is the polygon's.
+    assert np.allclose(result.aux["normal"][both], [0.0, 1.0, 0.0], atol=0.01)
+
+
+def angles_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    cos = np.sum(a * b, axis=-1) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
+    return np.degrees(np.arccos(np.clip(cos, -1, 1)))
+
+
+@pytest.mark.parametrize("pattern", ["noise", "bumps"])
+def test_bump_and_normal_agree_on_smooth_patterns(renderer, pattern):
+    cam = small_camera(eye=(0.0, 1.2, 0.5))
+    normals = {
+        t: renderer.render(Scene(technique=t, pattern=pattern, camera=cam), aux=("normal",)).aux["normal"]
+        for t in ("bump", "normal", "offset")
+    }
+    hit = ~np.isnan(normals["bump"][..., 0])
+    flat = np.array([0.0, 1.0, 0.0])
+    # The comparison means something only if the normals are far from flat.
+    assert angles_deg(normals["normal"][hit], flat).mean() > 5.0
+    assert angles_deg(normals["bump"][hit], normals["normal"][hit]).mean() < 2.0
+    assert angles_deg(normals["offset"][hit], normals["normal"][hit]).mean() < 2.0
+
+
+def test_displacement_depth_matches_a_numpy_ray_cast(renderer):
+    cam = small_camera()
+    height = patterns.make_pattern("noise").height
+    truth = reference.trace(height, 0.08, cam)
+    result = renderer.render(Scene(technique="displacement", pattern="noise", subdiv=512, camera=cam), aux=("depth",))
+    depth = result.aux["depth"]
+    both = ~np.isnan(depth) & ~np.isnan(truth.depth)
+    assert both.mean() > 0.3
+    relative = np.abs(depth[both] - truth.depth[both]) / truth.depth[both]
+    assert relative.max() < 0.01
+
+
+def test_displacement_has_a_real_silhouette(renderer):
+    """Per-vertex displacement moves geometry: seen edge-on, the tile's far rim is lowered."""
+    cam = small_camera(eye=(0.0, 0.25, 1.2))
+    flat_mask = ~np.isnan(renderer.render(Scene(technique="normal", pattern="bumps", camera=cam),
+                                          aux=("uv",)).aux["uv"][..., 0])
+    moved = ~np.isnan(renderer.render(Scene(technique="displacement", pattern="bumps", camera=cam),
+                                      aux=("uv",)).aux["uv"][..., 0])
+    assert np.sum(flat_mask & ~moved) > 50  # pixels the sunken surface no longer covers
+
+
+def test_techniques_listed_once_everywhere():
+    assert list(TECHNIQUES) == NAMES and len(set(NAMES)) == len(NAMES)
