@@ -50,10 +50,10 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     from .material import SHADOW_MODES, Light
     from .mesh import MESH_NAMES
     from .patterns import pattern_names
-    from .techniques import PARAMETERS, TECHNIQUES
+    from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, TECHNIQUES
 
     cam, light = Camera(), Light()
-    parser.add_argument("--technique", "-t", default="texture", help=f"one of: {', '.join(TECHNIQUES)}")
+    parser.add_argument("--technique", "-t", default=DEFAULT_TECHNIQUE, help=f"one of: {', '.join(TECHNIQUES)}")
     parser.add_argument("--mesh", default="plane", help=f"{'|'.join(MESH_NAMES)} or FILE.obj")
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--height", help="height map image (first channel; H = 1 on the polygon)")
@@ -119,10 +119,13 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def cmd_techniques(args: argparse.Namespace) -> int:
     """Print the registry."""
-    from .techniques import REGISTRY
+    from .techniques import REGISTRY, markdown_table
 
     if args.json:
         print(json.dumps([t.as_dict() for t in REGISTRY], indent=2))
+        return 0
+    if args.markdown:
+        print(markdown_table(), end="")
         return 0
     width = max(len(t.name) for t in REGISTRY)
     for t in REGISTRY:
@@ -195,6 +198,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("techniques", help="list the technique registry")
     p.add_argument("--json", action="store_true", help="as JSON")
+    p.add_argument("--markdown", action="store_true", help="as the Markdown table of docs/techniques.md")
     p.set_defaults(func=cmd_techniques)
 
     p = sub.add_parser("shaders", help="compile every shader")

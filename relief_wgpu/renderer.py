@@ -34,7 +34,7 @@ from .material import (
     placeholder_textures,
 )
 from .precompute import SurfaceMaps
-from .techniques import PARAMETERS, Technique, get_technique
+from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
 from .textures import upload_albedo, upload_height
 
 AUX_NAMES = ("uv", "depth", "normal", "steps")
@@ -47,7 +47,7 @@ DEFAULT_PATTERN_SIZE = 256
 class Scene:
     """Everything one image depends on. Numbers are checked by :meth:`validated`."""
 
-    technique: str = "texture"
+    technique: str = DEFAULT_TECHNIQUE
     mesh: str = "plane"
     pattern: str | None = "bricks"
     height: str | None = None
@@ -298,7 +298,8 @@ class Renderer:
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 
-    def _target(self, width: int, height: int) -> OffscreenTarget:
+    def target(self, width: int, height: int) -> OffscreenTarget:
+        """The offscreen target of this size (made once, then reused)."""
         if (width, height) not in self._targets:
             self._targets[(width, height)] = OffscreenTarget(self.gpu.device, width, height)
         return self._targets[(width, height)]
@@ -329,7 +330,7 @@ class Renderer:
         gpu_mesh = self._mesh(mesh_name, int(scene.value("subdiv")))
         material = self._material(scene)
         camera = scene.camera
-        target = self._target(camera.width, camera.height)
+        target = self.target(camera.width, camera.height)
         queue = self.gpu.device.queue
         queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light))
         queue.write_buffer(self._object_buffer, 0, pack_object(np.eye(4)))

@@ -136,6 +136,22 @@ REGISTRY: tuple[Technique, ...] = (
 
 TECHNIQUES: dict[str, Technique] = {t.name: t for t in REGISTRY}
 
+# What `relief-wgpu render` draws when no technique is named: the best per-pixel technique so far.
+DEFAULT_TECHNIQUE = "normal"
+
+
+def markdown_table() -> str:
+    """The registry as the Markdown table of docs/techniques.md."""
+    lines = [
+        "| technique | what it does | maps | parameters (default) | shader | from |",
+        "|---|---|---|---|---|---|",
+    ]
+    for t in REGISTRY:
+        params = ", ".join(f"`{p}` ({t.default(p):g})" for p in t.parameters)
+        shader = f"`glsl/{t.fragment}`" if not t.per_vertex else f"`glsl/{t.vertex}` + `glsl/{t.fragment}`"
+        lines.append(f"| `{t.name}` | {t.description} | {', '.join(t.maps)} | {params} | {shader} | {t.paper} |")
+    return "\n".join(lines) + "\n"
+
 
 def get_technique(name: str) -> Technique:
     """The registry entry called ``name``; ParameterError listing the valid names otherwise."""

@@ -39,7 +39,7 @@ def test_render_writes_png_and_aux(tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--technique", "nope"], "unknown technique 'nope'; choose one of: texture"),
+        (["--technique", "nope"], "unknown technique 'nope'; choose one of: texture, bump"),
         (["--depth-scale", "nan"], "--depth-scale must be between"),
         (["--depth-scale", "-1"], "--depth-scale must be between"),
         (["--pattern", "zebra"], "zebra"),
@@ -60,3 +60,27 @@ def test_bad_input_exits_2_with_a_clear_message_and_no_output(tmp_path, capsys, 
 def test_unwritable_output_is_refused_before_rendering(tmp_path, capsys):
     assert main(["render", "-o", str(tmp_path / "no" / "such" / "x.png"), "--size", "32"]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_render_reads_a_16_bit_height_map_and_an_albedo(tmp_path):
+    import imageio.v3 as iio
+
+    ramp = np.tile(np.linspace(0, 65535, 40).astype(np.uint16), (30, 1))
+    iio.imwrite(tmp_path / "h.png", ramp)
+    iio.imwrite(tmp_path / "a.png", np.full((30, 40, 3), (40, 160, 90), np.uint8))
+    out = tmp_path / "x.png"
+    args = ["render", "-o", str(out), "--size", "48", "--technique", "normal", "--height", str(tmp_path / "h.png"),
+            "--albedo", str(tmp_path / "a.png")]
+    assert main(args) == 0
+    image = iio.imread(out)
+    centre = image[24, 24, :3].astype(int)
+    assert centre[1] > centre[0] and centre[1] > centre[2]  # the green albedo is used
+
+
+def test_python_api_returns_arrays():
+    import relief_wgpu
+    from relief_wgpu.camera import Camera
+
+    result = relief_wgpu.render(technique="bump", camera=Camera(width=32, height=24), aux=("uv", "depth"))
+    assert result.color.shape == (24, 32, 4)
+    assert result.aux["uv"].shape == (24, 32, 2) and result.aux["depth"].dtype == np.float32

@@ -98,3 +98,13 @@ def test_displacement_has_a_real_silhouette(renderer):
 
 def test_techniques_listed_once_everywhere():
     assert list(TECHNIQUES) == NAMES and len(set(NAMES)) == len(NAMES)
+
+
+def test_docs_table_is_the_registry():
+    from pathlib import Path
+
+    from relief_wgpu.techniques import markdown_table
+
+    doc = (Path(__file__).parents[1] / "docs" / "techniques.md").read_text()
+    table = doc.split("<!-- registry table: begin -->\n")[1].split("<!-- registry table: end -->")[0]
+    assert table == markdown_table(), "docs/techniques.md is stale: paste `relief-wgpu techniques --markdown`"

@@ -1,0 +1,87 @@
+"""Timing: medians of repeated GPU frames, and the trivial full-screen shader as the floor.
+
+Frames are timed from encode to GPU completion (no readback), after warm-up frames that
+absorb lavapipe's deferred shader JIT. Compare numbers only within one run: the machine is
+shared and noisy, so every figure is also reported as a ratio to the floor of the same run.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable
+
+from . import shaders
+from .renderer import BACKGROUND, Renderer, Scene
+
+
+def wait_for_gpu(device: object) -> None:
+    """Block until the queue is idle."""
+    # queue.on_submitted_work_done_sync is broken in wgpu-py 0.32 with wgpu-native 29; a
+    # blocking device poll waits for the same thing.
+    device._poll_wait()
+
+
+def median_ms(frame: Callable[[], None], device: object, repeats: int = 11, warmup: int = 2) -> float:
+    """Median wall time in ms of ``frame()`` followed by a GPU wait."""
+    for _ in range(warmup):
+        frame()
+        wait_for_gpu(device)
+    samples = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        frame()
+        wait_for_gpu(device)
+        samples.append((time.perf_counter() - start) * 1000.0)
+    return statistics.median(samples)
+
+
+def scene_ms(renderer: Renderer, scene: Scene, repeats: int = 11) -> float:
+    """Median ms per frame of ``scene`` (uniform writes + draw, waited for)."""
+    queue = renderer.gpu.device.queue
+
+    def frame() -> None:
+        _, commands = renderer.encode(scene)
+        queue.submit([commands])
+
+    return median_ms(frame, renderer.gpu.device, repeats)
+
+
+class Floor:
+    """The trivial full-screen shader, drawn into the same targets as every technique."""
+
+    def __init__(self, renderer: Renderer) -> None:
+        device = renderer.gpu.device
+        compiler = renderer.compiler
+        self.renderer = renderer
+        modules = [shaders.create_module(device, shaders.preprocess(f), compiler)
+                   for f in ("bench/fullscreen.vert", "bench/floor.frag")]
+        from .gpu import OffscreenTarget
+
+        self.pipeline = device.create_render_pipeline(
+            label="floor",
+            layout=device.create_pipeline_layout(bind_group_layouts=[]),
+            vertex={"module": modules[0], "entry_point": "main", "buffers": []},
+            primitive={"topology": "triangle-list"},
+            depth_stencil={"format": "depth32float", "depth_write_enabled": True, "depth_compare": "less"},
+            fragment={"module": modules[1], "entry_point": "main",
+                      "targets": [{"format": f} for f in OffscreenTarget.color_formats]},
+        )
+
+    def ms(self, width: int, height: int, repeats: int = 11) -> float:
+        """Median ms per full-screen frame at ``width`` x ``height``."""
+        device = self.renderer.gpu.device
+        target = self.renderer.target(width, height)
+
+        def frame() -> None:
+            encoder = device.create_command_encoder()
+            rpass = encoder.begin_render_pass(
+                color_attachments=target.color_attachments(BACKGROUND),
+                depth_stencil_attachment=target.depth_attachment(),
+            )
+            rpass.set_pipeline(self.pipeline)
+            rpass.draw(3)
+            rpass.end()
+            device.queue.submit([encoder.finish()])
+
+        return median_ms(frame, device, repeats)
