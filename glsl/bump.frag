@@ -7,6 +7,7 @@
 #include "common/surface.glsl"
 
 void main() {
+    beginSurface();
     vec3 normal = bumpNormal(texCoordOut * material.tiling);
-    finishSurface(tangentFrame(), texCoordOut, posWorld, normal, 0.0);
+    finishSurface(tangentFrame(), texCoordOut, posWorld, normal, 1.0, 0.0);
 }

@@ -5,5 +5,6 @@
 #include "common/surface.glsl"
 
 void main() {
-    finishSurface(tangentFrame(), texCoordOut, posWorld, vec3(0.0, 0.0, 1.0), 0.0);
+    beginSurface();
+    finishSurface(tangentFrame(), texCoordOut, posWorld, vec3(0.0, 0.0, 1.0), 1.0, 0.0);
 }

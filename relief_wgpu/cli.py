@@ -14,6 +14,7 @@ import time
 from collections.abc import Sequence
 
 from .errors import ParameterError, ReliefError
+from .techniques import get_technique
 
 
 def _vector(text: str) -> tuple[float, float, float]:
@@ -185,6 +186,35 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_accuracy(args: argparse.Namespace) -> int:
+    """Per-technique uv error against the CPU reference, at three views on two patterns."""
+    from . import accuracy
+    from .renderer import Renderer
+
+    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
+    names = args.techniques.split(",") if args.techniques else accuracy.accuracy_techniques()
+    for name in names:
+        get_technique(name)
+    if args.json:
+        from . import images
+
+        images.check_writable(args.json)
+    rows = [
+        accuracy.measure(renderer, name, pattern, angle, size=args.size, steps=args.steps, time_it=not args.no_timing)
+        for pattern in args.patterns.split(",")
+        for angle in accuracy.VIEW_ANGLES
+        for name in names
+    ]
+    print(f"{renderer.gpu.name}; {args.size}x{args.size} pixels, height maps {accuracy.PATTERN_SIZE} texels")
+    print(accuracy.table(rows))
+    if args.json:
+        from . import images
+
+        images.save_text(args.json, json.dumps([r.as_dict() for r in rows], indent=2) + "\n")
+        print(args.json)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
@@ -206,6 +236,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--compiler", default="naga", choices=("naga", "glslang", "both"))
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_shaders)
+
+    p = sub.add_parser("accuracy", help="uv error of each technique against the CPU reference")
+    p.add_argument("--size", type=int, default=256, help="image size in pixels (square)")
+    p.add_argument("--steps", type=int, help="fixed linear-search budget (min = max) for every technique")
+    p.add_argument("--techniques", help="comma-separated names (default: the parallax and search families)")
+    p.add_argument("--patterns", default="bricks,noise", help="comma-separated pattern names")
+    p.add_argument("--json", help="also write the rows to this JSON file")
+    p.add_argument("--no-timing", action="store_true", help="skip the ms/frame column")
+    _add_device_options(p)
+    p.set_defaults(func=cmd_accuracy)
 
     p = sub.add_parser("info", help="print the adapter and versions")
     p.add_argument("--adapter", help="adapter name substring")

@@ -154,7 +154,7 @@ def _padded_bytes_per_row(width: int, bytes_per_pixel: int) -> int:
     return (width * bytes_per_pixel + 255) // 256 * 256
 
 
-def read_texture(device: object, texture: object, channels: int, dtype: type) -> np.ndarray:
+def read_texture(device: object, texture: object, channels: int, dtype: type, aspect: str = "all") -> np.ndarray:
     """Copy a 2-D texture to the CPU as an (H, W, channels) array, row 0 at the top.
 
     Handles WebGPU's 256-byte row alignment by copying padded rows and dropping the pad.
@@ -167,7 +167,7 @@ def read_texture(device: object, texture: object, channels: int, dtype: type) ->
     buffer = device.create_buffer(size=stride * height, usage=wgpu.BufferUsage.COPY_DST | wgpu.BufferUsage.MAP_READ)
     encoder = device.create_command_encoder()
     encoder.copy_texture_to_buffer(
-        {"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+        {"texture": texture, "mip_level": 0, "origin": (0, 0, 0), "aspect": aspect},
         {"buffer": buffer, "offset": 0, "bytes_per_row": stride, "rows_per_image": height},
         (width, height, 1),
     )
@@ -228,6 +228,10 @@ class OffscreenTarget:
     def read_color(self) -> np.ndarray:
         """The colour attachment as (H, W, 4) uint8, sRGB-encoded."""
         return read_texture(self.device, self.color, 4, np.uint8)
+
+    def read_depth(self) -> np.ndarray:
+        """The depth attachment (window-space z in [0, 1]) as (H, W) float32."""
+        return read_texture(self.device, self.depth, 1, np.float32, aspect="depth-only")[..., 0]
 
     def read_aux(self, index: int) -> np.ndarray:
         """Aux attachment ``index`` as (H, W, 4) float32."""

@@ -267,3 +267,13 @@ def save_npz(path: PathLike, **arrays: np.ndarray) -> None:
             np.savez_compressed(f, **arrays)
 
     _atomic_write(path, ".npz", write)
+
+
+def save_text(path: PathLike, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically; ImageError naming ``path`` on failure."""
+
+    def write(tmp: str) -> None:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+
+    _atomic_write(path, Path(os.fspath(path)).suffix or ".txt", write)

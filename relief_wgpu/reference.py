@@ -5,7 +5,7 @@ The surface is P(u, v) = (u − 0.5, −s·(1 − H(u, v)), v − 0.5) with H bi
 polygon (y = 0) inside the tile; from there it is marched in steps of at most ``step_texels``
 texels of uv travel until it first falls below the surface, and the bracketing interval is then
 bisected to float64 precision. Along one step the ray sees at most a quadratic of the bilinear
-patch it is in, so a quarter-texel step can only miss a feature narrower than a quarter texel
+patch it is in, so an eighth-texel step can only miss a feature narrower than that
 where the ray grazes it; :func:`trace` with a smaller step converges to the same answer, which
 the tests check. A ray that leaves the tile before hitting misses, as on the GPU.
 """
@@ -17,6 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera
+
+# A ray point this close above the surface (world units) touches it.
+TOUCH = 1e-12
 
 
 @dataclass(frozen=True)
@@ -43,7 +46,7 @@ def bilinear(height: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def trace(
-    height: np.ndarray, depth_scale: float, camera: Camera, step_texels: float = 0.25, bisections: int = 40
+    height: np.ndarray, depth_scale: float, camera: Camera, step_texels: float = 0.125, bisections: int = 40
 ) -> ReferenceHits:
     """First hit of every camera ray with the relief surface of ``height`` on the standard plane."""
     h = np.asarray(height, np.float64)
@@ -78,7 +81,9 @@ def trace(
     t_prev = t_top.copy()
     lo = np.full(rows.size, np.nan)
     hi = np.full(rows.size, np.nan)
-    at_top = gap(t_top, rows) <= 0.0  # H = 1 at the entry point: hit on the polygon itself
+    # H = 1 at the entry point: a hit on the polygon itself (the tolerance absorbs the rounding
+    # of the entry point's y, which is zero only in exact arithmetic).
+    at_top = gap(t_top, rows) <= TOUCH
     lo[at_top] = hi[at_top] = t_top[at_top]
     active = active[~at_top]
     k = 0
@@ -86,8 +91,10 @@ def trace(
         k += 1
         t = t_top[active] + k * dt[active]
         r = rows[active]
-        left = ~inside(t, r)
-        below = (gap(t, r) <= 0.0) & ~left
+        below = gap(t, r) <= TOUCH
+        # A ray that leaves the tile above the surface never comes back: a miss. One that is
+        # below at the first sample outside crossed in between; bisection tells where.
+        left = ~below & ~inside(t, r)
         hit = active[below]
         lo[hit], hi[hit] = t_prev[hit], t[below]
         t_prev[active] = t
@@ -99,10 +106,12 @@ def trace(
     a, b, r = lo[idx], hi[idx], rows[idx]
     for _ in range(bisections):
         m = 0.5 * (a + b)
-        above = gap(m, r) > 0.0
+        above = gap(m, r) > TOUCH
         a = np.where(above, m, a)
         b = np.where(above, b, m)
     p = origin + b[:, None] * d[r]
+    in_tile = (np.abs(p[:, 0]) <= 0.5) & (np.abs(p[:, 2]) <= 0.5)
+    p, r = p[in_tile], r[in_tile]
     point_out[r] = p
     uv_out[r] = np.stack([p[:, 0] + 0.5, p[:, 2] + 0.5], axis=-1)
     depth = np.linalg.norm(point_out - origin, axis=-1)

@@ -62,6 +62,7 @@ class Technique:
     fragment: str
     description: str
     paper: str
+    family: str  # "shading", "parallax", "search" or "vertex"
     maps: tuple[str, ...] = ()
     parameters: tuple[str, ...] = ("depth_scale", "tiling")
     vertex: str = "mesh.vert"
@@ -80,6 +81,7 @@ class Technique:
         """A JSON-ready description."""
         return {
             "name": self.name,
+            "family": self.family,
             "description": self.description,
             "paper": self.paper,
             "vertex": f"glsl/{self.vertex}",
@@ -93,43 +95,75 @@ class Technique:
         }
 
 
+SEARCH = ("depth_scale", "tiling", "steps", "min_steps")
+
 REGISTRY: tuple[Technique, ...] = (
     Technique(
-        "texture",
-        "texture.frag",
-        "plain texture mapping lit with the geometric normal: the baseline",
+        "texture", "texture.frag", "plain texture mapping lit with the geometric normal: the baseline",
         "Catmull 1974, A subdivision algorithm for computer display of curved surfaces",
-        maps=("albedo",),
-        parameters=("tiling",),
+        family="shading", maps=("albedo",), parameters=("tiling",),
     ),
     Technique(
-        "bump",
-        "bump.frag",
-        "bump mapping: normal from three height lookups and a scale (course slide)",
+        "bump", "bump.frag", "bump mapping: normal from three height lookups and a scale (course slide)",
         "Blinn 1978, Simulation of wrinkled surfaces",
-        maps=("albedo", "height"),
+        family="shading", maps=("albedo", "height"),
     ),
     Technique(
-        "normal",
-        "normal.frag",
-        "normal mapping: normal from a precomputed normal map",
+        "normal", "normal.frag", "normal mapping: normal from a precomputed normal map",
         "Cohen, Olano, Manocha 1998, Appearance-preserving simplification",
-        maps=("albedo", "normal"),
+        family="shading", maps=("albedo", "normal"),
     ),
     Technique(
-        "offset",
-        "offset.frag",
-        "normal from an offset map: the normal's two lateral displacements (course)",
+        "offset", "offset.frag", "normal from an offset map: the normal's two lateral displacements (course)",
         "Jacquemin, GLSL course: normal displacement storage",
-        maps=("albedo", "offset"),
+        family="shading", maps=("albedo", "offset"),
     ),
     Technique(
-        "displacement",
-        "normal.frag",
-        "per-vertex displacement of a dense mesh along its normal; real silhouettes",
+        "parallax", "parallax.frag", "parallax mapping: uv' = uv - d(uv) V.xy / V.z, one height lookup",
+        "Kaneko et al. 2001, Detailed shape representation with parallax mapping",
+        family="parallax", maps=("albedo", "height", "normal"),
+    ),
+    Technique(
+        "parallax_limit", "parallax_limit.frag", "parallax with offset limiting: uv' = uv - d(uv) V.xy",
+        "Welsh 2004, Parallax mapping with offset limiting",
+        family="parallax", maps=("albedo", "height", "normal"),
+    ),
+    Technique(
+        "parallax_slope", "parallax_slope.frag", "parallax corrected by the local slope (normal)",
+        "Premecz 2006, Iterative parallax mapping with slope information",
+        family="parallax", maps=("albedo", "height", "normal"),
+    ),
+    Technique(
+        "parallax_iter", "parallax_iter.frag", "iterative parallax: the slope step repeated k times",
+        "Premecz 2006, Iterative parallax mapping with slope information",
+        family="parallax", maps=("albedo", "height", "normal"), parameters=("depth_scale", "tiling", "iters"),
+    ),
+    Technique(
+        "binary", "binary.frag", "binary search between slab entry and exit alone: misses thin features",
+        "Policarpo, Oliveira, Comba 2005, Real-time relief mapping (binary stage)",
+        family="search", maps=("albedo", "height", "normal"), parameters=("depth_scale", "tiling", "refine"),
+        defaults={"refine": 8},
+    ),
+    Technique(
+        "linear", "linear.frag", "linear search (ray marching), steps by view angle, first sample below",
+        "Policarpo, Oliveira, Comba 2005 (linear stage); Tatarchuk 2006 (adaptive steps)",
+        family="search", maps=("albedo", "height", "normal"), parameters=SEARCH,
+    ),
+    Technique(
+        "secant", "secant.frag", "linear search, then secant refinement (parallax occlusion mapping)",
+        "Tatarchuk 2006, Dynamic parallax occlusion mapping; Risser, Shah, Pattanaik 2007, secant method",
+        family="search", maps=("albedo", "height", "normal"), parameters=(*SEARCH, "refine"),
+        defaults={"refine": 3},
+    ),
+    Technique(
+        "relief", "relief.frag", "linear search, then binary refinement (relief mapping)",
+        "Policarpo, Oliveira, Comba 2005, Real-time relief mapping on arbitrary polygonal surfaces",
+        family="search", maps=("albedo", "height", "normal"), parameters=(*SEARCH, "refine"),
+    ),
+    Technique(
+        "displacement", "normal.frag", "per-vertex displacement of a dense mesh along its normal; real silhouettes",
         "Szirmay-Kalos & Umenhoffer 2008, per-vertex displacement mapping",
-        maps=("albedo", "height", "normal"),
-        parameters=("depth_scale", "tiling", "subdiv"),
+        family="vertex", maps=("albedo", "height", "normal"), parameters=("depth_scale", "tiling", "subdiv"),
         vertex="displacement.vert",
     ),
 )
@@ -137,7 +171,7 @@ REGISTRY: tuple[Technique, ...] = (
 TECHNIQUES: dict[str, Technique] = {t.name: t for t in REGISTRY}
 
 # What `relief-wgpu render` draws when no technique is named: the best per-pixel technique so far.
-DEFAULT_TECHNIQUE = "normal"
+DEFAULT_TECHNIQUE = "relief"
 
 
 def markdown_table() -> str:

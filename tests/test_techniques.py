@@ -108,3 +108,14 @@ def test_docs_table_is_the_registry():
     doc = (Path(__file__).parents[1] / "docs" / "techniques.md").read_text()
     table = doc.split("<!-- registry table: begin -->\n")[1].split("<!-- registry table: end -->")[0]
     assert table == markdown_table(), "docs/techniques.md is stale: paste `relief-wgpu techniques --markdown`"
+
+
+GRAZING = {"linear": {"steps": 8, "min_steps": 8}}  # few steps: the staircase must show
+
+
+@pytest.mark.parametrize("name", [t.name for t in REGISTRY if t.family in ("parallax", "search")])
+def test_golden_grazing(renderer, name):
+    """The survey's artifacts at a grazing view: linear's staircase, binary's wrong layers, relief smooth."""
+    cam = small_camera(eye=(0.15, 0.28, 0.75), target=(0.0, -0.03, 0.0))
+    scene = Scene(technique=name, pattern="bricks", camera=cam, **GRAZING.get(name, {}))
+    compare_golden(f"grazing-{name}", renderer.render(scene).color)

@@ -17,19 +17,15 @@ vec3 bumpNormal(vec2 uv) {
     return normalize(cross(vec3(1.0, 0.0, alpha.x * (h1 - h)), vec3(0.0, 1.0, alpha.y * (h2 - h))));
 }
 
-// Normal mapping: the precomputed normal map, [0, 1] decoded to [-1, 1].
+// Normal mapping: the precomputed normal map, [0, 1] decoded to [-1, 1]. Explicit LOD 0: the
+// map has a single level, and this is called after search loops.
 vec3 mappedNormal(vec2 uv) {
-    return normalize(texture(NORMALS, uv).rgb * 2.0 - 1.0);
+    return normalize(textureLod(NORMALS, uv, 0.0).rgb * 2.0 - 1.0);
 }
 
 // Offset mapping: the two lateral displacements of the normal; the normal is the unit vector
 // above them.
 vec3 offsetNormal(vec2 uv) {
-    vec2 d = texture(OFFSETS, uv).rg * 2.0 - 1.0;
+    vec2 d = textureLod(OFFSETS, uv, 0.0).rg * 2.0 - 1.0;
     return vec3(d, sqrt(max(1.0 - dot(d, d), 0.0)));
-}
-
-// Explicit-LOD versions for non-uniform control flow (after a search loop) and vertex shaders.
-vec3 mappedNormalLod(vec2 uv, float lod) {
-    return normalize(textureLod(NORMALS, uv, lod).rgb * 2.0 - 1.0);
 }

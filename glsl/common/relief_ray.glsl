@@ -1,0 +1,56 @@
+// The ray of per-pixel displacement, in the tangent space of the polygon.
+//
+// The eye ray enters the relief slab where it meets the polygon (mesh uv uv0, depth 0) and
+// leaves it depthScale below (depth 1). Between them it is parametrised by the depth fraction
+// t in [0, 1]: uv(t) = uv0 + t * delta, delta = -V.xy / V.z * depthScale, with V the unit
+// tangent-space view vector (V.T, V.B, V.N). The surface lies at depth D(uv) = 1 - H(uv): the
+// ray is above it while t < D(uv(t)). Searches (search_*.glsl) and refinements (refine.glsl)
+// return a t; finishRelief() turns it into a shaded, depth-correct fragment.
+#include "common/normals.glsl"
+#include "common/surface.glsl"
+
+struct ReliefRay {
+    vec2 uv0;     // entry point, mesh uv
+    vec2 delta;   // mesh-uv travel from depth 0 to depth 1
+    vec3 V;       // unit view vector in tangent space, toward the eye
+};
+
+// Height fetches, counted for --aux steps (the iteration heat map).
+int reliefFetches = 0;
+
+ReliefRay reliefRay(TangentFrame f) {
+    ReliefRay ray;
+    ray.V = normalize(toTangent(f, frame.eyeWorld.xyz - posWorld));
+    // At exactly grazing incidence the slab is infinitely long; clamp to a finite ray.
+    float vz = max(ray.V.z, 1e-3);
+    ray.uv0 = texCoordOut;
+    ray.delta = -ray.V.xy / vz * material.depthScale;
+    return ray;
+}
+
+vec2 rayUv(ReliefRay ray, float t) {
+    return ray.uv0 + t * ray.delta;
+}
+
+// D(uv) = 1 - H, from mip level 0: the searched surface is the exact bilinear height field of
+// DESIGN §3 whatever the view distance (shading lookups are filtered instead).
+float surfaceDepth(vec2 meshUv) {
+    reliefFetches += 1;
+    return 1.0 - textureLod(HEIGHT, meshUv * material.tiling, 0.0).r;
+}
+
+// Linear search steps by view angle, lerp(max, min, |N.V|) (Tatarchuk 2006).
+int viewSteps(ReliefRay ray) {
+    return int(round(mix(float(material.maxSteps), float(material.minSteps), clamp(ray.V.z, 0.0, 1.0))));
+}
+
+// Signed distance of the ray point at t below the surface: < 0 above, >= 0 on or below.
+float rayGap(ReliefRay ray, float t) {
+    return t - surfaceDepth(rayUv(ray, t));
+}
+
+// A bracket [above, below] on the ray: t values on either side of the surface.
+struct Bracket {
+    float above;
+    float below;
+};

@@ -1,0 +1,37 @@
+// Self-shadowing: a second march from the hit point toward the light through the slab.
+// Hard: any sample of the surface above the light ray shadows. Soft: Tatarchuk's approximate
+// soft shadows (I3D 2006), the deepest occluder weighted by how close it is to the hit point.
+
+// Occluder depth in slab units that makes a soft shadow fully dark; chosen by eye on the bricks
+// and rivets patterns, where it gives penumbras a few texels wide.
+const float SOFT_SHADOW_SHARPNESS = 8.0;
+// The refined hit lies a hair below the surface, and a surface sloping up toward the light
+// crosses a coarse light ray between samples: without a margin (in slab units) both read as
+// occluders and stripe lit slopes with "shadow acne".
+const float SHADOW_BIAS = 0.03;
+
+float selfShadow(TangentFrame f, vec2 hitUv, float hitT, vec3 hitWorld) {
+    if (material.shadowMode == 0) {
+        return 1.0;
+    }
+    vec3 L = normalize(toTangent(f, frame.lightPosition.xyz - hitWorld));
+    if (L.z <= 0.0) {
+        return 0.0;  // the light is below the polygon
+    }
+    // Moving up by one slab depth moves uv by L.xy / L.z * depthScale.
+    vec2 upDelta = L.xy / max(L.z, 1e-3) * material.depthScale;
+    int steps = int(round(mix(float(material.maxSteps), float(material.minSteps), L.z)));
+    float occlusion = 0.0;
+    for (int i = 1; i <= steps; i++) {
+        float fraction = float(i) / float(steps);
+        float t = hitT * (1.0 - fraction);           // depth of the light ray here
+        float above = t - surfaceDepth(hitUv + upDelta * (hitT - t));  // > 0: surface above the ray
+        if (above > SHADOW_BIAS) {
+            if (material.shadowMode == 1) {
+                return 0.0;
+            }
+            occlusion = max(occlusion, above * (1.0 - fraction) * SOFT_SHADOW_SHARPNESS);
+        }
+    }
+    return 1.0 - clamp(occlusion, 0.0, 1.0);
+}

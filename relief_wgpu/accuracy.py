@@ -1,0 +1,127 @@
+"""Accuracy of the per-pixel techniques against the CPU ground truth of :mod:`relief_wgpu.reference`.
+
+Each technique renders the standard plane at a few views; its ``uv`` aux is compared with the
+exact first hit of every pixel's ray. Errors are in texels of the height map; a pixel counts in
+the error statistics when both the technique and the reference hit, and in the disagreement
+fraction when exactly one of them does.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from . import patterns, reference
+from .bench import scene_ms
+from .camera import Camera
+from .renderer import Renderer, Scene
+from .techniques import REGISTRY
+
+VIEW_ANGLES = (30.0, 60.0, 80.0)
+ACCURACY_PATTERNS = ("bricks", "noise")
+VIEW_DISTANCE = 1.3
+PATTERN_SIZE = 256
+
+
+def view_camera(angle_deg: float, size: int) -> Camera:
+    """A camera ``angle_deg`` from the plane's normal, in the y-z plane, looking at the centre."""
+    a = math.radians(angle_deg)
+    return Camera(eye=(0.0, VIEW_DISTANCE * math.cos(a), VIEW_DISTANCE * math.sin(a)), fov=40.0, width=size,
+                  height=size)
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """One row of the accuracy table."""
+
+    technique: str
+    pattern: str
+    angle: float
+    steps: int
+    mean_texels: float
+    p95_texels: float
+    disagree: float
+    mean_steps: float
+    ms: float | None
+
+    def as_dict(self) -> dict:
+        """A JSON-ready dict."""
+        return asdict(self)
+
+
+def uv_errors(uv: np.ndarray, truth: np.ndarray, texels: int) -> tuple[np.ndarray, float]:
+    """(per-pixel uv error in texels where both hit, fraction of pixels where hit/miss disagree)."""
+    hit, true_hit = ~np.isnan(uv[..., 0]), ~np.isnan(truth[..., 0])
+    both = hit & true_hit
+    error = np.linalg.norm(uv[both] - truth[both], axis=-1) * texels
+    return error, float(np.mean(hit != true_hit))
+
+
+def measure(
+    renderer: Renderer,
+    technique: str,
+    pattern: str,
+    angle: float,
+    size: int = 256,
+    depth_scale: float = 0.08,
+    steps: int | None = None,
+    time_it: bool = False,
+) -> Accuracy:
+    """Render one technique at one view and compare it with the reference."""
+    camera = view_camera(angle, size)
+    budget = {"steps": steps, "min_steps": steps} if steps else {}
+    scene = Scene(technique=technique, pattern=pattern, pattern_size=PATTERN_SIZE, depth_scale=depth_scale,
+                  camera=camera, **budget)
+    result = renderer.render(scene, aux=("uv", "steps"))
+    height = patterns.make_pattern(pattern, scene.pattern_size).height
+    truth = _reference(pattern, scene.pattern_size, depth_scale, camera, height)
+    error, disagree = uv_errors(result.aux["uv"], truth, max(height.shape))
+    fetches = result.aux["steps"]
+    return Accuracy(
+        technique=technique,
+        pattern=pattern,
+        angle=angle,
+        steps=int(scene.value("steps")) if "steps" in _parameters(technique) else 0,
+        mean_texels=float(error.mean()) if error.size else math.nan,
+        p95_texels=float(np.percentile(error, 95)) if error.size else math.nan,
+        disagree=disagree,
+        mean_steps=float(np.nanmean(fetches)) if np.any(~np.isnan(fetches)) else math.nan,
+        ms=scene_ms(renderer, scene, repeats=5) if time_it else None,
+    )
+
+
+_REFERENCE_CACHE: dict[tuple, np.ndarray] = {}
+
+
+def _reference(pattern: str, pattern_size: int, depth_scale: float, camera: Camera, height: np.ndarray) -> np.ndarray:
+    key = (pattern, pattern_size, depth_scale, camera)
+    if key not in _REFERENCE_CACHE:
+        _REFERENCE_CACHE[key] = reference.trace(height, depth_scale, camera).uv
+    return _REFERENCE_CACHE[key]
+
+
+def _parameters(technique: str) -> tuple[str, ...]:
+    return next(t.parameters for t in REGISTRY if t.name == technique)
+
+
+def accuracy_techniques() -> list[str]:
+    """The registry's per-pixel displacement techniques, in registry order."""
+    return [t.name for t in REGISTRY if t.family in ("parallax", "search")]
+
+
+def table(rows: Iterable[Accuracy]) -> str:
+    """The rows as a fixed-width text table."""
+    lines = [
+        f"{'technique':<15}{'pattern':<8}{'view':>6}{'steps':>6}{'mean texel':>11}{'p95 texel':>10}"
+        f"{'disagree':>9}{'fetches':>8}{'ms/frame':>9}"
+    ]
+    for r in rows:
+        ms = f"{r.ms:9.1f}" if r.ms is not None else f"{'-':>9}"
+        lines.append(
+            f"{r.technique:<15}{r.pattern:<8}{r.angle:>5.0f}°{r.steps or '-':>6}{r.mean_texels:>11.3f}"
+            f"{r.p95_texels:>10.3f}{r.disagree:>9.2%}{r.mean_steps:>8.1f}{ms}"
+        )
+    return "\n".join(lines)
