@@ -4,7 +4,8 @@ Adapter choice: a real GPU when there is one (discrete, then integrated, then
 virtual), else a CPU adapter such as Mesa's lavapipe. ``RELIEF_WGPU_ADAPTER``
 or ``--adapter NAME`` picks the first adapter whose name contains NAME
 (case-insensitive). Only Vulkan adapters are considered when any exist, since
-that is the backend the project is tested on.
+that is the backend the project is tested on (on Linux and Windows the instance is made with
+the Vulkan backend alone).
 
 Colour is rendered into ``rgba8unorm-srgb``: shading happens in linear light and
 the hardware encodes to sRGB on store, so the bytes read back are the bytes a
@@ -17,6 +18,7 @@ from __future__ import annotations
 import os
 import re
 import subprocess
+import sys
 from dataclasses import dataclass
 from functools import cache
 
@@ -104,6 +106,11 @@ def _get_gpu_cached(name: str | None) -> Gpu:
     # lavapipe complains on stderr when XDG_RUNTIME_DIR is unset although offscreen work needs none.
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     try:
+        if sys.platform != "darwin":
+            # Vulkan only: probing the GL backend as well costs about a second per process.
+            from wgpu.backends.wgpu_native.extras import set_instance_extras
+
+            set_instance_extras(backends=["Vulkan"])
         adapters = wgpu.gpu.enumerate_adapters_sync()
     except Exception as exc:
         raise DeviceError(f"could not enumerate GPU adapters ({exc}); {INSTALL_HINT}") from exc
