@@ -215,6 +215,32 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_precompute(args: argparse.Namespace) -> int:
+    """Build the cone and max-mip maps of a height map into the disk cache ahead of rendering."""
+    from . import images, patterns
+    from .gpu import get_gpu
+    from .mapcache import ConeMapCache, cone_maps_key
+    from .textures import upload_height
+
+    gpu = get_gpu(args.adapter)
+    max_size = gpu.device.limits["max-texture-dimension-2d"]
+    if args.height:
+        height, name = images.load_height(args.height, max_size=max_size), args.height
+    else:
+        height, name = patterns.make_pattern(args.pattern or "bricks", args.pattern_size).height, args.pattern
+    cache = ConeMapCache(gpu)
+    for wrap in (False, True) if args.tiled else (False,):
+        start = time.perf_counter()
+        cache.get(height, upload_height(gpu, height), wrap)
+        gpu.device._poll_wait()
+        path = cache.path(cone_maps_key(height, wrap))
+        state = "built" if cache.built else "cached"
+        print(f"{name} {height.shape[1]}x{height.shape[0]} {'tiled' if wrap else 'clamped'}: {state} in "
+              f"{time.perf_counter() - start:.2f} s -> {path}")
+        cache.built = 0
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
@@ -246,6 +272,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-timing", action="store_true", help="skip the ms/frame column")
     _add_device_options(p)
     p.set_defaults(func=cmd_accuracy)
+
+    p = sub.add_parser("precompute", help="build the cone and max-mip maps of a height map into the cache")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--height", help="height map image")
+    source.add_argument("--pattern", help="procedural pattern name (default bricks)")
+    p.add_argument("--pattern-size", type=int, default=256, help="texels per side of a pattern")
+    p.add_argument("--tiled", action="store_true", help="also build the maps for tiled (repeating) use")
+    p.add_argument("--adapter", help="adapter name substring")
+    p.set_defaults(func=cmd_precompute)
 
     p = sub.add_parser("info", help="print the adapter and versions")
     p.add_argument("--adapter", help="adapter name substring")

@@ -161,20 +161,22 @@ def _padded_bytes_per_row(width: int, bytes_per_pixel: int) -> int:
     return (width * bytes_per_pixel + 255) // 256 * 256
 
 
-def read_texture(device: object, texture: object, channels: int, dtype: type, aspect: str = "all") -> np.ndarray:
-    """Copy a 2-D texture to the CPU as an (H, W, channels) array, row 0 at the top.
+def read_texture(
+    device: object, texture: object, channels: int, dtype: type, aspect: str = "all", mip_level: int = 0
+) -> np.ndarray:
+    """Copy one mip level of a 2-D texture to the CPU as an (H, W, channels) array, row 0 at the top.
 
     Handles WebGPU's 256-byte row alignment by copying padded rows and dropping the pad.
     """
     import wgpu
 
-    width, height = texture.size[0], texture.size[1]
+    width, height = max(texture.size[0] >> mip_level, 1), max(texture.size[1] >> mip_level, 1)
     pixel_bytes = channels * np.dtype(dtype).itemsize
     stride = _padded_bytes_per_row(width, pixel_bytes)
     buffer = device.create_buffer(size=stride * height, usage=wgpu.BufferUsage.COPY_DST | wgpu.BufferUsage.MAP_READ)
     encoder = device.create_command_encoder()
     encoder.copy_texture_to_buffer(
-        {"texture": texture, "mip_level": 0, "origin": (0, 0, 0), "aspect": aspect},
+        {"texture": texture, "mip_level": mip_level, "origin": (0, 0, 0), "aspect": aspect},
         {"buffer": buffer, "offset": 0, "bytes_per_row": stride, "rows_per_image": height},
         (width, height, 1),
     )

@@ -20,7 +20,7 @@ from .gpu import Gpu
 from .textures import height_format
 
 FRAME_BYTES = 2 * 64 + 4 * 16
-MATERIAL_BYTES = 2 * 16 + 8 * 4
+MATERIAL_BYTES = 2 * 16 + 12 * 4
 OBJECT_BYTES = 2 * 64
 
 # std140 layout of the Material block, field for field.
@@ -36,11 +36,14 @@ MATERIAL_DTYPE = np.dtype(
         ("iterations", "<i4"),
         ("shadowMode", "<i4"),
         ("flags", "<i4"),
+        ("maxMipLevels", "<i4"),
+        ("pad", "<i4", 3),
     ]
 )
 assert MATERIAL_DTYPE.itemsize == MATERIAL_BYTES
 
 FLAG_CLAMP = 1  # MATERIAL_FLAG_CLAMP: discard hits that leave the tile
+FLAG_REPEAT = 2  # MATERIAL_FLAG_REPEAT: the maps repeat (tiled material)
 SHADOW_MODES = ("none", "hard", "soft")
 
 
@@ -87,6 +90,8 @@ class MaterialParams:
     iterations: int = 4
     shadows: str = "none"
     clamp: bool = True
+    repeat: bool = False
+    maxmip_levels: int = 1
     specular: tuple[float, float, float] = (0.25, 0.25, 0.25)
     shininess: float = 48.0
 
@@ -103,7 +108,8 @@ class MaterialParams:
         block["refineSteps"] = self.refine_steps
         block["iterations"] = self.iterations
         block["shadowMode"] = SHADOW_MODES.index(self.shadows)
-        block["flags"] = FLAG_CLAMP if self.clamp else 0
+        block["flags"] = (FLAG_CLAMP if self.clamp else 0) | (FLAG_REPEAT if self.repeat else 0)
+        block["maxMipLevels"] = self.maxmip_levels
         return block.tobytes()
 
 
@@ -118,9 +124,10 @@ class Layouts:
         def ubo(binding: int) -> dict:
             return {"binding": binding, "visibility": stages, "buffer": {"type": wgpu.BufferBindingType.uniform}}
 
-        # Every map is filterable: height_format() picks r16float where r32float cannot be filtered.
-        def tex(binding: int, dim: str = "2d") -> dict:
-            texture = {"sample_type": "float", "view_dimension": dim}
+        # Sampled maps are filterable (height_format() picks r16float where r32float cannot be
+        # filtered); the tracers' exact maps are read with texelFetch only.
+        def tex(binding: int, dim: str = "2d", sample: str = "float") -> dict:
+            texture = {"sample_type": sample, "view_dimension": dim}
             return {"binding": binding, "visibility": stages, "texture": texture}
 
         self.frame = device.create_bind_group_layout(label="Frame", entries=[ubo(0)])
@@ -133,9 +140,10 @@ class Layouts:
                 tex(3),                                   # heightMap
                 tex(4),                                   # normalMap
                 tex(5),                                   # offsetMap
-                tex(6),                                   # coneMap
+                tex(6, sample="unfilterable-float"),      # coneMap
                 tex(7, "3d"),                             # distanceMap
                 tex(8, "cube"),                           # environmentMap
+                tex(9, sample="unfilterable-float"),      # maxMipMap
             ],
         )
         self.object = device.create_bind_group_layout(label="Object", entries=[ubo(0)])
@@ -151,6 +159,7 @@ class MaterialMaps:
     normal: object | None = None
     offset: object | None = None
     cone: object | None = None
+    maxmip: object | None = None
     distance: object | None = None
     environment: object | None = None
 
@@ -165,6 +174,8 @@ def placeholder_textures(gpu: Gpu) -> dict[str, object]:
     return {
         "rgba": device.create_texture(size=(1, 1, 1), format="rgba8unorm", usage=usage, label="placeholder"),
         "float": device.create_texture(size=(1, 1, 1), format=fmt, usage=usage, label="placeholder"),
+        "r32": device.create_texture(size=(1, 1, 1), format="r32float", usage=usage, label="placeholder"),
+        "rgba32": device.create_texture(size=(1, 1, 1), format="rgba32float", usage=usage, label="placeholder"),
         "volume": device.create_texture(size=(1, 1, 1), format=fmt, dimension="3d", usage=usage, label="placeholder"),
         "cube": device.create_texture(size=(1, 1, 6), format="rgba8unorm", usage=usage, label="placeholder"),
     }

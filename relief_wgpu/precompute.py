@@ -101,3 +101,149 @@ class SurfaceMaps:
         cpass.end()
         device.queue.submit([encoder.finish()])
         return normal, offset
+
+
+# -- max-mip pyramid and cone map ------------------------------------------------------------
+
+MAX_CONE_RATIO = 0.25  # uv of cone radius per unit of H where nothing is higher: 64 texels at 256²
+
+
+def footprint_max_reference(height: np.ndarray, wrap: bool) -> np.ndarray:
+    """numpy reference of footprint_max.wgsl (unpadded): the bilinear surface's max per texel footprint."""
+    h = height.astype(np.float64)
+    padded = np.pad(h, 1, mode="wrap" if wrap else "edge")
+    rows, cols = h.shape
+
+    def at(dy: int, dx: int) -> np.ndarray:
+        return padded[1 + dy : 1 + dy + rows, 1 + dx : 1 + dx + cols]
+
+    m = h.copy()
+    for dy in (-1, 1):
+        for dx in (-1, 1):
+            m = np.maximum(m, np.maximum(0.5 * (h + at(0, dx)), 0.5 * (h + at(dy, 0))))
+            m = np.maximum(m, 0.25 * (h + at(0, dx) + at(dy, 0) + at(dy, dx)))
+    return m
+
+
+def maxmip_size(width: int, rows: int) -> int:
+    """Side of the power-of-two square the max-mip is padded to."""
+    return 1 << int(np.ceil(np.log2(max(width, rows, 1))))
+
+
+def maxmip_reference(height: np.ndarray, wrap: bool) -> list[np.ndarray]:
+    """numpy reference of the max-mip levels (padded with 1.0 to a power-of-two square)."""
+    side = maxmip_size(height.shape[1], height.shape[0])
+    level = np.ones((side, side))
+    level[: height.shape[0], : height.shape[1]] = footprint_max_reference(height, wrap)
+    levels = [level]
+    while levels[-1].shape[0] > 1:
+        f = levels[-1]
+        levels.append(np.maximum(np.maximum(f[0::2, 0::2], f[1::2, 0::2]), np.maximum(f[0::2, 1::2], f[1::2, 1::2])))
+    return levels
+
+
+def cone_map_reference(height: np.ndarray, wrap: bool, max_ratio: float = MAX_CONE_RATIO) -> np.ndarray:
+    """Brute-force (Θ(N⁴)) exact cone map of cone_map.wgsl's definition: (H, W, 3) = (ratio, apex, max)."""
+    m = footprint_max_reference(height, wrap)
+    rows, cols = m.shape
+    padded = np.pad(m, 1, mode="wrap" if wrap else "edge")
+    apex = np.max([padded[1 + dy : 1 + dy + rows, 1 + dx : 1 + dx + cols] for dy in (-1, 0, 1) for dx in (-1, 0, 1)],
+                  axis=0)
+    jj, ii = np.mgrid[0:rows, 0:cols]
+    ratio = np.full(m.shape, max_ratio)
+    for y in range(rows):
+        for x in range(cols):
+            dx, dy = np.abs(ii - x), np.abs(jj - y)
+            if wrap:
+                dx, dy = np.minimum(dx, cols - dx), np.minimum(dy, rows - dy)
+            gap = np.hypot(np.maximum(dx - 1, 0) / cols, np.maximum(dy - 1, 0) / rows)
+            higher = (m > apex[y, x]) & (np.maximum(dx, dy) >= 2)
+            if higher.any():
+                ratio[y, x] = min(max_ratio, float(np.min(gap[higher] / (m[higher] - apex[y, x]))))
+    return np.stack([ratio, apex, m], axis=-1)
+
+
+class ConeMaps:
+    """The footprint-max, max-mip and cone-map kernels of one device."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        import wgpu
+
+        self.gpu = gpu
+        device = gpu.device
+        compute = wgpu.ShaderStage.COMPUTE
+
+        def texture(binding: int) -> dict:
+            return {"binding": binding, "visibility": compute,
+                    "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}}
+
+        def storage(binding: int, fmt: str) -> dict:
+            return {"binding": binding, "visibility": compute,
+                    "storage_texture": {"access": "write-only", "format": fmt, "view_dimension": "2d"}}
+
+        def uniform(binding: int) -> dict:
+            return {"binding": binding, "visibility": compute, "buffer": {"type": "uniform"}}
+
+        def pipeline(name: str, entries: list[dict]) -> tuple[object, object]:
+            layout = device.create_bind_group_layout(entries=entries)
+            pipe = device.create_compute_pipeline(
+                layout=device.create_pipeline_layout(bind_group_layouts=[layout]),
+                compute={"module": create_wgsl_module(device, f"{name}.wgsl"), "entry_point": "main"},
+                label=name,
+            )
+            return layout, pipe
+
+        self.footprint = pipeline("footprint_max", [uniform(0), texture(1), storage(2, "r32float")])
+        self.reduce = pipeline("maxmip_reduce", [texture(0), storage(1, "r32float")])
+        self.cones = pipeline("cone_map", [uniform(0), texture(1), storage(2, "rgba32float")])
+
+    def _dispatch(self, encoder: object, stage: tuple[object, object], entries: list[dict], size: tuple[int, int]):
+        layout, pipe = stage
+        group = self.gpu.device.create_bind_group(layout=layout, entries=entries)
+        cpass = encoder.begin_compute_pass()
+        cpass.set_pipeline(pipe)
+        cpass.set_bind_group(0, group)
+        cpass.dispatch_workgroups(-(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1)
+        cpass.end()
+
+    def run(self, height_texture: object, wrap: bool, max_ratio: float = MAX_CONE_RATIO) -> tuple[object, object]:
+        """(max-mip: r32float power-of-two square, all levels; cone map: rgba32float (ratio, apex, max))."""
+        import wgpu
+
+        device = self.gpu.device
+        width, rows = height_texture.size[:2]
+        side = maxmip_size(width, rows)
+        levels = int(np.log2(side)) + 1
+        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_SRC
+        maxmip = device.create_texture(size=(side, side, 1), format="r32float", mip_level_count=levels, usage=usage,
+                                       label="max-mip")
+        cones = device.create_texture(size=(width, rows, 1), format="rgba32float", usage=usage, label="cone map")
+
+        def ubo(values: list) -> dict:
+            data = np.array(values, np.uint32)
+            buffer = device.create_buffer_with_data(data=data, usage=wgpu.BufferUsage.UNIFORM)
+            return {"buffer": buffer, "offset": 0, "size": data.nbytes}
+
+        def level_view(k: int) -> object:
+            return maxmip.create_view(base_mip_level=k, mip_level_count=1)
+
+        encoder = device.create_command_encoder()
+        height_view = height_texture.create_view(base_mip_level=0, mip_level_count=1)
+        self._dispatch(encoder, self.footprint, [
+            {"binding": 0, "resource": ubo([int(wrap), 0, 0, 0])},
+            {"binding": 1, "resource": height_view},
+            {"binding": 2, "resource": level_view(0)},
+        ], (side, side))
+        for k in range(1, levels):
+            self._dispatch(encoder, self.reduce, [
+                {"binding": 0, "resource": level_view(k - 1)},
+                {"binding": 1, "resource": level_view(k)},
+            ], (side >> k, side >> k))
+        ratio_bits = int(np.float32(max_ratio).view(np.uint32))
+        self._dispatch(encoder, self.cones, [
+            {"binding": 0, "resource": ubo([ratio_bits, levels, int(wrap), 0])},
+            {"binding": 1, "resource": maxmip.create_view()},
+            {"binding": 2, "resource": cones.create_view()},
+        ], (width, rows))
+        device.queue.submit([encoder.finish()])
+        return maxmip, cones

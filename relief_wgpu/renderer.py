@@ -19,6 +19,7 @@ from . import mesh as meshes
 from .camera import Camera
 from .errors import ParameterError
 from .gpu import Gpu, OffscreenTarget, get_gpu
+from .mapcache import ConeMapCache
 from .material import (
     FRAME_BYTES,
     MATERIAL_BYTES,
@@ -139,6 +140,7 @@ class _Sources:
     albedo: object
     height: object
     size: tuple[int, int]
+    height_array: np.ndarray
 
 
 @dataclass
@@ -167,6 +169,7 @@ class Renderer:
         self._source_cache: dict[tuple, _Sources] = {}
         self._materials: dict[tuple, _Material] = {}
         self._surface_maps: SurfaceMaps | None = None
+        self._cone_cache = ConeMapCache(self.gpu)
         self._targets: dict[tuple[int, int], OffscreenTarget] = {}
         import wgpu
 
@@ -254,12 +257,17 @@ class Renderer:
                 albedo = np.full((*height.shape, 4), 200, np.uint8)  # a neutral light grey
                 albedo[..., 3] = 255
             self._source_cache[key] = _Sources(
-                upload_albedo(self.gpu, albedo), upload_height(self.gpu, height), (height.shape[1], height.shape[0])
+                upload_albedo(self.gpu, albedo), upload_height(self.gpu, height), (height.shape[1], height.shape[0]),
+                height,
             )
         return self._source_cache[key]
 
-    def _material(self, scene: Scene) -> _Material:
-        """The bind group of the scene's maps; derived maps are rebuilt only when depth or tiling change."""
+    def _material(self, scene: Scene, technique: Technique) -> _Material:
+        """The bind group of the scene's maps; derived maps are rebuilt only when depth or tiling change.
+
+        The cone and max-mip maps are built (or read from the disk cache) the first time a
+        technique needs them; the bind group is rebuilt then, and only then.
+        """
         import wgpu
 
         sources = self._sources(scene)
@@ -277,7 +285,18 @@ class Renderer:
             )
             group = self._material_group(maps, params_buffer, repeat)
             self._materials[key] = _Material(maps, sources.size, params_buffer, group)
-        return self._materials[key]
+        material = self._materials[key]
+        if {"cone", "maxmip"} & set(technique.maps) and material.maps.cone is None:
+            w, h = sources.size
+            if repeat and (w & (w - 1) or h & (h - 1) or w != h):
+                raise ParameterError(
+                    f"technique {technique.name!r} with --tiling needs a square power-of-two height map "
+                    f"(this one is {w}x{h}): resize it, or use --tiling 1"
+                )
+            material.maps.maxmip, material.maps.cone = self._cone_cache.get(sources.height_array, sources.height,
+                                                                            wrap=repeat)
+            material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
+        return material
 
     def _material_group(self, maps: MaterialMaps, params_buffer: object, repeat: bool) -> object:
         ph = self._placeholders
@@ -292,9 +311,10 @@ class Renderer:
             {"binding": 3, "resource": view(maps.height, "float")},
             {"binding": 4, "resource": view(maps.normal, "rgba")},
             {"binding": 5, "resource": view(maps.offset, "rgba")},
-            {"binding": 6, "resource": view(maps.cone, "float")},
+            {"binding": 6, "resource": view(maps.cone, "rgba32")},
             {"binding": 7, "resource": view(maps.distance, "volume", "3d")},
             {"binding": 8, "resource": view(maps.environment, "cube", "cube")},
+            {"binding": 9, "resource": view(maps.maxmip, "r32")},
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 
@@ -306,7 +326,7 @@ class Renderer:
 
     # -- drawing -----------------------------------------------------------------------------
 
-    def material_params(self, scene: Scene, size: tuple[int, int]) -> MaterialParams:
+    def material_params(self, scene: Scene, size: tuple[int, int], maxmip: object | None = None) -> MaterialParams:
         """The Material block values for ``scene`` on a height map of ``size`` texels."""
         tiling = float(scene.value("tiling"))
         return MaterialParams(
@@ -319,6 +339,8 @@ class Renderer:
             iterations=int(scene.value("iters")),
             shadows=scene.shadows,
             clamp=tiling == 1.0 and scene.mesh == "plane",
+            repeat=tiling != 1.0,
+            maxmip_levels=maxmip.mip_level_count if maxmip is not None else 1,
         )
 
     def encode(self, scene: Scene) -> tuple[OffscreenTarget, object]:
@@ -328,13 +350,14 @@ class Renderer:
         pipeline = self.pipeline(technique)
         mesh_name = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
         gpu_mesh = self._mesh(mesh_name, int(scene.value("subdiv")))
-        material = self._material(scene)
+        material = self._material(scene, technique)
         camera = scene.camera
         target = self.target(camera.width, camera.height)
         queue = self.gpu.device.queue
         queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light))
         queue.write_buffer(self._object_buffer, 0, pack_object(np.eye(4)))
-        queue.write_buffer(material.params_buffer, 0, self.material_params(scene, material.size).pack())
+        params = self.material_params(scene, material.size, material.maps.maxmip)
+        queue.write_buffer(material.params_buffer, 0, params.pack())
 
         encoder = self.gpu.device.create_command_encoder()
         rpass = encoder.begin_render_pass(

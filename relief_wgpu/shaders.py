@@ -198,7 +198,8 @@ def glslang_error(source: Source, output: str) -> ShaderError:
     return _error(source, None, None, output.strip(), "glslang")
 
 
-def _cache_dir() -> Path:
+def cache_dir() -> Path:
+    """The root of relief-wgpu's on-disk caches (``RELIEF_WGPU_CACHE`` or ~/.cache/relief-wgpu)."""
     base = os.environ.get("RELIEF_WGPU_CACHE") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "relief-wgpu"
     )
@@ -215,7 +216,7 @@ def spirv(source: Source) -> bytes:
             "glslangValidator not found: install it (`sudo apt-get install glslang-tools`) or use --compiler naga"
         )
     key = hashlib.sha256(f"{version}\0{source.key}".encode()).hexdigest()
-    cached = _cache_dir() / "spirv" / f"{key}.spv"
+    cached = cache_dir() / "spirv" / f"{key}.spv"
     if cached.is_file():
         return cached.read_bytes()
     with tempfile.TemporaryDirectory(prefix="relief-glslang-") as tmp:

@@ -161,6 +161,18 @@ REGISTRY: tuple[Technique, ...] = (
         family="search", maps=("albedo", "height", "normal"), parameters=(*SEARCH, "refine"),
     ),
     Technique(
+        "cone", "cone.frag", "cone stepping on a conservative cone map, robust under bilinear filtering",
+        "Dummer 2006, Cone step mapping; Bán, Valasek, Bálint, Vad 2024, Robust cone step mapping",
+        family="search", maps=("albedo", "height", "normal", "cone"), parameters=("depth_scale", "tiling", "iters"),
+        defaults={"iters": 64},
+    ),
+    Technique(
+        "maxmip", "maxmip.frag", "hierarchical max-mip tracing, exact ray x bilinear-patch hit",
+        "Tevs, Ihrke, Seidel 2008, Maximum mipmaps; Oh, Ki, Lee 2006, Pyramidal displacement mapping",
+        family="search", maps=("albedo", "height", "normal", "maxmip"), parameters=("depth_scale", "tiling", "iters"),
+        defaults={"iters": 256},
+    ),
+    Technique(
         "displacement", "normal.frag", "per-vertex displacement of a dense mesh along its normal; real silhouettes",
         "Szirmay-Kalos & Umenhoffer 2008, per-vertex displacement mapping",
         family="vertex", maps=("albedo", "height", "normal"), parameters=("depth_scale", "tiling", "subdiv"),

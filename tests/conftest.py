@@ -18,6 +18,12 @@ DIFF_DIR = Path(__file__).parent / "diffs"
 REGENERATE = os.environ.get("RELIEF_WGPU_REGENERATE") == "1"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def isolated_cache(tmp_path_factory):
+    """SPIR-V and precomputed maps go to a fresh cache, so no test reads another run's files."""
+    os.environ["RELIEF_WGPU_CACHE"] = str(tmp_path_factory.mktemp("cache"))
+
+
 @pytest.fixture(scope="session")
 def gpu():
     """The device the suite runs on (lavapipe in CI)."""

@@ -30,3 +30,65 @@ def test_normal_map_reference_is_the_height_gradient():
     n = normal_map_reference(height, 0.5, wrap=False)[4:-4, 4:-4, :3] * 2 - 1
     expected = np.array([-0.5, 0.0, 1.0]) / np.hypot(0.5, 1.0)
     assert np.allclose(n, expected, atol=1e-6)
+
+
+from relief_wgpu.precompute import ConeMaps, cone_map_reference, maxmip_reference  # noqa: E402
+
+
+@pytest.mark.parametrize("pattern, size, wrap", [("bricks", 8, False), ("rivets", 32, True), ("steps", 24, False),
+                                                 ("noise", 20, True)])
+def test_maxmip_and_cone_map_match_their_references(gpu, pattern, size, wrap):
+    height = patterns.make_pattern(pattern, 64).height[:size, :size] if size < 64 else patterns.make_pattern(
+        pattern, size).height
+    maxmip, cones = ConeMaps(gpu).run(upload_height(gpu, height), wrap)
+    for k, expected in enumerate(maxmip_reference(height, wrap)):
+        level = read_texture(gpu.device, maxmip, 1, np.float32, mip_level=k)[..., 0]
+        assert np.allclose(level, expected, atol=1e-6), f"max-mip level {k}"
+    got = read_texture(gpu.device, cones, 4, np.float32)
+    exact = cone_map_reference(height, wrap)
+    assert np.allclose(got[..., 1:3], exact[..., 1:3], atol=1e-6)       # apex and footprint max
+    # Conservative: never wider than the exact cone, so a cone holds no surface point ...
+    assert np.all(got[..., 0] <= exact[..., 0] * (1 + 1e-5) + 1e-7)
+    # ... and not much narrower: exact within the 7-texel level-0 radius, close beyond it.
+    if size <= 8:
+        assert np.allclose(got[..., 0], exact[..., 0], rtol=1e-5)
+    assert np.mean(got[..., 0] / np.maximum(exact[..., 0], 1e-9)) > 0.75
+
+
+def test_cone_map_reference_cones_hold_no_surface_point():
+    """The brute-force definition itself: every footprint max lies on or below every cone."""
+    from relief_wgpu.precompute import footprint_max_reference
+
+    height = patterns.make_pattern("rivets", 16).height
+    cones = cone_map_reference(height, wrap=False)
+    m = footprint_max_reference(height, wrap=False)
+    rows, cols = m.shape
+    for y in range(rows):
+        for x in range(cols):
+            ratio, apex = cones[y, x, 0], cones[y, x, 1]
+            jj, ii = np.mgrid[0:rows, 0:cols]
+            far = np.maximum(np.abs(ii - x), np.abs(jj - y)) >= 2
+            gap = np.hypot(np.maximum(np.abs(ii - x) - 1, 0) / cols, np.maximum(np.abs(jj - y) - 1, 0) / rows)
+            assert np.all(m[far] <= apex + gap[far] / ratio + 1e-9)
+            assert np.all(m[~far] <= apex + 1e-12)
+
+
+def test_cone_maps_are_cached_on_disk(gpu, tmp_path):
+    from relief_wgpu.mapcache import ConeMapCache, cone_maps_key
+
+    height = patterns.make_pattern("bumps", 32).height
+    texture = upload_height(gpu, height)
+    first = ConeMapCache(gpu, root=tmp_path)
+    maxmip, cones = first.get(height, texture, wrap=False)
+    assert first.built == 1 and first.path(cone_maps_key(height, False)).is_file()
+    second = ConeMapCache(gpu, root=tmp_path)
+    maxmip2, cones2 = second.get(height, texture, wrap=False)
+    assert second.built == 0                                     # read back, not recomputed
+    assert np.array_equal(read_texture(gpu.device, cones, 4, np.float32),
+                          read_texture(gpu.device, cones2, 4, np.float32))
+    top = maxmip.mip_level_count - 1
+    assert maxmip2.mip_level_count == top + 1
+    assert np.array_equal(read_texture(gpu.device, maxmip, 1, np.float32, mip_level=top),
+                          read_texture(gpu.device, maxmip2, 1, np.float32, mip_level=top))
+    assert cone_maps_key(height, False) != cone_maps_key(height * 0.5, False)
+    assert cone_maps_key(height, False) != cone_maps_key(height, True)

@@ -1,3 +1,6 @@
+// texelFetch from textures without a sampler: the tracers' exact maps cannot be filtered.
+#extension GL_EXT_samplerless_texture_functions : require
+
 // The one bind-group layout every technique shares (relief_wgpu/material.py builds its
 // Python side with the same names). Switching technique swaps the pipeline, never these.
 
@@ -22,7 +25,11 @@ layout(std140, set = 1, binding = 0) uniform Material {
     int refineSteps;         // binary or secant refinement steps
     int iterations;          // iterative parallax / tracer iteration budget
     int shadowMode;          // 0 none, 1 hard, 2 soft
-    int flags;               // bit 0: clamp (discard hits outside the tile)
+    int flags;               // bit 0: clamp (discard hits outside the tile); bit 1: maps repeat
+    int maxMipLevels;        // levels of maxMipMap
+    int pad0;
+    int pad1;
+    int pad2;
 } material;
 
 // Group 1, binding 1: the material sampler (trilinear; repeat when tiled, clamp-to-edge otherwise).
@@ -35,12 +42,16 @@ layout(set = 1, binding = 3) uniform texture2D heightMap;
 layout(set = 1, binding = 4) uniform texture2D normalMap;
 // Group 1, binding 5: offset map, the normal's two lateral displacements (x, y) in [0, 1].
 layout(set = 1, binding = 5) uniform texture2D offsetMap;
-// Group 1, binding 6: cone map (cone ratios), for the cone-stepping tracers.
+// Group 1, binding 6: cone map, per texel footprint (cone ratio, cone apex H, footprint max H)
+// (wgsl/cone_map.wgsl); read with texelFetch only.
 layout(set = 1, binding = 6) uniform texture2D coneMap;
 // Group 1, binding 7: 3-D distance map, for sphere tracing.
 layout(set = 1, binding = 7) uniform texture3D distanceMap;
 // Group 1, binding 8: environment cube map.
 layout(set = 1, binding = 8) uniform textureCube environmentMap;
+// Group 1, binding 9: max-mip pyramid of the footprint maxima, a power-of-two square
+// (wgsl/footprint_max.wgsl, wgsl/maxmip_reduce.wgsl); read with texelFetch only.
+layout(set = 1, binding = 9) uniform texture2D maxMipMap;
 
 // Group 2, binding 0: the object's transforms.
 layout(std140, set = 2, binding = 0) uniform Object {
@@ -49,6 +60,7 @@ layout(std140, set = 2, binding = 0) uniform Object {
 } object;
 
 #define MATERIAL_FLAG_CLAMP 1
+#define MATERIAL_FLAG_REPEAT 2
 
 // Combined samplers do not exist in WebGPU: build them at the point of use.
 #define ALBEDO sampler2D(albedoMap, materialSampler)

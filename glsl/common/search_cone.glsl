@@ -1,0 +1,38 @@
+// Cone stepping (Dummer 2006) on the conservative cone map of wgsl/cone_map.wgsl, with Bán et
+// al.'s (EGSR 2024) two robustness fixes for the bilinear surface: cones built over texel
+// footprints (apex at the 3x3 footprint maximum), and a minimum step to the footprint's wall
+// while the ray is above the footprint's own maximum. Where the ray is below that maximum the
+// footprint is tested exactly (ray x bilinear patch), so the search never overshoots; when the
+// step budget runs out it stops short of the surface, as cone stepping does.
+#include "common/texel_ray.glsl"
+
+float coneSearch(ReliefRay ray, int budget) {
+    TexelRay r = texelRay(ray);
+    float travel = length(ray.delta * material.tiling);  // uv per unit t
+    float t = 0.0;
+    for (int i = 0; i < budget && t < 1.0; i++) {
+        vec2 x = r.x0 + t * r.dx;
+        ivec2 cell = ivec2(floor(x));
+        if (leftTile(cell, r.size)) {
+            return t;
+        }
+        reliefFetches += 1;
+        vec3 cone = texelFetch(coneMap, tileTexel(cell, r.size), 0).rgb;  // ratio, apex H, max H
+        float tExit = cellExit(r, floor(x), 1.0);
+        float dMax = 1.0 - cone.z;   // depth of the footprint's highest point
+        if (t < dMax) {
+            // Safe: inside the cone (apex at depth 1 - cone.y) and, within this footprint,
+            // anywhere above its maximum.
+            float coneStep = cone.x * max(1.0 - cone.y - t, 0.0) / (cone.x + travel);
+            float wallStep = min(dMax, tExit) - t;
+            t = wallStep >= coneStep ? (dMax < tExit ? dMax : pastWall(r, tExit)) : t + coneStep;
+            continue;
+        }
+        float hit = intersectFootprint(r, cell, t, min(tExit, 1.0));
+        if (hit >= 0.0) {
+            return hit;
+        }
+        t = pastWall(r, tExit);
+    }
+    return min(t, 1.0);
+}

@@ -1,0 +1,47 @@
+// Max-mip (pyramidal) tracing: walk the max-mip from the top, skipping every cell whose
+// maximum the ray passes above, descending where it may hit, and ending in the exact ray x
+// bilinear-patch test at level 0. Exact: it returns the first hit of the bilinear surface.
+// Oh, Ki, Lee, "Pyramidal displacement mapping", VRST 2006; Tevs, Ihrke, Seidel,
+// "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering", I3D 2008.
+#include "common/texel_ray.glsl"
+
+float maxmipSearch(ReliefRay ray, int budget) {
+    TexelRay r = texelRay(ray);
+    int top = material.maxMipLevels - 1;
+    int level = top;
+    float t = 0.0;
+    for (int i = 0; i < budget && t < 1.0; i++) {
+        vec2 x = r.x0 + t * r.dx;
+        float cellSize = float(1 << level);
+        vec2 lo = floor(x / cellSize) * cellSize;
+        ivec2 cell = ivec2(lo) >> level;
+        if (leftTile(ivec2(floor(x)), r.size)) {
+            return t;  // off a clamped tile: finishRelief discards it
+        }
+        float tExit = cellExit(r, lo, cellSize);
+        // Cells wrap within the padded power-of-two square of this level.
+        ivec2 side = ivec2((1 << top) >> level);
+        reliefFetches += 1;
+        float dMin = 1.0 - texelFetch(maxMipMap, wrapTexel(cell, side), level).r;
+        if (t < dMin) {
+            if (dMin >= tExit) {
+                // Above the cell's maximum all the way through it: skip it, and look wider.
+                t = pastWall(r, tExit);
+                level = min(level + 1, top);
+                continue;
+            }
+            t = dMin;  // the ray reaches the cell's maximum inside it
+        }
+        if (level > 0) {
+            level -= 1;
+            continue;
+        }
+        float hit = intersectFootprint(r, ivec2(lo), t, min(tExit, 1.0));
+        if (hit >= 0.0) {
+            return hit;
+        }
+        t = pastWall(r, tExit);
+        level = min(1, top);
+    }
+    return min(t, 1.0);
+}

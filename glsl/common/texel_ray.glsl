@@ -1,0 +1,113 @@
+// The relief ray in texel coordinates of the height map, for the tracers that walk texel
+// footprints (max-mip, cone stepping): X(t) = x0 + t * dx, footprint i = [i, i + 1).
+// Also the exact intersection of the ray with the bilinear surface inside one footprint
+// (Tevs et al. 2008; the ray x bilinear patch test of Ramsey, Potter, Hansen, JGT 2004).
+
+struct TexelRay {
+    vec2 x0;    // texel coordinates at t = 0
+    vec2 dx;    // texel travel per unit t
+    ivec2 size; // height map size
+};
+
+TexelRay texelRay(ReliefRay ray) {
+    vec2 size = material.heightSize.xy;
+    return TexelRay(ray.uv0 * material.tiling * size, ray.delta * material.tiling * size, ivec2(size));
+}
+
+// p modulo size, non-negative. (Float mod is exact for texel indices; naga's SPIR-V reader
+// rejects glslang's signed-integer remainder here.)
+ivec2 wrapTexel(ivec2 p, ivec2 size) {
+    return ivec2(mod(vec2(p), vec2(size)));
+}
+
+bool mapsRepeat() {
+    return (material.flags & MATERIAL_FLAG_REPEAT) != 0;
+}
+
+// A texel index into one tile: wrapped when the maps repeat, else clamped to the edge.
+ivec2 tileTexel(ivec2 p, ivec2 size) {
+    if (mapsRepeat()) {
+        return wrapTexel(p, size);
+    }
+    return min(max(p, ivec2(0)), size - ivec2(1));
+}
+
+// Whether footprint `cell` lies outside a clamped tile: the ray has left it.
+bool leftTile(ivec2 cell, ivec2 size) {
+    return !mapsRepeat() && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
+}
+
+// t where the ray leaves the axis-aligned cell [lo, lo + cellSize) it is in.
+float cellExit(TexelRay r, vec2 lo, float cellSize) {
+    vec2 wall = lo + step(vec2(0.0), r.dx) * cellSize;
+    vec2 tWall = vec2(1e30);
+    if (abs(r.dx.x) > 1e-12) tWall.x = (wall.x - r.x0.x) / r.dx.x;
+    if (abs(r.dx.y) > 1e-12) tWall.y = (wall.y - r.x0.y) / r.dx.y;
+    return min(tWall.x, tWall.y);
+}
+
+// A t a hair past `t`, far enough that floor() puts the ray in the next cell.
+float pastWall(TexelRay r, float t) {
+    return t + 1e-4 / max(max(abs(r.dx.x), abs(r.dx.y)), 1e-4);
+}
+
+float heightTexel(ivec2 p, ivec2 size) {
+    reliefFetches += 1;
+    return texelFetch(heightMap, tileTexel(p, size), 0).r;
+}
+
+// First t in [ta, tb] where the ray meets the bilinear patch with lower-left texel centre `p`
+// (or -1): along the ray H is quadratic in t, so the crossing t = 1 - H(t) is a quadratic root.
+float intersectPatch(TexelRay r, ivec2 p, float ta, float tb) {
+    float h00 = heightTexel(p, r.size);
+    float h10 = heightTexel(p + ivec2(1, 0), r.size);
+    float h01 = heightTexel(p + ivec2(0, 1), r.size);
+    float h11 = heightTexel(p + ivec2(1, 1), r.size);
+    // Fractional position inside the patch at ta, and its rate; s = t - ta keeps float32 exact.
+    vec2 f = r.x0 + ta * r.dx - 0.5 - vec2(p);
+    vec2 df = r.dx;
+    float e1 = h10 - h00, e2 = h01 - h00, e3 = h00 - h10 - h01 + h11;
+    float c = h00 + e1 * f.x + e2 * f.y + e3 * f.x * f.y;          // H at s = 0
+    float b = e1 * df.x + e2 * df.y + e3 * (f.x * df.y + f.y * df.x);
+    float a = e3 * df.x * df.y;
+    // g(s) = (ta + s) - (1 - H(s)) = a s^2 + (b + 1) s + (ta - 1 + c)
+    float g0 = ta - 1.0 + c;
+    if (g0 >= 0.0) {
+        return ta;
+    }
+    float B = b + 1.0;
+    float len = tb - ta;
+    float root = -1.0;
+    if (abs(a) < 1e-9) {
+        if (B > 0.0) root = -g0 / B;
+    } else {
+        float disc = B * B - 4.0 * a * g0;
+        if (disc >= 0.0) {
+            float q = -0.5 * (B + (B >= 0.0 ? 1.0 : -1.0) * sqrt(disc));
+            float r1 = q / a;
+            float r2 = abs(q) > 1e-20 ? g0 / q : -1.0;
+            float lo = min(r1, r2), hi = max(r1, r2);
+            root = lo >= 0.0 ? lo : hi;
+        }
+    }
+    return (root >= 0.0 && root <= len) ? ta + root : -1.0;
+}
+
+// First hit inside footprint `cell` between ta and tb (or -1). The footprint spans parts of up
+// to four bilinear patches, split where the ray crosses the lines through its texel centre.
+float intersectFootprint(TexelRay r, ivec2 cell, float ta, float tb) {
+    vec2 centre = vec2(cell) + 0.5;
+    float tx = abs(r.dx.x) > 1e-12 ? (centre.x - r.x0.x) / r.dx.x : -1.0;
+    float ty = abs(r.dx.y) > 1e-12 ? (centre.y - r.x0.y) / r.dx.y : -1.0;
+    float s1 = clamp(min(tx, ty) < ta ? max(tx, ty) : min(tx, ty), ta, tb);
+    float s2 = clamp(max(tx, ty), s1, tb);
+    float bounds[4] = float[4](ta, s1, s2, tb);
+    for (int k = 0; k < 3; k++) {
+        float a = bounds[k], b = bounds[k + 1];
+        if (b <= a && k > 0) continue;
+        vec2 mid = r.x0 + 0.5 * (a + b) * r.dx;
+        float hit = intersectPatch(r, ivec2(floor(mid - 0.5)), a, b);
+        if (hit >= 0.0) return hit;
+    }
+    return -1.0;
+}
