@@ -219,7 +219,7 @@ def cmd_precompute(args: argparse.Namespace) -> int:
     """Build the cone and max-mip maps of a height map into the disk cache ahead of rendering."""
     from . import images, patterns
     from .gpu import get_gpu
-    from .mapcache import ConeMapCache, cone_maps_key
+    from .mapcache import MapCache, cone_maps_key
     from .textures import upload_height
 
     gpu = get_gpu(args.adapter)
@@ -228,10 +228,10 @@ def cmd_precompute(args: argparse.Namespace) -> int:
         height, name = images.load_height(args.height, max_size=max_size), args.height
     else:
         height, name = patterns.make_pattern(args.pattern or "bricks", args.pattern_size).height, args.pattern
-    cache = ConeMapCache(gpu)
+    cache = MapCache(gpu)
     for wrap in (False, True) if args.tiled else (False,):
         start = time.perf_counter()
-        cache.get(height, upload_height(gpu, height), wrap)
+        cache.cones(height, upload_height(gpu, height), wrap)
         gpu.device._poll_wait()
         path = cache.path(cone_maps_key(height, wrap))
         state = "built" if cache.built else "cached"

@@ -1,10 +1,11 @@
-"""On-disk cache of the precomputed acceleration maps (max-mip pyramid and cone map).
+"""On-disk cache of the precomputed acceleration maps: max-mip + cone map, and distance map.
 
 The key is the SHA-256 of the height field's bytes and shape, the map parameters and the text
-of the kernels that build them, so editing a kernel invalidates its maps. The maps are in units
-of H and texels, so the depth scale is not part of the key: changing ``--depth-scale`` reuses
-them. Files live in ``~/.cache/relief-wgpu/maps`` (``RELIEF_WGPU_CACHE`` moves the root) and are
-written atomically; an unreadable entry is rebuilt.
+of the kernels that build them, so editing a kernel invalidates its maps. The max-mip and cone
+map are in units of H and texels, so the depth scale is not part of their key (changing
+``--depth-scale`` reuses them); the distance map is Euclidean and so belongs to one depth scale,
+which is in its key. Files live in ``~/.cache/relief-wgpu/maps`` (``RELIEF_WGPU_CACHE`` moves the
+root) and are written atomically; an unreadable entry is rebuilt.
 """
 
 from __future__ import annotations
@@ -16,20 +17,30 @@ from pathlib import Path
 import numpy as np
 
 from .gpu import Gpu, read_texture
-from .precompute import MAX_CONE_RATIO, ConeMaps
+from .precompute import MAX_CONE_RATIO, ConeMaps, DistanceMaps
 from .shaders import cache_dir, load_wgsl
 
-KERNELS = ("footprint_max.wgsl", "maxmip_reduce.wgsl", "cone_map.wgsl")
+CONE_KERNELS = ("footprint_max.wgsl", "maxmip_reduce.wgsl", "cone_map.wgsl")
+DISTANCE_KERNELS = (*CONE_KERNELS, "distance_map.wgsl")
+
+
+def _key(height: np.ndarray, kernels: tuple[str, ...], parameters: str) -> str:
+    digest = hashlib.sha256()
+    digest.update(np.ascontiguousarray(height, np.float32).tobytes())
+    digest.update(f"{height.shape}|{parameters}".encode())
+    for kernel in kernels:
+        digest.update(load_wgsl(kernel).encode())
+    return digest.hexdigest()
 
 
 def cone_maps_key(height: np.ndarray, wrap: bool, max_ratio: float = MAX_CONE_RATIO) -> str:
     """The cache key of the cone and max-mip maps of ``height``."""
-    digest = hashlib.sha256()
-    digest.update(np.ascontiguousarray(height, np.float32).tobytes())
-    digest.update(f"{height.shape}|wrap={wrap}|ratio={max_ratio}".encode())
-    for kernel in KERNELS:
-        digest.update(load_wgsl(kernel).encode())
-    return digest.hexdigest()
+    return _key(height, CONE_KERNELS, f"wrap={wrap}|ratio={max_ratio}")
+
+
+def distance_map_key(height: np.ndarray, scale: float, slices: int, wrap: bool) -> str:
+    """The cache key of the distance map of ``height`` at depth ``scale`` (texture-uv per slab)."""
+    return _key(height, DISTANCE_KERNELS, f"wrap={wrap}|scale={np.float32(scale)!r}|slices={slices}")
 
 
 def _upload_levels(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str) -> object:
@@ -50,20 +61,62 @@ def _upload_levels(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str) -> 
     return texture
 
 
-class ConeMapCache:
-    """Cone and max-mip maps by height field: from disk when cached, else built on the GPU and stored."""
+def _upload_volume(gpu: Gpu, volume: np.ndarray) -> object:
+    import wgpu
+
+    slices, rows, cols = volume.shape
+    texture = gpu.device.create_texture(
+        size=(cols, rows, slices), format="r32float", dimension="3d",
+        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC,
+        label="distance map",
+    )
+    data = np.ascontiguousarray(volume, np.float32)
+    gpu.device.queue.write_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)}, data,
+                                   {"offset": 0, "bytes_per_row": cols * 4, "rows_per_image": rows},
+                                   (cols, rows, slices))
+    return texture
+
+
+def read_volume(gpu: Gpu, texture: object) -> np.ndarray:
+    """A 3-D r32float texture as a (slices, H, W) array."""
+    cols, rows, slices = texture.size
+    data = gpu.device.queue.read_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+                                         {"offset": 0, "bytes_per_row": cols * 4, "rows_per_image": rows},
+                                         (cols, rows, slices))
+    return np.frombuffer(data, np.float32).reshape(slices, rows, cols).copy()
+
+
+class MapCache:
+    """Precomputed maps by height field: from disk when cached, else built on the GPU and stored."""
 
     def __init__(self, gpu: Gpu, root: Path | None = None) -> None:
         self.gpu = gpu
         self.root = root or cache_dir() / "maps"
         self._kernels: ConeMaps | None = None
+        self._distance_kernel: DistanceMaps | None = None
         self.built = 0  # how many map sets this cache computed (the rest came from disk)
 
-    def path(self, key: str) -> Path:
+    def path(self, key: str, kind: str = "cone") -> Path:
         """Where the maps of ``key`` are stored."""
-        return self.root / f"cone-{key}.npz"
+        return self.root / f"{kind}-{key}.npz"
 
-    def get(self, height: np.ndarray, height_texture: object, wrap: bool) -> tuple[object, object]:
+    def distance(self, height: np.ndarray, maxmip: object, scale: float, slices: int, wrap: bool) -> object:
+        """The distance-map texture of ``height`` at depth ``scale`` (its max-mip already built)."""
+        path = self.path(distance_map_key(height, scale, slices, wrap), "distance")
+        if path.is_file():
+            try:
+                with np.load(path) as stored:
+                    return _upload_volume(self.gpu, stored["distance"])
+            except (OSError, KeyError, ValueError):
+                pass
+        if self._distance_kernel is None:
+            self._distance_kernel = DistanceMaps(self.gpu)
+        volume = self._distance_kernel.run(maxmip, (height.shape[1], height.shape[0]), scale, slices, wrap)
+        self.built += 1
+        self._store(path, {"distance": read_volume(self.gpu, volume)})
+        return volume
+
+    def cones(self, height: np.ndarray, height_texture: object, wrap: bool) -> tuple[object, object]:
         """(max-mip texture, cone-map texture) of ``height``."""
         path = self.path(cone_maps_key(height, wrap))
         if path.is_file():

@@ -141,7 +141,7 @@ class Layouts:
                 tex(4),                                   # normalMap
                 tex(5),                                   # offsetMap
                 tex(6, sample="unfilterable-float"),      # coneMap
-                tex(7, "3d"),                             # distanceMap
+                tex(7, "3d", "unfilterable-float"),       # distanceMap
                 tex(8, "cube"),                           # environmentMap
                 tex(9, sample="unfilterable-float"),      # maxMipMap
             ],
@@ -176,7 +176,8 @@ def placeholder_textures(gpu: Gpu) -> dict[str, object]:
         "float": device.create_texture(size=(1, 1, 1), format=fmt, usage=usage, label="placeholder"),
         "r32": device.create_texture(size=(1, 1, 1), format="r32float", usage=usage, label="placeholder"),
         "rgba32": device.create_texture(size=(1, 1, 1), format="rgba32float", usage=usage, label="placeholder"),
-        "volume": device.create_texture(size=(1, 1, 1), format=fmt, dimension="3d", usage=usage, label="placeholder"),
+        "r32volume": device.create_texture(size=(1, 1, 1), format="r32float", dimension="3d", usage=usage,
+                                           label="placeholder"),
         "cube": device.create_texture(size=(1, 1, 6), format="rgba8unorm", usage=usage, label="placeholder"),
     }
 

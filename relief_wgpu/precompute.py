@@ -247,3 +247,78 @@ class ConeMaps:
         ], (width, rows))
         device.queue.submit([encoder.finish()])
         return maxmip, cones
+
+
+# -- distance map ------------------------------------------------------------------------------
+
+DEFAULT_SLICES = 16  # Donnelly's demo: a 16-slice distance map
+
+
+def distance_map_reference(height: np.ndarray, scale: float, slices: int, wrap: bool) -> np.ndarray:
+    """Brute-force numpy reference of distance_map.wgsl's bound, exact over all columns: (slices, H, W)."""
+    m = footprint_max_reference(height, wrap)
+    rows, cols = m.shape
+    tops = (1.0 - m).ravel()
+    jj, ii = np.mgrid[0:rows, 0:cols]
+    jj, ii = jj.ravel(), ii.ravel()
+    out = np.zeros((slices, rows, cols))
+    for y in range(rows):
+        for x in range(cols):
+            dx, dy = np.abs(ii - x), np.abs(jj - y)
+            if wrap:
+                dx, dy = np.minimum(dx, cols - dx), np.minimum(dy, rows - dy)
+            gx, gy = np.maximum(dx - 1, 0) / cols, np.maximum(dy - 1, 0) / rows
+            for k in range(slices):
+                bottom = (k + 1) / slices
+                gz = np.maximum(tops - bottom, 0.0) * scale
+                floor = max(1.0 - bottom, 0.0) * scale
+                out[k, y, x] = min(floor, float(np.min(np.sqrt(gx**2 + gy**2 + gz**2))))
+    return out
+
+
+class DistanceMaps:
+    """The distance_map.wgsl kernel of one device (it reads a max-mip made by :class:`ConeMaps`)."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        import wgpu
+
+        self.gpu = gpu
+        device = gpu.device
+        compute = wgpu.ShaderStage.COMPUTE
+        self.layout = device.create_bind_group_layout(entries=[
+            {"binding": 0, "visibility": compute, "buffer": {"type": "uniform"}},
+            {"binding": 1, "visibility": compute,
+             "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}},
+            {"binding": 2, "visibility": compute,
+             "storage_texture": {"access": "write-only", "format": "r32float", "view_dimension": "3d"}},
+        ])
+        self.pipeline = device.create_compute_pipeline(
+            layout=device.create_pipeline_layout(bind_group_layouts=[self.layout]),
+            compute={"module": create_wgsl_module(device, "distance_map.wgsl"), "entry_point": "main"},
+            label="distance_map",
+        )
+
+    def run(self, maxmip: object, size: tuple[int, int], scale: float, slices: int, wrap: bool) -> object:
+        """The (W, H, slices) r32float distance map for depth ``scale`` (texture-uv units per slab)."""
+        import wgpu
+
+        device = self.gpu.device
+        width, rows = size
+        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_SRC
+        volume = device.create_texture(size=(width, rows, slices), format="r32float", dimension="3d", usage=usage,
+                                       label="distance map")
+        params = np.array([np.float32(scale).view(np.uint32), maxmip.mip_level_count, int(wrap), 0], np.uint32)
+        buffer = device.create_buffer_with_data(data=params, usage=wgpu.BufferUsage.UNIFORM)
+        group = device.create_bind_group(layout=self.layout, entries=[
+            {"binding": 0, "resource": {"buffer": buffer, "offset": 0, "size": 16}},
+            {"binding": 1, "resource": maxmip.create_view()},
+            {"binding": 2, "resource": volume.create_view()},
+        ])
+        encoder = device.create_command_encoder()
+        cpass = encoder.begin_compute_pass()
+        cpass.set_pipeline(self.pipeline)
+        cpass.set_bind_group(0, group)
+        cpass.dispatch_workgroups(-(-width // 4), -(-rows // 4), -(-slices // 4))
+        cpass.end()
+        device.queue.submit([encoder.finish()])
+        return volume

@@ -19,7 +19,7 @@ from . import mesh as meshes
 from .camera import Camera
 from .errors import ParameterError
 from .gpu import Gpu, OffscreenTarget, get_gpu
-from .mapcache import ConeMapCache
+from .mapcache import MapCache
 from .material import (
     FRAME_BYTES,
     MATERIAL_BYTES,
@@ -61,6 +61,7 @@ class Scene:
     refine: int | None = None
     iters: int | None = None
     subdiv: int | None = None
+    slices: int | None = None
     shadows: str = "none"
     camera: Camera = field(default_factory=Camera)
     light: Light = field(default_factory=Light)
@@ -169,7 +170,7 @@ class Renderer:
         self._source_cache: dict[tuple, _Sources] = {}
         self._materials: dict[tuple, _Material] = {}
         self._surface_maps: SurfaceMaps | None = None
-        self._cone_cache = ConeMapCache(self.gpu)
+        self._map_cache = MapCache(self.gpu)
         self._targets: dict[tuple[int, int], OffscreenTarget] = {}
         import wgpu
 
@@ -265,8 +266,8 @@ class Renderer:
     def _material(self, scene: Scene, technique: Technique) -> _Material:
         """The bind group of the scene's maps; derived maps are rebuilt only when depth or tiling change.
 
-        The cone and max-mip maps are built (or read from the disk cache) the first time a
-        technique needs them; the bind group is rebuilt then, and only then.
+        The cone, max-mip and distance maps are built (or read from the disk cache) the first
+        time a technique needs them; the bind group is rebuilt then, and only then.
         """
         import wgpu
 
@@ -286,15 +287,24 @@ class Renderer:
             group = self._material_group(maps, params_buffer, repeat)
             self._materials[key] = _Material(maps, sources.size, params_buffer, group)
         material = self._materials[key]
-        if {"cone", "maxmip"} & set(technique.maps) and material.maps.cone is None:
+        needs = set(technique.maps)
+        changed = False
+        if {"cone", "maxmip", "distance"} & needs and material.maps.cone is None:
             w, h = sources.size
             if repeat and (w & (w - 1) or h & (h - 1) or w != h):
                 raise ParameterError(
                     f"technique {technique.name!r} with --tiling needs a square power-of-two height map "
                     f"(this one is {w}x{h}): resize it, or use --tiling 1"
                 )
-            material.maps.maxmip, material.maps.cone = self._cone_cache.get(sources.height_array, sources.height,
+            material.maps.maxmip, material.maps.cone = self._map_cache.cones(sources.height_array, sources.height,
                                                                             wrap=repeat)
+            changed = True
+        slices = int(scene.value("slices"))
+        if "distance" in needs and (material.maps.distance is None or material.maps.distance.size[2] != slices):
+            material.maps.distance = self._map_cache.distance(sources.height_array, material.maps.maxmip, scale,
+                                                              slices, wrap=repeat)
+            changed = True
+        if changed:
             material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
         return material
 
@@ -312,7 +322,7 @@ class Renderer:
             {"binding": 4, "resource": view(maps.normal, "rgba")},
             {"binding": 5, "resource": view(maps.offset, "rgba")},
             {"binding": 6, "resource": view(maps.cone, "rgba32")},
-            {"binding": 7, "resource": view(maps.distance, "volume", "3d")},
+            {"binding": 7, "resource": view(maps.distance, "r32volume", "3d")},
             {"binding": 8, "resource": view(maps.environment, "cube", "cube")},
             {"binding": 9, "resource": view(maps.maxmip, "r32")},
         ]

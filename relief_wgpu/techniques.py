@@ -50,6 +50,7 @@ PARAMETERS: dict[str, Parameter] = {
         Parameter("refine", 6, 0, 64, "binary or secant refinement steps", integer=True),
         Parameter("iters", 4, 1, 256, "iterations of iterative parallax / tracer budget", integer=True),
         Parameter("subdiv", 256, 1, 2048, "grid cells per side for per-vertex displacement", integer=True),
+        Parameter("slices", 16, 2, 256, "depth slices of the 3-D distance map for sphere tracing", integer=True),
     )
 }
 
@@ -159,6 +160,12 @@ REGISTRY: tuple[Technique, ...] = (
         "relief", "relief.frag", "linear search, then binary refinement (relief mapping)",
         "Policarpo, Oliveira, Comba 2005, Real-time relief mapping on arbitrary polygonal surfaces",
         family="search", maps=("albedo", "height", "normal"), parameters=(*SEARCH, "refine"),
+    ),
+    Technique(
+        "sphere", "sphere.frag", "sphere tracing through a conservative 3-D distance map",
+        "Donnelly 2005, Per-pixel displacement mapping with distance functions (GPU Gems 2, ch. 8)",
+        family="search", maps=("albedo", "height", "normal", "distance"),
+        parameters=("depth_scale", "tiling", "iters", "slices"), defaults={"iters": 64},
     ),
     Technique(
         "cone", "cone.frag", "cone stepping on a conservative cone map, robust under bilinear filtering",

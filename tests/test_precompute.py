@@ -74,15 +74,15 @@ def test_cone_map_reference_cones_hold_no_surface_point():
 
 
 def test_cone_maps_are_cached_on_disk(gpu, tmp_path):
-    from relief_wgpu.mapcache import ConeMapCache, cone_maps_key
+    from relief_wgpu.mapcache import MapCache, cone_maps_key
 
     height = patterns.make_pattern("bumps", 32).height
     texture = upload_height(gpu, height)
-    first = ConeMapCache(gpu, root=tmp_path)
-    maxmip, cones = first.get(height, texture, wrap=False)
+    first = MapCache(gpu, root=tmp_path)
+    maxmip, cones = first.cones(height, texture, wrap=False)
     assert first.built == 1 and first.path(cone_maps_key(height, False)).is_file()
-    second = ConeMapCache(gpu, root=tmp_path)
-    maxmip2, cones2 = second.get(height, texture, wrap=False)
+    second = MapCache(gpu, root=tmp_path)
+    maxmip2, cones2 = second.cones(height, texture, wrap=False)
     assert second.built == 0                                     # read back, not recomputed
     assert np.array_equal(read_texture(gpu.device, cones, 4, np.float32),
                           read_texture(gpu.device, cones2, 4, np.float32))
@@ -92,3 +92,20 @@ def test_cone_maps_are_cached_on_disk(gpu, tmp_path):
                           read_texture(gpu.device, maxmip2, 1, np.float32, mip_level=top))
     assert cone_maps_key(height, False) != cone_maps_key(height * 0.5, False)
     assert cone_maps_key(height, False) != cone_maps_key(height, True)
+
+
+@pytest.mark.parametrize("pattern, size, slices, wrap", [("rivets", 4, 8, False), ("rivets", 12, 8, False),
+                                                         ("bricks", 20, 4, True),
+                                                         ("bumps", 16, 6, False)])
+def test_distance_map_matches_its_reference(gpu, pattern, size, slices, wrap):
+    from relief_wgpu.mapcache import read_volume
+    from relief_wgpu.precompute import DistanceMaps, distance_map_reference
+
+    height = patterns.make_pattern(pattern, 64).height[:size, :size]
+    maxmip, _ = ConeMaps(gpu).run(upload_height(gpu, height), wrap)
+    got = read_volume(gpu, DistanceMaps(gpu).run(maxmip, (size, size), 0.1, slices, wrap))
+    exact = distance_map_reference(height, 0.1, slices, wrap)
+    assert np.all(got <= exact + 1e-6)            # a lower bound: steps never overshoot
+    if size <= 4:
+        assert np.allclose(got, exact, atol=1e-6)  # exact within the 3-texel level-0 radius
+    assert np.mean(got) >= 0.7 * np.mean(exact)

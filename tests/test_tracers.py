@@ -47,3 +47,17 @@ def test_tiled_tracers_refuse_non_power_of_two_maps(renderer):
     with pytest.raises(ParameterError, match="power-of-two height map"):
         renderer.render(Scene(technique="maxmip", pattern="bricks", pattern_size=100, tiling=2.0,
                               camera=view_camera(30.0, 32)))
+
+
+@pytest.mark.parametrize("name", ["cone", "sphere", "maxmip"])
+def test_safe_tracers_never_overshoot(renderer, name):
+    camera = view_camera(60.0, SIZE)
+    result = renderer.render(Scene(technique=name, pattern="rivets", camera=camera), aux=("depth",))
+    truth = reference.trace(patterns.make_pattern("rivets").height, 0.08, camera)
+    both = ~np.isnan(result.aux["depth"]) & ~np.isnan(truth.depth)
+    assert ((result.aux["depth"][both] - truth.depth[both]) * 256).max() <= 0.01
+
+
+def test_sphere_is_accurate_at_moderate_angles(renderer):
+    result = measure(renderer, "sphere", "bricks", 30.0, size=SIZE)
+    assert result.p95_texels <= 0.01 and result.mean_texels <= 0.1

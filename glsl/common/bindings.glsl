@@ -45,7 +45,8 @@ layout(set = 1, binding = 5) uniform texture2D offsetMap;
 // Group 1, binding 6: cone map, per texel footprint (cone ratio, cone apex H, footprint max H)
 // (wgsl/cone_map.wgsl); read with texelFetch only.
 layout(set = 1, binding = 6) uniform texture2D coneMap;
-// Group 1, binding 7: 3-D distance map, for sphere tracing.
+// Group 1, binding 7: 3-D distance map, a lower bound of the distance to the solid per voxel
+// (wgsl/distance_map.wgsl), for sphere tracing; read with texelFetch only.
 layout(set = 1, binding = 7) uniform texture3D distanceMap;
 // Group 1, binding 8: environment cube map.
 layout(set = 1, binding = 8) uniform textureCube environmentMap;

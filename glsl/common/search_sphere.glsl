@@ -1,0 +1,34 @@
+// Sphere tracing through a 3-D distance map (Donnelly, GPU Gems 2 ch. 8): each step moves the
+// ray by the distance the map guarantees free of the solid. The map (wgsl/distance_map.wgsl) is
+// a lower bound for every point of its voxel, so no step overshoots; where it reads zero, the
+// ray is next to a column of the surface and that footprint is tested exactly.
+#include "common/texel_ray.glsl"
+
+float sphereSearch(ReliefRay ray, int budget) {
+    TexelRay r = texelRay(ray);
+    // Texture-uv length of the ray per unit t: lateral travel and depth (depth scale x tiling).
+    float speed = length(vec3(ray.delta * material.tiling, material.depthScale * material.tiling));
+    int slices = textureSize(distanceMap, 0).z;
+    float t = 0.0;
+    for (int i = 0; i < budget && t < 1.0; i++) {
+        vec2 x = r.x0 + t * r.dx;
+        ivec2 cell = ivec2(floor(x));
+        if (leftTile(cell, r.size)) {
+            return t;
+        }
+        reliefFetches += 1;
+        int slice = min(int(t * float(slices)), slices - 1);
+        float free = texelFetch(distanceMap, ivec3(tileTexel(cell, r.size), slice), 0).r;
+        if (free > 0.0) {
+            t += free / speed;
+            continue;
+        }
+        float tExit = cellExit(r, floor(x), 1.0);
+        float hit = intersectFootprint(r, cell, t, min(tExit, 1.0));
+        if (hit >= 0.0) {
+            return hit;
+        }
+        t = pastWall(r, tExit);
+    }
+    return min(t, 1.0);
+}
