@@ -3,7 +3,8 @@
 Each technique renders the standard plane at a few views; its ``uv`` aux is compared with the
 exact first hit of every pixel's ray. Errors are in texels of the height map; a pixel counts in
 the error statistics when both the technique and the reference hit, and in the disagreement
-fraction when exactly one of them does.
+fraction when exactly one of them does. "Steps" are height-map fetches per hit pixel (the
+``steps`` aux): on lavapipe a tracer's cost is its fetch count.
 """
 
 from __future__ import annotations
@@ -116,12 +117,12 @@ def table(rows: Iterable[Accuracy]) -> str:
     """The rows as a fixed-width text table."""
     lines = [
         f"{'technique':<15}{'pattern':<8}{'view':>6}{'steps':>6}{'mean texel':>11}{'p95 texel':>10}"
-        f"{'disagree':>9}{'fetches':>8}{'ms/frame':>9}"
+        f"{'disagree':>9}{'mean steps':>11}{'ms/frame':>9}"
     ]
     for r in rows:
         ms = f"{r.ms:9.1f}" if r.ms is not None else f"{'-':>9}"
         lines.append(
             f"{r.technique:<15}{r.pattern:<8}{r.angle:>5.0f}°{r.steps or '-':>6}{r.mean_texels:>11.3f}"
-            f"{r.p95_texels:>10.3f}{r.disagree:>9.2%}{r.mean_steps:>8.1f}{ms}"
+            f"{r.p95_texels:>10.3f}{r.disagree:>9.2%}{r.mean_steps:>11.1f}{ms}"
         )
     return "\n".join(lines)

@@ -1,4 +1,4 @@
-"""On-disk cache of the precomputed acceleration maps: max-mip + cone map, and distance map.
+"""On-disk cache of the precomputed acceleration maps: max-mip + cone map, relaxed cones, distances.
 
 The key is the SHA-256 of the height field's bytes and shape, the map parameters and the text
 of the kernels that build them, so editing a kernel invalidates its maps. The max-mip and cone
@@ -17,7 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from .gpu import Gpu, read_texture
-from .precompute import MAX_CONE_RATIO, ConeMaps, DistanceMaps
+from .precompute import (
+    MAX_CONE_RATIO,
+    MAX_RELAXED_RATIO,
+    RELAXED_DIRECTIONS,
+    ConeMaps,
+    DistanceMaps,
+    RelaxedConeMaps,
+)
 from .shaders import cache_dir, load_wgsl
 
 CONE_KERNELS = ("footprint_max.wgsl", "maxmip_reduce.wgsl", "cone_map.wgsl")
@@ -36,6 +43,12 @@ def _key(height: np.ndarray, kernels: tuple[str, ...], parameters: str) -> str:
 def cone_maps_key(height: np.ndarray, wrap: bool, max_ratio: float = MAX_CONE_RATIO) -> str:
     """The cache key of the cone and max-mip maps of ``height``."""
     return _key(height, CONE_KERNELS, f"wrap={wrap}|ratio={max_ratio}")
+
+
+def relaxed_cone_key(height: np.ndarray, wrap: bool) -> str:
+    """The cache key of the relaxed cone map of ``height``."""
+    return _key(height, ("relaxed_cone_map.wgsl",),
+                f"wrap={wrap}|ratio={MAX_RELAXED_RATIO}|directions={RELAXED_DIRECTIONS}")
 
 
 def distance_map_key(height: np.ndarray, scale: float, slices: int, wrap: bool) -> str:
@@ -94,11 +107,28 @@ class MapCache:
         self.root = root or cache_dir() / "maps"
         self._kernels: ConeMaps | None = None
         self._distance_kernel: DistanceMaps | None = None
+        self._relaxed_kernel: RelaxedConeMaps | None = None
         self.built = 0  # how many map sets this cache computed (the rest came from disk)
 
     def path(self, key: str, kind: str = "cone") -> Path:
         """Where the maps of ``key`` are stored."""
         return self.root / f"{kind}-{key}.npz"
+
+    def relaxed(self, height: np.ndarray, height_texture: object, wrap: bool) -> object:
+        """The relaxed cone map texture of ``height``."""
+        path = self.path(relaxed_cone_key(height, wrap), "relaxed")
+        if path.is_file():
+            try:
+                with np.load(path) as stored:
+                    return _upload_levels(self.gpu, [stored["relaxed"]], "rg32float", "relaxed cones")
+            except (OSError, KeyError, ValueError):
+                pass
+        if self._relaxed_kernel is None:
+            self._relaxed_kernel = RelaxedConeMaps(self.gpu)
+        cones = self._relaxed_kernel.run(height_texture, wrap)
+        self.built += 1
+        self._store(path, {"relaxed": read_texture(self.gpu.device, cones, 2, np.float32)})
+        return cones
 
     def distance(self, height: np.ndarray, maxmip: object, scale: float, slices: int, wrap: bool) -> object:
         """The distance-map texture of ``height`` at depth ``scale`` (its max-mip already built)."""

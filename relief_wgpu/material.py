@@ -144,6 +144,7 @@ class Layouts:
                 tex(7, "3d", "unfilterable-float"),       # distanceMap
                 tex(8, "cube"),                           # environmentMap
                 tex(9, sample="unfilterable-float"),      # maxMipMap
+                tex(10),                                  # relaxedConeMap
             ],
         )
         self.object = device.create_bind_group_layout(label="Object", entries=[ubo(0)])
@@ -160,6 +161,7 @@ class MaterialMaps:
     offset: object | None = None
     cone: object | None = None
     maxmip: object | None = None
+    relaxed: object | None = None
     distance: object | None = None
     environment: object | None = None
 
@@ -176,6 +178,7 @@ def placeholder_textures(gpu: Gpu) -> dict[str, object]:
         "float": device.create_texture(size=(1, 1, 1), format=fmt, usage=usage, label="placeholder"),
         "r32": device.create_texture(size=(1, 1, 1), format="r32float", usage=usage, label="placeholder"),
         "rgba32": device.create_texture(size=(1, 1, 1), format="rgba32float", usage=usage, label="placeholder"),
+        "rg32": device.create_texture(size=(1, 1, 1), format="rg32float", usage=usage, label="placeholder"),
         "r32volume": device.create_texture(size=(1, 1, 1), format="r32float", dimension="3d", usage=usage,
                                            label="placeholder"),
         "cube": device.create_texture(size=(1, 1, 6), format="rgba8unorm", usage=usage, label="placeholder"),

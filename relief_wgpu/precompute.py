@@ -322,3 +322,107 @@ class DistanceMaps:
         cpass.end()
         device.queue.submit([encoder.finish()])
         return volume
+
+
+# -- relaxed cone map ---------------------------------------------------------------------------
+
+RELAXED_DIRECTIONS = 32
+MAX_RELAXED_RATIO = 0.5  # uv per unit of H: a relaxed cone may be wider than a safe one
+
+
+def relaxed_cone_reference(height: np.ndarray, wrap: bool, directions: int = RELAXED_DIRECTIONS,
+                           max_ratio: float = MAX_RELAXED_RATIO) -> np.ndarray:
+    """numpy reference of relaxed_cone_map.wgsl's sampled construction, all texels at once: (H, W)."""
+    from .reference import bilinear as bilinear_uv
+
+    rows, cols = height.shape
+    texel = 1.0 / max(rows, cols)
+    step = 0.5
+    padded = np.pad(height.astype(np.float64), 1, mode="wrap")
+
+    def depth(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        if wrap:  # sample a one-texel wrapped border so bilinear mixes across the seam
+            x, y = np.mod(x - 0.5, cols) + 0.5, np.mod(y - 0.5, rows) + 0.5
+            return 1.0 - bilinear_uv(padded, (x + 1) / (cols + 2), (y + 1) / (rows + 2))
+        return 1.0 - bilinear_uv(height, x / cols, y / rows)
+
+    yy, xx = np.mgrid[0:rows, 0:cols]
+    cx, cy = xx + 0.5, yy + 0.5
+    apex = 1.0 - height.astype(np.float64)
+    ratio = np.full(height.shape, max_ratio)
+    for angle in 2 * np.pi * (np.arange(directions) + 0.5) / directions:
+        dx, dy = np.cos(angle), np.sin(angle)
+        behind = depth(cx, cy)
+        here = depth(cx + step * dx, cy + step * dy)
+        active = np.ones(height.shape, bool)
+        k = 1
+        while True:
+            r = k * step
+            x, y = cx + r * dx, cy + r * dy
+            active &= r * texel < ratio * apex
+            if not wrap:
+                active &= (x >= 0) & (y >= 0) & (x <= cols) & (y <= rows)
+            if not active.any():
+                break
+            ahead = depth(x + step * dx, y + step * dy)
+            leaves = active & (here < apex) & ((ahead - behind) / (2 * step) > here / r)
+            ratio = np.where(leaves, np.minimum(ratio, r * texel / np.maximum(apex - here, 1e-300)), ratio)
+            behind, here = here, ahead
+            k += 1
+    return ratio
+
+
+class RelaxedConeMaps:
+    """The relaxed_cone_map.wgsl kernel of one device."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        import wgpu
+
+        self.gpu = gpu
+        device = gpu.device
+        compute = wgpu.ShaderStage.COMPUTE
+        self.layout = device.create_bind_group_layout(entries=[
+            {"binding": 0, "visibility": compute, "buffer": {"type": "uniform"}},
+            {"binding": 1, "visibility": compute,
+             "texture": {"sample_type": "float", "view_dimension": "2d"}},
+            {"binding": 2, "visibility": compute,
+             "storage_texture": {"access": "write-only", "format": "rg32float", "view_dimension": "2d"}},
+            {"binding": 3, "visibility": compute, "sampler": {"type": "filtering"}},
+        ])
+        self.samplers = {
+            wrap: device.create_sampler(address_mode_u="repeat" if wrap else "clamp-to-edge",
+                                        address_mode_v="repeat" if wrap else "clamp-to-edge",
+                                        mag_filter="linear", min_filter="linear")
+            for wrap in (False, True)
+        }
+        self.pipeline = device.create_compute_pipeline(
+            layout=device.create_pipeline_layout(bind_group_layouts=[self.layout]),
+            compute={"module": create_wgsl_module(device, "relaxed_cone_map.wgsl"), "entry_point": "main"},
+            label="relaxed_cone_map",
+        )
+
+    def run(self, height_texture: object, wrap: bool, directions: int = RELAXED_DIRECTIONS,
+            max_ratio: float = MAX_RELAXED_RATIO) -> object:
+        """The relaxed cone map: rg32float (H, ratio), the height map's size."""
+        import wgpu
+
+        device = self.gpu.device
+        width, rows = height_texture.size[:2]
+        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_SRC
+        cones = device.create_texture(size=(width, rows, 1), format="rg32float", usage=usage, label="relaxed cones")
+        params = np.array([np.float32(max_ratio).view(np.uint32), directions, int(wrap), 0], np.uint32)
+        buffer = device.create_buffer_with_data(data=params, usage=wgpu.BufferUsage.UNIFORM)
+        group = device.create_bind_group(layout=self.layout, entries=[
+            {"binding": 0, "resource": {"buffer": buffer, "offset": 0, "size": 16}},
+            {"binding": 1, "resource": height_texture.create_view(base_mip_level=0, mip_level_count=1)},
+            {"binding": 2, "resource": cones.create_view()},
+            {"binding": 3, "resource": self.samplers[wrap]},
+        ])
+        encoder = device.create_command_encoder()
+        cpass = encoder.begin_compute_pass()
+        cpass.set_pipeline(self.pipeline)
+        cpass.set_bind_group(0, group)
+        cpass.dispatch_workgroups(-(-width // WORKGROUP), -(-rows // WORKGROUP), 1)
+        cpass.end()
+        device.queue.submit([encoder.finish()])
+        return cones

@@ -266,7 +266,7 @@ class Renderer:
     def _material(self, scene: Scene, technique: Technique) -> _Material:
         """The bind group of the scene's maps; derived maps are rebuilt only when depth or tiling change.
 
-        The cone, max-mip and distance maps are built (or read from the disk cache) the first
+        The cone, max-mip, distance and relaxed cone maps are built (or read from the disk cache) the first
         time a technique needs them; the bind group is rebuilt then, and only then.
         """
         import wgpu
@@ -304,6 +304,9 @@ class Renderer:
             material.maps.distance = self._map_cache.distance(sources.height_array, material.maps.maxmip, scale,
                                                               slices, wrap=repeat)
             changed = True
+        if "relaxed" in needs and material.maps.relaxed is None:
+            material.maps.relaxed = self._map_cache.relaxed(sources.height_array, sources.height, wrap=repeat)
+            changed = True
         if changed:
             material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
         return material
@@ -325,6 +328,7 @@ class Renderer:
             {"binding": 7, "resource": view(maps.distance, "r32volume", "3d")},
             {"binding": 8, "resource": view(maps.environment, "cube", "cube")},
             {"binding": 9, "resource": view(maps.maxmip, "r32")},
+            {"binding": 10, "resource": view(maps.relaxed, "rg32")},
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 

@@ -174,6 +174,12 @@ REGISTRY: tuple[Technique, ...] = (
         defaults={"iters": 64},
     ),
     Technique(
+        "relaxed_cone", "relaxed_cone.frag", "relaxed cone stepping, then binary refinement",
+        "Policarpo & Oliveira 2007, Relaxed cone stepping for relief mapping (GPU Gems 3, ch. 18)",
+        family="search", maps=("albedo", "height", "normal", "relaxed"),
+        parameters=("depth_scale", "tiling", "iters", "refine"), defaults={"iters": 15, "refine": 8},
+    ),
+    Technique(
         "maxmip", "maxmip.frag", "hierarchical max-mip tracing, exact ray x bilinear-patch hit",
         "Tevs, Ihrke, Seidel 2008, Maximum mipmaps; Oh, Ki, Lee 2006, Pyramidal displacement mapping",
         family="search", maps=("albedo", "height", "normal", "maxmip"), parameters=("depth_scale", "tiling", "iters"),

@@ -109,3 +109,26 @@ def test_distance_map_matches_its_reference(gpu, pattern, size, slices, wrap):
     if size <= 4:
         assert np.allclose(got, exact, atol=1e-6)  # exact within the 3-texel level-0 radius
     assert np.mean(got) >= 0.7 * np.mean(exact)
+
+
+@pytest.mark.parametrize("pattern, size, wrap", [("rivets", 16, False), ("bricks", 24, True), ("steps", 20, False)])
+def test_relaxed_cone_map_matches_its_reference(gpu, pattern, size, wrap):
+    from relief_wgpu.precompute import RelaxedConeMaps, relaxed_cone_reference
+
+    height = patterns.make_pattern(pattern, 64).height[:size, :size].copy()
+    got = read_texture(gpu.device, RelaxedConeMaps(gpu).run(upload_height(gpu, height), wrap), 2, np.float32)
+    assert np.allclose(got[..., 0], height, atol=1e-7)
+    # Tolerance: the GPU's bilinear filter weights round differently from float64 (lavapipe, Mesa 22.3).
+    assert np.allclose(got[..., 1], relaxed_cone_reference(height, wrap), rtol=1e-3, atol=1e-5)
+
+
+def test_relaxed_cone_excludes_the_exit_of_a_ray_through_a_wall():
+    """A tall block beside a pit: rays from above the pit that enter the block leave it on the far
+    side above the pit's floor, so the pit's relaxed cone must stop short of that exit."""
+    from relief_wgpu.precompute import MAX_RELAXED_RATIO, relaxed_cone_reference
+
+    height = np.zeros((16, 16))
+    height[:, 6:9] = 1.0   # a wall three texels thick
+    cones = relaxed_cone_reference(height, wrap=False)
+    assert cones[8, 3] < MAX_RELAXED_RATIO          # the pit beside the wall is limited
+    assert cones[8, 7] == MAX_RELAXED_RATIO         # the wall's top: nothing rises above it

@@ -31,14 +31,23 @@ def test_cone_never_overshoots(renderer, angle):
     assert deeper_texels.max() <= 0.01
 
 
-@pytest.mark.parametrize("tracer", ["maxmip", "cone"])
-def test_tracers_need_fewer_fetches_than_relief_at_equal_error(renderer, tracer):
-    fast = measure(renderer, tracer, "bricks", 80.0, size=SIZE)
-    for steps in (32, 64, 128, 256, 512):
-        relief = measure(renderer, "relief", "bricks", 80.0, size=SIZE, steps=steps)
+@pytest.mark.parametrize("tracer, pattern, angle", [("maxmip", "bricks", 80.0), ("cone", "bricks", 80.0),
+                                                    ("maxmip", "noise", 60.0), ("relaxed_cone", "noise", 60.0)])
+def test_tracers_need_fewer_fetches_than_relief_at_equal_error(renderer, tracer, pattern, angle):
+    """The cheapest relief budget that matches the tracer's error fetches more. (Not everywhere:
+    on bricks at 60 deg relief's linear search stops at the flat tops after a few fetches and beats
+    relaxed_cone; the accuracy table in the README shows both.)"""
+    fast = measure(renderer, tracer, pattern, angle, size=SIZE)
+    for steps in (8, 16, 32, 64, 128, 256, 512):
+        relief = measure(renderer, "relief", pattern, angle, size=SIZE, steps=steps)
         if relief.mean_texels <= fast.mean_texels:
             break
-    assert relief.mean_steps > fast.mean_steps, (relief, fast)
+    assert relief.mean_texels <= fast.mean_texels and relief.mean_steps > fast.mean_steps, (relief, fast)
+
+
+def test_relaxed_cone_with_15_plus_8_steps_is_within_half_a_texel_at_60(renderer):
+    result = measure(renderer, "relaxed_cone", "bricks", 60.0, size=SIZE)
+    assert result.mean_texels <= 0.5 and result.mean_steps <= 15 + 8
 
 
 def test_tiled_tracers_refuse_non_power_of_two_maps(renderer):

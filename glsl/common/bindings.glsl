@@ -53,6 +53,9 @@ layout(set = 1, binding = 8) uniform textureCube environmentMap;
 // Group 1, binding 9: max-mip pyramid of the footprint maxima, a power-of-two square
 // (wgsl/footprint_max.wgsl, wgsl/maxmip_reduce.wgsl); read with texelFetch only.
 layout(set = 1, binding = 9) uniform texture2D maxMipMap;
+// Group 1, binding 10: relaxed cone map, (H, cone ratio) per texel (wgsl/relaxed_cone_map.wgsl),
+// sampled bilinearly so one fetch gives both.
+layout(set = 1, binding = 10) uniform texture2D relaxedConeMap;
 
 // Group 2, binding 0: the object's transforms.
 layout(std140, set = 2, binding = 0) uniform Object {
@@ -68,3 +71,4 @@ layout(std140, set = 2, binding = 0) uniform Object {
 #define HEIGHT sampler2D(heightMap, materialSampler)
 #define NORMALS sampler2D(normalMap, materialSampler)
 #define OFFSETS sampler2D(offsetMap, materialSampler)
+#define RELAXED_CONES sampler2D(relaxedConeMap, materialSampler)
