@@ -48,6 +48,7 @@ def _add_device_options(parser: argparse.ArgumentParser) -> None:
 def add_scene_options(parser: argparse.ArgumentParser) -> None:
     """The scene options shared by render and the other image-making commands."""
     from .camera import Camera
+    from .environment import ENV_MODES, EnvironmentParams
     from .material import SHADOW_MODES, Light
     from .mesh import MESH_NAMES
     from .patterns import pattern_names
@@ -69,12 +70,26 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
     parser.add_argument("--size", type=_size, default=(cam.width, cam.height), help="image size WxH or N")
     parser.add_argument("--light", type=_vector, default=light.position, help="point light position x,y,z")
+    env = EnvironmentParams()
+    parser.add_argument("--envmap", help="cube map: sky, faces, a folder of px/nx/py/ny/pz/nz images, or an "
+                                         "equirectangular image")
+    parser.add_argument("--env-mode", default=env.mode, choices=ENV_MODES, help="how surfaces use the environment")
+    parser.add_argument("--reflectivity", type=float, default=env.reflectivity,
+                        help="reflect: mirror share, 1 = pure mirror, 0 = lit albedo")
+    parser.add_argument("--ior", type=float, default=env.ior, help="index of refraction (refract, fresnel)")
+    parser.add_argument("--dispersion", type=float, default=env.dispersion,
+                        help="dispersion: red/blue indices are ior -/+ this")
+    parser.add_argument("--roughness", type=float, default=env.roughness, help="mip level of the lookups")
+    parser.add_argument("--env-rotate", type=_vector, default=env.rotate,
+                        help="the cube map's rotation x,y,z in degrees (its model matrix)")
+    parser.add_argument("--no-skybox", action="store_true", help="keep the plain background behind the scene")
     _add_device_options(parser)
 
 
 def scene_from_args(args: argparse.Namespace) -> object:
     """A validated Scene from parsed ``render``-style options."""
     from .camera import Camera
+    from .environment import EnvironmentParams
     from .material import Light
     from .renderer import Scene
     from .techniques import PARAMETERS
@@ -90,6 +105,10 @@ def scene_from_args(args: argparse.Namespace) -> object:
         shadows=args.shadows,
         camera=camera,
         light=Light(position=args.light),
+        envmap=args.envmap,
+        env=EnvironmentParams(mode=args.env_mode, reflectivity=args.reflectivity, ior=args.ior,
+                              dispersion=args.dispersion, roughness=args.roughness, rotate=args.env_rotate,
+                              skybox=not args.no_skybox),
         **params,
     )
     return scene.validated()

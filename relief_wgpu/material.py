@@ -16,10 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera, gpu_matrix
+from .environment import ENV_MODES, EnvironmentParams, rotation
 from .gpu import Gpu
 from .textures import height_format
 
-FRAME_BYTES = 2 * 64 + 4 * 16
+FRAME_BYTES = 2 * 64 + 4 * 16 + 64 + 2 * 16
 MATERIAL_BYTES = 2 * 16 + 12 * 4
 OBJECT_BYTES = 2 * 64
 
@@ -56,8 +57,9 @@ class Light:
     ambient: float = 0.12
 
 
-def pack_frame(camera: Camera, light: Light) -> bytes:
-    """The Frame block (std140) for ``camera`` and ``light``."""
+def pack_frame(camera: Camera, light: Light, env: EnvironmentParams | None = None, has_env: bool = False) -> bytes:
+    """The Frame block (std140) for ``camera``, ``light`` and the environment parameters."""
+    env = env or EnvironmentParams()
     vec4s = np.array(
         [
             [*camera.eye, 1.0],
@@ -67,7 +69,18 @@ def pack_frame(camera: Camera, light: Light) -> bytes:
         ],
         np.float32,
     )
-    return gpu_matrix(camera.view).tobytes() + gpu_matrix(camera.projection).tobytes() + vec4s.tobytes()
+    mode = ENV_MODES.index(env.mode) if has_env else 0
+    env_vec4s = np.array(
+        [
+            [mode, env.reflectivity, env.roughness, 1.0 if has_env else 0.0],
+            [env.ior - env.dispersion, env.ior, env.ior + env.dispersion, env.ior],
+        ],
+        np.float32,
+    )
+    return (
+        gpu_matrix(camera.view).tobytes() + gpu_matrix(camera.projection).tobytes() + vec4s.tobytes()
+        + gpu_matrix(np.linalg.inv(rotation(env.rotate))).tobytes() + env_vec4s.tobytes()
+    )
 
 
 def pack_object(model: np.ndarray) -> bytes:
@@ -181,7 +194,7 @@ def placeholder_textures(gpu: Gpu) -> dict[str, object]:
         "rg32": device.create_texture(size=(1, 1, 1), format="rg32float", usage=usage, label="placeholder"),
         "r32volume": device.create_texture(size=(1, 1, 1), format="r32float", dimension="3d", usage=usage,
                                            label="placeholder"),
-        "cube": device.create_texture(size=(1, 1, 6), format="rgba8unorm", usage=usage, label="placeholder"),
+        "cube": device.create_texture(size=(1, 1, 6), format="rgba16float", usage=usage, label="placeholder"),
     }
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from . import images, patterns, shaders
 from . import mesh as meshes
 from .camera import Camera
+from .environment import EnvironmentParams, load_environment, upload_cube
 from .errors import ParameterError
 from .gpu import Gpu, OffscreenTarget, get_gpu
 from .mapcache import MapCache
@@ -65,6 +66,8 @@ class Scene:
     shadows: str = "none"
     camera: Camera = field(default_factory=Camera)
     light: Light = field(default_factory=Light)
+    envmap: str | None = None
+    env: EnvironmentParams = field(default_factory=EnvironmentParams)
 
     def value(self, name: str) -> float:
         """Parameter ``name``: the scene's value, else the technique's default."""
@@ -168,6 +171,7 @@ class Renderer:
         self._pipelines: dict[tuple, object] = {}
         self._meshes: dict[tuple, _GpuMesh] = {}
         self._source_cache: dict[tuple, _Sources] = {}
+        self._environments: dict[str, object] = {}
         self._materials: dict[tuple, _Material] = {}
         self._surface_maps: SurfaceMaps | None = None
         self._map_cache = MapCache(self.gpu)
@@ -194,6 +198,25 @@ class Renderer:
         key = (technique.name, compiler)
         if key not in self._pipelines:
             self._pipelines[key] = self._build_pipeline(technique, compiler)
+        return self._pipelines[key]
+
+    def skybox_pipeline(self, compiler: str | None = None) -> object:
+        """The skybox pipeline (built on first use): the environment behind everything, no depth."""
+        compiler = compiler or self.compiler
+        key = ("<skybox>", compiler)
+        if key not in self._pipelines:
+            device = self.gpu.device
+            modules = [shaders.create_module(device, shaders.preprocess(f), compiler)
+                       for f in ("skybox.vert", "skybox.frag")]
+            self._pipelines[key] = device.create_render_pipeline(
+                label="skybox",
+                layout=self.layouts.pipeline,
+                vertex={"module": modules[0], "entry_point": "main", "buffers": []},
+                primitive={"topology": "triangle-list"},
+                depth_stencil={"format": "depth32float", "depth_write_enabled": False, "depth_compare": "always"},
+                fragment={"module": modules[1], "entry_point": "main",
+                          "targets": [{"format": f} for f in OffscreenTarget.color_formats]},
+            )
         return self._pipelines[key]
 
     def _build_pipeline(self, technique: Technique, compiler: str) -> object:
@@ -275,12 +298,13 @@ class Renderer:
         tiling = float(scene.value("tiling"))
         scale = float(scene.value("depth_scale")) * tiling  # depth in texture-uv units
         repeat = tiling != 1.0
-        key = (id(sources), scale, repeat)
+        key = (id(sources), scale, repeat, scene.envmap)
         if key not in self._materials:
             if self._surface_maps is None:
                 self._surface_maps = SurfaceMaps(self.gpu)
             normal, offset = self._surface_maps.run(sources.height, scale, wrap=repeat)
-            maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=normal, offset=offset)
+            maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=normal, offset=offset,
+                                environment=self._environment(scene.envmap))
             params_buffer = self.gpu.device.create_buffer(
                 size=MATERIAL_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST, label="Material"
             )
@@ -310,6 +334,14 @@ class Renderer:
         if changed:
             material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
         return material
+
+    def _environment(self, spec: str | None) -> object | None:
+        """The cube texture of ``--envmap`` (made once per spec), or None."""
+        if spec is None:
+            return None
+        if spec not in self._environments:
+            self._environments[spec] = upload_cube(self.gpu, load_environment(self.gpu, spec))
+        return self._environments[spec]
 
     def _material_group(self, maps: MaterialMaps, params_buffer: object, repeat: bool) -> object:
         ph = self._placeholders
@@ -368,7 +400,8 @@ class Renderer:
         camera = scene.camera
         target = self.target(camera.width, camera.height)
         queue = self.gpu.device.queue
-        queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light))
+        queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light, scene.env,
+                                                             has_env=scene.envmap is not None))
         queue.write_buffer(self._object_buffer, 0, pack_object(np.eye(4)))
         params = self.material_params(scene, material.size, material.maps.maxmip)
         queue.write_buffer(material.params_buffer, 0, params.pack())
@@ -377,10 +410,13 @@ class Renderer:
         rpass = encoder.begin_render_pass(
             color_attachments=target.color_attachments(BACKGROUND), depth_stencil_attachment=target.depth_attachment()
         )
-        rpass.set_pipeline(pipeline)
         rpass.set_bind_group(0, self._frame_group)
         rpass.set_bind_group(1, material.bind_group)
         rpass.set_bind_group(2, self._object_group)
+        if scene.envmap is not None and scene.env.skybox:
+            rpass.set_pipeline(self.skybox_pipeline())
+            rpass.draw(3)
+        rpass.set_pipeline(pipeline)
         rpass.set_vertex_buffer(0, gpu_mesh.vertex_buffer)
         rpass.set_index_buffer(gpu_mesh.index_buffer, "uint32")
         rpass.draw_indexed(gpu_mesh.index_count)

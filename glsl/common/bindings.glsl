@@ -12,6 +12,10 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 lightPosition;      // xyz: a point light in world coordinates
     vec4 lightColor;         // rgb: light colour, a: ambient intensity
     vec4 viewport;           // width, height, 1/width, 1/height in pixels
+    mat4 environmentInverse; // inverse of the cube map's model matrix (course: inverse(modelCubeMapMatrix))
+    vec4 environment;        // x: mode (0 none, 1 reflect, 2 refract, 3 fresnel, 4 dispersion),
+                             // y: reflectivity, z: roughness (mip level), w: 1 when a cube map is bound
+    vec4 refraction;         // rgb: indices of refraction per channel (dispersion), a: the index
 } frame;
 
 // Group 1, binding 0: the material's parameter block.
@@ -72,3 +76,4 @@ layout(std140, set = 2, binding = 0) uniform Object {
 #define NORMALS sampler2D(normalMap, materialSampler)
 #define OFFSETS sampler2D(offsetMap, materialSampler)
 #define RELAXED_CONES sampler2D(relaxedConeMap, materialSampler)
+#define ENVIRONMENT samplerCube(environmentMap, materialSampler)

@@ -3,6 +3,7 @@
 // Light and view vectors start at the hit point, which per-pixel displacement moves.
 #include "common/tangent_space.glsl"
 #include "common/lighting.glsl"
+#include "common/environment.glsl"
 #include "common/output.glsl"
 
 // Texture-uv derivatives of the *unperturbed* uv, taken at the top of main() in uniform
@@ -25,5 +26,6 @@ void finishSurface(TangentFrame f, vec2 meshUv, vec3 hitWorld, vec3 tangentNorma
     vec3 bumpNormal = toWorld(f, tangentNormal);
     vec3 color = shade(albedoAt(meshUv), bumpNormal, frame.lightPosition.xyz - hitWorld,
                        frame.eyeWorld.xyz - hitWorld, visibility);
+    color = applyEnvironment(color, normalize(hitWorld - frame.eyeWorld.xyz), bumpNormal);
     writeSurface(color, meshUv, hitWorld, bumpNormal, steps);
 }

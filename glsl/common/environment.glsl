@@ -1,0 +1,43 @@
+// Environment mapping (course: "Environment Map-based Reflection"): the reflected or refracted
+// view ray, taken into the cube map's coordinate system with the inverse of its model matrix,
+// looks up the cube. Refraction enters the surface once (a thin-shell approximation: the ray is
+// not traced out again); fresnel mixes the two by Schlick's approximation (Schlick 1994);
+// dispersion refracts red, green and blue with their own indices.
+
+vec3 environmentColor(vec3 directionWorld) {
+    vec3 d = (frame.environmentInverse * vec4(directionWorld, 0.0)).xyz;
+    return textureLod(ENVIRONMENT, normalize(d), frame.environment.z).rgb;
+}
+
+// Schlick's Fresnel reflectance for the cosine between the view ray and the normal.
+float schlick(float cosine, float ior) {
+    float f0 = (1.0 - ior) / (1.0 + ior);
+    f0 *= f0;
+    return f0 + (1.0 - f0) * pow(1.0 - clamp(cosine, 0.0, 1.0), 5.0);
+}
+
+// The shaded colour with the environment applied; `I` runs from the eye to the surface.
+vec3 applyEnvironment(vec3 shaded, vec3 I, vec3 N) {
+    int mode = int(frame.environment.x);
+    if (mode == 0 || frame.environment.w < 0.5) {
+        return shaded;
+    }
+    // A bumped normal near the silhouette can face away from the eye; reflect() and refract()
+    // assume it faces the incoming ray.
+    N = faceforward(N, I, N);
+    vec3 reflected = environmentColor(reflect(I, N));
+    if (mode == 1) {
+        return mix(shaded, reflected, frame.environment.y);
+    }
+    float eta = 1.0 / frame.refraction.a;
+    vec3 refracted = environmentColor(refract(I, N, eta));
+    if (mode == 4) {
+        refracted = vec3(environmentColor(refract(I, N, 1.0 / frame.refraction.r)).r,
+                         environmentColor(refract(I, N, 1.0 / frame.refraction.g)).g,
+                         environmentColor(refract(I, N, 1.0 / frame.refraction.b)).b);
+    }
+    if (mode == 2 || mode == 4) {
+        return refracted;
+    }
+    return mix(refracted, reflected, schlick(dot(-I, N), frame.refraction.a));
+}

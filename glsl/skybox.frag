@@ -1,0 +1,16 @@
+#version 450
+// The skybox (course: "cube map rendering"): the environment seen along the view ray. It writes
+// no hit to the aux targets: the background is not a surface.
+#include "common/bindings.glsl"
+#include "common/environment.glsl"
+
+layout(location = 0) in vec3 texCoordOut;
+layout(location = 0) out vec4 fragColor;
+layout(location = 1) out vec4 auxHit;
+layout(location = 2) out vec4 auxNormal;
+
+void main() {
+    fragColor = vec4(environmentColor(normalize(texCoordOut)), 1.0);
+    auxHit = vec4(0.0);
+    auxNormal = vec4(0.0);
+}

@@ -1,0 +1,263 @@
+"""Environment maps: cube maps from six images, from an equirectangular image (converted on the
+GPU by ``wgsl/equirect_to_cube.wgsl``), or procedural (``sky``, and ``faces``: one flat colour per
+face, for tests); the cube map's model matrix (``--env-rotate``); and the environment parameters
+the shaders read.
+
+Faces follow the Vulkan (and OpenGL) cube-map convention: layer order +x, −x, +y, −y, +z, −z,
+and face texel (s, t) (s to the right, t down the image, both in [0, 1]) looks along
+:func:`face_directions`. Images are uploaded as they are, as the course's ``glTexImage2D`` loop
+does. The cube is stored as ``rgba16float`` (an equirectangular source may be HDR) with
+box-filtered mip levels; ``--roughness`` picks a level, a cheap stand-in for prefiltering.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import images
+from .errors import ImageError, ParameterError
+from .gpu import Gpu
+from .textures import mip_chain, srgb_to_linear
+
+FACE_NAMES = ("px", "nx", "py", "ny", "pz", "nz")
+ENV_MODES = ("none", "reflect", "refract", "fresnel", "dispersion")
+PROCEDURAL = ("sky", "faces")
+# `faces`: a distinct flat sRGB colour per face, in layer order.
+FACE_COLOURS = np.array(
+    [[230, 40, 40], [40, 220, 230], [60, 200, 60], [220, 50, 220], [50, 80, 240], [240, 220, 40]], np.uint8
+)
+DEFAULT_FACE_SIZE = 128
+
+
+def face_directions(size: int) -> np.ndarray:
+    """(6, size, size, 3) unit directions of every cube texel centre, in the cube's own frame."""
+    s = (np.arange(size) + 0.5) / size * 2.0 - 1.0
+    sc, tc = np.meshgrid(s, s)  # sc along the image's columns, tc down its rows
+    one = np.ones_like(sc)
+    dirs = np.stack(
+        [
+            np.stack([one, -tc, -sc], -1),    # +x
+            np.stack([-one, -tc, sc], -1),    # -x
+            np.stack([sc, one, tc], -1),      # +y
+            np.stack([sc, -one, -tc], -1),    # -y
+            np.stack([sc, -tc, one], -1),     # +z
+            np.stack([-sc, -tc, -one], -1),   # -z
+        ]
+    )
+    return dirs / np.linalg.norm(dirs, axis=-1, keepdims=True)
+
+
+def face_of(directions: np.ndarray) -> np.ndarray:
+    """The cube layer (0..5, order +x −x +y −y +z −z) that each direction (..., 3) samples."""
+    axis = np.argmax(np.abs(directions), axis=-1)
+    negative = np.take_along_axis(directions, axis[..., None], -1)[..., 0] < 0
+    return axis * 2 + negative
+
+
+def sky(direction: np.ndarray) -> np.ndarray:
+    """A procedural sky, linear RGB for unit directions (..., 3): horizon haze, blue zenith, sun, ground."""
+    y = direction[..., 1:2]
+    zenith, horizon, ground = np.array([0.12, 0.28, 0.65]), np.array([0.75, 0.82, 0.9]), np.array([0.2, 0.17, 0.14])
+    up = np.clip(y, 0, 1) ** 0.5
+    colour = np.where(y >= 0, horizon * (1 - up) + zenith * up, ground + (horizon - ground) * np.exp(8 * y))
+    sun = np.array([0.45, 0.6, -0.66]) / np.linalg.norm([0.45, 0.6, -0.66])
+    glow = np.clip(direction @ sun, 0, 1)[..., None]
+    return colour + np.array([1.0, 0.9, 0.7]) * (glow**600 * 8 + glow**12 * 0.25)
+
+
+def procedural_cube(name: str, size: int = DEFAULT_FACE_SIZE) -> np.ndarray:
+    """A procedural cube map, (6, size, size, 3) linear RGB."""
+    if name == "faces":
+        linear = srgb_to_linear(FACE_COLOURS / 255.0)
+        return np.broadcast_to(linear[:, None, None, :], (6, size, size, 3)).copy()
+    if name == "sky":
+        return sky(face_directions(size))
+    raise ParameterError(f"unknown procedural environment {name!r}; choose {', '.join(PROCEDURAL)} or give a path")
+
+
+def load_cube_folder(folder: Path) -> np.ndarray:
+    """Six square, equally sized images px, nx, py, ny, pz, nz (any imageio format) as linear RGB."""
+    faces = []
+    for name in FACE_NAMES:
+        matches = sorted(folder.glob(f"{name}.*"))
+        if not matches:
+            raise ImageError(f"environment folder '{folder}' has no {name}.* image: it needs "
+                             f"{', '.join(n + '.png' for n in FACE_NAMES)} (+x, -x, +y, -y, +z, -z)")
+        rgba = images.load_albedo(matches[0])
+        if rgba.shape[0] != rgba.shape[1]:
+            raise ImageError(f"cube face '{matches[0]}' is {rgba.shape[1]}x{rgba.shape[0]}: faces must be square")
+        if faces and rgba.shape != faces[0].shape:
+            raise ImageError(f"cube face '{matches[0]}' is {rgba.shape[1]}x{rgba.shape[0]}, the others "
+                             f"{faces[0].shape[1]}x{faces[0].shape[0]}: all six must have one size")
+        faces.append(rgba)
+    return srgb_to_linear(np.stack(faces)[..., :3] / 255.0)
+
+
+def equirect_reference(image: np.ndarray, size: int) -> np.ndarray:
+    """numpy reference of equirect_to_cube.wgsl: bilinear lookups, u wrapping, v clamped."""
+    dirs = face_directions(size)
+    u = 0.5 + np.arctan2(dirs[..., 0], -dirs[..., 2]) / (2 * np.pi)
+    v = np.arccos(np.clip(dirs[..., 1], -1, 1)) / np.pi
+    rows, cols = image.shape[:2]
+    x = u * cols - 0.5
+    y = np.clip(v * rows - 0.5, 0, rows - 1)
+    x0 = np.floor(x).astype(int)
+    y0 = np.minimum(np.floor(y).astype(int), rows - 1)
+    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
+    x0, x1 = x0 % cols, (x0 + 1) % cols
+    y1 = np.minimum(y0 + 1, rows - 1)
+    top = image[y0, x0] * (1 - fx) + image[y0, x1] * fx
+    bottom = image[y1, x0] * (1 - fx) + image[y1, x1] * fx
+    return top * (1 - fy) + bottom * fy
+
+
+class EquirectToCube:
+    """The equirect_to_cube.wgsl kernel of one device."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        import wgpu
+
+        from .shaders import create_wgsl_module
+
+        self.gpu = gpu
+        device = gpu.device
+        compute = wgpu.ShaderStage.COMPUTE
+        self.layout = device.create_bind_group_layout(entries=[
+            {"binding": 0, "visibility": compute,
+             "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}},
+            {"binding": 1, "visibility": compute,
+             "storage_texture": {"access": "write-only", "format": "rgba32float", "view_dimension": "2d-array"}},
+        ])
+        self.pipeline = device.create_compute_pipeline(
+            layout=device.create_pipeline_layout(bind_group_layouts=[self.layout]),
+            compute={"module": create_wgsl_module(device, "equirect_to_cube.wgsl"), "entry_point": "main"},
+            label="equirect_to_cube",
+        )
+
+    def run(self, image: np.ndarray, size: int) -> np.ndarray:
+        """Resample a linear RGB equirectangular image (H, W, 3) into (6, size, size, 3) faces."""
+        import wgpu
+
+        from .gpu import read_texture
+
+        device = self.gpu.device
+        rows, cols = image.shape[:2]
+        rgba = np.concatenate([image, np.ones((rows, cols, 1))], -1).astype(np.float32)
+        source = device.create_texture(size=(cols, rows, 1), format="rgba32float",
+                                       usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+        device.queue.write_texture({"texture": source, "mip_level": 0, "origin": (0, 0, 0)}, rgba,
+                                   {"offset": 0, "bytes_per_row": cols * 16, "rows_per_image": rows}, (cols, rows, 1))
+        cube = device.create_texture(size=(size, size, 6), format="rgba32float",
+                                     usage=wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC)
+        group = device.create_bind_group(layout=self.layout, entries=[
+            {"binding": 0, "resource": source.create_view()},
+            {"binding": 1, "resource": cube.create_view(dimension="2d-array")},
+        ])
+        encoder = device.create_command_encoder()
+        cpass = encoder.begin_compute_pass()
+        cpass.set_pipeline(self.pipeline)
+        cpass.set_bind_group(0, group)
+        cpass.dispatch_workgroups(-(-size // 8), -(-size // 8), 6)
+        cpass.end()
+        device.queue.submit([encoder.finish()])
+        faces = []
+        for layer in range(6):
+            view = device.create_texture(size=(size, size, 1), format="rgba32float",
+                                         usage=wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC)
+            enc = device.create_command_encoder()
+            enc.copy_texture_to_texture({"texture": cube, "mip_level": 0, "origin": (0, 0, layer)},
+                                        {"texture": view, "mip_level": 0, "origin": (0, 0, 0)}, (size, size, 1))
+            device.queue.submit([enc.finish()])
+            faces.append(read_texture(device, view, 4, np.float32)[..., :3])
+        return np.stack(faces)
+
+
+def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:
+    """An equirectangular image (2:1; 8/16-bit sRGB or float linear) as (6, size, size, 3) linear faces."""
+    try:
+        import imageio.v3 as iio
+
+        data = iio.imread(path)
+    except Exception as exc:
+        raise ImageError(f"environment image '{path}' cannot be read ({exc}): give a PNG, JPEG or HDR file") from exc
+    if data.ndim != 3 or data.shape[2] < 3 or data.shape[1] != 2 * data.shape[0]:
+        raise ImageError(f"environment image '{path}' must be an RGB equirectangular image twice as wide as high "
+                         f"(got shape {data.shape})")
+    if np.issubdtype(data.dtype, np.integer):
+        linear = srgb_to_linear(data[..., :3] / float(np.iinfo(data.dtype).max))
+    else:
+        linear = np.asarray(data[..., :3], np.float64)
+    return EquirectToCube(gpu).run(linear, size)
+
+
+def load_environment(gpu: Gpu, spec: str, size: int = DEFAULT_FACE_SIZE) -> np.ndarray:
+    """(6, n, n, 3) linear faces from ``spec``: 'sky', 'faces', a folder of six images, or an equirect image."""
+    if spec in PROCEDURAL:
+        return procedural_cube(spec, size)
+    path = Path(spec)
+    if path.is_dir():
+        return load_cube_folder(path)
+    if path.is_file():
+        return load_equirect(gpu, path, size)
+    raise ImageError(f"environment '{spec}' is neither {' nor '.join(PROCEDURAL)}, a folder of six faces, nor an "
+                     "image file: check the path")
+
+
+def upload_cube(gpu: Gpu, faces: np.ndarray) -> object:
+    """Linear faces (6, n, n, 3) as an rgba16float cube texture with box-filtered mip levels."""
+    import wgpu
+
+    size = faces.shape[1]
+    chains = [mip_chain(face) for face in faces]
+    texture = gpu.device.create_texture(size=(size, size, 6), format="rgba16float", mip_level_count=len(chains[0]),
+                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
+                                        label="environment")
+    for level in range(len(chains[0])):
+        for layer in range(6):
+            rgb = chains[layer][level]
+            data = np.concatenate([rgb, np.ones((*rgb.shape[:2], 1))], -1).astype(np.float16)
+            n = data.shape[0]
+            gpu.device.queue.write_texture({"texture": texture, "mip_level": level, "origin": (0, 0, layer)},
+                                           np.ascontiguousarray(data),
+                                           {"offset": 0, "bytes_per_row": n * 8, "rows_per_image": n}, (n, n, 1))
+    return texture
+
+
+def rotation(degrees: tuple[float, float, float]) -> np.ndarray:
+    """The cube map's model matrix: rotations about x, then y, then z (degrees)."""
+    ax, ay, az = (math.radians(d) for d in degrees)
+    cx, sx, cy, sy, cz, sz = math.cos(ax), math.sin(ax), math.cos(ay), math.sin(ay), math.cos(az), math.sin(az)
+    rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    model = np.eye(4)
+    model[:3, :3] = rz @ ry @ rx
+    return model
+
+
+@dataclass(frozen=True)
+class EnvironmentParams:
+    """How surfaces use the environment (``--env-mode`` and friends)."""
+
+    mode: str = "none"
+    reflectivity: float = 1.0     # reflect: mix of mirror and lit albedo (1 = pure mirror)
+    ior: float = 1.5              # refract / fresnel: index of refraction of the surface
+    dispersion: float = 0.02      # dispersion: indices ior - d, ior, ior + d for red, green, blue
+    roughness: float = 0.0        # mip level bias of the lookups, 0 = sharp
+    rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    skybox: bool = True
+
+    def __post_init__(self) -> None:
+        if self.mode not in ENV_MODES:
+            raise ParameterError(f"--env-mode must be one of {', '.join(ENV_MODES)} (got {self.mode!r})")
+        checks = [("--reflectivity", self.reflectivity, 0.0, 1.0), ("--ior", self.ior, 1.0, 4.0),
+                  ("--dispersion", self.dispersion, 0.0, 0.5), ("--roughness", self.roughness, 0.0, 16.0)]
+        for flag, value, low, high in checks:
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+                raise ParameterError(f"{flag} must be between {low:g} and {high:g} (got {value!r})")
+        if len(self.rotate) != 3 or not all(math.isfinite(float(a)) for a in self.rotate):
+            raise ParameterError(f"--env-rotate must be three finite angles x,y,z in degrees (got {self.rotate!r})")

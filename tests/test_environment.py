@@ -1,0 +1,96 @@
+"""Environment mapping: face colours predicted by numpy, refraction, equirect resampling, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import compare_golden, small_camera
+
+from relief_wgpu.camera import Camera
+from relief_wgpu.environment import FACE_COLOURS, EnvironmentParams, EquirectToCube, equirect_reference, face_of
+from relief_wgpu.errors import ImageError, ParameterError
+from relief_wgpu.renderer import Scene
+from relief_wgpu.techniques import REGISTRY
+
+
+def mirror(mode: str = "reflect", **kw) -> EnvironmentParams:
+    return EnvironmentParams(mode=mode, **kw)
+
+
+def test_mirror_plane_shows_the_face_numpy_predicts(renderer):
+    """A flat mirror (H = 1) under `faces`: every pixel is the colour of the face hit by the
+    reflected view ray, computed in numpy. Exact except on face borders."""
+    camera = Camera(eye=(0.35, 0.45, 0.55), target=(0.0, 0.0, 0.0), fov=70, width=96, height=96)
+    scene = Scene(technique="texture", pattern="flat", envmap="faces", env=mirror(), camera=camera)
+    result = renderer.render(scene, aux=("uv",))
+    hit = ~np.isnan(result.aux["uv"][..., 0])
+    _, dirs = camera.rays()
+    reflected = dirs * np.array([1.0, -1.0, 1.0])     # reflect about the plane's normal +y
+    expected = FACE_COLOURS[face_of(reflected)]
+    sorted_abs = np.sort(np.abs(reflected), axis=-1)
+    clear = hit & (sorted_abs[..., 2] - sorted_abs[..., 1] > 0.02)   # away from face borders
+    assert clear.sum() > 1000 and len(np.unique(face_of(reflected)[clear])) >= 3
+    assert np.abs(result.color[..., :3][clear].astype(int) - expected[clear]).max() <= 1
+
+
+def test_mirror_sphere_centre_reflects_the_face_behind_the_camera(renderer):
+    camera = Camera(eye=(0.0, 0.0, 1.6), target=(0.0, 0.0, 0.0), fov=40, width=64, height=64)
+    scene = Scene(technique="texture", mesh="sphere", pattern="flat", envmap="faces", env=mirror(), camera=camera)
+    centre = renderer.render(scene).color[30:34, 30:34, :3].reshape(-1, 3).astype(int)
+    assert np.abs(centre - FACE_COLOURS[4]).max() <= 1   # +z, where the camera is
+
+
+def test_env_rotate_turns_the_cube(renderer):
+    """Rotating the cube 90 deg about y brings the -x face behind the camera (course: the inverse
+    of the cube's model matrix takes the reflection vector into the cube's frame)."""
+    camera = Camera(eye=(0.0, 0.0, 1.6), target=(0.0, 0.0, 0.0), fov=40, width=64, height=64)
+    env = mirror(rotate=(0.0, 90.0, 0.0))
+    scene = Scene(technique="texture", mesh="sphere", pattern="flat", envmap="faces", env=env, camera=camera)
+    centre = renderer.render(scene).color[32, 32, :3].astype(int)
+    # R_y(90) maps cube +x to world -z, and cube -x to world +z (toward the camera).
+    assert np.abs(centre - FACE_COLOURS[1]).max() <= 1
+
+
+def test_refraction_with_index_one_looks_straight_through(renderer):
+    """Refracted with index 1 the view ray goes on unbent: the sphere shows exactly the skybox
+    behind it, i.e. what the same camera sees once the sphere is clipped away (far plane 0.5)."""
+    def scene(far: float) -> Scene:
+        camera = Camera(eye=(0.2, 0.3, 1.5), fov=40, width=64, height=64, far=far)
+        return Scene(technique="normal", mesh="sphere", pattern="bumps", envmap="sky",
+                     env=mirror("refract", ior=1.0), camera=camera)
+
+    glass = renderer.render(scene(100.0), aux=("uv",))
+    on_sphere = ~np.isnan(glass.aux["uv"][..., 0])
+    sky = renderer.render(scene(0.5)).color
+    assert on_sphere.mean() > 0.2
+    assert np.abs(glass.color[..., :3].astype(int) - sky[..., :3].astype(int))[on_sphere].max() <= 2
+
+
+def test_equirect_to_cube_equals_numpy(gpu):
+    rng = np.random.default_rng(7)
+    image = rng.random((32, 64, 3))
+    # Tolerance: lavapipe's float32 atan2/acos move lookups by ~1e-3 texel on this noise image.
+    assert np.abs(EquirectToCube(gpu).run(image, 16) - equirect_reference(image, 16)).max() < 3e-3
+
+
+@pytest.mark.parametrize("name", [t.name for t in REGISTRY])
+def test_fresnel_works_with_every_technique(renderer, name):
+    scene = Scene(technique=name, mesh="sphere", pattern="bricks", depth_scale=0.04, envmap="sky",
+                  env=mirror("fresnel"), camera=small_camera(64, eye=(0.0, 0.6, 1.4)))
+    color = renderer.render(scene).color
+    assert color[32, 32, :3].max() > 0   # drew the sphere, not nothing
+
+
+def test_golden_environment(renderer):
+    scene = Scene(technique="relief", mesh="sphere", pattern="bricks", depth_scale=0.04, envmap="faces",
+                  env=mirror("fresnel"), camera=small_camera(eye=(0.0, 0.6, 1.4)))
+    compare_golden("env-fresnel-relief-sphere", renderer.render(scene).color)
+
+
+def test_bad_environments_are_named(renderer, tmp_path):
+    with pytest.raises(ImageError, match="has no px"):
+        renderer.render(Scene(envmap=str(tmp_path), camera=small_camera(16)))
+    with pytest.raises(ParameterError, match="--ior must be between"):
+        EnvironmentParams(ior=float("nan"))
+    with pytest.raises(ParameterError, match="--env-mode must be one of"):
+        EnvironmentParams(mode="glass")
