@@ -173,6 +173,16 @@ def cmd_shaders(args: argparse.Namespace) -> int:
             except ReliefError as exc:
                 failures += 1
                 print(f"FAIL  {compiler:<7} glsl/{name}\n      {str(exc).replace(chr(10), chr(10) + '      ')}")
+    from .course import PROGRAMS, compile_program
+
+    for compiler in compilers:
+        for program in PROGRAMS:
+            try:
+                compile_program(gpu, program, compiler)
+                print(f"ok    {compiler:<7} glsl/course/{program.name}.vert + .frag (course dialect)")
+            except ReliefError as exc:
+                failures += 1
+                print(f"FAIL  {compiler:<7} glsl/course/{program.name}\n      {exc}")
     for path in sorted(shaders.wgsl_root().glob("*.wgsl")):
         try:
             shaders.create_wgsl_module(gpu.device, path.name)
@@ -260,6 +270,20 @@ def cmd_precompute(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_course(args: argparse.Namespace) -> int:
+    """Render every shader program of the course's slides to DIR/<slide>.png."""
+    from pathlib import Path
+
+    from .course import render_all
+    from .gpu import get_gpu
+    from .shaders import check_compiler, default_compiler
+
+    compiler = check_compiler(args.compiler) if args.compiler else default_compiler()
+    for path in render_all(get_gpu(args.adapter), Path(args.output), compiler):
+        print(path)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
@@ -300,6 +324,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tiled", action="store_true", help="also build the maps for tiled (repeating) use")
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_precompute)
+
+    p = sub.add_parser("course", help="render the course's shader programs, one PNG per slide")
+    p.add_argument("-o", "--output", default="out/course", help="folder for the PNGs")
+    _add_device_options(p)
+    p.set_defaults(func=cmd_course)
 
     p = sub.add_parser("info", help="print the adapter and versions")
     p.add_argument("--adapter", help="adapter name substring")

@@ -277,8 +277,10 @@ def create_wgsl_module(device: object, name: str) -> object:
 
 
 def shader_files() -> Iterator[Path]:
-    """Every compilable GLSL stage under ``glsl/`` (not the includes in ``common/``)."""
+    """Every compilable GLSL stage under ``glsl/`` (not the includes in ``common/``, nor the
+    course's slide programs in ``course/``, which go through relief_wgpu.course's dialect pass)."""
     root = glsl_root()
     for path in sorted(root.rglob("*")):
-        if path.suffix in STAGES and "common" not in path.relative_to(root).parts:
+        parts = path.relative_to(root).parts
+        if path.suffix in STAGES and "common" not in parts and "course" not in parts:
             yield path
