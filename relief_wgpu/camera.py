@@ -71,11 +71,13 @@ class Camera:
     height: int = 512
     near: float = 0.01
     far: float = 100.0
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)  # DESIGN §3: +y; cube-map faces need others
 
     def __post_init__(self) -> None:
         eye, target = _vector("eye", self.eye), _vector("target", self.target)
         object.__setattr__(self, "eye", tuple(eye))
         object.__setattr__(self, "target", tuple(target))
+        object.__setattr__(self, "up", tuple(_vector("up", self.up)))
         if not (math.isfinite(self.fov) and 1.0 <= self.fov <= 170.0):
             raise ParameterError(f"fov must be between 1 and 170 degrees (got {self.fov})")
         for name in ("width", "height"):
@@ -84,7 +86,7 @@ class Camera:
                 raise ParameterError(f"image {name} must be an integer from 1 to 16384 (got {value!r})")
         if not (0 < self.near < self.far and math.isfinite(self.far)):
             raise ParameterError(f"need 0 < near < far (got near={self.near}, far={self.far})")
-        look_at(eye, target)  # validates the direction
+        look_at(eye, target, np.array(self.up))  # validates the direction
 
     @property
     def aspect(self) -> float:
@@ -94,7 +96,7 @@ class Camera:
     @property
     def view(self) -> np.ndarray:
         """World-to-eye matrix."""
-        return look_at(np.array(self.eye), np.array(self.target))
+        return look_at(np.array(self.eye), np.array(self.target), np.array(self.up))
 
     @property
     def projection(self) -> np.ndarray:

@@ -284,6 +284,20 @@ def cmd_course(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_dynamic(args: argparse.Namespace) -> int:
+    """The dynamic cube map demo: a mirror ball reflecting a relief-mapped floor."""
+    from . import images
+    from .dynamic import mirror_ball
+    from .renderer import Renderer
+
+    images.check_writable(args.output)
+    image = mirror_ball(Renderer(adapter=args.adapter, compiler=args.compiler), technique=args.technique,
+                        size=args.size)
+    images.save_png(args.output, image)
+    print(args.output)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
@@ -324,6 +338,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tiled", action="store_true", help="also build the maps for tiled (repeating) use")
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_precompute)
+
+    p = sub.add_parser("dynamic", help="a mirror ball reflecting a relief floor through a dynamic cube map")
+    p.add_argument("-o", "--output", default="out/dynamic.png", help="PNG to write")
+    p.add_argument("--technique", default="relief", help="the floor's technique")
+    p.add_argument("--size", type=int, default=320, help="image side in pixels")
+    _add_device_options(p)
+    p.set_defaults(func=cmd_dynamic)
 
     p = sub.add_parser("course", help="render the course's shader programs, one PNG per slide")
     p.add_argument("-o", "--output", default="out/course", help="folder for the PNGs")

@@ -51,6 +51,13 @@ def face_directions(size: int) -> np.ndarray:
     return dirs / np.linalg.norm(dirs, axis=-1, keepdims=True)
 
 
+# (forward, up) of a camera that sees each face, up = minus the face's t axis (face_directions).
+CUBE_FACE_VIEWS = (
+    ((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 1, 0), (0, 0, -1)),
+    ((0, -1, 0), (0, 0, 1)), ((0, 0, 1), (0, 1, 0)), ((0, 0, -1), (0, 1, 0)),
+)
+
+
 def face_of(directions: np.ndarray) -> np.ndarray:
     """The cube layer (0..5, order +x −x +y −y +z −z) that each direction (..., 3) samples."""
     axis = np.argmax(np.abs(directions), axis=-1)

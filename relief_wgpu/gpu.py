@@ -214,23 +214,26 @@ class OffscreenTarget:
         self.aux_views = [t.create_view() for t in self.aux]
         self.depth_view = self.depth.create_view()
 
-    def color_attachments(self, clear_color: tuple[float, float, float, float]) -> list[dict]:
-        """Attachment descriptors that clear colour to ``clear_color`` and aux to zero (no hit)."""
+    def color_attachments(self, clear_color: tuple[float, float, float, float], clear: bool = True) -> list[dict]:
+        """Attachment descriptors that clear colour to ``clear_color`` and aux to zero (no hit),
+        or, with ``clear=False``, keep what the targets hold."""
         import wgpu
 
-        def attachment(view: object, clear: tuple[float, ...]) -> dict:
-            return {"view": view, "clear_value": clear, "load_op": wgpu.LoadOp.clear, "store_op": wgpu.StoreOp.store}
+        load = wgpu.LoadOp.clear if clear else wgpu.LoadOp.load
+
+        def attachment(view: object, value: tuple[float, ...]) -> dict:
+            return {"view": view, "clear_value": value, "load_op": load, "store_op": wgpu.StoreOp.store}
 
         return [attachment(self.color_view, clear_color)] + [attachment(v, (0, 0, 0, 0)) for v in self.aux_views]
 
-    def depth_attachment(self) -> dict:
-        """A depth attachment cleared to the far plane."""
+    def depth_attachment(self, clear: bool = True) -> dict:
+        """A depth attachment cleared to the far plane (or kept, with ``clear=False``)."""
         import wgpu
 
         return {
             "view": self.depth_view,
             "depth_clear_value": 1.0,
-            "depth_load_op": wgpu.LoadOp.clear,
+            "depth_load_op": wgpu.LoadOp.clear if clear else wgpu.LoadOp.load,
             "depth_store_op": wgpu.StoreOp.store,
         }
 

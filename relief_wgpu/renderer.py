@@ -9,6 +9,7 @@ rewritten per frame; bind groups are never rebuilt for a technique change.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -17,7 +18,7 @@ import numpy as np
 from . import images, patterns, shaders
 from . import mesh as meshes
 from .camera import Camera
-from .environment import EnvironmentParams, load_environment, upload_cube
+from .environment import CUBE_FACE_VIEWS, EnvironmentParams, load_environment, upload_cube
 from .errors import ParameterError
 from .gpu import Gpu, OffscreenTarget, get_gpu
 from .mapcache import MapCache
@@ -37,7 +38,7 @@ from .material import (
 )
 from .precompute import SurfaceMaps
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
-from .textures import upload_albedo, upload_height
+from .textures import srgb_to_linear, upload_albedo, upload_height
 
 AUX_NAMES = ("uv", "depth", "normal", "steps")
 # Linear-light background: a dark blue-grey that no shaded surface is likely to match.
@@ -68,6 +69,15 @@ class Scene:
     light: Light = field(default_factory=Light)
     envmap: str | None = None
     env: EnvironmentParams = field(default_factory=EnvironmentParams)
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)   # the object's model matrix: translate ...
+    scale: float = 1.0                                          # ... after a uniform scale
+
+    @property
+    def model(self) -> np.ndarray:
+        """The object's model matrix."""
+        model = np.diag([self.scale, self.scale, self.scale, 1.0])
+        model[:3, 3] = self.position
+        return model
 
     def value(self, name: str) -> float:
         """Parameter ``name``: the scene's value, else the technique's default."""
@@ -86,6 +96,8 @@ class Scene:
             raise ParameterError("give a height map (--height FILE) or a pattern (--pattern NAME)")
         if self.height is None:
             patterns.make_pattern(self.pattern, 8)  # checks the name cheaply
+        if not (math.isfinite(self.scale) and self.scale > 0) or not all(math.isfinite(p) for p in self.position):
+            raise ParameterError(f"object scale must be > 0 and position finite (got {self.scale}, {self.position})")
         return self
 
 
@@ -335,6 +347,24 @@ class Renderer:
             material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
         return material
 
+    def set_environment(self, name: str, faces: np.ndarray) -> None:
+        """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""
+        self._environments[name] = upload_cube(self.gpu, faces)
+        for key in [k for k in self._materials if k[3] == name]:
+            del self._materials[key]  # their bind groups hold the old cube
+
+    def capture_cube(self, scenes: list[Scene], probe: tuple[float, float, float], size: int = 128) -> np.ndarray:
+        """A dynamic cube map: ``scenes`` rendered from ``probe`` into the six faces, as linear
+        faces (6, size, size, 3) in the layout of environment.face_directions."""
+        faces = []
+        for forward, up in CUBE_FACE_VIEWS:
+            camera = Camera(eye=probe, target=tuple(np.add(probe, forward)), up=up, fov=90.0, width=size,
+                            height=size, near=0.005)
+            image = self.render([replace(s, camera=camera) for s in scenes]).color
+            # The cube-map convention is left-handed: a right-handed camera sees each face mirrored.
+            faces.append(srgb_to_linear(image[:, ::-1, :3] / 255.0))
+        return np.stack(faces)
+
     def _environment(self, spec: str | None) -> object | None:
         """The cube texture of ``--envmap`` (made once per spec), or None."""
         if spec is None:
@@ -389,8 +419,13 @@ class Renderer:
             maxmip_levels=maxmip.mip_level_count if maxmip is not None else 1,
         )
 
-    def encode(self, scene: Scene) -> tuple[OffscreenTarget, object]:
-        """Write the uniforms and record the draw of ``scene``; returns (target, command buffer)."""
+    def encode(self, scene: Scene, clear: bool = True) -> tuple[OffscreenTarget, object]:
+        """Write the uniforms and record the draw of ``scene``; returns (target, command buffer).
+
+        With ``clear=False`` the draw goes over what the target holds (a second object of a
+        scene); submit each command buffer before encoding the next, since the uniforms are
+        written to the queue at once.
+        """
         scene = scene.validated()
         technique = get_technique(scene.technique)
         pipeline = self.pipeline(technique)
@@ -402,18 +437,19 @@ class Renderer:
         queue = self.gpu.device.queue
         queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light, scene.env,
                                                              has_env=scene.envmap is not None))
-        queue.write_buffer(self._object_buffer, 0, pack_object(np.eye(4)))
+        queue.write_buffer(self._object_buffer, 0, pack_object(scene.model))
         params = self.material_params(scene, material.size, material.maps.maxmip)
         queue.write_buffer(material.params_buffer, 0, params.pack())
 
         encoder = self.gpu.device.create_command_encoder()
         rpass = encoder.begin_render_pass(
-            color_attachments=target.color_attachments(BACKGROUND), depth_stencil_attachment=target.depth_attachment()
+            color_attachments=target.color_attachments(BACKGROUND, clear),
+            depth_stencil_attachment=target.depth_attachment(clear),
         )
         rpass.set_bind_group(0, self._frame_group)
         rpass.set_bind_group(1, material.bind_group)
         rpass.set_bind_group(2, self._object_group)
-        if scene.envmap is not None and scene.env.skybox:
+        if scene.envmap is not None and scene.env.skybox and clear:
             rpass.set_pipeline(self.skybox_pipeline())
             rpass.draw(3)
         rpass.set_pipeline(pipeline)
@@ -423,11 +459,15 @@ class Renderer:
         rpass.end()
         return target, encoder.finish()
 
-    def render(self, scene: Scene, aux: tuple[str, ...] = ()) -> RenderResult:
-        """Render ``scene``; returns sRGB colour (H, W, 4) uint8 and the requested aux arrays."""
+    def render(self, scene: Scene | list[Scene], aux: tuple[str, ...] = ()) -> RenderResult:
+        """Render ``scene`` (or several objects, drawn in order into one image with one depth
+        buffer; the first one's camera and skybox count); returns sRGB colour (H, W, 4) uint8
+        and the requested aux arrays."""
         aux = check_aux(aux)
-        target, commands = self.encode(scene)
-        self.gpu.device.queue.submit([commands])
+        scenes = scene if isinstance(scene, list) else [scene]
+        for k, item in enumerate(scenes):
+            target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0)
+            self.gpu.device.queue.submit([commands])
         color = target.read_color()
         arrays: dict[str, np.ndarray] = {}
         if aux:

@@ -94,3 +94,31 @@ def test_bad_environments_are_named(renderer, tmp_path):
         EnvironmentParams(ior=float("nan"))
     with pytest.raises(ParameterError, match="--env-mode must be one of"):
         EnvironmentParams(mode="glass")
+
+
+def test_dynamic_cube_map_is_correct_face_by_face(renderer):
+    """Captured from the origin with only the skybox in view (the floor is shrunk far below),
+    each face of the dynamic cube equals the sky function along that face's texel directions."""
+    from relief_wgpu.environment import face_directions, sky
+
+    far_away = Scene(technique="texture", pattern="flat", envmap="sky", position=(0.0, -50.0, 0.0), scale=0.01)
+    faces = renderer.capture_cube([far_away], probe=(0.0, 0.0, 0.0), size=32)
+    expected = sky(face_directions(32))
+    # Tolerance: the sky cube is 128² and sampled bilinearly, then 8-bit sRGB; the sun's edge is sharp.
+    error = np.abs(faces - expected).max(axis=-1)
+    assert np.percentile(error, 99) < 0.03
+    # Each face is told apart: the +y face is the zenith blue, the -y face the ground.
+    assert faces[2, ..., 2].mean() > faces[2, ..., 0].mean() and faces[3].mean() < faces[2].mean()
+
+
+def test_mirror_ball_reflects_the_floor(renderer):
+    from relief_wgpu.dynamic import BALL_CENTRE, BALL_RADIUS, demo_camera, mirror_ball
+
+    image = mirror_ball(renderer, size=128, cube_size=64)
+    camera = demo_camera(128)
+    top = camera.project([np.add(BALL_CENTRE, (0.0, 0.7 * BALL_RADIUS, 0.3 * BALL_RADIUS))])[0].astype(int)
+    bottom = camera.project([np.add(BALL_CENTRE, (0.0, -0.7 * BALL_RADIUS, 0.3 * BALL_RADIUS))])[0].astype(int)
+    # The ball's upper part reflects the sky (blue), its lower part the brick floor (red).
+    ball_top, ball_bottom = image[top[1], top[0], :3].astype(int), image[bottom[1], bottom[0], :3].astype(int)
+    assert ball_top[2] > ball_top[0] and ball_bottom[0] > ball_bottom[2], (ball_top, ball_bottom)
+    compare_golden("dynamic-mirror-ball", image)
