@@ -10,7 +10,9 @@ layout(location = 1) out vec4 auxHit;
 layout(location = 2) out vec4 auxNormal;
 
 void main() {
-    fragColor = vec4(environmentColor(normalize(texCoordOut)), 1.0);
+    // Always through the cube: a sphere map is only good for directions toward its viewer, and a
+    // cylinder map has no poles; they are for the reflections.
+    fragColor = vec4(environmentLookup(normalize(texCoordOut), 1), 1.0);
     auxHit = vec4(0.0);
     auxNormal = vec4(0.0);
 }

@@ -48,7 +48,7 @@ def _add_device_options(parser: argparse.ArgumentParser) -> None:
 def add_scene_options(parser: argparse.ArgumentParser) -> None:
     """The scene options shared by render and the other image-making commands."""
     from .camera import Camera
-    from .environment import ENV_MODES, EnvironmentParams
+    from .environment import ENV_MODES, ENV_PARAMS, EnvironmentParams
     from .material import SHADOW_MODES, Light
     from .mesh import MESH_NAMES
     from .patterns import pattern_names
@@ -82,6 +82,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--roughness", type=float, default=env.roughness, help="mip level of the lookups")
     parser.add_argument("--env-rotate", type=_vector, default=env.rotate,
                         help="the cube map's rotation x,y,z in degrees (its model matrix)")
+    parser.add_argument("--env-param", default=env.param, choices=ENV_PARAMS,
+                        help="look the environment up through a cube, sphere or cylinder map")
     parser.add_argument("--no-skybox", action="store_true", help="keep the plain background behind the scene")
     _add_device_options(parser)
 
@@ -108,7 +110,7 @@ def scene_from_args(args: argparse.Namespace) -> object:
         envmap=args.envmap,
         env=EnvironmentParams(mode=args.env_mode, reflectivity=args.reflectivity, ior=args.ior,
                               dispersion=args.dispersion, roughness=args.roughness, rotate=args.env_rotate,
-                              skybox=not args.no_skybox),
+                              skybox=not args.no_skybox, param=args.env_param),
         **params,
     )
     return scene.validated()

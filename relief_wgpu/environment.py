@@ -25,6 +25,8 @@ from .textures import mip_chain, srgb_to_linear
 
 FACE_NAMES = ("px", "nx", "py", "ny", "pz", "nz")
 ENV_MODES = ("none", "reflect", "refract", "fresnel", "dispersion")
+ENV_PARAMS = ("cube", "sphere", "cylinder")  # the course's three parameterisations
+PLANAR_SIZE = 256
 PROCEDURAL = ("sky", "faces")
 # `faces`: a distinct flat sRGB colour per face, in layer order.
 FACE_COLOURS = np.array(
@@ -63,6 +65,56 @@ def face_of(directions: np.ndarray) -> np.ndarray:
     axis = np.argmax(np.abs(directions), axis=-1)
     negative = np.take_along_axis(directions, axis[..., None], -1)[..., 0] < 0
     return axis * 2 + negative
+
+
+def sample_cube(faces: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Bilinear lookups of linear faces (6, n, n, 3) along directions (..., 3), clamped within a face."""
+    n = faces.shape[1]
+    face = face_of(directions)
+    d = directions / np.max(np.abs(directions), axis=-1, keepdims=True)
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    # (sc, tc) per face, inverting face_directions.
+    sc = np.select([face == 0, face == 1, face == 2, face == 3, face == 4], [-z, z, x, x, x], -x)
+    tc = np.select([face == 0, face == 1, face == 2, face == 3, face == 4], [-y, -y, z, -z, -y], -y)
+    px = np.clip((sc + 1) / 2 * n - 0.5, 0, n - 1)
+    py = np.clip((tc + 1) / 2 * n - 0.5, 0, n - 1)
+    x0, y0 = np.minimum(px.astype(int), n - 2), np.minimum(py.astype(int), n - 2)
+    fx, fy = (px - x0)[..., None], (py - y0)[..., None]
+    top = faces[face, y0, x0] * (1 - fx) + faces[face, y0, x0 + 1] * fx
+    bottom = faces[face, y0 + 1, x0] * (1 - fx) + faces[face, y0 + 1, x0 + 1] * fx
+    return top * (1 - fy) + bottom * fy
+
+
+def planar_directions(param: str, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """(directions (size, size, 3), valid mask) of every texel of a sphere or cylinder map.
+
+    Sphere map (OpenGL's): the image of a mirror ball seen from +z; texel (u, v) (v down) is the
+    ball's normal n = (2u − 1, 1 − 2v, √(1 − x² − y²)), and the direction is the view ray
+    (0, 0, −1) reflected about n; outside the disc is invalid. Cylinder map: u is the longitude,
+    u = 0.5 + atan2(x, −z) / 2π, and v the height on a unit cylinder, v = 0.5 − y / (2 |xz|),
+    i.e. elevations within ±45°.
+    """
+    c = (np.arange(size) + 0.5) / size
+    u, v = np.meshgrid(c, c)
+    if param == "sphere":
+        x, y = 2 * u - 1, 1 - 2 * v
+        valid = x * x + y * y < 1.0
+        z = np.sqrt(np.clip(1 - x * x - y * y, 0, 1))
+        dirs = np.stack([2 * z * x, 2 * z * y, 2 * z * z - 1], -1)
+        return dirs, valid
+    if param == "cylinder":
+        angle = (u - 0.5) * 2 * np.pi
+        dirs = np.stack([np.sin(angle), 2 * (0.5 - v), -np.cos(angle)], -1)
+        return dirs / np.linalg.norm(dirs, axis=-1, keepdims=True), np.ones_like(u, bool)
+    raise ParameterError(f"--env-param must be one of {', '.join(ENV_PARAMS)} (got {param!r})")
+
+
+def planar_map(faces: np.ndarray, param: str, size: int = PLANAR_SIZE) -> np.ndarray:
+    """The sphere or cylinder map (size, size, 3) linear of a cube given as linear faces."""
+    dirs, valid = planar_directions(param, size)
+    image = sample_cube(faces, dirs)
+    image[~valid] = 0.0
+    return image
 
 
 def sky(direction: np.ndarray) -> np.ndarray:
@@ -214,6 +266,23 @@ def load_environment(gpu: Gpu, spec: str, size: int = DEFAULT_FACE_SIZE) -> np.n
                      "image file: check the path")
 
 
+def upload_planar(gpu: Gpu, image: np.ndarray) -> object:
+    """A linear RGB image (n, n, 3) as an rgba16float 2-D texture with box-filtered mips."""
+    import wgpu
+
+    chain = mip_chain(image)
+    texture = gpu.device.create_texture(size=(image.shape[1], image.shape[0], 1), format="rgba16float",
+                                        mip_level_count=len(chain),
+                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
+                                        label="environment (planar)")
+    for level, rgb in enumerate(chain):
+        data = np.ascontiguousarray(np.concatenate([rgb, np.ones((*rgb.shape[:2], 1))], -1).astype(np.float16))
+        gpu.device.queue.write_texture({"texture": texture, "mip_level": level, "origin": (0, 0, 0)}, data,
+                                       {"offset": 0, "bytes_per_row": data.shape[1] * 8,
+                                        "rows_per_image": data.shape[0]}, (data.shape[1], data.shape[0], 1))
+    return texture
+
+
 def upload_cube(gpu: Gpu, faces: np.ndarray) -> object:
     """Linear faces (6, n, n, 3) as an rgba16float cube texture with box-filtered mip levels."""
     import wgpu
@@ -257,10 +326,13 @@ class EnvironmentParams:
     roughness: float = 0.0        # mip level bias of the lookups, 0 = sharp
     rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
     skybox: bool = True
+    param: str = "cube"           # cube, sphere or cylinder map lookups
 
     def __post_init__(self) -> None:
         if self.mode not in ENV_MODES:
             raise ParameterError(f"--env-mode must be one of {', '.join(ENV_MODES)} (got {self.mode!r})")
+        if self.param not in ENV_PARAMS:
+            raise ParameterError(f"--env-param must be one of {', '.join(ENV_PARAMS)} (got {self.param!r})")
         checks = [("--reflectivity", self.reflectivity, 0.0, 1.0), ("--ior", self.ior, 1.0, 4.0),
                   ("--dispersion", self.dispersion, 0.0, 0.5), ("--roughness", self.roughness, 0.0, 16.0)]
         for flag, value, low, high in checks:

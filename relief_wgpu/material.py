@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .camera import Camera, gpu_matrix
-from .environment import ENV_MODES, EnvironmentParams, rotation
+from .environment import ENV_MODES, ENV_PARAMS, EnvironmentParams, rotation
 from .gpu import Gpu
 from .textures import height_format
 
@@ -72,7 +72,7 @@ def pack_frame(camera: Camera, light: Light, env: EnvironmentParams | None = Non
     mode = ENV_MODES.index(env.mode) if has_env else 0
     env_vec4s = np.array(
         [
-            [mode, env.reflectivity, env.roughness, 1.0 if has_env else 0.0],
+            [mode, env.reflectivity, env.roughness, 1 + ENV_PARAMS.index(env.param) if has_env else 0.0],
             [env.ior - env.dispersion, env.ior, env.ior + env.dispersion, env.ior],
         ],
         np.float32,
@@ -158,6 +158,7 @@ class Layouts:
                 tex(8, "cube"),                           # environmentMap
                 tex(9, sample="unfilterable-float"),      # maxMipMap
                 tex(10),                                  # relaxedConeMap
+                tex(11),                                  # environmentPlanar
             ],
         )
         self.object = device.create_bind_group_layout(label="Object", entries=[ubo(0)])
@@ -177,6 +178,7 @@ class MaterialMaps:
     relaxed: object | None = None
     distance: object | None = None
     environment: object | None = None
+    environment_planar: object | None = None
 
 
 def placeholder_textures(gpu: Gpu) -> dict[str, object]:
@@ -192,6 +194,7 @@ def placeholder_textures(gpu: Gpu) -> dict[str, object]:
         "r32": device.create_texture(size=(1, 1, 1), format="r32float", usage=usage, label="placeholder"),
         "rgba32": device.create_texture(size=(1, 1, 1), format="rgba32float", usage=usage, label="placeholder"),
         "rg32": device.create_texture(size=(1, 1, 1), format="rg32float", usage=usage, label="placeholder"),
+        "rgba16": device.create_texture(size=(1, 1, 1), format="rgba16float", usage=usage, label="placeholder"),
         "r32volume": device.create_texture(size=(1, 1, 1), format="r32float", dimension="3d", usage=usage,
                                            label="placeholder"),
         "cube": device.create_texture(size=(1, 1, 6), format="rgba16float", usage=usage, label="placeholder"),

@@ -18,7 +18,14 @@ import numpy as np
 from . import images, patterns, shaders
 from . import mesh as meshes
 from .camera import Camera
-from .environment import CUBE_FACE_VIEWS, EnvironmentParams, load_environment, upload_cube
+from .environment import (
+    CUBE_FACE_VIEWS,
+    EnvironmentParams,
+    load_environment,
+    planar_map,
+    upload_cube,
+    upload_planar,
+)
 from .errors import ParameterError
 from .gpu import Gpu, OffscreenTarget, get_gpu
 from .mapcache import MapCache
@@ -184,6 +191,8 @@ class Renderer:
         self._meshes: dict[tuple, _GpuMesh] = {}
         self._source_cache: dict[tuple, _Sources] = {}
         self._environments: dict[str, object] = {}
+        self._environment_faces_cache: dict[str, np.ndarray] = {}
+        self._planar: dict[tuple[str, str], object] = {}
         self._materials: dict[tuple, _Material] = {}
         self._surface_maps: SurfaceMaps | None = None
         self._map_cache = MapCache(self.gpu)
@@ -310,13 +319,14 @@ class Renderer:
         tiling = float(scene.value("tiling"))
         scale = float(scene.value("depth_scale")) * tiling  # depth in texture-uv units
         repeat = tiling != 1.0
-        key = (id(sources), scale, repeat, scene.envmap)
+        key = (id(sources), scale, repeat, scene.envmap, scene.env.param)
         if key not in self._materials:
             if self._surface_maps is None:
                 self._surface_maps = SurfaceMaps(self.gpu)
             normal, offset = self._surface_maps.run(sources.height, scale, wrap=repeat)
             maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=normal, offset=offset,
-                                environment=self._environment(scene.envmap))
+                                environment=self._environment(scene.envmap),
+                                environment_planar=self._environment_planar(scene.envmap, scene.env.param))
             params_buffer = self.gpu.device.create_buffer(
                 size=MATERIAL_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST, label="Material"
             )
@@ -350,6 +360,8 @@ class Renderer:
     def set_environment(self, name: str, faces: np.ndarray) -> None:
         """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""
         self._environments[name] = upload_cube(self.gpu, faces)
+        self._environment_faces_cache[name] = faces
+        self._planar = {k: v for k, v in self._planar.items() if k[0] != name}
         for key in [k for k in self._materials if k[3] == name]:
             del self._materials[key]  # their bind groups hold the old cube
 
@@ -365,13 +377,27 @@ class Renderer:
             faces.append(srgb_to_linear(image[:, ::-1, :3] / 255.0))
         return np.stack(faces)
 
+    def _environment_faces(self, spec: str) -> np.ndarray:
+        if spec not in self._environment_faces_cache:
+            self._environment_faces_cache[spec] = load_environment(self.gpu, spec)
+        return self._environment_faces_cache[spec]
+
     def _environment(self, spec: str | None) -> object | None:
         """The cube texture of ``--envmap`` (made once per spec), or None."""
         if spec is None:
             return None
         if spec not in self._environments:
-            self._environments[spec] = upload_cube(self.gpu, load_environment(self.gpu, spec))
+            self._environments[spec] = upload_cube(self.gpu, self._environment_faces(spec))
         return self._environments[spec]
+
+    def _environment_planar(self, spec: str | None, param: str) -> object | None:
+        """The sphere or cylinder map of ``--envmap`` for ``--env-param`` (None for cube)."""
+        if spec is None or param == "cube":
+            return None
+        key = (spec, param)
+        if key not in self._planar:
+            self._planar[key] = upload_planar(self.gpu, planar_map(self._environment_faces(spec), param))
+        return self._planar[key]
 
     def _material_group(self, maps: MaterialMaps, params_buffer: object, repeat: bool) -> object:
         ph = self._placeholders
@@ -391,6 +417,7 @@ class Renderer:
             {"binding": 8, "resource": view(maps.environment, "cube", "cube")},
             {"binding": 9, "resource": view(maps.maxmip, "r32")},
             {"binding": 10, "resource": view(maps.relaxed, "rg32")},
+            {"binding": 11, "resource": view(maps.environment_planar, "rgba16")},
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 

@@ -122,3 +122,26 @@ def test_mirror_ball_reflects_the_floor(renderer):
     ball_top, ball_bottom = image[top[1], top[0], :3].astype(int), image[bottom[1], bottom[0], :3].astype(int)
     assert ball_top[2] > ball_top[0] and ball_bottom[0] > ball_bottom[2], (ball_top, ball_bottom)
     compare_golden("dynamic-mirror-ball", image)
+
+
+@pytest.mark.parametrize("param", ["cube", "sphere", "cylinder"])
+def test_every_parameterisation_shows_the_face_behind_the_camera(renderer, param):
+    camera = Camera(eye=(0.0, 0.0, 1.6), target=(0.0, 0.0, 0.0), fov=40, width=64, height=64)
+    scene = Scene(technique="texture", mesh="sphere", pattern="flat", envmap="faces",
+                  env=mirror(param=param), camera=camera)
+    image = renderer.render(scene).color
+    assert np.abs(image[30:34, 30:34, :3].reshape(-1, 3).astype(int) - FACE_COLOURS[4]).max() <= 2
+    right = image[32, 32 + 18, :3].astype(int)   # toward +x on the ball: the +x face (red) shows
+    assert np.abs(right - FACE_COLOURS[0]).max() <= 2
+
+
+def test_planar_maps_resample_the_cube():
+    from relief_wgpu.environment import planar_directions, planar_map, procedural_cube
+
+    faces = procedural_cube("faces", 32)
+    for param in ("sphere", "cylinder"):
+        image = planar_map(faces, param, 64)
+        dirs, valid = planar_directions(param, 64)
+        sorted_abs = np.sort(np.abs(dirs), axis=-1)
+        clear = valid & (sorted_abs[..., 2] - sorted_abs[..., 1] > 0.05)
+        assert np.allclose(image[clear], faces[face_of(dirs[clear]), 0, 0], atol=1e-9)

@@ -14,7 +14,8 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 viewport;           // width, height, 1/width, 1/height in pixels
     mat4 environmentInverse; // inverse of the cube map's model matrix (course: inverse(modelCubeMapMatrix))
     vec4 environment;        // x: mode (0 none, 1 reflect, 2 refract, 3 fresnel, 4 dispersion),
-                             // y: reflectivity, z: roughness (mip level), w: 1 when a cube map is bound
+                             // y: reflectivity, z: roughness (mip level),
+                             // w: 0 no environment, 1 cube map, 2 sphere map, 3 cylinder map
     vec4 refraction;         // rgb: indices of refraction per channel (dispersion), a: the index
 } frame;
 
@@ -60,6 +61,8 @@ layout(set = 1, binding = 9) uniform texture2D maxMipMap;
 // Group 1, binding 10: relaxed cone map, (H, cone ratio) per texel (wgsl/relaxed_cone_map.wgsl),
 // sampled bilinearly so one fetch gives both.
 layout(set = 1, binding = 10) uniform texture2D relaxedConeMap;
+// Group 1, binding 11: the environment as a sphere or cylinder map (--env-param).
+layout(set = 1, binding = 11) uniform texture2D environmentPlanar;
 
 // Group 2, binding 0: the object's transforms.
 layout(std140, set = 2, binding = 0) uniform Object {
@@ -77,3 +80,4 @@ layout(std140, set = 2, binding = 0) uniform Object {
 #define OFFSETS sampler2D(offsetMap, materialSampler)
 #define RELAXED_CONES sampler2D(relaxedConeMap, materialSampler)
 #define ENVIRONMENT samplerCube(environmentMap, materialSampler)
+#define ENVIRONMENT_PLANAR sampler2D(environmentPlanar, materialSampler)

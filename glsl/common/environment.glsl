@@ -4,9 +4,26 @@
 // not traced out again); fresnel mixes the two by Schlick's approximation (Schlick 1994);
 // dispersion refracts red, green and blue with their own indices.
 
+const float PI = 3.14159265358979;
+
+// The environment along a world direction, through the cube (param 1), sphere (2) or cylinder
+// (3) map: the course's three parameterisations (relief_wgpu/environment.py planar_directions).
+vec3 environmentLookup(vec3 directionWorld, int param) {
+    vec3 d = normalize((frame.environmentInverse * vec4(directionWorld, 0.0)).xyz);
+    if (param == 2) {
+        float m = 2.0 * sqrt(d.x * d.x + d.y * d.y + (d.z + 1.0) * (d.z + 1.0));
+        return textureLod(ENVIRONMENT_PLANAR, vec2(d.x / m + 0.5, 0.5 - d.y / m), frame.environment.z).rgb;
+    }
+    if (param == 3) {
+        vec2 uv = vec2(0.5 + atan(d.x, -d.z) / (2.0 * PI), 0.5 - 0.5 * clamp(d.y / max(length(d.xz), 1e-6), -1.0, 1.0));
+        return textureLod(ENVIRONMENT_PLANAR, uv, frame.environment.z).rgb;
+    }
+    return textureLod(ENVIRONMENT, d, frame.environment.z).rgb;
+}
+
+// The environment as --env-param asks for it.
 vec3 environmentColor(vec3 directionWorld) {
-    vec3 d = (frame.environmentInverse * vec4(directionWorld, 0.0)).xyz;
-    return textureLod(ENVIRONMENT, normalize(d), frame.environment.z).rgb;
+    return environmentLookup(directionWorld, int(frame.environment.w));
 }
 
 // Schlick's Fresnel reflectance for the cosine between the view ray and the normal.
