@@ -178,29 +178,18 @@ class EquirectToCube:
     """The equirect_to_cube.wgsl kernel of one device."""
 
     def __init__(self, gpu: Gpu) -> None:
-        import wgpu
-
-        from .shaders import create_wgsl_module
+        from .compute import ComputeKernel
 
         self.gpu = gpu
-        device = gpu.device
-        compute = wgpu.ShaderStage.COMPUTE
-        self.layout = device.create_bind_group_layout(entries=[
-            {"binding": 0, "visibility": compute,
-             "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}},
-            {"binding": 1, "visibility": compute,
-             "storage_texture": {"access": "write-only", "format": "rgba32float", "view_dimension": "2d-array"}},
+        self.kernel = ComputeKernel(gpu, "equirect_to_cube.wgsl", [
+            ("texture", "unfilterable-float", "2d"), ("storage", "rgba32float", "2d-array"),
         ])
-        self.pipeline = device.create_compute_pipeline(
-            layout=device.create_pipeline_layout(bind_group_layouts=[self.layout]),
-            compute={"module": create_wgsl_module(device, "equirect_to_cube.wgsl"), "entry_point": "main"},
-            label="equirect_to_cube",
-        )
 
     def run(self, image: np.ndarray, size: int) -> np.ndarray:
         """Resample a linear RGB equirectangular image (H, W, 3) into (6, size, size, 3) faces."""
         import wgpu
 
+        from .compute import storage_texture, workgroups
         from .gpu import read_texture
 
         device = self.gpu.device
@@ -210,29 +199,10 @@ class EquirectToCube:
                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
         device.queue.write_texture({"texture": source, "mip_level": 0, "origin": (0, 0, 0)}, rgba,
                                    {"offset": 0, "bytes_per_row": cols * 16, "rows_per_image": rows}, (cols, rows, 1))
-        cube = device.create_texture(size=(size, size, 6), format="rgba32float",
-                                     usage=wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.COPY_SRC)
-        group = device.create_bind_group(layout=self.layout, entries=[
-            {"binding": 0, "resource": source.create_view()},
-            {"binding": 1, "resource": cube.create_view(dimension="2d-array")},
-        ])
-        encoder = device.create_command_encoder()
-        cpass = encoder.begin_compute_pass()
-        cpass.set_pipeline(self.pipeline)
-        cpass.set_bind_group(0, group)
-        cpass.dispatch_workgroups(-(-size // 8), -(-size // 8), 6)
-        cpass.end()
-        device.queue.submit([encoder.finish()])
-        faces = []
-        for layer in range(6):
-            view = device.create_texture(size=(size, size, 1), format="rgba32float",
-                                         usage=wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC)
-            enc = device.create_command_encoder()
-            enc.copy_texture_to_texture({"texture": cube, "mip_level": 0, "origin": (0, 0, layer)},
-                                        {"texture": view, "mip_level": 0, "origin": (0, 0, 0)}, (size, size, 1))
-            device.queue.submit([enc.finish()])
-            faces.append(read_texture(device, view, 4, np.float32)[..., :3])
-        return np.stack(faces)
+        cube = storage_texture(self.gpu, (size, size, 6), "rgba32float", "equirect faces")
+        self.kernel.run([source.create_view(), cube.create_view(dimension="2d-array")],
+                        workgroups((size, size, 6), (8, 8, 1)))
+        return np.stack([read_texture(device, cube, 4, np.float32, layer=k)[..., :3] for k in range(6)])
 
 
 def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:

@@ -162,9 +162,11 @@ def _padded_bytes_per_row(width: int, bytes_per_pixel: int) -> int:
 
 
 def read_texture(
-    device: object, texture: object, channels: int, dtype: type, aspect: str = "all", mip_level: int = 0
+    device: object, texture: object, channels: int, dtype: type, aspect: str = "all", mip_level: int = 0,
+    layer: int = 0,
 ) -> np.ndarray:
-    """Copy one mip level of a 2-D texture to the CPU as an (H, W, channels) array, row 0 at the top.
+    """Copy one mip level (of one array layer) of a 2-D texture to the CPU as an (H, W, channels)
+    array, row 0 at the top.
 
     Handles WebGPU's 256-byte row alignment by copying padded rows and dropping the pad.
     """
@@ -176,7 +178,7 @@ def read_texture(
     buffer = device.create_buffer(size=stride * height, usage=wgpu.BufferUsage.COPY_DST | wgpu.BufferUsage.MAP_READ)
     encoder = device.create_command_encoder()
     encoder.copy_texture_to_buffer(
-        {"texture": texture, "mip_level": mip_level, "origin": (0, 0, 0), "aspect": aspect},
+        {"texture": texture, "mip_level": mip_level, "origin": (0, 0, layer), "aspect": aspect},
         {"buffer": buffer, "offset": 0, "bytes_per_row": stride, "rows_per_image": height},
         (width, height, 1),
     )

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compute import ComputeKernel, storage_texture, uniform_words, workgroups
 from .gpu import Gpu
-from .shaders import create_wgsl_module
 
 WORKGROUP = 8
 
@@ -47,59 +47,23 @@ class SurfaceMaps:
     """The compiled ``surface_maps.wgsl`` kernel of one device."""
 
     def __init__(self, gpu: Gpu) -> None:
-        import wgpu
-
         self.gpu = gpu
-        device = gpu.device
-        self.layout = device.create_bind_group_layout(
-            entries=[
-                {"binding": 0, "visibility": wgpu.ShaderStage.COMPUTE, "buffer": {"type": "uniform"}},
-                {"binding": 1, "visibility": wgpu.ShaderStage.COMPUTE,
-                 "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}},
-                *[
-                    {"binding": b, "visibility": wgpu.ShaderStage.COMPUTE,
-                     "storage_texture": {"access": "write-only", "format": MAP_FORMAT, "view_dimension": "2d"}}
-                    for b in (2, 3)
-                ],
-            ]
-        )
-        self.pipeline = device.create_compute_pipeline(
-            layout=device.create_pipeline_layout(bind_group_layouts=[self.layout]),
-            compute={"module": create_wgsl_module(device, "surface_maps.wgsl"), "entry_point": "main"},
-            label="surface_maps",
-        )
+        self.kernel = ComputeKernel(gpu, "surface_maps.wgsl", [
+            ("uniform",), ("texture", "unfilterable-float", "2d"),
+            ("storage", MAP_FORMAT, "2d"), ("storage", MAP_FORMAT, "2d"),
+        ])
 
     def run(self, height_texture: object, scale: float, wrap: bool) -> tuple[object, object]:
         """(normal map, offset map) textures (rgba16float) of ``height_texture``'s size."""
-        import wgpu
-
-        device = self.gpu.device
         width, rows = height_texture.size[:2]
-        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_SRC
-        normal, offset = (
-            device.create_texture(size=(width, rows, 1), format=MAP_FORMAT, usage=usage, label=label)
-            for label in ("normal map", "offset map")
-        )
-        params = np.zeros(4, np.uint32)
-        params[0] = np.float32(scale).view(np.uint32)
-        params[1] = 1 if wrap else 0
-        buffer = device.create_buffer_with_data(data=params, usage=wgpu.BufferUsage.UNIFORM)
-        group = device.create_bind_group(
-            layout=self.layout,
-            entries=[
-                {"binding": 0, "resource": {"buffer": buffer, "offset": 0, "size": 16}},
-                {"binding": 1, "resource": height_texture.create_view(base_mip_level=0, mip_level_count=1)},
-                {"binding": 2, "resource": normal.create_view()},
-                {"binding": 3, "resource": offset.create_view()},
-            ],
-        )
-        encoder = device.create_command_encoder()
-        cpass = encoder.begin_compute_pass()
-        cpass.set_pipeline(self.pipeline)
-        cpass.set_bind_group(0, group)
-        cpass.dispatch_workgroups(-(-width // WORKGROUP), -(-rows // WORKGROUP), 1)
-        cpass.end()
-        device.queue.submit([encoder.finish()])
+        normal, offset = (storage_texture(self.gpu, (width, rows, 1), MAP_FORMAT, label)
+                          for label in ("normal map", "offset map"))
+        self.kernel.run([
+            uniform_words(self.gpu, [float(scale), int(wrap), 0, 0]),
+            height_texture.create_view(base_mip_level=0, mip_level_count=1),
+            normal.create_view(),
+            offset.create_view(),
+        ], workgroups((width, rows), (WORKGROUP, WORKGROUP)))
         return normal, offset
 
 
@@ -167,85 +131,39 @@ class ConeMaps:
     """The footprint-max, max-mip and cone-map kernels of one device."""
 
     def __init__(self, gpu: Gpu) -> None:
-        import wgpu
-
         self.gpu = gpu
-        device = gpu.device
-        compute = wgpu.ShaderStage.COMPUTE
-
-        def texture(binding: int) -> dict:
-            return {"binding": binding, "visibility": compute,
-                    "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}}
-
-        def storage(binding: int, fmt: str) -> dict:
-            return {"binding": binding, "visibility": compute,
-                    "storage_texture": {"access": "write-only", "format": fmt, "view_dimension": "2d"}}
-
-        def uniform(binding: int) -> dict:
-            return {"binding": binding, "visibility": compute, "buffer": {"type": "uniform"}}
-
-        def pipeline(name: str, entries: list[dict]) -> tuple[object, object]:
-            layout = device.create_bind_group_layout(entries=entries)
-            pipe = device.create_compute_pipeline(
-                layout=device.create_pipeline_layout(bind_group_layouts=[layout]),
-                compute={"module": create_wgsl_module(device, f"{name}.wgsl"), "entry_point": "main"},
-                label=name,
-            )
-            return layout, pipe
-
-        self.footprint = pipeline("footprint_max", [uniform(0), texture(1), storage(2, "r32float")])
-        self.reduce = pipeline("maxmip_reduce", [texture(0), storage(1, "r32float")])
-        self.cones = pipeline("cone_map", [uniform(0), texture(1), storage(2, "rgba32float")])
-
-    def _dispatch(self, encoder: object, stage: tuple[object, object], entries: list[dict], size: tuple[int, int]):
-        layout, pipe = stage
-        group = self.gpu.device.create_bind_group(layout=layout, entries=entries)
-        cpass = encoder.begin_compute_pass()
-        cpass.set_pipeline(pipe)
-        cpass.set_bind_group(0, group)
-        cpass.dispatch_workgroups(-(-size[0] // WORKGROUP), -(-size[1] // WORKGROUP), 1)
-        cpass.end()
+        texture = ("texture", "unfilterable-float", "2d")
+        r32, rgba32 = ("storage", "r32float", "2d"), ("storage", "rgba32float", "2d")
+        self.footprint = ComputeKernel(gpu, "footprint_max.wgsl", [("uniform",), texture, r32])
+        self.reduce = ComputeKernel(gpu, "maxmip_reduce.wgsl", [texture, r32])
+        self.cones = ComputeKernel(gpu, "cone_map.wgsl", [("uniform",), texture, rgba32])
 
     def run(self, height_texture: object, wrap: bool, max_ratio: float = MAX_CONE_RATIO) -> tuple[object, object]:
         """(max-mip: r32float power-of-two square, all levels; cone map: rgba32float (ratio, apex, max))."""
-        import wgpu
-
-        device = self.gpu.device
         width, rows = height_texture.size[:2]
         side = maxmip_size(width, rows)
         levels = int(np.log2(side)) + 1
-        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_SRC
-        maxmip = device.create_texture(size=(side, side, 1), format="r32float", mip_level_count=levels, usage=usage,
-                                       label="max-mip")
-        cones = device.create_texture(size=(width, rows, 1), format="rgba32float", usage=usage, label="cone map")
+        maxmip = storage_texture(self.gpu, (side, side, 1), "r32float", "max-mip", mip_levels=levels)
+        cones = storage_texture(self.gpu, (width, rows, 1), "rgba32float", "cone map")
 
-        def ubo(values: list) -> dict:
-            data = np.array(values, np.uint32)
-            buffer = device.create_buffer_with_data(data=data, usage=wgpu.BufferUsage.UNIFORM)
-            return {"buffer": buffer, "offset": 0, "size": data.nbytes}
-
-        def level_view(k: int) -> object:
+        def level(k: int) -> object:
             return maxmip.create_view(base_mip_level=k, mip_level_count=1)
 
-        encoder = device.create_command_encoder()
-        height_view = height_texture.create_view(base_mip_level=0, mip_level_count=1)
-        self._dispatch(encoder, self.footprint, [
-            {"binding": 0, "resource": ubo([int(wrap), 0, 0, 0])},
-            {"binding": 1, "resource": height_view},
-            {"binding": 2, "resource": level_view(0)},
-        ], (side, side))
+        local = (WORKGROUP, WORKGROUP)
+        encoder = self.gpu.device.create_command_encoder()
+        self.footprint.dispatch(encoder, [
+            uniform_words(self.gpu, [int(wrap), 0, 0, 0]),
+            height_texture.create_view(base_mip_level=0, mip_level_count=1),
+            level(0),
+        ], workgroups((side, side), local))
         for k in range(1, levels):
-            self._dispatch(encoder, self.reduce, [
-                {"binding": 0, "resource": level_view(k - 1)},
-                {"binding": 1, "resource": level_view(k)},
-            ], (side >> k, side >> k))
-        ratio_bits = int(np.float32(max_ratio).view(np.uint32))
-        self._dispatch(encoder, self.cones, [
-            {"binding": 0, "resource": ubo([ratio_bits, levels, int(wrap), 0])},
-            {"binding": 1, "resource": maxmip.create_view()},
-            {"binding": 2, "resource": cones.create_view()},
-        ], (width, rows))
-        device.queue.submit([encoder.finish()])
+            self.reduce.dispatch(encoder, [level(k - 1), level(k)], workgroups((side >> k, side >> k), local))
+        self.cones.dispatch(encoder, [
+            uniform_words(self.gpu, [float(max_ratio), levels, int(wrap), 0]),
+            maxmip.create_view(),
+            cones.create_view(),
+        ], workgroups((width, rows), local))
+        self.gpu.device.queue.submit([encoder.finish()])
         return maxmip, cones
 
 
@@ -280,47 +198,20 @@ class DistanceMaps:
     """The distance_map.wgsl kernel of one device (it reads a max-mip made by :class:`ConeMaps`)."""
 
     def __init__(self, gpu: Gpu) -> None:
-        import wgpu
-
         self.gpu = gpu
-        device = gpu.device
-        compute = wgpu.ShaderStage.COMPUTE
-        self.layout = device.create_bind_group_layout(entries=[
-            {"binding": 0, "visibility": compute, "buffer": {"type": "uniform"}},
-            {"binding": 1, "visibility": compute,
-             "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}},
-            {"binding": 2, "visibility": compute,
-             "storage_texture": {"access": "write-only", "format": "r32float", "view_dimension": "3d"}},
+        self.kernel = ComputeKernel(gpu, "distance_map.wgsl", [
+            ("uniform",), ("texture", "unfilterable-float", "2d"), ("storage", "r32float", "3d"),
         ])
-        self.pipeline = device.create_compute_pipeline(
-            layout=device.create_pipeline_layout(bind_group_layouts=[self.layout]),
-            compute={"module": create_wgsl_module(device, "distance_map.wgsl"), "entry_point": "main"},
-            label="distance_map",
-        )
 
     def run(self, maxmip: object, size: tuple[int, int], scale: float, slices: int, wrap: bool) -> object:
         """The (W, H, slices) r32float distance map for depth ``scale`` (texture-uv units per slab)."""
-        import wgpu
-
-        device = self.gpu.device
         width, rows = size
-        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_SRC
-        volume = device.create_texture(size=(width, rows, slices), format="r32float", dimension="3d", usage=usage,
-                                       label="distance map")
-        params = np.array([np.float32(scale).view(np.uint32), maxmip.mip_level_count, int(wrap), 0], np.uint32)
-        buffer = device.create_buffer_with_data(data=params, usage=wgpu.BufferUsage.UNIFORM)
-        group = device.create_bind_group(layout=self.layout, entries=[
-            {"binding": 0, "resource": {"buffer": buffer, "offset": 0, "size": 16}},
-            {"binding": 1, "resource": maxmip.create_view()},
-            {"binding": 2, "resource": volume.create_view()},
-        ])
-        encoder = device.create_command_encoder()
-        cpass = encoder.begin_compute_pass()
-        cpass.set_pipeline(self.pipeline)
-        cpass.set_bind_group(0, group)
-        cpass.dispatch_workgroups(-(-width // 4), -(-rows // 4), -(-slices // 4))
-        cpass.end()
-        device.queue.submit([encoder.finish()])
+        volume = storage_texture(self.gpu, (width, rows, slices), "r32float", "distance map", dimension="3d")
+        self.kernel.run([
+            uniform_words(self.gpu, [float(scale), maxmip.mip_level_count, int(wrap), 0]),
+            maxmip.create_view(),
+            volume.create_view(),
+        ], workgroups((width, rows, slices), (4, 4, 4)))
         return volume
 
 
@@ -376,53 +267,26 @@ class RelaxedConeMaps:
     """The relaxed_cone_map.wgsl kernel of one device."""
 
     def __init__(self, gpu: Gpu) -> None:
-        import wgpu
-
         self.gpu = gpu
-        device = gpu.device
-        compute = wgpu.ShaderStage.COMPUTE
-        self.layout = device.create_bind_group_layout(entries=[
-            {"binding": 0, "visibility": compute, "buffer": {"type": "uniform"}},
-            {"binding": 1, "visibility": compute,
-             "texture": {"sample_type": "float", "view_dimension": "2d"}},
-            {"binding": 2, "visibility": compute,
-             "storage_texture": {"access": "write-only", "format": "rg32float", "view_dimension": "2d"}},
-            {"binding": 3, "visibility": compute, "sampler": {"type": "filtering"}},
+        self.kernel = ComputeKernel(gpu, "relaxed_cone_map.wgsl", [
+            ("uniform",), ("texture", "float", "2d"), ("storage", "rg32float", "2d"), ("sampler",),
         ])
+        mode = {False: "clamp-to-edge", True: "repeat"}
         self.samplers = {
-            wrap: device.create_sampler(address_mode_u="repeat" if wrap else "clamp-to-edge",
-                                        address_mode_v="repeat" if wrap else "clamp-to-edge",
-                                        mag_filter="linear", min_filter="linear")
+            wrap: gpu.device.create_sampler(address_mode_u=mode[wrap], address_mode_v=mode[wrap],
+                                            mag_filter="linear", min_filter="linear")
             for wrap in (False, True)
         }
-        self.pipeline = device.create_compute_pipeline(
-            layout=device.create_pipeline_layout(bind_group_layouts=[self.layout]),
-            compute={"module": create_wgsl_module(device, "relaxed_cone_map.wgsl"), "entry_point": "main"},
-            label="relaxed_cone_map",
-        )
 
     def run(self, height_texture: object, wrap: bool, directions: int = RELAXED_DIRECTIONS,
             max_ratio: float = MAX_RELAXED_RATIO) -> object:
         """The relaxed cone map: rg32float (H, ratio), the height map's size."""
-        import wgpu
-
-        device = self.gpu.device
         width, rows = height_texture.size[:2]
-        usage = wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_SRC
-        cones = device.create_texture(size=(width, rows, 1), format="rg32float", usage=usage, label="relaxed cones")
-        params = np.array([np.float32(max_ratio).view(np.uint32), directions, int(wrap), 0], np.uint32)
-        buffer = device.create_buffer_with_data(data=params, usage=wgpu.BufferUsage.UNIFORM)
-        group = device.create_bind_group(layout=self.layout, entries=[
-            {"binding": 0, "resource": {"buffer": buffer, "offset": 0, "size": 16}},
-            {"binding": 1, "resource": height_texture.create_view(base_mip_level=0, mip_level_count=1)},
-            {"binding": 2, "resource": cones.create_view()},
-            {"binding": 3, "resource": self.samplers[wrap]},
-        ])
-        encoder = device.create_command_encoder()
-        cpass = encoder.begin_compute_pass()
-        cpass.set_pipeline(self.pipeline)
-        cpass.set_bind_group(0, group)
-        cpass.dispatch_workgroups(-(-width // WORKGROUP), -(-rows // WORKGROUP), 1)
-        cpass.end()
-        device.queue.submit([encoder.finish()])
+        cones = storage_texture(self.gpu, (width, rows, 1), "rg32float", "relaxed cones")
+        self.kernel.run([
+            uniform_words(self.gpu, [float(max_ratio), directions, int(wrap), 0]),
+            height_texture.create_view(base_mip_level=0, mip_level_count=1),
+            cones.create_view(),
+            self.samplers[wrap],
+        ], workgroups((width, rows), (WORKGROUP, WORKGROUP)))
         return cones
