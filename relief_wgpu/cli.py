@@ -300,6 +300,17 @@ def cmd_dynamic(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    """The interactive viewer."""
+    from . import viewer
+    from .renderer import Renderer
+
+    scene = scene_from_args(args)
+    keys = [k for k in (args.keys or "").split(",") if k]
+    return viewer.run(scene, Renderer(adapter=args.adapter, compiler=args.compiler), frames=args.frames,
+                      screenshot=args.screenshot, keys=keys)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
@@ -310,6 +321,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="out/render.png", help="PNG to write")
     p.add_argument("--aux", help="also write NAME.npz with these float32 arrays: uv,depth,normal,steps")
     p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("view", help="an interactive window (glfw); h lists the keys")
+    add_scene_options(p)
+    p.add_argument("--frames", type=int, help="draw this many frames, then exit")
+    p.add_argument("--screenshot", help="with --frames: write the last frame to this PNG")
+    p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+): for tests and demos")
+    p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("techniques", help="list the technique registry")
     p.add_argument("--json", action="store_true", help="as JSON")

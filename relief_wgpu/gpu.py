@@ -207,7 +207,8 @@ class OffscreenTarget:
         import wgpu
 
         self.device, self.width, self.height = device, width, height
-        usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
+        # TEXTURE_BINDING: the viewer samples the colour target to scale it to the window.
+        usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC | wgpu.TextureUsage.TEXTURE_BINDING
         size = (width, height, 1)
         self.color = device.create_texture(size=size, format=COLOR_FORMAT, usage=usage, label="colour")
         self.aux = [device.create_texture(size=size, format=AUX_FORMAT, usage=usage, label=f"aux{i}") for i in range(2)]

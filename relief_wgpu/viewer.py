@@ -1,0 +1,326 @@
+"""``relief-wgpu view``: a glfw window (through rendercanvas) to orbit, switch technique and tune.
+
+Frames are rendered offscreen by the same :class:`Renderer` as ``render`` and blitted to the
+window. On lavapipe a relief frame at 512² costs tens of milliseconds, so while the camera or
+light moves the viewer renders at a quarter of the pixels (half the width and height) and
+returns to full resolution on the first frame after the motion stops. Pipelines and bind groups
+are only made when the technique or a map changes (the Renderer's caches).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import images, shaders
+from .camera import Camera
+from .environment import ENV_MODES
+from .errors import DeviceError, ReliefError
+from .material import SHADOW_MODES
+from .mesh import MESH_NAMES
+from .patterns import pattern_names
+from .renderer import Renderer, Scene
+from .techniques import PARAMETERS, REGISTRY
+
+KEYS = {
+    "n / b": "next / previous technique",
+    "+ / -": "depth scale up / down",
+    "] / [": "steps up / down",
+    "s": "shadows: none, hard, soft",
+    "m": "mesh cycle",
+    "t": "pattern cycle",
+    "e": "environment mode cycle (needs --envmap)",
+    "c": "compiler: naga / glslang",
+    "arrows": "orbit the light",
+    "p": "screenshot to relief-wgpu-<time>.png",
+    "r": "reset the view and parameters",
+    "h": "print this list",
+    "drag": "left: orbit, right or middle: pan, wheel: zoom, shift + left: move the light",
+}
+MOVING_SCALE = 0.5  # frame size factor while the camera moves
+
+
+@dataclass
+class Orbit:
+    """The camera as yaw, pitch and distance around a target."""
+
+    target: np.ndarray
+    yaw: float
+    pitch: float
+    distance: float
+
+    @classmethod
+    def from_camera(cls, camera: Camera) -> Orbit:
+        """The orbit that reproduces ``camera``'s eye."""
+        target = np.array(camera.target)
+        offset = np.array(camera.eye) - target
+        distance = float(np.linalg.norm(offset))
+        return cls(target, math.atan2(offset[0], offset[2]), math.asin(offset[1] / distance), distance)
+
+    def eye(self) -> tuple[float, float, float]:
+        """The eye position."""
+        c = math.cos(self.pitch)
+        offset = np.array([c * math.sin(self.yaw), math.sin(self.pitch), c * math.cos(self.yaw)]) * self.distance
+        return tuple(self.target + offset)
+
+
+class Viewer:
+    """The window's state: a Scene that key and pointer events change, and the draw function."""
+
+    def __init__(self, scene: Scene, renderer: Renderer, canvas: object) -> None:
+        import wgpu
+
+        self.initial = scene
+        self.scene = scene
+        self.renderer = renderer
+        self.canvas = canvas
+        self.orbit = Orbit.from_camera(scene.camera)
+        self.light = np.array(scene.light.position, float)
+        self.moving_until = 0.0
+        self.frames = 0
+        self.last_ms = 0.0
+        self.frame_ms: list[float] = []
+        self.screenshot_requests: list[str] = []
+        device = renderer.gpu.device
+        self.context = canvas.get_wgpu_context()
+        self.format = self.context.get_preferred_format(renderer.gpu.adapter)
+        self.context.configure(device=device, format=self.format)
+        self.sampler = device.create_sampler(mag_filter="linear", min_filter="linear")
+        self._blits: dict[str, object] = {}
+        self.drag: tuple[str, float, float] | None = None
+        self._wgpu = wgpu
+
+    # -- state ---------------------------------------------------------------------------------
+
+    def say(self, message: str) -> None:
+        """Print one line about a change."""
+        print(message, flush=True)
+
+    def _cycle(self, options: tuple | list, current: object, step: int = 1) -> object:
+        options = list(options)
+        return options[(options.index(current) + step) % len(options)]
+
+    def _set(self, **changes: object) -> None:
+        try:
+            self.scene = replace(self.scene, **changes).validated()
+        except ReliefError as exc:
+            self.say(f"refused: {exc}")
+
+    def on_key(self, key: str, modifiers: tuple[str, ...] = ()) -> None:
+        """Apply one key press."""
+        s = self.scene
+        names = [t.name for t in REGISTRY]
+        if key in ("n", "b"):
+            self._set(technique=self._cycle(names, s.technique, 1 if key == "n" else -1))
+            self.say(f"technique: {self.scene.technique}")
+        elif key in ("+", "=", "-"):
+            factor = 1.25 if key != "-" else 0.8
+            value = min(max(s.value("depth_scale") * factor, 0.0), PARAMETERS["depth_scale"].high)
+            self._set(depth_scale=round(value, 5))
+            self.say(f"depth scale: {self.scene.value('depth_scale'):g}")
+        elif key in ("]", "["):
+            steps = int(s.value("steps"))
+            steps = min(steps * 2, 1024) if key == "]" else max(steps // 2, 1)
+            self._set(steps=steps, min_steps=min(int(s.value("min_steps")), steps))
+            self.say(f"steps: {self.scene.value('min_steps')}..{self.scene.value('steps')}")
+        elif key == "s":
+            self._set(shadows=self._cycle(SHADOW_MODES, s.shadows))
+            self.say(f"shadows: {self.scene.shadows}")
+        elif key == "m":
+            self._set(mesh=self._cycle([m for m in MESH_NAMES if m != "grid"], s.mesh if s.mesh != "grid" else "plane"))
+            self.say(f"mesh: {self.scene.mesh}")
+        elif key == "t" and s.pattern is not None:
+            self._set(pattern=self._cycle(pattern_names(), s.pattern))
+            self.say(f"pattern: {self.scene.pattern}")
+        elif key == "e":
+            if s.envmap is None:
+                self.say("environment: none loaded (start with --envmap sky)")
+            else:
+                self._set(env=replace(s.env, mode=self._cycle(ENV_MODES, s.env.mode)))
+                self.say(f"environment mode: {self.scene.env.mode}")
+        elif key == "c":
+            self.renderer.compiler = self._cycle(shaders.COMPILERS, self.renderer.compiler)
+            self.say(f"compiler: {self.renderer.compiler}")
+        elif key in ("ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown"):
+            angle = math.radians(10)
+            if key in ("ArrowLeft", "ArrowRight"):
+                a = angle if key == "ArrowLeft" else -angle
+                x, z = self.light[0], self.light[2]
+                self.light[0], self.light[2] = x * math.cos(a) - z * math.sin(a), x * math.sin(a) + z * math.cos(a)
+            else:
+                self.light[1] = max(self.light[1] + (0.1 if key == "ArrowUp" else -0.1), 0.05)
+            self.say(f"light: {', '.join(f'{v:.2f}' for v in self.light)}")
+        elif key == "p":
+            path = f"relief-wgpu-{time.strftime('%Y%m%d-%H%M%S')}.png"
+            self.screenshot_requests.append(path)
+        elif key == "r":
+            self.scene = self.initial
+            self.orbit = Orbit.from_camera(self.initial.camera)
+            self.light = np.array(self.initial.light.position, float)
+            self.say("reset")
+        elif key == "h":
+            self.say("\n".join(f"  {k:<8} {v}" for k, v in KEYS.items()))
+        else:
+            return
+        self.canvas.request_draw()
+
+    def on_event(self, event: dict) -> None:
+        """rendercanvas event handler: keys, drags and the wheel."""
+        kind = event["event_type"]
+        if kind == "key_down":
+            self.on_key(event["key"], tuple(event.get("modifiers", ())))
+        elif kind == "pointer_down":
+            button = event.get("button", 1)
+            mode = "pan" if button in (2, 3) else ("light" if "Shift" in event.get("modifiers", ()) else "orbit")
+            self.drag = (mode, event["x"], event["y"])
+        elif kind == "pointer_up":
+            self.drag = None
+        elif kind == "pointer_move" and self.drag:
+            mode, x0, y0 = self.drag
+            dx, dy = event["x"] - x0, event["y"] - y0
+            self.drag = (mode, event["x"], event["y"])
+            if mode == "orbit":
+                self.orbit.yaw -= dx * 0.01
+                self.orbit.pitch = min(max(self.orbit.pitch + dy * 0.01, -1.5), 1.5)
+            elif mode == "light":
+                a = -dx * 0.01
+                x, z = self.light[0], self.light[2]
+                self.light[0], self.light[2] = x * math.cos(a) - z * math.sin(a), x * math.sin(a) + z * math.cos(a)
+            else:
+                camera = self.scene.camera
+                right = np.linalg.inv(camera.view)[:3, 0]
+                up = np.linalg.inv(camera.view)[:3, 1]
+                self.orbit.target = self.orbit.target + (-dx * right + dy * up) * 0.002 * self.orbit.distance
+            self.moving_until = time.perf_counter() + 0.15
+            self.canvas.request_draw()
+        elif kind == "wheel":
+            self.orbit.distance = min(max(self.orbit.distance * (1.1 if event.get("dy", 0) > 0 else 0.9), 0.05), 50)
+            self.moving_until = time.perf_counter() + 0.15
+            self.canvas.request_draw()
+
+    # -- drawing -------------------------------------------------------------------------------
+
+    def frame_scene(self, width: int, height: int) -> Scene:
+        """The scene to draw at this size, with the current camera and light."""
+        camera = replace(self.scene.camera, eye=self.orbit.eye(), target=tuple(self.orbit.target), width=width,
+                         height=height)
+        return replace(self.scene, camera=camera, light=replace(self.scene.light, position=tuple(self.light)))
+
+    def _blit_pipeline(self) -> tuple[object, object]:
+        compiler = self.renderer.compiler
+        if compiler not in self._blits:
+            device = self.renderer.gpu.device
+            modules = [shaders.create_module(device, shaders.preprocess(f), compiler)
+                       for f in ("viewer/blit.vert", "viewer/blit.frag")]
+            layout = device.create_bind_group_layout(entries=[
+                {"binding": 0, "visibility": self._wgpu.ShaderStage.FRAGMENT,
+                 "texture": {"sample_type": "float", "view_dimension": "2d"}},
+                {"binding": 1, "visibility": self._wgpu.ShaderStage.FRAGMENT, "sampler": {"type": "filtering"}},
+            ])
+            pipeline = device.create_render_pipeline(
+                layout=device.create_pipeline_layout(bind_group_layouts=[layout]),
+                vertex={"module": modules[0], "entry_point": "main", "buffers": []},
+                primitive={"topology": "triangle-list"},
+                fragment={"module": modules[1], "entry_point": "main", "targets": [{"format": self.format}]},
+            )
+            self._blits[compiler] = (layout, pipeline)
+        return self._blits[compiler]
+
+    def draw(self) -> None:
+        """Render one frame offscreen and blit it to the window."""
+        device = self.renderer.gpu.device
+        width, height = self.canvas.get_physical_size()
+        if width < 1 or height < 1:
+            return
+        moving = time.perf_counter() < self.moving_until
+        scale = MOVING_SCALE if moving else 1.0
+        w, h = max(int(width * scale), 1), max(int(height * scale), 1)
+        start = time.perf_counter()
+        try:
+            target, commands = self.renderer.encode(self.frame_scene(w, h))
+        except ReliefError as exc:
+            self.say(f"refused: {exc}")
+            self.scene = self.initial
+            return
+        layout, pipeline = self._blit_pipeline()
+        group = device.create_bind_group(layout=layout, entries=[
+            {"binding": 0, "resource": target.color_view}, {"binding": 1, "resource": self.sampler}])
+        encoder = device.create_command_encoder()
+        rpass = encoder.begin_render_pass(color_attachments=[{
+            "view": self.context.get_current_texture().create_view(), "load_op": "clear", "store_op": "store",
+            "clear_value": (0, 0, 0, 1)}])
+        rpass.set_pipeline(pipeline)
+        rpass.set_bind_group(0, group)
+        rpass.draw(3)
+        rpass.end()
+        device.queue.submit([commands, encoder.finish()])
+        device._poll_wait()  # so the title's ms/frame is the frame's own cost
+        self.last_ms = (time.perf_counter() - start) * 1000
+        self.frame_ms.append(self.last_ms)
+        self.frames += 1
+        for path in self.screenshot_requests:
+            self.save_screenshot(path)
+        self.screenshot_requests.clear()
+        s = self.scene
+        fps = 1000.0 / max(self.last_ms, 1e-3)
+        self.canvas.set_title(f"relief-wgpu — {s.technique}, depth {s.value('depth_scale'):g}, "
+                              f"steps {s.value('steps')}, shadows {s.shadows} — {self.last_ms:.1f} ms "
+                              f"({fps:.0f} fps){' (moving: half size)' if moving else ''}")
+        if moving:
+            self.canvas.request_draw()  # refine once the motion stops
+
+    def save_screenshot(self, path: str) -> None:
+        """Write the current view at the window's full size, rendered as `render` would."""
+        width, height = self.canvas.get_physical_size()
+        result = self.renderer.render(self.frame_scene(width, height))
+        images.save_png(path, result.color)
+        self.say(f"screenshot: {path}")
+
+
+def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot: str | None = None,
+        keys: list[str] | None = None) -> int:
+    """Open the window and run until it is closed (or for ``frames`` frames); returns the exit status."""
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise DeviceError("no display to open a window on: render offscreen with `relief-wgpu render`, "
+                          "or run the viewer under Xvfb (`xvfb-run relief-wgpu view`)")
+    try:
+        from rendercanvas.glfw import RenderCanvas, loop
+    except Exception as exc:  # glfw missing or unable to initialise
+        raise DeviceError(f"cannot open a glfw window ({exc}): use `relief-wgpu render` instead") from exc
+    if screenshot:
+        images.check_writable(screenshot)
+    camera = scene.camera
+    try:
+        canvas = RenderCanvas(size=(camera.width, camera.height), title="relief-wgpu",
+                              update_mode="continuous" if frames else "ondemand", max_fps=1000, vsync=False)
+    except Exception as exc:
+        raise DeviceError(f"cannot open a window on display {os.environ.get('DISPLAY')!r} ({exc}): "
+                          "use `relief-wgpu render`, or run under Xvfb") from exc
+    viewer = Viewer(scene, renderer, canvas)
+    canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
+    pending = list(keys or [])
+
+    def draw() -> None:
+        if pending:
+            viewer.on_key(pending.pop(0))
+        viewer.draw()
+        if frames is not None and viewer.frames >= frames:
+            if screenshot:
+                viewer.save_screenshot(screenshot)
+            canvas.close()
+
+    canvas.request_draw(draw)
+    try:
+        loop.run()
+    except KeyboardInterrupt:
+        print("relief-wgpu view: interrupted")
+    steady = viewer.frame_ms[2:] or viewer.frame_ms  # the first frames pay for shader compilation
+    median = float(np.median(steady)) if steady else float("nan")
+    print(f"relief-wgpu view: {viewer.frames} frames, median {median:.1f} ms/frame ({1000 / median:.1f} fps)")
+    return 0
+
+

@@ -1,0 +1,62 @@
+"""The viewer under Xvfb: it starts, draws, takes keys, screenshots what `render` renders, exits 0."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import imageio.v3 as iio
+import pytest
+from conftest import image_difference
+
+from relief_wgpu.camera import Camera
+from relief_wgpu.renderer import Scene
+
+pytestmark = pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (make test installs it)")
+
+
+@pytest.fixture(scope="module")
+def display():
+    """A private Xvfb display for this module."""
+    for number in range(90, 110):
+        if not os.path.exists(f"/tmp/.X11-unix/X{number}") and not os.path.exists(f"/tmp/.X{number}-lock"):
+            break
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for _ in range(50):
+        if os.path.exists(f"/tmp/.X11-unix/X{number}"):
+            break
+        time.sleep(0.1)
+    yield f":{number}"
+    server.terminate()
+    server.wait(timeout=10)
+
+
+def view(args: list[str], display: str | None) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    if display:
+        env["DISPLAY"] = display
+    return subprocess.run([sys.executable, "-m", "relief_wgpu", "view", *args], env=env, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_viewer_draws_takes_keys_and_screenshots_what_render_renders(display, tmp_path, renderer):
+    shot = tmp_path / "shot.png"
+    run = view(["--frames", "4", "--screenshot", str(shot), "--size", "96", "--technique", "normal",
+                "--keys", "n,s"], display)
+    assert run.returncode == 0, run.stderr
+    # The key presses were applied and said so, one line each.
+    assert "technique: offset" in run.stdout and "shadows: hard" in run.stdout
+    assert "4 frames" in run.stdout
+    expected = renderer.render(Scene(technique="offset", shadows="hard", camera=Camera(width=96, height=96))).color
+    worst, mean = image_difference(iio.imread(shot), expected)
+    assert worst <= 4 and mean < 0.1   # the orbit re-derives the eye: last-bit camera differences
+
+
+def test_viewer_without_a_display_says_what_to_do(tmp_path):
+    run = view(["--frames", "1"], None)
+    assert run.returncode == 2
+    assert "no display" in run.stderr and "relief-wgpu render" in run.stderr and "Traceback" not in run.stderr
