@@ -1,5 +1,7 @@
 """Timing: medians of repeated GPU frames, and the trivial full-screen shader as the floor.
 
+Frames are timed as the viewer and plain renders draw them: colour and depth, no aux targets.
+
 Frames are timed from encode to GPU completion (no readback), after warm-up frames that
 absorb lavapipe's deferred shader JIT. Compare numbers only within one run: the machine is
 shared and noisy, so every figure is also reported as a ratio to the floor of the same run.
@@ -12,7 +14,8 @@ import time
 from collections.abc import Callable
 
 from . import shaders
-from .renderer import BACKGROUND, Renderer, Scene
+from .gpu import color_formats
+from .renderer import BACKGROUND, Renderer, Scene, aux_defines
 
 
 def wait_for_gpu(device: object) -> None:
@@ -54,9 +57,8 @@ class Floor:
         device = renderer.gpu.device
         compiler = renderer.compiler
         self.renderer = renderer
-        modules = [shaders.create_module(device, shaders.preprocess(f), compiler)
+        modules = [shaders.create_module(device, shaders.preprocess(f, aux_defines(False)), compiler)
                    for f in ("bench/fullscreen.vert", "bench/floor.frag")]
-        from .gpu import OffscreenTarget
 
         self.pipeline = device.create_render_pipeline(
             label="floor",
@@ -65,13 +67,13 @@ class Floor:
             primitive={"topology": "triangle-list"},
             depth_stencil={"format": "depth32float", "depth_write_enabled": True, "depth_compare": "less"},
             fragment={"module": modules[1], "entry_point": "main",
-                      "targets": [{"format": f} for f in OffscreenTarget.color_formats]},
+                      "targets": [{"format": f} for f in color_formats(False)]},
         )
 
     def ms(self, width: int, height: int, repeats: int = 11) -> float:
         """Median ms per full-screen frame at ``width`` x ``height``."""
         device = self.renderer.gpu.device
-        target = self.renderer.target(width, height)
+        target = self.renderer.target(width, height, aux=False)
 
         def frame() -> None:
             encoder = device.create_command_encoder()

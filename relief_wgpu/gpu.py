@@ -193,25 +193,30 @@ def read_texture(
     return pixels.view(dtype).reshape(height, width, channels)
 
 
-class OffscreenTarget:
-    """Colour (sRGB), depth and two float aux attachments of one size.
+def color_formats(aux: bool) -> tuple[str, ...]:
+    """Formats of a target's colour attachments, in attachment order: colour[, aux 0, aux 1]."""
+    return (COLOR_FORMAT, AUX_FORMAT, AUX_FORMAT) if aux else (COLOR_FORMAT,)
 
-    aux 0 holds (u, v, eye distance, hit flag) and aux 1 (world normal xyz, step count);
-    every technique writes all of them, so one pipeline serves every output choice.
+
+class OffscreenTarget:
+    """Colour (sRGB) and depth of one size, and, when ``aux``, two float aux attachments.
+
+    aux 0 holds (u, v, eye distance, hit flag) and aux 1 (world normal xyz, step count). The
+    two rgba32float targets cost more than a cheap technique itself at 512² on lavapipe, so
+    frames that need no aux buffers (the viewer, timing, plain PNGs) render without them.
     """
 
-    # Formats of the colour attachments, in attachment order: colour, aux 0, aux 1.
-    color_formats = (COLOR_FORMAT, AUX_FORMAT, AUX_FORMAT)
-
-    def __init__(self, device: object, width: int, height: int) -> None:
+    def __init__(self, device: object, width: int, height: int, aux: bool = True) -> None:
         import wgpu
 
         self.device, self.width, self.height = device, width, height
+        self.color_formats = color_formats(aux)
         # TEXTURE_BINDING: the viewer samples the colour target to scale it to the window.
         usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC | wgpu.TextureUsage.TEXTURE_BINDING
         size = (width, height, 1)
         self.color = device.create_texture(size=size, format=COLOR_FORMAT, usage=usage, label="colour")
-        self.aux = [device.create_texture(size=size, format=AUX_FORMAT, usage=usage, label=f"aux{i}") for i in range(2)]
+        self.aux = [device.create_texture(size=size, format=AUX_FORMAT, usage=usage, label=f"aux{i}")
+                    for i in range(2 if aux else 0)]
         self.depth = device.create_texture(size=size, format=DEPTH_FORMAT, usage=usage, label="depth")
         self.color_view = self.color.create_view()
         self.aux_views = [t.create_view() for t in self.aux]

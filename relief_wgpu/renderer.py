@@ -27,7 +27,7 @@ from .environment import (
     upload_planar,
 )
 from .errors import ParameterError
-from .gpu import Gpu, OffscreenTarget, get_gpu
+from .gpu import Gpu, OffscreenTarget, color_formats, get_gpu
 from .mapcache import MapCache
 from .material import (
     FRAME_BYTES,
@@ -138,6 +138,11 @@ def _aux_arrays(hit: np.ndarray, normal: np.ndarray, names: tuple[str, ...]) -> 
     return out
 
 
+def aux_defines(aux: bool) -> dict[str, int]:
+    """Shader defines for a pipeline with (default) or without the aux outputs."""
+    return {} if aux else {"RELIEF_NO_AUX": 1}
+
+
 def check_aux(names: tuple[str, ...] | list[str]) -> tuple[str, ...]:
     """Validate aux buffer names (``--aux uv,depth,normal,steps``)."""
     for name in names:
@@ -196,7 +201,7 @@ class Renderer:
         self._materials: dict[tuple, _Material] = {}
         self._surface_maps: SurfaceMaps | None = None
         self._map_cache = MapCache(self.gpu)
-        self._targets: dict[tuple[int, int], OffscreenTarget] = {}
+        self._targets: dict[tuple[int, int, bool], OffscreenTarget] = {}
         import wgpu
 
         usage = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
@@ -213,21 +218,21 @@ class Renderer:
 
     # -- pipelines ---------------------------------------------------------------------------
 
-    def pipeline(self, technique: Technique, compiler: str | None = None) -> object:
-        """The render pipeline of ``technique`` (built on first use)."""
+    def pipeline(self, technique: Technique, aux: bool = True, compiler: str | None = None) -> object:
+        """The render pipeline of ``technique`` (built on first use), with or without aux outputs."""
         compiler = compiler or self.compiler
-        key = (technique.name, compiler)
+        key = (technique.name, compiler, aux)
         if key not in self._pipelines:
-            self._pipelines[key] = self._build_pipeline(technique, compiler)
+            self._pipelines[key] = self._build_pipeline(technique, compiler, aux)
         return self._pipelines[key]
 
-    def skybox_pipeline(self, compiler: str | None = None) -> object:
+    def skybox_pipeline(self, aux: bool, compiler: str | None = None) -> object:
         """The skybox pipeline (built on first use): the environment behind everything, no depth."""
         compiler = compiler or self.compiler
-        key = ("<skybox>", compiler)
+        key = ("<skybox>", compiler, aux)
         if key not in self._pipelines:
             device = self.gpu.device
-            modules = [shaders.create_module(device, shaders.preprocess(f), compiler)
+            modules = [shaders.create_module(device, shaders.preprocess(f, aux_defines(aux)), compiler)
                        for f in ("skybox.vert", "skybox.frag")]
             self._pipelines[key] = device.create_render_pipeline(
                 label="skybox",
@@ -236,23 +241,23 @@ class Renderer:
                 primitive={"topology": "triangle-list"},
                 depth_stencil={"format": "depth32float", "depth_write_enabled": False, "depth_compare": "always"},
                 fragment={"module": modules[1], "entry_point": "main",
-                          "targets": [{"format": f} for f in OffscreenTarget.color_formats]},
+                          "targets": [{"format": f} for f in color_formats(aux)]},
             )
         return self._pipelines[key]
 
-    def _build_pipeline(self, technique: Technique, compiler: str) -> object:
+    def _build_pipeline(self, technique: Technique, compiler: str, aux: bool) -> object:
         import wgpu
 
         device = self.gpu.device
         vertex = shaders.create_module(device, shaders.preprocess(technique.vertex), compiler)
-        fragment = shaders.create_module(device, shaders.preprocess(technique.fragment), compiler)
+        fragment = shaders.create_module(device, shaders.preprocess(technique.fragment, aux_defines(aux)), compiler)
         attributes = [
             {"format": "float32x3", "offset": 0, "shader_location": 0},   # vp
             {"format": "float32x3", "offset": 12, "shader_location": 1},  # norm
             {"format": "float32x2", "offset": 24, "shader_location": 2},  # texCoord
             {"format": "float32x4", "offset": 32, "shader_location": 3},  # tangent
         ]
-        formats = OffscreenTarget.color_formats
+        formats = color_formats(aux)
         try:
             return device.create_render_pipeline(
                 label=technique.name,
@@ -421,11 +426,12 @@ class Renderer:
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 
-    def target(self, width: int, height: int) -> OffscreenTarget:
-        """The offscreen target of this size (made once, then reused)."""
-        if (width, height) not in self._targets:
-            self._targets[(width, height)] = OffscreenTarget(self.gpu.device, width, height)
-        return self._targets[(width, height)]
+    def target(self, width: int, height: int, aux: bool = True) -> OffscreenTarget:
+        """The offscreen target of this size, with or without aux attachments (made once, then reused)."""
+        key = (width, height, aux)
+        if key not in self._targets:
+            self._targets[key] = OffscreenTarget(self.gpu.device, width, height, aux)
+        return self._targets[key]
 
     # -- drawing -----------------------------------------------------------------------------
 
@@ -446,21 +452,21 @@ class Renderer:
             maxmip_levels=maxmip.mip_level_count if maxmip is not None else 1,
         )
 
-    def encode(self, scene: Scene, clear: bool = True) -> tuple[OffscreenTarget, object]:
+    def encode(self, scene: Scene, clear: bool = True, aux: bool = False) -> tuple[OffscreenTarget, object]:
         """Write the uniforms and record the draw of ``scene``; returns (target, command buffer).
 
         With ``clear=False`` the draw goes over what the target holds (a second object of a
         scene); submit each command buffer before encoding the next, since the uniforms are
-        written to the queue at once.
+        written to the queue at once. ``aux`` adds the two aux attachments.
         """
         scene = scene.validated()
         technique = get_technique(scene.technique)
-        pipeline = self.pipeline(technique)
+        pipeline = self.pipeline(technique, aux)
         mesh_name = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
         gpu_mesh = self._mesh(mesh_name, int(scene.value("subdiv")))
         material = self._material(scene, technique)
         camera = scene.camera
-        target = self.target(camera.width, camera.height)
+        target = self.target(camera.width, camera.height, aux)
         queue = self.gpu.device.queue
         queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light, scene.env,
                                                              has_env=scene.envmap is not None))
@@ -477,7 +483,7 @@ class Renderer:
         rpass.set_bind_group(1, material.bind_group)
         rpass.set_bind_group(2, self._object_group)
         if scene.envmap is not None and scene.env.skybox and clear:
-            rpass.set_pipeline(self.skybox_pipeline())
+            rpass.set_pipeline(self.skybox_pipeline(aux))
             rpass.draw(3)
         rpass.set_pipeline(pipeline)
         rpass.set_vertex_buffer(0, gpu_mesh.vertex_buffer)
@@ -493,7 +499,7 @@ class Renderer:
         aux = check_aux(aux)
         scenes = scene if isinstance(scene, list) else [scene]
         for k, item in enumerate(scenes):
-            target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0)
+            target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0, aux=bool(aux))
             self.gpu.device.queue.submit([commands])
         color = target.read_color()
         arrays: dict[str, np.ndarray] = {}
