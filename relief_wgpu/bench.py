@@ -87,3 +87,49 @@ class Floor:
             device.queue.submit([encoder.finish()])
 
         return median_ms(frame, device, repeats)
+
+
+def pareto_front(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points no other point beats in both cost and error (lower is better), by cost."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], float("inf")
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def pareto_plot(rows: list[dict], path: str, title: str) -> None:
+    """Cost (ms/frame, x floor) against mean uv error, the Pareto front drawn; needs matplotlib."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import images
+
+    rows = [r for r in rows if r["mean_texels"] == r["mean_texels"]]  # drop NaN errors
+    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=110)
+    xs = [r["ms"] for r in rows]
+    ys = [max(r["mean_texels"], 1e-4) for r in rows]
+    ax.scatter(xs, ys, color="#c0504d")
+    for r, x, y in zip(rows, xs, ys, strict=True):
+        ax.annotate(r["technique"], (x, y), textcoords="offset points", xytext=(4, 3), fontsize=8)
+    front = pareto_front(list(zip(xs, ys, strict=True)))
+    ax.plot([xs[i] for i in front], [ys[i] for i in front], color="#4f81bd", linewidth=1, label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("ms / frame (median)")
+    ax.set_ylabel("mean uv error, texels (floored at 1e-4)")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", bbox_inches="tight")
+    plt.close(fig)
+    import imageio.v3 as iio
+
+    images.save_png(path, iio.imread(buffer.getvalue()))

@@ -311,6 +311,83 @@ def cmd_view(args: argparse.Namespace) -> int:
                       screenshot=args.screenshot, keys=keys)
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    """The side-by-side comparison figure of every technique."""
+    from . import images
+    from .camera import Camera
+    from .compare import GRAZING_EYE, GRAZING_TARGET, compare_grid
+    from .renderer import Renderer, Scene
+    from .techniques import REGISTRY
+
+    names = args.techniques.split(",") if args.techniques else [t.name for t in REGISTRY]
+    for name in names:
+        get_technique(name)
+    images.check_writable(args.output)
+    camera = Camera(eye=args.eye or GRAZING_EYE, target=GRAZING_TARGET if args.eye is None else (0, 0, 0))
+    base = Scene(pattern=args.pattern, shadows=args.shadows, camera=camera).validated()
+    grid, timings = compare_grid(Renderer(adapter=args.adapter, compiler=args.compiler), names, base, args.size)
+    images.save_png(args.output, grid)
+    for name, ms in timings.items():
+        print(f"{name:<15}{ms:8.1f} ms")
+    print(args.output)
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """ms/frame, mean steps and accuracy of every technique, against the full-screen floor."""
+    from . import accuracy, images
+    from .bench import Floor, pareto_plot, scene_ms
+    from .renderer import Renderer, Scene
+    from .techniques import REGISTRY
+
+    if args.plot:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise ParameterError("--plot needs matplotlib: pip install 'relief-wgpu[plot]'") from None
+    for path in (args.json, args.plot):
+        if path:
+            images.check_writable(path)
+    names = args.techniques.split(",") if args.techniques else [t.name for t in REGISTRY]
+    for name in names:
+        get_technique(name)
+    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
+    camera = accuracy.view_camera(args.angle, args.size)
+    floor_ms = Floor(renderer).ms(args.size, args.size, args.repeats)
+    rows = []
+    for name in names:
+        budget = {"steps": args.steps, "min_steps": args.steps} if args.steps else {}
+        scene = Scene(technique=name, pattern=args.pattern, camera=camera, pattern_size=accuracy.PATTERN_SIZE,
+                      **budget)
+        ms = scene_ms(renderer, scene, args.repeats)
+        row = {"technique": name, "ms": ms, "x_floor": ms / floor_ms}
+        family = get_technique(name).family
+        if family in ("parallax", "search"):
+            measured = accuracy.measure(renderer, name, args.pattern, args.angle, size=args.size, steps=args.steps)
+            row.update(mean_texels=measured.mean_texels, p95_texels=measured.p95_texels,
+                       disagree=measured.disagree, mean_steps=measured.mean_steps)
+        else:
+            row.update(mean_texels=float("nan"), p95_texels=float("nan"), disagree=float("nan"),
+                       mean_steps=0.0)
+        rows.append(row)
+    print(f"{renderer.gpu.name}; {args.size}x{args.size}, {args.pattern}, {args.angle:g} deg from the normal, "
+          f"median of {args.repeats} frames; floor (full-screen trivial shader) {floor_ms:.2f} ms")
+    print(f"{'technique':<15}{'ms/frame':>9}{'x floor':>8}{'mean steps':>11}{'mean texel':>11}{'p95 texel':>10}"
+          f"{'disagree':>9}")
+    for r in rows:
+        print(f"{r['technique']:<15}{r['ms']:>9.2f}{r['x_floor']:>8.1f}{r['mean_steps']:>11.1f}"
+              f"{r['mean_texels']:>11.3f}{r['p95_texels']:>10.3f}{r['disagree']:>9.2%}")
+    result = {"device": renderer.gpu.name, "size": args.size, "pattern": args.pattern, "angle": args.angle,
+              "repeats": args.repeats, "floor_ms": floor_ms, "techniques": rows}
+    if args.json:
+        images.save_text(args.json, json.dumps(result, indent=2) + "\n")
+        print(args.json)
+    if args.plot:
+        pareto_plot(rows, args.plot, f"{renderer.gpu.name}, {args.size}², {args.pattern}, {args.angle:g}°")
+        print(args.plot)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
@@ -328,6 +405,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshot", help="with --frames: write the last frame to this PNG")
     p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+): for tests and demos")
     p.set_defaults(func=cmd_view)
+
+    p = sub.add_parser("compare", help="every technique side by side at a grazing view, labelled")
+    p.add_argument("-o", "--output", default="out/grid.png", help="PNG to write")
+    p.add_argument("--techniques", help="comma-separated names (default: the whole registry, in order)")
+    p.add_argument("--pattern", default="bricks", help="procedural height field")
+    p.add_argument("--size", type=int, default=256, help="tile side in pixels")
+    p.add_argument("--eye", type=_vector, help="camera position x,y,z (default: a grazing view)")
+    p.add_argument("--shadows", default="none", choices=("none", "hard", "soft"))
+    _add_device_options(p)
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("bench", help="cost and accuracy of every technique, with the full-screen floor")
+    p.add_argument("--size", type=int, default=512, help="image side in pixels")
+    p.add_argument("--steps", type=int, help="fixed linear-search budget for the search techniques")
+    p.add_argument("--techniques", help="comma-separated names (default: the whole registry)")
+    p.add_argument("--pattern", default="bricks")
+    p.add_argument("--angle", type=float, default=60.0, help="view angle from the normal, degrees")
+    p.add_argument("--repeats", type=int, default=11, help="timed frames per technique (median)")
+    p.add_argument("--json", help="also write the results to this JSON file")
+    p.add_argument("--plot", help="also write a cost-versus-error (Pareto) plot PNG (needs matplotlib)")
+    _add_device_options(p)
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("techniques", help="list the technique registry")
     p.add_argument("--json", action="store_true", help="as JSON")

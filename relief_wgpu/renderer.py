@@ -20,6 +20,7 @@ from . import mesh as meshes
 from .camera import Camera
 from .environment import (
     CUBE_FACE_VIEWS,
+    ENV_PARAMS,
     EnvironmentParams,
     load_environment,
     planar_map,
@@ -218,12 +219,15 @@ class Renderer:
 
     # -- pipelines ---------------------------------------------------------------------------
 
-    def pipeline(self, technique: Technique, aux: bool = True, compiler: str | None = None) -> object:
-        """The render pipeline of ``technique`` (built on first use), with or without aux outputs."""
+    def pipeline(self, technique: Technique, aux: bool = True, env_param: int = 0,
+                 compiler: str | None = None) -> object:
+        """The render pipeline of ``technique`` (built on first use): with or without aux outputs,
+        and with the environment code for parameterisation ``env_param`` (0: none)."""
         compiler = compiler or self.compiler
-        key = (technique.name, compiler, aux)
+        key = (technique.name, compiler, aux, env_param)
         if key not in self._pipelines:
-            self._pipelines[key] = self._build_pipeline(technique, compiler, aux)
+            self._pipelines[key] = self._build_pipeline(technique, compiler, {**aux_defines(aux),
+                                                                              "RELIEF_ENV_PARAM": env_param}, aux)
         return self._pipelines[key]
 
     def skybox_pipeline(self, aux: bool, compiler: str | None = None) -> object:
@@ -245,12 +249,12 @@ class Renderer:
             )
         return self._pipelines[key]
 
-    def _build_pipeline(self, technique: Technique, compiler: str, aux: bool) -> object:
+    def _build_pipeline(self, technique: Technique, compiler: str, defines: dict[str, int], aux: bool) -> object:
         import wgpu
 
         device = self.gpu.device
         vertex = shaders.create_module(device, shaders.preprocess(technique.vertex), compiler)
-        fragment = shaders.create_module(device, shaders.preprocess(technique.fragment, aux_defines(aux)), compiler)
+        fragment = shaders.create_module(device, shaders.preprocess(technique.fragment, defines), compiler)
         attributes = [
             {"format": "float32x3", "offset": 0, "shader_location": 0},   # vp
             {"format": "float32x3", "offset": 12, "shader_location": 1},  # norm
@@ -461,7 +465,8 @@ class Renderer:
         """
         scene = scene.validated()
         technique = get_technique(scene.technique)
-        pipeline = self.pipeline(technique, aux)
+        env_param = ENV_PARAMS.index(scene.env.param) + 1 if scene.envmap is not None else 0
+        pipeline = self.pipeline(technique, aux, env_param)
         mesh_name = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
         gpu_mesh = self._mesh(mesh_name, int(scene.value("subdiv")))
         material = self._material(scene, technique)

@@ -84,3 +84,37 @@ def test_python_api_returns_arrays():
     result = relief_wgpu.render(technique="bump", camera=Camera(width=32, height=24), aux=("uv", "depth"))
     assert result.color.shape == (24, 32, 4)
     assert result.aux["uv"].shape == (24, 32, 2) and result.aux["depth"].dtype == np.float32
+
+
+def test_compare_draws_a_labelled_grid_in_registry_order(tmp_path, capsys):
+    import imageio.v3 as iio
+
+    out = tmp_path / "grid.png"
+    assert main(["compare", "-o", str(out), "--size", "48", "--techniques", "texture,relief,maxmip"]) == 0
+    grid = iio.imread(out)
+    from relief_wgpu.compare import LABEL_HEIGHT
+
+    assert grid.shape == (48 + LABEL_HEIGHT, 3 * 48, 3)
+    label = grid[48:, :48]
+    assert (label > 200).any()   # the white label text was drawn
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines[:3]] == ["texture", "relief", "maxmip"]
+
+
+def test_bench_writes_json_with_the_floor_and_ratios(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--size", "32", "--repeats", "2", "--techniques", "normal,relief", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["floor_ms"] > 0
+    rows = {r["technique"]: r for r in result["techniques"]}
+    assert rows["relief"]["x_floor"] == pytest.approx(rows["relief"]["ms"] / result["floor_ms"])
+    assert rows["relief"]["mean_steps"] > 0 and rows["relief"]["mean_texels"] < 1.0
+
+
+def test_bitmap_font_draws_distinct_glyphs():
+    from relief_wgpu.font import text_mask
+
+    glyphs = {c: text_mask(c) for c in "ABMX0123456789._"}
+    assert all(g.shape == (7, 5) for g in glyphs.values())
+    assert len({g.tobytes() for g in glyphs.values()}) == len(glyphs)
+    assert np.array_equal(text_mask("a"), text_mask("A"))

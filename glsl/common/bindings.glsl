@@ -16,6 +16,7 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 environment;        // x: mode (0 none, 1 reflect, 2 refract, 3 fresnel, 4 dispersion),
                              // y: reflectivity, z: roughness (mip level),
                              // w: 0 no environment, 1 cube map, 2 sphere map, 3 cylinder map
+                             //    (also the pipeline constant RELIEF_ENV_PARAM)
     vec4 refraction;         // rgb: indices of refraction per channel (dispersion), a: the index
 } frame;
 

@@ -3,6 +3,13 @@
 // looks up the cube. Refraction enters the surface once (a thin-shell approximation: the ray is
 // not traced out again); fresnel mixes the two by Schlick's approximation (Schlick 1994);
 // dispersion refracts red, green and blue with their own indices.
+//
+// RELIEF_ENV_PARAM is a pipeline constant: 0 when the scene has no environment map (the code is
+// compiled out: on lavapipe an untaken branch with cube lookups still doubled a frame's cost),
+// else the parameterisation surfaces look up, 1 cube, 2 sphere, 3 cylinder.
+#ifndef RELIEF_ENV_PARAM
+#define RELIEF_ENV_PARAM 0
+#endif
 
 const float PI = 3.14159265358979;
 
@@ -23,7 +30,7 @@ vec3 environmentLookup(vec3 directionWorld, int param) {
 
 // The environment as --env-param asks for it.
 vec3 environmentColor(vec3 directionWorld) {
-    return environmentLookup(directionWorld, int(frame.environment.w));
+    return environmentLookup(directionWorld, RELIEF_ENV_PARAM);
 }
 
 // Schlick's Fresnel reflectance for the cosine between the view ray and the normal.
@@ -35,8 +42,11 @@ float schlick(float cosine, float ior) {
 
 // The shaded colour with the environment applied; `I` runs from the eye to the surface.
 vec3 applyEnvironment(vec3 shaded, vec3 I, vec3 N) {
+#if RELIEF_ENV_PARAM == 0
+    return shaded;
+#else
     int mode = int(frame.environment.x);
-    if (mode == 0 || frame.environment.w < 0.5) {
+    if (mode == 0) {
         return shaded;
     }
     // A bumped normal near the silhouette can face away from the eye; reflect() and refract()
@@ -57,4 +67,5 @@ vec3 applyEnvironment(vec3 shaded, vec3 I, vec3 N) {
         return refracted;
     }
     return mix(refracted, reflected, schlick(dot(-I, N), frame.refraction.a));
+#endif
 }

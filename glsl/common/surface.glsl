@@ -6,20 +6,20 @@
 #include "common/environment.glsl"
 #include "common/output.glsl"
 
-// Texture-uv derivatives of the *unperturbed* uv, taken at the top of main() in uniform
-// control flow: a displaced uv jumps between neighbouring pixels, and derivatives after a
-// search loop or a discard are undefined. Every filtered lookup after beginSurface() uses them.
-vec2 uvGradX;
-vec2 uvGradY;
+// The albedo's mip level from the derivatives of the *unperturbed* uv, taken at the top of
+// main() in uniform control flow: a displaced uv jumps between neighbouring pixels, and
+// derivatives after a search loop or a discard are undefined. (An explicit level rather than
+// textureGrad: on lavapipe textureGrad doubled the cost of a whole texture-mapped frame.)
+float albedoLod;
 
 void beginSurface() {
-    vec2 uv = texCoordOut * material.tiling;
-    uvGradX = dFdx(uv);
-    uvGradY = dFdy(uv);
+    vec2 texels = texCoordOut * material.tiling * vec2(textureSize(ALBEDO, 0));
+    vec2 dx = dFdx(texels), dy = dFdy(texels);
+    albedoLod = max(0.5 * log2(max(dot(dx, dx), dot(dy, dy))), 0.0);
 }
 
 vec3 albedoAt(vec2 meshUv) {
-    return textureGrad(ALBEDO, meshUv * material.tiling, uvGradX, uvGradY).rgb;
+    return textureLod(ALBEDO, meshUv * material.tiling, albedoLod).rgb;
 }
 
 void finishSurface(TangentFrame f, vec2 meshUv, vec3 hitWorld, vec3 tangentNormal, float visibility, float steps) {
