@@ -94,7 +94,7 @@ def test_compare_draws_a_labelled_grid_in_registry_order(tmp_path, capsys):
     grid = iio.imread(out)
     from relief_wgpu.compare import LABEL_HEIGHT
 
-    assert grid.shape == (48 + LABEL_HEIGHT, 3 * 48, 3)
+    assert grid.shape == (2 * (48 + LABEL_HEIGHT), 2 * 48, 3)   # ceil(sqrt(3)) = 2 columns
     label = grid[48:, :48]
     assert (label > 200).any()   # the white label text was drawn
     lines = capsys.readouterr().out.splitlines()
