@@ -388,6 +388,24 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_batch(args: argparse.Namespace) -> int:
+    """Render a job file; exit 1 when any item failed."""
+    from .batch import load_job, run_job
+    from .renderer import Renderer
+
+    job = load_job(args.job)
+    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
+    report = run_job(job, renderer, resume=args.resume, quiet=args.quiet, overlap=not args.no_overlap,
+                     encode=not args.render_only)
+    mode = "render only" if args.render_only else ("encode in series" if args.no_overlap else "encode overlapped")
+    done = "rendered" if args.render_only else "written"
+    print(f"{report.written} {done}, {report.skipped} skipped, {len(report.failures)} failed in "
+          f"{report.seconds:.1f} s: {report.rate:.1f} images/s ({mode})")
+    for path, problem in report.failures:
+        print(f"FAILED {path}: {problem}", file=sys.stderr)
+    return 1 if report.failures else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
@@ -427,6 +445,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="also write a cost-versus-error (Pareto) plot PNG (needs matplotlib)")
     _add_device_options(p)
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("batch", help="render a TOML job: scenes x techniques x views")
+    p.add_argument("job", help="the job file (see relief_wgpu/batch.py for its format)")
+    p.add_argument("--resume", action="store_true", help="skip outputs that exist")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--no-overlap", action="store_true", help="encode PNGs on the rendering thread (to compare)")
+    p.add_argument("--render-only", action="store_true", help="render and read back, write nothing (to compare)")
+    _add_device_options(p)
+    p.set_defaults(func=cmd_batch)
 
     p = sub.add_parser("techniques", help="list the technique registry")
     p.add_argument("--json", action="store_true", help="as JSON")

@@ -17,7 +17,7 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 
-from relief_wgpu.errors import ImageError, ParameterError
+from relief_wgpu.errors import ImageError, ParameterError, ReliefError
 
 DEFAULT_MAX_SIZE = 16384
 
@@ -207,7 +207,7 @@ def _new_file_mode() -> int:
     return 0o666 & ~mask
 
 
-def _atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> None:
+def atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> None:
     """Call ``write(tmp_path)`` on a temporary file beside ``path``, then
     rename it onto ``path``; on any failure remove it and raise ImageError."""
     check_writable(path)
@@ -229,7 +229,7 @@ def _atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> 
         # BaseException too: Ctrl-C mid-write must not leave the temp file.
         with contextlib.suppress(OSError):
             os.remove(tmp)
-        if not isinstance(exc, Exception):
+        if not isinstance(exc, Exception) or isinstance(exc, ReliefError):
             raise
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
         raise ImageError(
@@ -253,7 +253,7 @@ def save_png(path: PathLike, image: np.ndarray) -> None:
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ParameterError(f"save_png got an empty image of shape {arr.shape}")
     arr = np.ascontiguousarray(arr)
-    _atomic_write(path, ".png", lambda tmp: iio.imwrite(tmp, arr, extension=".png"))
+    atomic_write(path, ".png", lambda tmp: iio.imwrite(tmp, arr, extension=".png"))
 
 
 def save_npz(path: PathLike, **arrays: np.ndarray) -> None:
@@ -266,7 +266,7 @@ def save_npz(path: PathLike, **arrays: np.ndarray) -> None:
         with open(tmp, "wb") as f:
             np.savez_compressed(f, **arrays)
 
-    _atomic_write(path, ".npz", write)
+    atomic_write(path, ".npz", write)
 
 
 def save_text(path: PathLike, text: str) -> None:
@@ -276,4 +276,4 @@ def save_text(path: PathLike, text: str) -> None:
         with open(tmp, "w", encoding="utf-8") as f:
             f.write(text)
 
-    _atomic_write(path, Path(os.fspath(path)).suffix or ".txt", write)
+    atomic_write(path, Path(os.fspath(path)).suffix or ".txt", write)
