@@ -35,8 +35,7 @@ from .errors import ShaderError
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, read_texture
 from .textures import upload_albedo, upload_height
 
-ATTRIBUTES = {"vp": 0, "norm": 1, "texCoord": 2, "tangent": 3}  # locations of the mesh's attributes
-ATTRIBUTE_FORMATS = {0: ("float32x3", 0), 1: ("float32x3", 12), 2: ("float32x2", 24), 3: ("float32x4", 32)}
+ATTRIBUTES = {name: location for name, (location, _, _) in meshes.VERTEX_ATTRIBUTES.items()}
 OPAQUE = {"sampler2D": ("texture2D", "sampler2D", "2d"), "samplerCube": ("textureCube", "samplerCube", "cube"),
           "sampler2DRect": ("texture2D", "sampler2D", "rect")}
 # std140 (size, alignment) in bytes of the uniform types the slides use.
@@ -232,12 +231,10 @@ def render_program(gpu: Gpu, program: CourseProgram, compiler: str = "naga") -> 
         {"binding": 0, "resource": {"buffer": ubo, "offset": 0, "size": block_size}}])
     group1 = device.create_bind_group(layout=layout1, entries=resources1)
     mesh = meshes.make_mesh(program.mesh)
-    attributes = [{"format": ATTRIBUTE_FORMATS[loc][0], "offset": ATTRIBUTE_FORMATS[loc][1], "shader_location": loc}
-                  for loc in sorted(set(interface.attributes))]
     pipeline = device.create_render_pipeline(
         layout=device.create_pipeline_layout(bind_group_layouts=[layout0, layout1]),
         vertex={"module": vertex, "entry_point": "main",
-                "buffers": [{"array_stride": meshes.Mesh.vertex_stride, "attributes": attributes}]},
+                "buffers": [meshes.vertex_buffer_layout(set(interface.attributes))]},
         # The skybox is seen from inside the cube, so no face is culled for any program.
         primitive={"topology": "triangle-list", "cull_mode": "none"},
         depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": program.depth_test,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -43,7 +44,10 @@ def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
     if size_bytes == 0:
         raise ImageError(f"{label} is an empty file (0 bytes): re-export the image")
     try:
-        data = iio.imread(p)
+        with warnings.catch_warnings():
+            # Probing a corrupt file makes imageio try (and deprecate) its legacy plugins.
+            warnings.simplefilter("ignore", DeprecationWarning)
+            data = iio.imread(p)
     except PermissionError as exc:
         raise ImageError(f"{label} is not readable (permission denied): check its permissions") from exc
     except Exception as exc:

@@ -82,6 +82,26 @@ def _readonly(a: np.ndarray) -> np.ndarray:
     return a
 
 
+# The vertex buffer layout every pipeline uses: (shader location, wgpu format, byte offset) per
+# attribute, named as the course's vertex shader names them (vp, norm, texCoord, tangent).
+VERTEX_ATTRIBUTES: Mapping[str, tuple[int, str, int]] = MappingProxyType({
+    "vp": (0, "float32x3", 0),
+    "norm": (1, "float32x3", 12),
+    "texCoord": (2, "float32x2", 24),
+    "tangent": (3, "float32x4", 32),
+})
+
+
+def vertex_buffer_layout(locations: set[int] | None = None) -> dict:
+    """A wgpu vertex buffer layout of the interleaved array, with all (or only these) locations."""
+    return {
+        "array_stride": Mesh.vertex_stride,
+        "step_mode": "vertex",
+        "attributes": [{"format": fmt, "offset": offset, "shader_location": loc}
+                       for loc, fmt, offset in VERTEX_ATTRIBUTES.values() if locations is None or loc in locations],
+    }
+
+
 @dataclass(frozen=True, eq=False)
 class Mesh:
     """An indexed triangle mesh ready for upload to the GPU.

@@ -403,9 +403,11 @@ def make_pattern(name: str, size: int = 256) -> Pattern:
     Raises ParameterError for an unknown name (listing the valid ones) and for
     a size outside [8, 8192].
     """
-    try:
-        fn = PATTERNS[name]
-    except (KeyError, TypeError):
-        valid = ", ".join(PATTERNS)
-        raise ParameterError(f"unknown pattern {name!r}: choose one of {valid}") from None
-    return fn(_check_size(size))
+    return PATTERNS[check_pattern_name(name)](_check_size(size))
+
+
+def check_pattern_name(name: str) -> str:
+    """``name`` if it is a pattern, else a ParameterError listing the valid ones."""
+    if not isinstance(name, str) or name not in PATTERNS:
+        raise ParameterError(f"unknown pattern {name!r}: choose one of {', '.join(PATTERNS)}")
+    return name

@@ -1,10 +1,11 @@
 """The offscreen renderer: a :class:`Renderer` keeps the device, pipelines, meshes and maps
 between calls, and :meth:`Renderer.render` turns a :class:`Scene` into colour and aux arrays.
 
-Caches, so that a batch of images pays set-up costs once:
-pipelines by (technique, compiler); mesh buffers by (mesh, subdivision); material
-textures and bind groups by their sources; targets by size. Uniform buffers are
-rewritten per frame; bind groups are never rebuilt for a technique change.
+Caches, so that a batch of images pays set-up costs once: pipelines by (technique, compiler,
+aux outputs or not, environment parameterisation); mesh buffers by (mesh, subdivision);
+material textures and bind groups by their sources (plus depth scale and tiling for the derived
+maps); targets by size. Uniform buffers are rewritten per frame; bind groups are never rebuilt
+for a technique change, only when a map is added or changes.
 """
 
 from __future__ import annotations
@@ -48,7 +49,9 @@ from .precompute import SurfaceMaps
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
 from .textures import srgb_to_linear, upload_albedo, upload_height
 
-AUX_NAMES = ("uv", "depth", "normal", "steps")
+# The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
+AUX_LAYOUT = {"uv": (0, slice(0, 2)), "depth": (0, 2), "normal": (1, slice(0, 3)), "steps": (1, 3)}
+AUX_NAMES = tuple(AUX_LAYOUT)
 # Linear-light background: a dark blue-grey that no shaded surface is likely to match.
 BACKGROUND = (0.02, 0.025, 0.035, 1.0)
 DEFAULT_PATTERN_SIZE = 256
@@ -103,7 +106,7 @@ class Scene:
         if self.height is None and self.pattern is None:
             raise ParameterError("give a height map (--height FILE) or a pattern (--pattern NAME)")
         if self.height is None:
-            patterns.make_pattern(self.pattern, 8)  # checks the name cheaply
+            patterns.check_pattern_name(self.pattern)
         if not (math.isfinite(self.scale) and self.scale > 0) or not all(math.isfinite(p) for p in self.position):
             raise ParameterError(f"object scale must be > 0 and position finite (got {self.scale}, {self.position})")
         return self
@@ -117,25 +120,14 @@ class RenderResult:
     aux: dict[str, np.ndarray]
 
 
-def _aux_arrays(hit: np.ndarray, normal: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
-    missed = hit[..., 3] < 0.5
-    out: dict[str, np.ndarray] = {}
-    if "uv" in names:
-        uv = hit[..., :2].copy()
-        uv[missed] = np.nan
-        out["uv"] = uv
-    if "depth" in names:
-        depth = hit[..., 2].copy()
-        depth[missed] = np.nan
-        out["depth"] = depth
-    if "normal" in names:
-        n = normal[..., :3].copy()
-        n[missed] = np.nan
-        out["normal"] = n
-    if "steps" in names:
-        steps = normal[..., 3].copy()
-        steps[missed] = np.nan
-        out["steps"] = steps
+def _aux_arrays(targets: tuple[np.ndarray, np.ndarray], names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    missed = targets[0][..., 3] < 0.5  # aux 0's alpha is the hit flag
+    out = {}
+    for name in names:
+        index, channels = AUX_LAYOUT[name]
+        array = targets[index][..., channels].copy()
+        array[missed] = np.nan
+        out[name] = array
     return out
 
 
@@ -255,12 +247,6 @@ class Renderer:
         device = self.gpu.device
         vertex = shaders.create_module(device, shaders.preprocess(technique.vertex), compiler)
         fragment = shaders.create_module(device, shaders.preprocess(technique.fragment, defines), compiler)
-        attributes = [
-            {"format": "float32x3", "offset": 0, "shader_location": 0},   # vp
-            {"format": "float32x3", "offset": 12, "shader_location": 1},  # norm
-            {"format": "float32x2", "offset": 24, "shader_location": 2},  # texCoord
-            {"format": "float32x4", "offset": 32, "shader_location": 3},  # tangent
-        ]
         formats = color_formats(aux)
         try:
             return device.create_render_pipeline(
@@ -269,8 +255,7 @@ class Renderer:
                 vertex={
                     "module": vertex,
                     "entry_point": "main",
-                    "buffers": [{"array_stride": meshes.Mesh.vertex_stride, "step_mode": "vertex",
-                                 "attributes": attributes}],
+                    "buffers": [meshes.vertex_buffer_layout()],
                 },
                 primitive={"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"},
                 depth_stencil={"format": "depth32float", "depth_write_enabled": True, "depth_compare": "less"},
@@ -509,7 +494,7 @@ class Renderer:
         color = target.read_color()
         arrays: dict[str, np.ndarray] = {}
         if aux:
-            arrays = _aux_arrays(target.read_aux(0), target.read_aux(1), aux)
+            arrays = _aux_arrays((target.read_aux(0), target.read_aux(1)), aux)
         return RenderResult(color, arrays)
 
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import imageio.v3 as iio
 import numpy as np
 import pytest
 from conftest import compare_golden, small_camera
@@ -145,3 +148,18 @@ def test_planar_maps_resample_the_cube():
         sorted_abs = np.sort(np.abs(dirs), axis=-1)
         clear = valid & (sorted_abs[..., 2] - sorted_abs[..., 1] > 0.05)
         assert np.allclose(image[clear], faces[face_of(dirs[clear]), 0, 0], atol=1e-9)
+
+
+def test_a_folder_of_six_images_is_a_cube_map(renderer, tmp_path):
+    from relief_wgpu.environment import FACE_NAMES
+
+    for name, colour in zip(FACE_NAMES, FACE_COLOURS, strict=True):
+        iio.imwrite(tmp_path / f"{name}.png", np.broadcast_to(colour, (8, 8, 3)).astype(np.uint8))
+    camera = Camera(eye=(0.0, 0.0, 1.6), target=(0.0, 0.0, 0.0), fov=40, width=48, height=48)
+    scene = Scene(technique="texture", mesh="sphere", pattern="flat", envmap=str(tmp_path), env=mirror(),
+                  camera=camera)
+    centre = renderer.render(scene).color[24, 24, :3].astype(int)
+    assert np.abs(centre - FACE_COLOURS[4]).max() <= 1      # pz.png, behind the camera
+    (tmp_path / "nz.png").write_bytes(b"not a png")
+    with pytest.raises(ImageError, match=r"nz\.png"):
+        renderer.render(replace(scene, envmap=str(tmp_path) + "/"))

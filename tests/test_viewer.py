@@ -15,11 +15,11 @@ from conftest import image_difference
 from relief_wgpu.camera import Camera
 from relief_wgpu.renderer import Scene
 
-pytestmark = pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (make test installs it)")
-
 
 @pytest.fixture(scope="module")
 def display():
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (make test installs it)")
     """A private Xvfb display for this module."""
     for number in range(90, 110):
         if not os.path.exists(f"/tmp/.X11-unix/X{number}") and not os.path.exists(f"/tmp/.X{number}-lock"):
@@ -60,3 +60,17 @@ def test_viewer_without_a_display_says_what_to_do(tmp_path):
     run = view(["--frames", "1"], None)
     assert run.returncode == 2
     assert "no display" in run.stderr and "relief-wgpu render" in run.stderr and "Traceback" not in run.stderr
+
+
+def test_orbit_reproduces_the_camera_and_moves_the_eye():
+    import numpy as np
+
+    from relief_wgpu.viewer import Orbit
+
+    camera = Camera(eye=(0.3, 0.9, 1.1), target=(0.0, 0.1, 0.0))
+    orbit = Orbit.from_camera(camera)
+    assert np.allclose(orbit.eye(), camera.eye)
+    orbit.yaw += 0.5
+    moved = np.array(orbit.eye())
+    assert np.isclose(np.linalg.norm(moved - orbit.target), orbit.distance)   # same distance, new place
+    assert not np.allclose(moved, camera.eye)
