@@ -169,9 +169,6 @@ class ConeMaps:
 
 # -- distance map ------------------------------------------------------------------------------
 
-DEFAULT_SLICES = 16  # Donnelly's demo: a 16-slice distance map
-
-
 def distance_map_reference(height: np.ndarray, scale: float, slices: int, wrap: bool) -> np.ndarray:
     """Brute-force numpy reference of distance_map.wgsl's bound, exact over all columns: (slices, H, W)."""
     m = footprint_max_reference(height, wrap)

@@ -14,11 +14,6 @@ import numpy as np
 from .gpu import Gpu
 
 
-def mip_count(width: int, height: int) -> int:
-    """Number of mip levels down to 1x1."""
-    return int(np.floor(np.log2(max(width, height)))) + 1
-
-
 def _downsample(image: np.ndarray) -> np.ndarray:
     """Half-size box filter (floor sizes); works for odd sizes by weighting the covered texels."""
     h, w = image.shape[:2]
