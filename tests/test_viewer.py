@@ -74,3 +74,61 @@ def test_orbit_reproduces_the_camera_and_moves_the_eye():
     moved = np.array(orbit.eye())
     assert np.isclose(np.linalg.norm(moved - orbit.target), orbit.distance)   # same distance, new place
     assert not np.allclose(moved, camera.eye)
+
+
+class _FakeContext:
+    def get_preferred_format(self, adapter):
+        return "rgba8unorm-srgb"
+
+    def configure(self, **kwargs):
+        self.config = kwargs
+
+
+class _FakeCanvas:
+    def __init__(self):
+        self.draw_requests = 0
+
+    def get_wgpu_context(self):
+        return _FakeContext()
+
+    def request_draw(self, draw=None):
+        self.draw_requests += 1
+
+
+def test_pointer_and_keys_drive_the_view(renderer, capsys):
+    import numpy as np
+
+    from relief_wgpu.viewer import Viewer
+
+    scene = Scene(technique="normal", camera=Camera(width=64, height=64))
+    canvas = _FakeCanvas()
+    viewer = Viewer(scene, renderer, canvas)
+    start_eye = np.array(viewer.frame_scene(64, 64).camera.eye)
+
+    viewer.on_event({"event_type": "pointer_down", "x": 10, "y": 10, "button": 1, "modifiers": ()})
+    viewer.on_event({"event_type": "pointer_move", "x": 60, "y": 10})
+    viewer.on_event({"event_type": "pointer_up", "x": 60, "y": 10})
+    orbited = np.array(viewer.frame_scene(64, 64).camera.eye)
+    assert not np.allclose(orbited, start_eye)
+    assert np.isclose(np.linalg.norm(orbited), np.linalg.norm(start_eye))   # orbit keeps the distance
+
+    viewer.on_event({"event_type": "wheel", "dy": 1.0})
+    assert np.linalg.norm(viewer.frame_scene(64, 64).camera.eye) > np.linalg.norm(orbited)
+
+    viewer.on_event({"event_type": "pointer_down", "x": 0, "y": 0, "button": 2, "modifiers": ()})
+    viewer.on_event({"event_type": "pointer_move", "x": 20, "y": 0})
+    assert not np.allclose(viewer.frame_scene(64, 64).camera.target, (0, 0, 0))   # panned
+
+    light = viewer.light.copy()
+    viewer.on_event({"event_type": "pointer_down", "x": 0, "y": 0, "button": 1, "modifiers": ("Shift",)})
+    viewer.on_event({"event_type": "pointer_move", "x": 30, "y": 0})
+    assert not np.allclose(viewer.light, light)
+
+    viewer.on_event({"event_type": "key_down", "key": "n", "modifiers": ()})
+    viewer.on_event({"event_type": "key_down", "key": "]", "modifiers": ()})
+    assert viewer.scene.technique == "offset" and viewer.scene.value("steps") == 64
+    viewer.on_event({"event_type": "key_down", "key": "r", "modifiers": ()})
+    assert viewer.scene == scene and np.allclose(viewer.frame_scene(64, 64).camera.eye, start_eye)
+    out = capsys.readouterr().out
+    assert "technique: offset" in out and "steps: 8..64" in out and "reset" in out
+    assert canvas.draw_requests >= 6
