@@ -394,6 +394,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     from .renderer import Renderer
 
     job = load_job(args.job)
+    job.gif = job.gif or args.gif
+    job.mp4 = job.mp4 or args.mp4
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     report = run_job(job, renderer, resume=args.resume, quiet=args.quiet, overlap=not args.no_overlap,
                      encode=not args.render_only)
@@ -452,6 +454,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-overlap", action="store_true", help="encode PNGs on the rendering thread (to compare)")
     p.add_argument("--render-only", action="store_true", help="render and read back, write nothing (to compare)")
+    p.add_argument("--gif", action="store_true", help="also a turntable GIF per scene x technique (the job's views)")
+    p.add_argument("--mp4", action="store_true", help="also a turntable MP4 (needs imageio-ffmpeg: the [mp4] extra)")
     _add_device_options(p)
     p.set_defaults(func=cmd_batch)
 

@@ -91,6 +91,7 @@ class Viewer:
         self.context.configure(device=device, format=self.format)
         self.sampler = device.create_sampler(mag_filter="linear", min_filter="linear")
         self._blits: dict[str, object] = {}
+        self._blit_groups: dict[tuple[int, str], object] = {}
         self.drag: tuple[str, float, float] | None = None
         self._wgpu = wgpu
 
@@ -247,8 +248,11 @@ class Viewer:
             self.scene = self.initial
             return
         layout, pipeline = self._blit_pipeline()
-        group = device.create_bind_group(layout=layout, entries=[
-            {"binding": 0, "resource": target.color_view}, {"binding": 1, "resource": self.sampler}])
+        key = (id(target), self.renderer.compiler)
+        if key not in self._blit_groups:  # one per target size, made once like every bind group
+            self._blit_groups[key] = device.create_bind_group(layout=layout, entries=[
+                {"binding": 0, "resource": target.color_view}, {"binding": 1, "resource": self.sampler}])
+        group = self._blit_groups[key]
         encoder = device.create_command_encoder()
         rpass = encoder.begin_render_pass(color_attachments=[{
             "view": self.context.get_current_texture().create_view(), "load_op": "clear", "store_op": "store",

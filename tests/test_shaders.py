@@ -86,3 +86,27 @@ def test_every_shader_compiles(compiler, capsys):
 def test_unknown_compiler_is_refused():
     with pytest.raises(ShaderError, match="choose one of: naga, glslang"):
         shaders.check_compiler("fxc")
+
+
+def test_no_adapter_is_a_clear_error_saying_what_to_install():
+    from relief_wgpu.errors import DeviceError
+    from relief_wgpu.gpu import select_adapter
+
+    with pytest.raises(DeviceError, match="mesa-vulkan-drivers"):
+        select_adapter([], None)
+
+
+def test_adapter_selection_by_name_and_preference():
+    from relief_wgpu.errors import DeviceError
+    from relief_wgpu.gpu import select_adapter
+
+    class Fake:
+        def __init__(self, device, kind):
+            self.info = {"device": device, "description": "", "vendor": "", "backend_type": "Vulkan",
+                         "adapter_type": kind}
+
+    cpu, gpu = Fake("llvmpipe (LLVM 15)", "CPU"), Fake("Radeon RX", "DiscreteGPU")
+    assert select_adapter([cpu, gpu], None) is gpu                     # a GPU is preferred
+    assert select_adapter([cpu, gpu], "LLVMPIPE") is cpu               # by name, case-insensitive
+    with pytest.raises(DeviceError, match=r"no adapter matches 'intel'.*llvmpipe"):
+        select_adapter([cpu, gpu], "intel")
