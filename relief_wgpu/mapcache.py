@@ -36,7 +36,7 @@ def _key(height: np.ndarray, kernels: tuple[str, ...], parameters: str) -> str:
     digest.update(np.ascontiguousarray(height, np.float32).tobytes())
     digest.update(f"{height.shape}|{parameters}".encode())
     for kernel in kernels:
-        digest.update(load_wgsl(kernel).encode())
+        digest.update(load_wgsl(kernel).text.encode())
     return digest.hexdigest()
 
 

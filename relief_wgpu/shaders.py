@@ -93,21 +93,10 @@ def _format_define(value: object) -> str:
     return str(value)
 
 
-def preprocess(path: str | Path, defines: Mapping[str, object] | None = None, root: Path | None = None) -> Source:
-    """Expand ``#include "x"`` (relative to ``root``, default ``glsl/``) once per file, with defines.
-
-    Defines, and ``RELIEF_STAGE_VERT`` / ``_FRAG`` / ``_COMP`` for the file's stage, are
-    injected right after ``#version``, which must be the first line
-    (wgpu takes a GLSL string for WGSL when anything precedes it). Include cycles
-    and unknown includes are ShaderErrors naming the including file and line.
-    """
-    root = root or glsl_root()
-    path = Path(path)
-    if not path.is_absolute():
-        path = root / path
-    stage = STAGES.get(path.suffix)
-    if stage is None:
-        raise ShaderError(f"{path.name}: unknown shader stage; name it *.vert, *.frag or *.comp")
+def _expand_includes(path: Path, root: Path) -> tuple[list[str], list[tuple[str, int]], str]:
+    """(lines, per-line (file, line) origins, display name) of ``path`` with its ``#include "x"``
+    lines (relative to ``root``) expanded, each file once. Include cycles and unknown includes
+    are ShaderErrors naming the including file and line."""
     lines: list[str] = []
     origins: list[tuple[str, int]] = []
     done: set[Path] = set()
@@ -141,22 +130,38 @@ def preprocess(path: str | Path, defines: Mapping[str, object] | None = None, ro
                 continue
             lines.append(line)
             origins.append((display(file), number))
-            if not stack and number == 1:
-                if not _VERSION.match(line):
-                    raise ShaderError(f"{display(file)}:1: the first line must be #version 450")
-                stage_define = {f"RELIEF_STAGE_{stage.upper()}": 1}
-                for key, value in {**stage_define, **(defines or {})}.items():
-                    lines.append(f"#define {key} {_format_define(value)}")
-                    origins.append((f"<define {key}>", 1))
 
     expand(path.resolve(), (), display(path))
+    return lines, origins, display(path)
+
+
+def preprocess(path: str | Path, defines: Mapping[str, object] | None = None, root: Path | None = None) -> Source:
+    """Expand ``#include "x"`` (relative to ``root``, default ``glsl/``) once per file, with defines.
+
+    Defines, and ``RELIEF_STAGE_VERT`` / ``_FRAG`` / ``_COMP`` for the file's stage, are
+    injected right after ``#version``, which must be the first line
+    (wgpu takes a GLSL string for WGSL when anything precedes it).
+    """
+    root = root or glsl_root()
+    path = Path(path)
+    if not path.is_absolute():
+        path = root / path
+    stage = STAGES.get(path.suffix)
+    if stage is None:
+        raise ShaderError(f"{path.name}: unknown shader stage; name it *.vert, *.frag or *.comp")
+    lines, origins, name = _expand_includes(path, root)
+    if not lines or not _VERSION.match(lines[0]):
+        raise ShaderError(f"{name}:1: the first line must be #version 450")
+    injected = {f"RELIEF_STAGE_{stage.upper()}": 1, **(defines or {})}
+    lines[1:1] = [f"#define {key} {_format_define(value)}" for key, value in injected.items()]
+    origins[1:1] = [(f"<define {key}>", 1) for key in injected]
     text = "\n".join(lines) + "\n"
     for marker in ("@vertex", "@fragment", "@compute"):
         if marker in text:
             number = next(i for i, line in enumerate(lines, 1) if marker in line)
             file, line_no = origins[number - 1]
             raise ShaderError(f"{file}:{line_no}: {marker!r} makes wgpu read GLSL as WGSL; reword it")
-    return Source(display(path), stage, text, tuple(origins))
+    return Source(name, stage, text, tuple(origins))
 
 
 def _caret(source: Source, line: int, column: int | None) -> str:
@@ -257,23 +262,33 @@ def create_module(device: object, source: Source, compiler: str) -> object:
         raise ShaderError(f"{source.name}: naga rejected glslang's SPIR-V:\n{exc}") from exc
 
 
-def load_wgsl(name: str) -> str:
-    """The text of ``wgsl/<name>``."""
+def load_wgsl(name: str) -> Source:
+    """``wgsl/<name>`` with its ``#include "common/x.wgsl"`` lines expanded (WGSL has no
+    preprocessor of its own; this is the project's, as for GLSL)."""
     path = wgsl_root() / name
-    try:
-        return path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ShaderError(f"cannot read WGSL kernel {path}: {exc.strerror or exc}") from exc
+    if not path.is_file():
+        raise ShaderError(f"WGSL kernel {path} not found; reinstall relief-wgpu")
+    lines, origins, display = _expand_includes(path, wgsl_root())
+    return Source(display, "comp", "\n".join(lines) + "\n", tuple(origins))
+
+
+def _wgsl_error(source: Source, message: str) -> ShaderError:
+    # naga's WGSL messages point at "wgsl:LINE:COL" of the expanded text: name the original file.
+    def original(match: re.Match) -> str:
+        file, line = source.origin(int(match.group(1)))
+        return f"wgsl/{file}:{line}:{match.group(2)}"
+
+    located = re.sub(r"wgsl:(\d+):(\d+)", original, message)
+    return ShaderError(f"wgsl/{source.name}: {located}")
 
 
 def create_wgsl_module(device: object, name: str) -> object:
-    """Compile ``wgsl/<name>``; WGSL errors already carry line, column and a caret."""
+    """Compile ``wgsl/<name>``; errors name the original file and line."""
+    source = load_wgsl(name)
     try:
-        return device.create_shader_module(label=name, code=load_wgsl(name))
-    except ShaderError:
-        raise
+        return device.create_shader_module(label=name, code=source.text)
     except Exception as exc:
-        raise ShaderError(f"wgsl/{name}: {exc}") from exc
+        raise _wgsl_error(source, str(exc)) from exc
 
 
 def shader_files() -> Iterator[Path]:

@@ -110,3 +110,15 @@ def test_adapter_selection_by_name_and_preference():
     assert select_adapter([cpu, gpu], "LLVMPIPE") is cpu               # by name, case-insensitive
     with pytest.raises(DeviceError, match=r"no adapter matches 'intel'.*llvmpipe"):
         select_adapter([cpu, gpu], "intel")
+
+
+def test_wgsl_includes_expand_and_errors_name_the_included_file(gpu, monkeypatch, tmp_path):
+    (tmp_path / "common").mkdir()
+    (tmp_path / "common" / "helper.wgsl").write_text("fn helper() -> f32 {\n    return undefined_thing;\n}\n")
+    (tmp_path / "kernel.wgsl").write_text('#include "common/helper.wgsl"\n@compute @workgroup_size(1)\n'
+                                          "fn main() { let x = helper(); }\n")
+    monkeypatch.setattr(shaders, "wgsl_root", lambda: tmp_path)
+    source = shaders.load_wgsl("kernel.wgsl")
+    assert "#include" not in source.text and "fn helper" in source.text
+    with pytest.raises(ShaderError, match=r"wgsl/common/helper\.wgsl:2:"):
+        shaders.create_wgsl_module(gpu.device, "kernel.wgsl")

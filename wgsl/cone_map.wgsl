@@ -22,6 +22,8 @@ struct Params {
     _pad: u32,
 }
 
+#include "common/tile.wgsl"
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var maxmip: texture_2d<f32>;
 @group(0) @binding(2) var cones: texture_storage_2d<rgba32float, write>;
@@ -44,12 +46,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var apex = own;
     for (var dy = -1; dy <= 1; dy++) {
         for (var dx = -1; dx <= 1; dx++) {
-            var q = p + vec2<i32>(dx, dy);
-            if (params.wrap == 1u) {
-                q = (q % size + size) % size;
-            } else {
-                q = clamp(q, vec2<i32>(0), size - 1);
-            }
+            let q = tile_texel(p + vec2<i32>(dx, dy), size, params.wrap == 1u);
             apex = max(apex, textureLoad(maxmip, q, 0).r);
         }
     }

@@ -20,14 +20,10 @@ struct Params {
 @group(0) @binding(1) var height_map: texture_2d<f32>;
 @group(0) @binding(2) var footprint: texture_storage_2d<r32float, write>;
 
+#include "common/tile.wgsl"
+
 fn height_at(p: vec2<i32>, size: vec2<i32>) -> f32 {
-    var q = p;
-    if (params.wrap == 1u) {
-        q = (p % size + size) % size;
-    } else {
-        q = clamp(p, vec2<i32>(0), size - 1);
-    }
-    return textureLoad(height_map, q, 0).r;
+    return textureLoad(height_map, tile_texel(p, size, params.wrap == 1u), 0).r;
 }
 
 @compute @workgroup_size(8, 8)

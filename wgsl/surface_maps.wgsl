@@ -21,14 +21,10 @@ struct Params {
 @group(0) @binding(2) var normal_map: texture_storage_2d<rgba16float, write>;
 @group(0) @binding(3) var offset_map: texture_storage_2d<rgba16float, write>;
 
+#include "common/tile.wgsl"
+
 fn height_at(p: vec2<i32>, size: vec2<i32>) -> f32 {
-    var q = p;
-    if (params.wrap == 1u) {
-        q = (p % size + size) % size;
-    } else {
-        q = clamp(p, vec2<i32>(0), size - 1);
-    }
-    return textureLoad(height_map, q, 0).r;
+    return textureLoad(height_map, tile_texel(p, size, params.wrap == 1u), 0).r;
 }
 
 fn surface_normal(p: vec2<i32>, size: vec2<i32>) -> vec3<f32> {
