@@ -1,7 +1,9 @@
 // Sphere tracing through a 3-D distance map (Donnelly, GPU Gems 2 ch. 8): each step moves the
 // ray by the distance the map guarantees free of the solid. The map (wgsl/distance_map.wgsl) is
-// a lower bound for every point of its voxel, so no step overshoots; where it reads zero, the
-// ray is next to a column of the surface and that footprint is tested exactly.
+// a lower bound for every point of its voxel, so no step overshoots. Where the free distance is
+// under half a texel the ray is next to a column of the surface: sphere steps would shrink
+// toward nothing there (the classic stall of rays grazing a surface), so that footprint is
+// tested exactly instead and the ray moves on to its wall.
 #include "common/texel_ray.glsl"
 
 float sphereSearch(ReliefRay ray, int budget) {
@@ -9,6 +11,7 @@ float sphereSearch(ReliefRay ray, int budget) {
     // Texture-uv length of the ray per unit t: lateral travel and depth (depth scale x tiling).
     float speed = length(vec3(ray.delta * material.tiling, material.depthScale * material.tiling));
     int slices = textureSize(distanceMap, 0).z;
+    float texelUv = min(material.heightSize.z, material.heightSize.w);
     float t = 0.0;
     for (int i = 0; i < budget && t < 1.0; i++) {
         vec2 x = r.x0 + t * r.dx;
@@ -19,7 +22,7 @@ float sphereSearch(ReliefRay ray, int budget) {
         reliefFetches += 1;
         int slice = min(int(t * float(slices)), slices - 1);
         float free = texelFetch(distanceMap, ivec3(tileTexel(cell, r.size), slice), 0).r;
-        if (free > 0.0) {
+        if (free > 0.5 * texelUv) {
             t += free / speed;
             continue;
         }
