@@ -10,29 +10,44 @@ float coneSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
     float travel = length(ray.delta * material.tiling);  // uv per unit t
     float t = 0.0;
+    ivec2 cell = ivec2(floor(r.x0));
+    bool onWall = false;  // t is on the wall into `cell`: keep the DDA's cell, not floor()'s
     for (int i = 0; i < budget && t < 1.0; i++) {
-        vec2 x = r.x0 + t * r.dx;
-        ivec2 cell = ivec2(floor(x));
+        if (!onWall) {
+            cell = ivec2(floor(r.x0 + t * r.dx));
+        }
+        onWall = false;
         if (leftTile(cell, r.size)) {
-            return t;
+            return OFF_TILE;
         }
         reliefFetches += 1;
         vec3 cone = texelFetch(coneMap, tileTexel(cell, r.size), 0).rgb;  // ratio, apex H, max H
-        float tExit = cellExit(r, floor(x), 1.0);
+        float tExit = max(cellExit(r, vec2(cell), 1.0), t);
         float dMax = 1.0 - cone.z;   // depth of the footprint's highest point
         if (t < dMax) {
             // Safe: inside the cone (apex at depth 1 - cone.y) and, within this footprint,
             // anywhere above its maximum.
             float coneStep = cone.x * max(1.0 - cone.y - t, 0.0) / (cone.x + travel);
             float wallStep = min(dMax, tExit) - t;
-            t = wallStep >= coneStep ? (dMax < tExit ? dMax : pastWall(r, tExit)) : t + coneStep;
+            if (coneStep > wallStep) {
+                t += coneStep;
+            } else if (dMax < tExit) {
+                t = dMax;
+                onWall = true;     // still in this footprint, now level with its maximum
+            } else {
+                t = tExit;
+                cell = nextFootprint(r, cell);
+                onWall = true;
+            }
             continue;
         }
         float hit = intersectFootprint(r, cell, t, min(tExit, 1.0));
         if (hit >= 0.0) {
             return hit;
         }
-        t = pastWall(r, tExit);
+        t = tExit;
+        cell = nextFootprint(r, cell);
+        onWall = true;
     }
     return min(t, 1.0);
 }

@@ -10,13 +10,16 @@ float maxmipSearch(ReliefRay ray, int budget) {
     int top = material.maxMipLevels - 1;
     int level = top;
     float t = 0.0;
+    // After a wall crossing the ray is held inside the texels [inLo, inHi] of the cell it
+    // entered, so floor() cannot round it back into the cell it left.
+    vec2 inLo = vec2(-1e30), inHi = vec2(1e30);
     for (int i = 0; i < budget && t < 1.0; i++) {
-        vec2 x = r.x0 + t * r.dx;
+        vec2 x = clamp(r.x0 + t * r.dx, inLo, inHi);
         float cellSize = float(1 << level);
         vec2 lo = floor(x / cellSize) * cellSize;
         ivec2 cell = ivec2(lo) >> level;
         if (leftTile(ivec2(floor(x)), r.size)) {
-            return t;  // off a clamped tile: finishRelief discards it
+            return OFF_TILE;
         }
         float tExit = cellExit(r, lo, cellSize);
         // Cells wrap within the padded power-of-two square of this level.
@@ -26,11 +29,16 @@ float maxmipSearch(ReliefRay ray, int budget) {
         if (t < dMin) {
             if (dMin >= tExit) {
                 // Above the cell's maximum all the way through it: skip it, and look wider.
-                t = pastWall(r, tExit);
+                vec2 next = vec2(nextCell(r, cell, cellSize)) * cellSize;
+                inLo = next;
+                inHi = next + cellSize - 1e-3;
+                t = tExit;
                 level = min(level + 1, top);
                 continue;
             }
             t = dMin;  // the ray reaches the cell's maximum inside it
+            inLo = lo;
+            inHi = lo + cellSize - 1e-3;
         }
         if (level > 0) {
             level -= 1;
@@ -40,7 +48,9 @@ float maxmipSearch(ReliefRay ray, int budget) {
         if (hit >= 0.0) {
             return hit;
         }
-        t = pastWall(r, tExit);
+        inLo = vec2(nextFootprint(r, ivec2(lo)));
+        inHi = inLo + 0.999;
+        t = tExit;
         level = min(1, top);
     }
     return min(t, 1.0);

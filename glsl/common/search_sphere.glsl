@@ -13,11 +13,16 @@ float sphereSearch(ReliefRay ray, int budget) {
     int slices = textureSize(distanceMap, 0).z;
     float texelUv = min(material.heightSize.z, material.heightSize.w);
     float t = 0.0;
+    ivec2 cell = ivec2(floor(r.x0));
+    bool onWall = false;  // t is on the wall into `cell`: keep the DDA's cell, not floor()'s
     for (int i = 0; i < budget && t < 1.0; i++) {
         vec2 x = r.x0 + t * r.dx;
-        ivec2 cell = ivec2(floor(x));
+        if (!onWall) {
+            cell = ivec2(floor(x));
+        }
+        onWall = false;
         if (leftTile(cell, r.size)) {
-            return t;
+            return OFF_TILE;
         }
         reliefFetches += 1;
         int slice = min(int(t * float(slices)), slices - 1);
@@ -26,12 +31,14 @@ float sphereSearch(ReliefRay ray, int budget) {
             t += free / speed;
             continue;
         }
-        float tExit = cellExit(r, floor(x), 1.0);
-        float hit = intersectFootprint(r, cell, t, min(tExit, 1.0));
+        float tExit = cellExit(r, vec2(cell), 1.0);
+        float hit = intersectFootprint(r, cell, max(t, 0.0), min(tExit, 1.0));
         if (hit >= 0.0) {
             return hit;
         }
-        t = pastWall(r, tExit);
+        cell = nextFootprint(r, cell);
+        t = max(tExit, t);
+        onWall = true;
     }
     return min(t, 1.0);
 }

@@ -32,9 +32,16 @@ ivec2 tileTexel(ivec2 p, ivec2 size) {
     return min(max(p, ivec2(0)), size - ivec2(1));
 }
 
-// Whether footprint `cell` lies outside a clamped tile: the ray has left it.
+// What a tracer returns when the ray leaves a clamped tile: a depth past the slab's floor. The
+// ray goes on away from the tile, so finishRelief's tile test discards the fragment; the wall
+// itself would round to uv 0 or 1 and pass.
+const float OFF_TILE = 2.0;
+
+// Whether footprint `cell` lies outside the tile of the clamped standard plane: the ray has
+// left it. (On other meshes the search goes on over the clamped edge texels.)
 bool leftTile(ivec2 cell, ivec2 size) {
-    return !mapsRepeat() && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
+    return (material.flags & MATERIAL_FLAG_CLAMP) != 0
+        && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
 }
 
 // t where the ray leaves the axis-aligned cell [lo, lo + cellSize) it is in.
@@ -46,9 +53,22 @@ float cellExit(TexelRay r, vec2 lo, float cellSize) {
     return min(tWall.x, tWall.y);
 }
 
-// A t a hair past `t`, far enough that floor() puts the ray in the next cell.
-float pastWall(TexelRay r, float t) {
-    return t + 1e-4 / max(max(abs(r.dx.x), abs(r.dx.y)), 1e-4);
+// The cell (of side `cellSize` texels) across the wall the ray leaves `cell` by: a DDA step.
+// Exact where floor() of a point a hair past the wall can round back into the same cell, as
+// it does on grazing rays whose position along the crossing axis barely changes.
+ivec2 nextCell(TexelRay r, ivec2 cell, float cellSize) {
+    vec2 wall = (vec2(cell) + step(vec2(0.0), r.dx)) * cellSize;
+    vec2 tWall = vec2(1e30);
+    if (abs(r.dx.x) > 1e-12) tWall.x = (wall.x - r.x0.x) / r.dx.x;
+    if (abs(r.dx.y) > 1e-12) tWall.y = (wall.y - r.x0.y) / r.dx.y;
+    if (tWall.x < tWall.y) {
+        return cell + ivec2(r.dx.x > 0.0 ? 1 : -1, 0);
+    }
+    return cell + ivec2(0, r.dx.y > 0.0 ? 1 : -1);
+}
+
+ivec2 nextFootprint(TexelRay r, ivec2 cell) {
+    return nextCell(r, cell, 1.0);
 }
 
 float heightTexel(ivec2 p, ivec2 size) {
