@@ -10,19 +10,16 @@ float coneSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
     float travel = length(ray.delta * material.tiling);  // uv per unit t
     float t = 0.0;
-    ivec2 cell = ivec2(floor(r.x0));
-    bool onWall = false;  // t is on the wall into `cell`: keep the DDA's cell, not floor()'s
+    Hold hold = holdNowhere();
     for (int i = 0; i < budget && t < 1.0; i++) {
-        if (!onWall) {
-            cell = ivec2(floor(r.x0 + t * r.dx));
-        }
-        onWall = false;
+        vec2 lo = floor(heldPosition(r, t, hold));
+        ivec2 cell = ivec2(lo);
         if (leftTile(cell, r.size)) {
             return OFF_TILE;
         }
         reliefFetches += 1;
         vec3 cone = texelFetch(coneMap, tileTexel(cell, r.size), 0).rgb;  // ratio, apex H, max H
-        float tExit = max(cellExit(r, vec2(cell), 1.0), t);
+        float tExit = max(cellExit(r, lo, 1.0), t);
         float dMax = 1.0 - cone.z;   // depth of the footprint's highest point
         if (t < dMax) {
             // Safe: inside the cone (apex at depth 1 - cone.y) and, within this footprint,
@@ -31,13 +28,13 @@ float coneSearch(ReliefRay ray, int budget) {
             float wallStep = min(dMax, tExit) - t;
             if (coneStep > wallStep) {
                 t += coneStep;
+                hold = holdNowhere();
             } else if (dMax < tExit) {
-                t = dMax;
-                onWall = true;     // still in this footprint, now level with its maximum
+                t = dMax;               // still in this footprint, now level with its maximum
+                hold = holdIn(lo, 1.0);
             } else {
                 t = tExit;
-                cell = nextFootprint(r, cell);
-                onWall = true;
+                hold = holdIn(nextCell(r, lo, 1.0), 1.0);
             }
             continue;
         }
@@ -46,8 +43,7 @@ float coneSearch(ReliefRay ray, int budget) {
             return hit;
         }
         t = tExit;
-        cell = nextFootprint(r, cell);
-        onWall = true;
+        hold = holdIn(nextCell(r, lo, 1.0), 1.0);
     }
     return min(t, 1.0);
 }

@@ -10,11 +10,9 @@ float maxmipSearch(ReliefRay ray, int budget) {
     int top = material.maxMipLevels - 1;
     int level = top;
     float t = 0.0;
-    // After a wall crossing the ray is held inside the texels [inLo, inHi] of the cell it
-    // entered, so floor() cannot round it back into the cell it left.
-    vec2 inLo = vec2(-1e30), inHi = vec2(1e30);
+    Hold hold = holdNowhere();
     for (int i = 0; i < budget && t < 1.0; i++) {
-        vec2 x = clamp(r.x0 + t * r.dx, inLo, inHi);
+        vec2 x = heldPosition(r, t, hold);
         float cellSize = float(1 << level);
         vec2 lo = floor(x / cellSize) * cellSize;
         ivec2 cell = ivec2(lo) >> level;
@@ -29,16 +27,13 @@ float maxmipSearch(ReliefRay ray, int budget) {
         if (t < dMin) {
             if (dMin >= tExit) {
                 // Above the cell's maximum all the way through it: skip it, and look wider.
-                vec2 next = vec2(nextCell(r, cell, cellSize)) * cellSize;
-                inLo = next;
-                inHi = next + cellSize - 1e-3;
+                hold = holdIn(nextCell(r, lo, cellSize), cellSize);
                 t = tExit;
                 level = min(level + 1, top);
                 continue;
             }
             t = dMin;  // the ray reaches the cell's maximum inside it
-            inLo = lo;
-            inHi = lo + cellSize - 1e-3;
+            hold = holdIn(lo, cellSize);
         }
         if (level > 0) {
             level -= 1;
@@ -48,8 +43,7 @@ float maxmipSearch(ReliefRay ray, int budget) {
         if (hit >= 0.0) {
             return hit;
         }
-        inLo = vec2(nextFootprint(r, ivec2(lo)));
-        inHi = inLo + 0.999;
+        hold = holdIn(nextCell(r, lo, 1.0), 1.0);
         t = tExit;
         level = min(1, top);
     }

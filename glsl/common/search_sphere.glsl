@@ -13,14 +13,10 @@ float sphereSearch(ReliefRay ray, int budget) {
     int slices = textureSize(distanceMap, 0).z;
     float texelUv = min(material.heightSize.z, material.heightSize.w);
     float t = 0.0;
-    ivec2 cell = ivec2(floor(r.x0));
-    bool onWall = false;  // t is on the wall into `cell`: keep the DDA's cell, not floor()'s
+    Hold hold = holdNowhere();
     for (int i = 0; i < budget && t < 1.0; i++) {
-        vec2 x = r.x0 + t * r.dx;
-        if (!onWall) {
-            cell = ivec2(floor(x));
-        }
-        onWall = false;
+        vec2 lo = floor(heldPosition(r, t, hold));
+        ivec2 cell = ivec2(lo);
         if (leftTile(cell, r.size)) {
             return OFF_TILE;
         }
@@ -29,16 +25,16 @@ float sphereSearch(ReliefRay ray, int budget) {
         float free = texelFetch(distanceMap, ivec3(tileTexel(cell, r.size), slice), 0).r;
         if (free > 0.5 * texelUv) {
             t += free / speed;
+            hold = holdNowhere();
             continue;
         }
-        float tExit = cellExit(r, vec2(cell), 1.0);
-        float hit = intersectFootprint(r, cell, max(t, 0.0), min(tExit, 1.0));
+        float tExit = max(cellExit(r, lo, 1.0), t);
+        float hit = intersectFootprint(r, cell, t, min(tExit, 1.0));
         if (hit >= 0.0) {
             return hit;
         }
-        cell = nextFootprint(r, cell);
-        t = max(tExit, t);
-        onWall = true;
+        t = tExit;
+        hold = holdIn(nextCell(r, lo, 1.0), 1.0);
     }
     return min(t, 1.0);
 }

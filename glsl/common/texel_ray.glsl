@@ -1,5 +1,6 @@
 // The relief ray in texel coordinates of the height map, for the tracers that walk texel
-// footprints (max-mip, cone stepping): X(t) = x0 + t * dx, footprint i = [i, i + 1).
+// footprints (max-mip, cone stepping, sphere tracing): X(t) = x0 + t * dx, footprint
+// i = [i, i + 1).
 // Also the exact intersection of the ray with the bilinear surface inside one footprint
 // (Tevs et al. 2008; the ray x bilinear patch test of Ramsey, Potter, Hansen, JGT 2004).
 
@@ -44,31 +45,46 @@ bool leftTile(ivec2 cell, ivec2 size) {
         && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
 }
 
-// t where the ray leaves the axis-aligned cell [lo, lo + cellSize) it is in.
-float cellExit(TexelRay r, vec2 lo, float cellSize) {
+// t where the ray meets the far wall of the cell [lo, lo + cellSize), per axis.
+vec2 wallTimes(TexelRay r, vec2 lo, float cellSize) {
     vec2 wall = lo + step(vec2(0.0), r.dx) * cellSize;
     vec2 tWall = vec2(1e30);
     if (abs(r.dx.x) > 1e-12) tWall.x = (wall.x - r.x0.x) / r.dx.x;
     if (abs(r.dx.y) > 1e-12) tWall.y = (wall.y - r.x0.y) / r.dx.y;
+    return tWall;
+}
+
+// t where the ray leaves the cell [lo, lo + cellSize) it is in.
+float cellExit(TexelRay r, vec2 lo, float cellSize) {
+    vec2 tWall = wallTimes(r, lo, cellSize);
     return min(tWall.x, tWall.y);
 }
 
-// The cell (of side `cellSize` texels) across the wall the ray leaves `cell` by: a DDA step.
-// Exact where floor() of a point a hair past the wall can round back into the same cell, as
-// it does on grazing rays whose position along the crossing axis barely changes.
-ivec2 nextCell(TexelRay r, ivec2 cell, float cellSize) {
-    vec2 wall = (vec2(cell) + step(vec2(0.0), r.dx)) * cellSize;
-    vec2 tWall = vec2(1e30);
-    if (abs(r.dx.x) > 1e-12) tWall.x = (wall.x - r.x0.x) / r.dx.x;
-    if (abs(r.dx.y) > 1e-12) tWall.y = (wall.y - r.x0.y) / r.dx.y;
-    if (tWall.x < tWall.y) {
-        return cell + ivec2(r.dx.x > 0.0 ? 1 : -1, 0);
-    }
-    return cell + ivec2(0, r.dx.y > 0.0 ? 1 : -1);
+// The lower corner of the cell across the wall the ray leaves the cell at `lo` by: a DDA step.
+vec2 nextCell(TexelRay r, vec2 lo, float cellSize) {
+    vec2 tWall = wallTimes(r, lo, cellSize);
+    vec2 across = tWall.x < tWall.y ? vec2(sign(r.dx.x), 0.0) : vec2(0.0, sign(r.dx.y));
+    return lo + across * cellSize;
 }
 
-ivec2 nextFootprint(TexelRay r, ivec2 cell) {
-    return nextCell(r, cell, 1.0);
+// Where a walk holds the ray: after the ray steps onto the wall into a cell, its position is
+// clamped into that cell, since floor() of a point on (or a hair past) the wall can round back
+// into the cell it left on a grazing ray, whose position along the crossing axis barely moves.
+struct Hold {
+    vec2 lo;
+    vec2 hi;
+};
+
+Hold holdNowhere() {
+    return Hold(vec2(-1e30), vec2(1e30));
+}
+
+Hold holdIn(vec2 lo, float cellSize) {
+    return Hold(lo, lo + cellSize - 1e-3);
+}
+
+vec2 heldPosition(TexelRay r, float t, Hold hold) {
+    return clamp(r.x0 + t * r.dx, hold.lo, hold.hi);
 }
 
 float heightTexel(ivec2 p, ivec2 size) {
