@@ -138,8 +138,10 @@ def mesa_version(gpu: Gpu) -> str | None:
     return match.group(1) if match else None
 
 
+@cache
 def glslang_version() -> str | None:
-    """glslangValidator's version string, or None when it is not installed."""
+    """glslangValidator's version string, or None when it is not installed (asked once per process:
+    the SPIR-V cache key needs it for every shader, and the subprocess costs ~10 ms)."""
     try:
         out = subprocess.run(["glslangValidator", "--version"], capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.TimeoutExpired):
