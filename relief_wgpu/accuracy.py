@@ -19,7 +19,7 @@ from . import patterns, reference
 from .bench import scene_ms
 from .camera import Camera
 from .renderer import Renderer, Scene
-from .techniques import REGISTRY
+from .techniques import REGISTRY, get_technique
 
 VIEW_ANGLES = (30.0, 60.0, 80.0)
 ACCURACY_PATTERNS = ("bricks", "noise")
@@ -85,7 +85,7 @@ def measure(
         technique=technique,
         pattern=pattern,
         angle=angle,
-        steps=int(scene.value("steps")) if "steps" in _parameters(technique) else 0,
+        steps=int(scene.value("steps")) if "steps" in get_technique(technique).parameters else 0,
         mean_texels=float(error.mean()) if error.size else math.nan,
         p95_texels=float(np.percentile(error, 95)) if error.size else math.nan,
         disagree=disagree,
@@ -102,10 +102,6 @@ def _reference(pattern: str, pattern_size: int, depth_scale: float, camera: Came
     if key not in _REFERENCE_CACHE:
         _REFERENCE_CACHE[key] = reference.trace(height, depth_scale, camera).uv
     return _REFERENCE_CACHE[key]
-
-
-def _parameters(technique: str) -> tuple[str, ...]:
-    return next(t.parameters for t in REGISTRY if t.name == technique)
 
 
 def accuracy_techniques() -> list[str]:

@@ -36,6 +36,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -71,7 +72,6 @@ class Job:
     gif: bool
     mp4: bool
     out_dir: Path
-    groups: dict[tuple[str, str], list[Item]] = field(default_factory=dict)
 
 
 def _fail(source: str, key: str, problem: str) -> ParameterError:
@@ -163,9 +163,7 @@ def load_job(path: str | Path) -> Job:
                     stem = template.format(scene=name, technique=technique, view=view)
                 except (KeyError, ValueError, IndexError) as exc:
                     raise _fail(source, "output.name", f"bad template {template!r}: {exc}") from exc
-                item = Item(scene, name, technique, view, out_dir / f"{stem}.png")
-                job.items.append(item)
-                job.groups.setdefault((name, technique), []).append(item)
+                job.items.append(Item(scene, name, technique, view, out_dir / f"{stem}.png"))
     return job
 
 
@@ -226,9 +224,9 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
     pending: list[tuple[Item, Future]] = []
     start = time.perf_counter()
 
-    def settle(item: Item, future: Future) -> None:
+    def attempt(item: Item, write: Callable[[], object]) -> None:
         try:
-            future.result()
+            write()
             report.written += 1
         except ReliefError as exc:
             report.failures.append((str(item.path), str(exc)))
@@ -253,33 +251,23 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
             elif overlap:
                 pending.append((item, pool.submit(_write, item, result.color, result.aux)))
                 while pending and pending[0][1].done():
-                    settle(*pending.pop(0))
+                    done_item, future = pending.pop(0)
+                    attempt(done_item, future.result)
             else:
-                settle(item, _immediate(_write, item, result.color, result.aux))
+                attempt(item, partial(_write, item, result.color, result.aux))
             progress.step(item.path.name)
         for item, future in pending:
-            settle(item, future)
-    if encode:
-        for (scene_name, technique), images_ in frames.items():
-            for kind in ("gif", "mp4") if job.mp4 else ("gif",):
-                if kind == "gif" and not job.gif:
-                    continue
-                path = job.out_dir / f"{scene_name}-{technique}.{kind}"
-                try:
-                    save_turntable(path, images_)
-                except ReliefError as exc:
-                    report.failures.append((str(path), str(exc)))
+            attempt(item, future.result)
+    kinds = [kind for kind, wanted in (("gif", job.gif), ("mp4", job.mp4)) if wanted and encode]
+    for (scene_name, technique), stills in frames.items():
+        for kind in kinds:
+            path = job.out_dir / f"{scene_name}-{technique}.{kind}"
+            try:
+                save_turntable(path, stills)
+            except ReliefError as exc:
+                report.failures.append((str(path), str(exc)))
     report.seconds = time.perf_counter() - start
     return report
-
-
-def _immediate(fn: Callable, *args: object) -> Future:
-    future: Future = Future()
-    try:
-        future.set_result(fn(*args))
-    except Exception as exc:
-        future.set_exception(exc)
-    return future
 
 
 def save_turntable(path: Path, frames: list[np.ndarray], fps: int = 12) -> None:
@@ -288,17 +276,15 @@ def save_turntable(path: Path, frames: list[np.ndarray], fps: int = 12) -> None:
 
     stack = np.stack([f[..., :3] for f in frames])
 
+    if path.suffix == ".mp4":
+        try:
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise images.ImageError(f"'{path}': MP4 needs imageio-ffmpeg: pip install 'relief-wgpu[mp4]'") from None
+
     def write(tmp: str) -> None:
         if path.suffix == ".mp4":
-            try:
-                iio.imwrite(tmp, stack, fps=fps, extension=".mp4", plugin="pyav")
-            except Exception:
-                try:
-                    import imageio_ffmpeg  # noqa: F401
-                except ImportError:
-                    raise images.ImageError(f"'{path}': MP4 needs imageio-ffmpeg: "
-                                            "pip install 'relief-wgpu[mp4]'") from None
-                iio.imwrite(tmp, stack, fps=fps, extension=".mp4")
+            iio.imwrite(tmp, stack, fps=fps, extension=".mp4")
         else:
             iio.imwrite(tmp, stack, duration=1000 / fps, loop=0, extension=".gif")
 

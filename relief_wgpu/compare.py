@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -28,7 +29,7 @@ def compare_grid(renderer: Renderer, techniques: Sequence[str], base: Scene, siz
     grid = np.full((rows * cell_h, columns * size, 3), 18, np.uint8)
     timings: dict[str, float] = {}
     for k, name in enumerate(techniques):
-        scene = Scene(**{**base.__dict__, "technique": name, "camera": camera})
+        scene = replace(base, technique=name, camera=camera)
         image = renderer.render(scene).color[..., :3]
         timings[name] = scene_ms(renderer, scene, repeats=repeats)
         r, c = divmod(k, columns)

@@ -84,6 +84,16 @@ class Scene:
     scale: float = 1.0                                          # ... after a uniform scale
 
     @property
+    def repeats(self) -> bool:
+        """Whether the maps repeat (a tiled material): repeat sampling, wrapped precomputed maps."""
+        return float(self.value("tiling")) != 1.0
+
+    @property
+    def clamps_to_tile(self) -> bool:
+        """Whether rays that leave the tile miss: the untiled standard plane (its silhouette)."""
+        return not self.repeats and self.mesh == "plane"
+
+    @property
     def model(self) -> np.ndarray:
         """The object's model matrix."""
         model = np.diag([self.scale, self.scale, self.scale, 1.0])
@@ -310,9 +320,8 @@ class Renderer:
         import wgpu
 
         sources = self._sources(scene)
-        tiling = float(scene.value("tiling"))
-        scale = float(scene.value("depth_scale")) * tiling  # depth in texture-uv units
-        repeat = tiling != 1.0
+        scale = float(scene.value("depth_scale")) * float(scene.value("tiling"))  # depth in texture-uv units
+        repeat = scene.repeats
         key = (id(sources), scale, repeat, scene.envmap, scene.env.param)
         if key not in self._materials:
             if self._surface_maps is None:
@@ -426,18 +435,17 @@ class Renderer:
 
     def material_params(self, scene: Scene, size: tuple[int, int], maxmip: object | None = None) -> MaterialParams:
         """The Material block values for ``scene`` on a height map of ``size`` texels."""
-        tiling = float(scene.value("tiling"))
         return MaterialParams(
             height_size=size,
             depth_scale=float(scene.value("depth_scale")),
-            tiling=tiling,
+            tiling=float(scene.value("tiling")),
             min_steps=int(scene.value("min_steps")),
             max_steps=int(scene.value("steps")),
             refine_steps=int(scene.value("refine")),
             iterations=int(scene.value("iters")),
             shadows=scene.shadows,
-            clamp=tiling == 1.0 and scene.mesh == "plane",
-            repeat=tiling != 1.0,
+            clamp=scene.clamps_to_tile,
+            repeat=scene.repeats,
             maxmip_levels=maxmip.mip_level_count if maxmip is not None else 1,
         )
 

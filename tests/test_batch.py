@@ -86,3 +86,17 @@ def test_malformed_job_files_name_the_key_or_line(tmp_path, text, message):
 def test_toml_errors_carry_the_line(tmp_path):
     with pytest.raises(ParameterError, match="line 2"):
         load_job(write_job(tmp_path, 'techniques = ["a"]\nsize = = 3\n'))
+
+
+def test_mp4_without_imageio_ffmpeg_is_a_clear_failure(tmp_path, renderer):
+    try:
+        import imageio_ffmpeg  # noqa: F401
+        pytest.skip("imageio-ffmpeg is installed: nothing to refuse")
+    except ImportError:
+        pass
+    out = tmp_path / "out"
+    job = load_job(write_job(tmp_path, JOB.format(out=out).replace("gif = true", "mp4 = true")))
+    report = run_job(job, renderer, quiet=True)
+    assert report.written == 6                                            # the stills still land
+    assert any("imageio-ffmpeg" in problem for _, problem in report.failures)
+    assert not list(out.glob("*.mp4"))
