@@ -21,7 +21,7 @@ import numpy as np
 from . import images
 from .errors import ImageError, ParameterError
 from .gpu import Gpu
-from .textures import mip_chain, srgb_to_linear
+from .textures import mip_chain, rgba16, srgb_to_linear, upload_levels
 
 FACE_NAMES = ("px", "nx", "py", "ny", "pz", "nz")
 ENV_MODES = ("none", "reflect", "refract", "fresnel", "dispersion")
@@ -238,39 +238,14 @@ def load_environment(gpu: Gpu, spec: str, size: int = DEFAULT_FACE_SIZE) -> np.n
 
 def upload_planar(gpu: Gpu, image: np.ndarray) -> object:
     """A linear RGB image (n, n, 3) as an rgba16float 2-D texture with box-filtered mips."""
-    import wgpu
-
-    chain = mip_chain(image)
-    texture = gpu.device.create_texture(size=(image.shape[1], image.shape[0], 1), format="rgba16float",
-                                        mip_level_count=len(chain),
-                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
-                                        label="environment (planar)")
-    for level, rgb in enumerate(chain):
-        data = np.ascontiguousarray(np.concatenate([rgb, np.ones((*rgb.shape[:2], 1))], -1).astype(np.float16))
-        gpu.device.queue.write_texture({"texture": texture, "mip_level": level, "origin": (0, 0, 0)}, data,
-                                       {"offset": 0, "bytes_per_row": data.shape[1] * 8,
-                                        "rows_per_image": data.shape[0]}, (data.shape[1], data.shape[0], 1))
-    return texture
+    return upload_levels(gpu, [rgba16(level) for level in mip_chain(image)], "rgba16float", "environment (planar)")
 
 
 def upload_cube(gpu: Gpu, faces: np.ndarray) -> object:
-    """Linear faces (6, n, n, 3) as an rgba16float cube texture with box-filtered mip levels."""
-    import wgpu
-
-    size = faces.shape[1]
+    """Linear faces (6, n, n, 3) as an rgba16float cube texture (6 layers) with box-filtered mips."""
     chains = [mip_chain(face) for face in faces]
-    texture = gpu.device.create_texture(size=(size, size, 6), format="rgba16float", mip_level_count=len(chains[0]),
-                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
-                                        label="environment")
-    for level in range(len(chains[0])):
-        for layer in range(6):
-            rgb = chains[layer][level]
-            data = np.concatenate([rgb, np.ones((*rgb.shape[:2], 1))], -1).astype(np.float16)
-            n = data.shape[0]
-            gpu.device.queue.write_texture({"texture": texture, "mip_level": level, "origin": (0, 0, layer)},
-                                           np.ascontiguousarray(data),
-                                           {"offset": 0, "bytes_per_row": n * 8, "rows_per_image": n}, (n, n, 1))
-    return texture
+    levels = [rgba16(np.stack([chain[k] for chain in chains])) for k in range(len(chains[0]))]
+    return upload_levels(gpu, levels, "rgba16float", "environment", depth=6)
 
 
 def rotation(degrees: tuple[float, float, float]) -> np.ndarray:

@@ -26,6 +26,7 @@ from .precompute import (
     RelaxedConeMaps,
 )
 from .shaders import cache_dir, load_wgsl
+from .textures import upload_levels
 
 CONE_KERNELS = ("footprint_max.wgsl", "maxmip_reduce.wgsl", "cone_map.wgsl")
 DISTANCE_KERNELS = (*CONE_KERNELS, "distance_map.wgsl")
@@ -54,40 +55,6 @@ def relaxed_cone_key(height: np.ndarray, wrap: bool) -> str:
 def distance_map_key(height: np.ndarray, scale: float, slices: int, wrap: bool) -> str:
     """The cache key of the distance map of ``height`` at depth ``scale`` (texture-uv per slab)."""
     return _key(height, DISTANCE_KERNELS, f"wrap={wrap}|scale={np.float32(scale)!r}|slices={slices}")
-
-
-def _upload_levels(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str) -> object:
-    import wgpu
-
-    h, w = levels[0].shape[:2]
-    texture = gpu.device.create_texture(
-        size=(w, h, 1), format=fmt, mip_level_count=len(levels),
-        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC, label=label,
-    )
-    for k, data in enumerate(levels):
-        data = np.ascontiguousarray(data, np.float32)
-        gpu.device.queue.write_texture(
-            {"texture": texture, "mip_level": k, "origin": (0, 0, 0)}, data,
-            {"offset": 0, "bytes_per_row": data.nbytes // data.shape[0], "rows_per_image": data.shape[0]},
-            (data.shape[1], data.shape[0], 1),
-        )
-    return texture
-
-
-def _upload_volume(gpu: Gpu, volume: np.ndarray) -> object:
-    import wgpu
-
-    slices, rows, cols = volume.shape
-    texture = gpu.device.create_texture(
-        size=(cols, rows, slices), format="r32float", dimension="3d",
-        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC,
-        label="distance map",
-    )
-    data = np.ascontiguousarray(volume, np.float32)
-    gpu.device.queue.write_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)}, data,
-                                   {"offset": 0, "bytes_per_row": cols * 4, "rows_per_image": rows},
-                                   (cols, rows, slices))
-    return texture
 
 
 def read_volume(gpu: Gpu, texture: object) -> np.ndarray:
@@ -120,7 +87,7 @@ class MapCache:
         if path.is_file():
             try:
                 with np.load(path) as stored:
-                    return _upload_levels(self.gpu, [stored["relaxed"]], "rg32float", "relaxed cones")
+                    return upload_levels(self.gpu, [stored["relaxed"]], "rg32float", "relaxed cones")
             except (OSError, KeyError, ValueError):
                 pass
         if self._relaxed_kernel is None:
@@ -136,7 +103,9 @@ class MapCache:
         if path.is_file():
             try:
                 with np.load(path) as stored:
-                    return _upload_volume(self.gpu, stored["distance"])
+                    volume = stored["distance"]
+                    return upload_levels(self.gpu, [volume], "r32float", "distance map", depth=volume.shape[0],
+                                         dimension="3d")
             except (OSError, KeyError, ValueError):
                 pass
         if self._distance_kernel is None:
@@ -154,8 +123,8 @@ class MapCache:
                 with np.load(path) as stored:
                     levels = [stored[f"maxmip{k}"] for k in range(int(stored["levels"]))]
                     cones = stored["cones"]
-                return (_upload_levels(self.gpu, levels, "r32float", "max-mip"),
-                        _upload_levels(self.gpu, [cones], "rgba32float", "cone map"))
+                return (upload_levels(self.gpu, levels, "r32float", "max-mip"),
+                        upload_levels(self.gpu, [cones], "rgba32float", "cone map"))
             except (OSError, KeyError, ValueError):
                 pass  # a damaged entry is rebuilt below
         if self._kernels is None:

@@ -44,27 +44,34 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * c ** (1 / 2.4) - 0.055)
 
 
-def _upload(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str) -> object:
+def upload_levels(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str, depth: int = 1,
+                  dimension: str = "2d") -> object:
+    """A texture from its mip levels: each (H, W[, C]), or with ``depth`` > 1 (D, H, W[, C]) for the
+    layers of an array/cube texture or the slices of a 3-D one. Copy-source too, for readback."""
     import wgpu
 
-    h, w = levels[0].shape[:2]
+    first = levels[0]
+    h, w = first.shape[1:3] if depth > 1 else first.shape[:2]
     texture = gpu.device.create_texture(
-        size=(w, h, 1),
-        format=fmt,
-        mip_level_count=len(levels),
-        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
+        size=(w, h, depth), format=fmt, dimension=dimension, mip_level_count=len(levels),
+        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC,
         label=label,
     )
     for level, data in enumerate(levels):
         data = np.ascontiguousarray(data)
-        lh, lw = data.shape[:2]
+        lh, lw = data.shape[1:3] if depth > 1 else data.shape[:2]
         gpu.device.queue.write_texture(
             {"texture": texture, "mip_level": level, "origin": (0, 0, 0)},
             data,
-            {"offset": 0, "bytes_per_row": data.nbytes // lh, "rows_per_image": lh},
-            (lw, lh, 1),
+            {"offset": 0, "bytes_per_row": data.nbytes // (lh * depth), "rows_per_image": lh},
+            (lw, lh, depth),
         )
     return texture
+
+
+def rgba16(rgb: np.ndarray) -> np.ndarray:
+    """Linear RGB (..., 3) as opaque rgba16float texels."""
+    return np.concatenate([rgb, np.ones((*rgb.shape[:-1], 1))], -1).astype(np.float16)
 
 
 def upload_albedo(gpu: Gpu, rgba: np.ndarray, label: str = "albedo") -> object:
@@ -75,7 +82,7 @@ def upload_albedo(gpu: Gpu, rgba: np.ndarray, label: str = "albedo") -> object:
     for rgb, a in zip(mip_chain(linear), mip_chain(alpha), strict=True):
         encoded = np.concatenate([linear_to_srgb(rgb), a], axis=-1)
         levels.append(np.round(encoded * 255.0).astype(np.uint8))
-    return _upload(gpu, levels, "rgba8unorm-srgb", label)
+    return upload_levels(gpu, levels, "rgba8unorm-srgb", label)
 
 
 def height_format(gpu: Gpu) -> str:
@@ -88,4 +95,4 @@ def upload_height(gpu: Gpu, height: np.ndarray, label: str = "height") -> object
     fmt = height_format(gpu)
     dtype = np.float32 if fmt == "r32float" else np.float16
     levels = [level.astype(dtype) for level in mip_chain(height.astype(np.float64))]
-    return _upload(gpu, levels, fmt, label)
+    return upload_levels(gpu, levels, fmt, label)

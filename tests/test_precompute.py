@@ -132,3 +132,23 @@ def test_relaxed_cone_excludes_the_exit_of_a_ray_through_a_wall():
     cones = relaxed_cone_reference(height, wrap=False)
     assert cones[8, 3] < MAX_RELAXED_RATIO          # the pit beside the wall is limited
     assert cones[8, 7] == MAX_RELAXED_RATIO         # the wall's top: nothing rises above it
+
+
+def test_distance_and_relaxed_maps_come_back_from_disk_unchanged(gpu, tmp_path):
+    from relief_wgpu.mapcache import MapCache, read_volume
+
+    height = patterns.make_pattern("bumps", 32).height
+    texture = upload_height(gpu, height)
+    first = MapCache(gpu, root=tmp_path)
+    maxmip, _ = first.cones(height, texture, wrap=False)
+    volume = first.distance(height, maxmip, 0.08, 8, wrap=False)
+    relaxed = first.relaxed(height, texture, wrap=False)
+    assert first.built == 3
+    second = MapCache(gpu, root=tmp_path)
+    assert np.array_equal(read_volume(gpu, second.distance(height, maxmip, 0.08, 8, wrap=False)),
+                          read_volume(gpu, volume))
+    assert np.array_equal(read_texture(gpu.device, second.relaxed(height, texture, wrap=False), 2, np.float32),
+                          read_texture(gpu.device, relaxed, 2, np.float32))
+    assert second.built == 0
+    second.distance(height, maxmip, 0.1, 8, wrap=False)          # another depth scale: a new map
+    assert second.built == 1
