@@ -34,6 +34,10 @@ def test_render_writes_png_and_aux(tmp_path):
     aux = np.load(tmp_path / "x.npz")
     assert aux["uv"].shape == (64, 64, 2) and aux["uv"].dtype == np.float32
     assert aux["depth"].shape == (64, 64) and aux["normal"].shape == (64, 64, 3)
+    missed = np.isnan(aux["uv"][..., 0])
+    assert 0.05 < missed.mean() < 0.95                                   # the plane and the background
+    assert np.array_equal(missed, np.isnan(aux["depth"]))
+    assert np.nanmin(aux["uv"]) >= 0.0 and np.nanmax(aux["uv"]) <= 1.0   # hits stay on the tile
 
 
 @pytest.mark.parametrize(

@@ -80,8 +80,12 @@ def test_equirect_to_cube_equals_numpy(gpu):
 def test_fresnel_works_with_every_technique(renderer, name):
     scene = Scene(technique=name, mesh="sphere", pattern="bricks", depth_scale=0.04, envmap="sky",
                   env=mirror("fresnel"), camera=small_camera(64, eye=(0.0, 0.6, 1.4)))
-    color = renderer.render(scene).color
-    assert color[32, 32, :3].max() > 0   # drew the sphere, not nothing
+    result = renderer.render(scene, aux=("uv",))
+    hit = ~np.isnan(result.aux["uv"][..., 0])
+    assert hit[32, 32] and hit.mean() > 0.3                          # the sphere was drawn
+    lit_only = renderer.render(replace(scene, env=mirror("none"))).color
+    # ... and the environment changed its colour (the skybox behind it is the same in both).
+    assert np.abs(result.color[hit].astype(int) - lit_only[hit].astype(int)).mean() > 10
 
 
 def test_golden_environment(renderer):

@@ -23,10 +23,16 @@ def test_unknown_technique_lists_the_valid_ones():
 
 
 def test_registry_entries_are_complete():
+    from relief_wgpu.shaders import glsl_root
+    from relief_wgpu.techniques import PARAMETERS
+
+    families = {"shading", "parallax", "search", "vertex"}
     for t in REGISTRY:
-        assert t.description and t.paper and t.fragment.endswith(".frag")
+        assert t.description and t.paper and t.family in families
+        assert (glsl_root() / t.fragment).is_file() and (glsl_root() / t.vertex).is_file()
+        assert set(t.defaults) <= set(t.parameters) <= set(PARAMETERS)
         for p in t.parameters:
-            assert t.default(p) is not None
+            PARAMETERS[p].check(t.default(p))   # every default is within its parameter's range
 
 
 @pytest.mark.parametrize("mesh", ["plane", "sphere"])
