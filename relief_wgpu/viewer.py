@@ -72,8 +72,6 @@ class Viewer:
     """The window's state: a Scene that key and pointer events change, and the draw function."""
 
     def __init__(self, scene: Scene, renderer: Renderer, canvas: object) -> None:
-        import wgpu
-
         self.initial = scene
         self.scene = scene
         self.renderer = renderer
@@ -81,8 +79,6 @@ class Viewer:
         self.orbit = Orbit.from_camera(scene.camera)
         self.light = np.array(scene.light.position, float)
         self.moving_until = 0.0
-        self.frames = 0
-        self.last_ms = 0.0
         self.frame_ms: list[float] = []
         self.screenshot_requests: list[str] = []
         device = renderer.gpu.device
@@ -93,7 +89,6 @@ class Viewer:
         self._blits: dict[str, object] = {}
         self._blit_groups: dict[tuple[int, str], object] = {}
         self.drag: tuple[str, float, float] | None = None
-        self._wgpu = wgpu
 
     # -- state ---------------------------------------------------------------------------------
 
@@ -147,11 +142,8 @@ class Viewer:
             self.renderer.compiler = self._cycle(shaders.COMPILERS, self.renderer.compiler)
             self.say(f"compiler: {self.renderer.compiler}")
         elif key in ("ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown"):
-            angle = math.radians(10)
             if key in ("ArrowLeft", "ArrowRight"):
-                a = angle if key == "ArrowLeft" else -angle
-                x, z = self.light[0], self.light[2]
-                self.light[0], self.light[2] = x * math.cos(a) - z * math.sin(a), x * math.sin(a) + z * math.cos(a)
+                self.turn_light(math.radians(10 if key == "ArrowLeft" else -10))
             else:
                 self.light[1] = max(self.light[1] + (0.1 if key == "ArrowUp" else -0.1), 0.05)
             self.say(f"light: {', '.join(f'{v:.2f}' for v in self.light)}")
@@ -168,6 +160,17 @@ class Viewer:
         else:
             return
         self.canvas.request_draw()
+
+    @property
+    def frames(self) -> int:
+        """Frames drawn so far."""
+        return len(self.frame_ms)
+
+    def turn_light(self, angle: float) -> None:
+        """Orbit the light about the vertical axis through the origin by ``angle`` radians."""
+        x, z = self.light[0], self.light[2]
+        c, s = math.cos(angle), math.sin(angle)
+        self.light[0], self.light[2] = x * c - z * s, x * s + z * c
 
     def on_event(self, event: dict) -> None:
         """rendercanvas event handler: keys, drags and the wheel."""
@@ -188,9 +191,7 @@ class Viewer:
                 self.orbit.yaw -= dx * 0.01
                 self.orbit.pitch = min(max(self.orbit.pitch + dy * 0.01, -1.5), 1.5)
             elif mode == "light":
-                a = -dx * 0.01
-                x, z = self.light[0], self.light[2]
-                self.light[0], self.light[2] = x * math.cos(a) - z * math.sin(a), x * math.sin(a) + z * math.cos(a)
+                self.turn_light(-dx * 0.01)
             else:
                 camera = self.scene.camera
                 right = np.linalg.inv(camera.view)[:3, 0]
@@ -212,15 +213,17 @@ class Viewer:
         return replace(self.scene, camera=camera, light=replace(self.scene.light, position=tuple(self.light)))
 
     def _blit_pipeline(self) -> tuple[object, object]:
+        import wgpu
+
         compiler = self.renderer.compiler
         if compiler not in self._blits:
             device = self.renderer.gpu.device
             modules = [shaders.create_module(device, shaders.preprocess(f), compiler)
                        for f in ("viewer/blit.vert", "viewer/blit.frag")]
             layout = device.create_bind_group_layout(entries=[
-                {"binding": 0, "visibility": self._wgpu.ShaderStage.FRAGMENT,
+                {"binding": 0, "visibility": wgpu.ShaderStage.FRAGMENT,
                  "texture": {"sample_type": "float", "view_dimension": "2d"}},
-                {"binding": 1, "visibility": self._wgpu.ShaderStage.FRAGMENT, "sampler": {"type": "filtering"}},
+                {"binding": 1, "visibility": wgpu.ShaderStage.FRAGMENT, "sampler": {"type": "filtering"}},
             ])
             pipeline = device.create_render_pipeline(
                 layout=device.create_pipeline_layout(bind_group_layouts=[layout]),
@@ -263,16 +266,15 @@ class Viewer:
         rpass.end()
         device.queue.submit([commands, encoder.finish()])
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
-        self.last_ms = (time.perf_counter() - start) * 1000
-        self.frame_ms.append(self.last_ms)
-        self.frames += 1
+        self.frame_ms.append((time.perf_counter() - start) * 1000)
         for path in self.screenshot_requests:
             self.save_screenshot(path)
         self.screenshot_requests.clear()
         s = self.scene
-        fps = 1000.0 / max(self.last_ms, 1e-3)
+        ms = self.frame_ms[-1]
+        fps = 1000.0 / max(ms, 1e-3)
         self.canvas.set_title(f"relief-wgpu — {s.technique}, depth {s.value('depth_scale'):g}, "
-                              f"steps {s.value('steps')}, shadows {s.shadows} — {self.last_ms:.1f} ms "
+                              f"steps {s.value('steps')}, shadows {s.shadows} — {ms:.1f} ms "
                               f"({fps:.0f} fps){' (moving: half size)' if moving else ''}")
         if moving:
             self.canvas.request_draw()  # refine once the motion stops
