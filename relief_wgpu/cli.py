@@ -11,7 +11,7 @@ import json
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from .errors import ParameterError, ReliefError
 from .techniques import get_technique
@@ -247,28 +247,42 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
 
 
 def cmd_precompute(args: argparse.Namespace) -> int:
-    """Build the cone and max-mip maps of a height map into the disk cache ahead of rendering."""
+    """Build the precomputed maps of a height map into the disk cache ahead of rendering: max-mip +
+    cone map and relaxed cone map (for clamped and, with --tiled, tiled use), and the distance map
+    of the untiled standard plane at --depth-scale (a tiled one depends on the tiling too)."""
     from . import images, patterns
     from .gpu import get_gpu
-    from .mapcache import MapCache, cone_maps_key
+    from .mapcache import MapCache
+    from .techniques import PARAMETERS
     from .textures import upload_height
 
+    depth_scale = PARAMETERS["depth_scale"].check(args.depth_scale)
+    slices = PARAMETERS["slices"].check(args.slices)
     gpu = get_gpu(args.adapter)
     max_size = gpu.device.limits["max-texture-dimension-2d"]
     if args.height:
         height, name = images.load_height(args.height, max_size=max_size), args.height
     else:
         height, name = patterns.make_pattern(args.pattern or "bricks", args.pattern_size).height, args.pattern
+    texture = upload_height(gpu, height)
     cache = MapCache(gpu)
-    for wrap in (False, True) if args.tiled else (False,):
-        start = time.perf_counter()
-        cache.cones(height, upload_height(gpu, height), wrap)
+
+    def build(label: str, make: Callable[[], object]) -> object:
+        start, built = time.perf_counter(), cache.built
+        result = make()
         gpu.device._poll_wait()
-        path = cache.path(cone_maps_key(height, wrap))
-        state = "built" if cache.built else "cached"
-        print(f"{name} {height.shape[1]}x{height.shape[0]} {'tiled' if wrap else 'clamped'}: {state} in "
-              f"{time.perf_counter() - start:.2f} s -> {path}")
-        cache.built = 0
+        state = "built" if cache.built > built else "cached"
+        print(f"{name} {height.shape[1]}x{height.shape[0]} {label}: {state} in {time.perf_counter() - start:.2f} s")
+        return result
+
+    for wrap in (False, True) if args.tiled else (False,):
+        mode = "tiled" if wrap else "clamped"
+        maxmip, _ = build(f"max-mip + cone map ({mode})", lambda wrap=wrap: cache.cones(height, texture, wrap))
+        build(f"relaxed cone map ({mode})", lambda wrap=wrap: cache.relaxed(height, texture, wrap))
+        if not wrap:
+            build(f"distance map x{slices} at depth {depth_scale:g}",
+                  lambda maxmip=maxmip: cache.distance(height, maxmip, depth_scale, slices, False))
+    print(f"cache: {cache.root}")
     return 0
 
 
@@ -486,6 +500,8 @@ def build_parser() -> argparse.ArgumentParser:
     source.add_argument("--pattern", help="procedural pattern name (default bricks)")
     p.add_argument("--pattern-size", type=int, default=256, help="texels per side of a pattern")
     p.add_argument("--tiled", action="store_true", help="also build the maps for tiled (repeating) use")
+    p.add_argument("--depth-scale", type=float, default=0.08, help="depth scale of the distance map (uv units)")
+    p.add_argument("--slices", type=int, default=16, help="depth slices of the distance map")
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_precompute)
 

@@ -122,3 +122,13 @@ def test_bitmap_font_draws_distinct_glyphs():
     assert all(g.shape == (7, 5) for g in glyphs.values())
     assert len({g.tobytes() for g in glyphs.values()}) == len(glyphs)
     assert np.array_equal(text_mask("a"), text_mask("A"))
+
+
+def test_precompute_fills_the_cache_a_second_run_reads(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("RELIEF_WGPU_CACHE", str(tmp_path))
+    args = ["precompute", "--pattern", "bumps", "--pattern-size", "32", "--slices", "4"]
+    assert main(args) == 0
+    first = capsys.readouterr().out
+    assert first.count(": built in") == 3 and len(list((tmp_path / "maps").iterdir())) == 3
+    assert main(args) == 0
+    assert capsys.readouterr().out.count(": cached in") == 3
