@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -195,6 +196,21 @@ CAMERAS = {
 }
 
 
+COURSE_TEXELS = 256  # the bricks pattern the programs sample
+
+
+@cache
+def _course_inputs(gpu: Gpu) -> tuple[dict[str, object], object]:
+    """The textures the programs sample, by slide name (uploaded once per device), and a sampler.
+
+    A 2-D sampler the slides name otherwise (displacementMap) reads the albedo."""
+    pattern = patterns.make_pattern("bricks", COURSE_TEXELS)
+    textures = {"heightMap": upload_height(gpu, pattern.height), "planeSurface": upload_albedo(gpu, pattern.albedo),
+                "cube": upload_cube(gpu, procedural_cube("sky"))}
+    sampler = gpu.device.create_sampler(mag_filter="linear", min_filter="linear", mipmap_filter="linear")
+    return textures, sampler
+
+
 def render_program(gpu: Gpu, program: CourseProgram, compiler: str = "naga") -> np.ndarray:
     """Render ``program`` at 256² and return the sRGB image (H, W, 4)."""
     import wgpu
@@ -202,9 +218,8 @@ def render_program(gpu: Gpu, program: CourseProgram, compiler: str = "naga") -> 
     device = gpu.device
     vertex, fragment, interface = compile_program(gpu, program, compiler)
     camera = CAMERAS[program.name]
-    pattern = patterns.make_pattern("bricks", 256)
     offsets, block_size = interface.offsets()
-    values = _uniform_values(camera, pattern.height.shape[0])
+    values = _uniform_values(camera, COURSE_TEXELS)
     block = np.zeros(block_size, np.uint8)
     for name, offset in offsets.items():
         if name not in values:
@@ -214,16 +229,14 @@ def render_program(gpu: Gpu, program: CourseProgram, compiler: str = "naga") -> 
     ubo = device.create_buffer_with_data(data=block, usage=wgpu.BufferUsage.UNIFORM)
     stages = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
     layout0 = device.create_bind_group_layout(entries=[{"binding": 0, "visibility": stages, "buffer": {}}])
-    textures = {"heightMap": upload_height(gpu, pattern.height), "planeSurface": upload_albedo(gpu, pattern.albedo)}
-    cube = upload_cube(gpu, procedural_cube("sky"))
-    sampler = device.create_sampler(mag_filter="linear", min_filter="linear", mipmap_filter="linear")
+    textures, sampler = _course_inputs(gpu)
     entries1, resources1 = [], []
     for k, (name, dim) in enumerate(interface.textures):
         view_dim = "cube" if dim == "cube" else "2d"
         entries1.append({"binding": 2 * k, "visibility": stages,
                          "texture": {"sample_type": "float", "view_dimension": view_dim}})
         entries1.append({"binding": 2 * k + 1, "visibility": stages, "sampler": {"type": "filtering"}})
-        texture = cube if dim == "cube" else textures.get(name, textures["planeSurface"])
+        texture = textures["cube"] if dim == "cube" else textures.get(name, textures["planeSurface"])
         resources1.append({"binding": 2 * k, "resource": texture.create_view(dimension=view_dim)})
         resources1.append({"binding": 2 * k + 1, "resource": sampler})
     layout1 = device.create_bind_group_layout(entries=entries1)
