@@ -77,9 +77,8 @@ def measure(
     scene = Scene(technique=technique, pattern=pattern, pattern_size=PATTERN_SIZE, depth_scale=depth_scale,
                   camera=camera, **budget)
     result = renderer.render(scene, aux=("uv", "steps"))
-    height = patterns.make_pattern(pattern, scene.pattern_size).height
-    truth = _reference(pattern, scene.pattern_size, depth_scale, camera, height)
-    error, disagree = uv_errors(result.aux["uv"], truth, max(height.shape))
+    truth = _reference(pattern, PATTERN_SIZE, depth_scale, camera)
+    error, disagree = uv_errors(result.aux["uv"], truth, PATTERN_SIZE)
     fetches = result.aux["steps"]
     return Accuracy(
         technique=technique,
@@ -97,9 +96,11 @@ def measure(
 _REFERENCE_CACHE: dict[tuple, np.ndarray] = {}
 
 
-def _reference(pattern: str, pattern_size: int, depth_scale: float, camera: Camera, height: np.ndarray) -> np.ndarray:
+def _reference(pattern: str, pattern_size: int, depth_scale: float, camera: Camera) -> np.ndarray:
+    """The reference uv of one view, traced once per process (the tables compare many techniques)."""
     key = (pattern, pattern_size, depth_scale, camera)
     if key not in _REFERENCE_CACHE:
+        height = patterns.make_pattern(pattern, pattern_size).height
         _REFERENCE_CACHE[key] = reference.trace(height, depth_scale, camera).uv
     return _REFERENCE_CACHE[key]
 
