@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from . import images
-from .camera import Camera
+from .camera import Camera, parse_size
 from .errors import ParameterError, ReliefError
 from .material import Light
 from .renderer import Renderer, Scene, check_aux
@@ -79,13 +79,10 @@ def _fail(source: str, key: str, problem: str) -> ParameterError:
 
 
 def _size(value: object, source: str) -> tuple[int, int]:
-    if isinstance(value, int) and 1 <= value <= 16384:
-        return value, value
-    if isinstance(value, str) and "x" in value:
-        parts = value.lower().split("x")
-        if len(parts) == 2 and all(p.isdigit() for p in parts):
-            return int(parts[0]), int(parts[1])
-    raise _fail(source, "output.size", f"must be N or 'WxH' (got {value!r})")
+    try:
+        return parse_size(value)
+    except ParameterError as exc:
+        raise _fail(source, "output.size", str(exc)) from None
 
 
 def _vec3(value: object, source: str, key: str) -> tuple[float, float, float]:

@@ -53,6 +53,23 @@ def gpu_matrix(matrix: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(matrix, np.float32).T)
 
 
+MAX_SIDE = 16384
+
+
+def parse_size(value: object) -> tuple[int, int]:
+    """An image size from N (square) or "WxH"; ParameterError saying the accepted forms otherwise."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        numbers = [value, value]
+    else:
+        parts = str(value).lower().split("x")
+        if not all(p.strip().isdigit() for p in parts) or len(parts) > 2:
+            raise ParameterError(f"size must be N or WxH (got {value!r})")
+        numbers = [int(p) for p in parts] * (2 if len(parts) == 1 else 1)
+    if min(numbers) < 1 or max(numbers) > MAX_SIDE:
+        raise ParameterError(f"size sides must be from 1 to {MAX_SIDE} (got {value!r})")
+    return numbers[0], numbers[1]
+
+
 def _vector(name: str, value: object) -> np.ndarray:
     vec = np.asarray(value, dtype=float).reshape(-1)
     if vec.shape != (3,) or not np.all(np.isfinite(vec)):
@@ -82,8 +99,8 @@ class Camera:
             raise ParameterError(f"fov must be between 1 and 170 degrees (got {self.fov})")
         for name in ("width", "height"):
             value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or not 1 <= value <= 16384:
-                raise ParameterError(f"image {name} must be an integer from 1 to 16384 (got {value!r})")
+            if not isinstance(value, (int, np.integer)) or not 1 <= value <= MAX_SIDE:
+                raise ParameterError(f"image {name} must be an integer from 1 to {MAX_SIDE} (got {value!r})")
         if not (0 < self.near < self.far and math.isfinite(self.far)):
             raise ParameterError(f"need 0 < near < far (got near={self.near}, far={self.far})")
         look_at(eye, target, np.array(self.up))  # validates the direction

@@ -28,16 +28,12 @@ def _vector(text: str) -> tuple[float, float, float]:
 
 
 def _size(text: str) -> tuple[int, int]:
-    parts = text.lower().split("x")
+    from .camera import parse_size
+
     try:
-        numbers = [int(p) for p in parts]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WxH or N, got {text!r}") from None
-    if len(numbers) == 1:
-        numbers *= 2
-    if len(numbers) != 2 or min(numbers) < 1 or max(numbers) > 16384:
-        raise argparse.ArgumentTypeError(f"size must be WxH with sides from 1 to 16384, got {text!r}")
-    return numbers[0], numbers[1]
+        return parse_size(text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _add_device_options(parser: argparse.ArgumentParser) -> None:

@@ -71,3 +71,18 @@ def test_pipeline_rasterises_where_the_numpy_camera_predicts(renderer):
 def test_bad_camera_parameters_are_named(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         Camera(**kwargs)
+
+
+@pytest.mark.parametrize("value, size", [(64, (64, 64)), ("64", (64, 64)), ("320x240", (320, 240)), ("8X4", (8, 4))])
+def test_sizes_parse_from_n_or_w_x_h(value, size):
+    from relief_wgpu.camera import parse_size
+
+    assert parse_size(value) == size
+
+
+@pytest.mark.parametrize("value", ["0x4", "big", "1x2x3", 20000, True, "-3"])
+def test_bad_sizes_say_what_is_accepted(value):
+    from relief_wgpu.camera import parse_size
+
+    with pytest.raises(ParameterError, match="size"):
+        parse_size(value)
