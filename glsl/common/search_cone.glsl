@@ -38,12 +38,9 @@ float coneSearch(ReliefRay ray, int budget) {
             }
             continue;
         }
-        float hit = intersectFootprint(r, cell, t, min(tExit, 1.0));
-        if (hit >= 0.0) {
-            return hit;
+        if (exactFootprint(r, lo, t, tExit, hold)) {
+            return t;
         }
-        t = tExit;
-        hold = holdIn(nextCell(r, lo, 1.0), 1.0);
     }
     return min(t, 1.0);
 }

@@ -39,12 +39,9 @@ float maxmipSearch(ReliefRay ray, int budget) {
             level -= 1;
             continue;
         }
-        float hit = intersectFootprint(r, ivec2(lo), t, min(tExit, 1.0));
-        if (hit >= 0.0) {
-            return hit;
+        if (exactFootprint(r, lo, t, tExit, hold)) {
+            return t;
         }
-        hold = holdIn(nextCell(r, lo, 1.0), 1.0);
-        t = tExit;
         level = min(1, top);
     }
     return min(t, 1.0);

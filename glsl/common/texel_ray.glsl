@@ -147,3 +147,17 @@ float intersectFootprint(TexelRay r, ivec2 cell, float ta, float tb) {
     }
     return -1.0;
 }
+
+// The step the footprint tracers share where their bound gives no room: test the footprint at
+// `lo` exactly from t to its exit. On a hit, t is the hit and the result true; on a miss the
+// ray moves onto the wall into the next footprint and is held there.
+bool exactFootprint(TexelRay r, vec2 lo, inout float t, float tExit, inout Hold hold) {
+    float hit = intersectFootprint(r, ivec2(lo), t, min(tExit, 1.0));
+    if (hit >= 0.0) {
+        t = hit;
+        return true;
+    }
+    t = tExit;
+    hold = holdIn(nextCell(r, lo, 1.0), 1.0);
+    return false;
+}
