@@ -513,6 +513,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_device_options(p)
     p.set_defaults(func=cmd_course)
 
+    from .glsl_command import add_parser as add_glsl_parser
+
+    add_glsl_parser(sub, _vector, _size)
+
     p = sub.add_parser("info", help="print the adapter and versions")
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_info)

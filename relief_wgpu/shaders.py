@@ -74,12 +74,26 @@ class Source:
     stage: str
     text: str
     line_map: tuple[tuple[str, int], ...]
+    # Per output line, (output column, original column) of each token, where a rewrite moved them.
+    columns: tuple[tuple[tuple[int, int], ...], ...] = ()
+    # The original files' lines, by name, for sources that did not come from files.
+    originals: tuple[tuple[str, tuple[str, ...]], ...] = ()
 
     def origin(self, line: int) -> tuple[str, int]:
         """The original (file, 1-based line) of 1-based line ``line`` of the expanded text."""
         if 1 <= line <= len(self.line_map):
             return self.line_map[line - 1]
         return (self.name, line)
+
+    def origin_column(self, line: int, column: int) -> int:
+        """The original column of ``column`` on output line ``line``."""
+        if not 1 <= line <= len(self.columns) or not self.columns[line - 1]:
+            return column
+        best = self.columns[line - 1][0]
+        for anchor in self.columns[line - 1]:
+            if anchor[0] <= column:
+                best = anchor
+        return best[1] + max(column - best[0], 0)
 
     @property
     def key(self) -> str:
@@ -93,7 +107,7 @@ def _format_define(value: object) -> str:
     return str(value)
 
 
-def _expand_includes(path: Path, root: Path) -> tuple[list[str], list[tuple[str, int]], str]:
+def expand_includes(path: Path, root: Path) -> tuple[list[str], list[tuple[str, int]], str]:
     """(lines, per-line (file, line) origins, display name) of ``path`` with its ``#include "x"``
     lines (relative to ``root``) expanded, each file once. Include cycles and unknown includes
     are ShaderErrors naming the including file and line."""
@@ -149,7 +163,7 @@ def preprocess(path: str | Path, defines: Mapping[str, object] | None = None, ro
     stage = STAGES.get(path.suffix)
     if stage is None:
         raise ShaderError(f"{path.name}: unknown shader stage; name it *.vert, *.frag or *.comp")
-    lines, origins, name = _expand_includes(path, root)
+    lines, origins, name = expand_includes(path, root)
     if not lines or not _VERSION.match(lines[0]):
         raise ShaderError(f"{name}:1: the first line must be #version 450")
     injected = {f"RELIEF_STAGE_{stage.upper()}": 1, **(defines or {})}
@@ -164,42 +178,86 @@ def preprocess(path: str | Path, defines: Mapping[str, object] | None = None, ro
     return Source(name, stage, text, tuple(origins))
 
 
-def _caret(source: Source, line: int, column: int | None) -> str:
-    text_lines = source.text.splitlines()
-    if not 1 <= line <= len(text_lines):
-        return ""
-    code = text_lines[line - 1]
-    caret = "" if column is None else "\n    " + " " * (column - 1) + "^"
-    return f"\n    {code}{caret}"
+def _original_line(file: str, line: int, source: Source) -> str | None:
+    """Line ``line`` of the original ``file`` (a path as shown in messages), if it can be read."""
+    for name, lines in source.originals:
+        if name == file:
+            return lines[line - 1] if 1 <= line <= len(lines) else None
+    for candidate in (Path(file), glsl_root() / file):
+        try:
+            lines = candidate.read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError, ShaderError):
+            continue
+        return lines[line - 1] if 1 <= line <= len(lines) else None
+    return None
 
 
-def _error(source: Source, line: int | None, column: int | None, message: str, compiler: str) -> ShaderError:
+def _error(source: Source, line: int | None, column: int | None, message: str, compiler: str,
+           token: str | None = None) -> ShaderError:
     if line is None:
-        return ShaderError(f"{source.name}: {compiler} gave no location:\n{message}")
+        return ShaderError(f"{source.name}: {compiler} gave no location: {message}")
     file, file_line = source.origin(line)
+    if column is not None:
+        column = source.origin_column(line, column)
+    code = _original_line(file, file_line, source)
+    if code is None:  # a generated line: show it as the compiler saw it
+        text_lines = source.text.splitlines()
+        code = text_lines[line - 1] if 1 <= line <= len(text_lines) else None
+        column = None if code is None else column
+    if column is None and token and code and re.search(rf"\b{re.escape(token)}\b", code):
+        column = re.search(rf"\b{re.escape(token)}\b", code).start() + 1
     where = f"{file}:{file_line}" + (f":{column}" if column else "")
-    return ShaderError(f"{where}: {compiler}: {message}{_caret(source, line, column)}")
+    shown = "" if code is None else f"\n    {code}" + ("" if column is None else "\n    " + " " * (column - 1) + "^")
+    return ShaderError(f"{where}: {compiler}: {message}{shown}")
+
+
+def _byte_to_char(text: str, offset: int) -> int:
+    """The character index of UTF-8 byte ``offset`` of ``text`` (naga's spans count bytes)."""
+    return len(text.encode("utf-8")[:offset].decode("utf-8", errors="ignore"))
 
 
 def naga_error(source: Source, message: str) -> ShaderError:
-    """Map naga's byte spans (``Span { start: N, end: M }``) in ``message`` to file:line:col."""
+    """Map naga's byte spans (``Span { start: N, end: M }``) in ``message`` to file:line:col;
+    a validation error (no span) is cut to its reasons and placed at the variable it names."""
     match = re.search(r"Span \{ start: (\d+), end: \d+ \}", message)
     if match and int(match.group(1)) > 0:
-        offset = int(match.group(1))
+        offset = _byte_to_char(source.text, int(match.group(1)))
         before = source.text[:offset]
         line = before.count("\n") + 1
         column = offset - (before.rfind("\n") + 1) + 1
         kind = re.search(r"kind: (.*?), meta: Span", message)
         return _error(source, line, column, kind.group(1) if kind else message, "naga")
-    # Validator errors carry a codespan box that always points at line 1: useless, so drop it.
-    return _error(source, None, None, message.strip(), "naga")
+    # Validator errors carry a codespan box that always points at line 1: keep only their reasons.
+    reasons = [r.strip().lstrip("= ").strip() for r in message.splitlines() if r.strip().startswith("=")]
+    headline = next((r.strip() for r in message.splitlines() if "error" in r.lower() and "Caused" not in r
+                     and "In wgpu" not in r and r.strip() not in ("Validation Error",)), "")
+    summary = "; ".join(dict.fromkeys([headline.rstrip(":"), *reasons])).strip("; ") or message.strip()
+    named = re.search(r"(?:Local variable|Global variable|Function|Expression) \[\d+\] '(\w+)'", message)
+    if named:
+        line = _declaration_line(source, named.group(1))
+        if line is not None:
+            return _error(source, line, None, summary, "naga", token=named.group(1))
+    return _error(source, None, None, summary, "naga")
+
+
+def _declaration_line(source: Source, name: str) -> int | None:
+    """The output line declaring ``name`` (a type, then the name), else its first use."""
+    lines = source.text.splitlines()
+    for pattern in (rf"\b\w+\s+{re.escape(name)}\s*(=|;|\[|,|\()", rf"\b{re.escape(name)}\b"):
+        for number, text in enumerate(lines, 1):
+            if re.search(pattern, text) and source.origin(number)[0] != "<dialect>":
+                return number
+    return None
 
 
 def glslang_error(source: Source, output: str) -> ShaderError:
-    """Map the first ``ERROR: file:LINE: message`` of glslangValidator's output."""
+    """Map the first ``ERROR: file:LINE: message`` of glslangValidator's output; the column is that
+    of the token the message quotes."""
     match = re.search(r"ERROR: [^:\n]*:(\d+): (.*)", output)
     if match:
-        return _error(source, int(match.group(1)), None, match.group(2).strip(), "glslang")
+        message = match.group(2).strip()
+        quoted = re.match(r"'([^']+)'", message)
+        return _error(source, int(match.group(1)), None, message, "glslang", token=quoted.group(1) if quoted else None)
     return _error(source, None, None, output.strip(), "glslang")
 
 
@@ -268,7 +326,7 @@ def load_wgsl(name: str) -> Source:
     path = wgsl_root() / name
     if not path.is_file():
         raise ShaderError(f"WGSL kernel {path} not found; reinstall relief-wgpu")
-    lines, origins, display = _expand_includes(path, wgsl_root())
+    lines, origins, display = expand_includes(path, wgsl_root())
     return Source(display, "comp", "\n".join(lines) + "\n", tuple(origins))
 
 

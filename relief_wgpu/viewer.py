@@ -68,6 +68,71 @@ class Orbit:
         return tuple(self.target + offset)
 
 
+class Blitter:
+    """Draws an offscreen colour texture over a window's surface (a full-screen triangle)."""
+
+    def __init__(self, device: object, surface_format: str) -> None:
+        self.device = device
+        self.format = surface_format
+        self.sampler = device.create_sampler(mag_filter="linear", min_filter="linear")
+        self._pipelines: dict[str, tuple[object, object]] = {}
+        self._groups: dict[tuple[int, str], object] = {}
+
+    def _pipeline(self, compiler: str) -> tuple[object, object]:
+        import wgpu
+
+        if compiler not in self._pipelines:
+            modules = [shaders.create_module(self.device, shaders.preprocess(f), compiler)
+                       for f in ("viewer/blit.vert", "viewer/blit.frag")]
+            layout = self.device.create_bind_group_layout(entries=[
+                {"binding": 0, "visibility": wgpu.ShaderStage.FRAGMENT,
+                 "texture": {"sample_type": "float", "view_dimension": "2d"}},
+                {"binding": 1, "visibility": wgpu.ShaderStage.FRAGMENT, "sampler": {"type": "filtering"}},
+            ])
+            pipeline = self.device.create_render_pipeline(
+                layout=self.device.create_pipeline_layout(bind_group_layouts=[layout]),
+                vertex={"module": modules[0], "entry_point": "main", "buffers": []},
+                primitive={"topology": "triangle-list"},
+                fragment={"module": modules[1], "entry_point": "main", "targets": [{"format": self.format}]},
+            )
+            self._pipelines[compiler] = (layout, pipeline)
+        return self._pipelines[compiler]
+
+    def encode(self, source_view: object, surface_view: object, compiler: str) -> object:
+        """A command buffer drawing ``source_view`` over ``surface_view``."""
+        layout, pipeline = self._pipeline(compiler)
+        key = (id(source_view), compiler)
+        if key not in self._groups:  # one per source texture, made once like every bind group
+            self._groups[key] = self.device.create_bind_group(layout=layout, entries=[
+                {"binding": 0, "resource": source_view}, {"binding": 1, "resource": self.sampler}])
+        encoder = self.device.create_command_encoder()
+        rpass = encoder.begin_render_pass(color_attachments=[{
+            "view": surface_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}])
+        rpass.set_pipeline(pipeline)
+        rpass.set_bind_group(0, self._groups[key])
+        rpass.draw(3)
+        rpass.end()
+        return encoder.finish()
+
+
+def open_window(width: int, height: int, continuous: bool) -> tuple[object, object]:
+    """(canvas, loop) of a glfw window; DeviceError saying what to do when none can be opened."""
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise DeviceError("no display to open a window on: render offscreen instead (-o FILE.png or "
+                          "`relief-wgpu render`), or run under Xvfb (`xvfb-run relief-wgpu ...`)")
+    try:
+        from rendercanvas.glfw import RenderCanvas, loop
+    except Exception as exc:  # glfw missing or unable to initialise
+        raise DeviceError(f"cannot open a glfw window ({exc}): render offscreen instead") from exc
+    try:
+        canvas = RenderCanvas(size=(width, height), title="relief-wgpu",
+                              update_mode="continuous" if continuous else "ondemand", max_fps=1000, vsync=False)
+    except Exception as exc:
+        raise DeviceError(f"cannot open a window on display {os.environ.get('DISPLAY')!r} ({exc}): "
+                          "render offscreen, or run under Xvfb") from exc
+    return canvas, loop
+
+
 class Viewer:
     """The window's state: a Scene that key and pointer events change, and the draw function."""
 
@@ -85,9 +150,7 @@ class Viewer:
         self.context = canvas.get_wgpu_context()
         self.format = self.context.get_preferred_format(renderer.gpu.adapter)
         self.context.configure(device=device, format=self.format)
-        self.sampler = device.create_sampler(mag_filter="linear", min_filter="linear")
-        self._blits: dict[str, object] = {}
-        self._blit_groups: dict[tuple[int, str], object] = {}
+        self.blitter = Blitter(device, self.format)
         self.drag: tuple[str, float, float] | None = None
 
     # -- state ---------------------------------------------------------------------------------
@@ -212,28 +275,6 @@ class Viewer:
                          height=height)
         return replace(self.scene, camera=camera, light=replace(self.scene.light, position=tuple(self.light)))
 
-    def _blit_pipeline(self) -> tuple[object, object]:
-        import wgpu
-
-        compiler = self.renderer.compiler
-        if compiler not in self._blits:
-            device = self.renderer.gpu.device
-            modules = [shaders.create_module(device, shaders.preprocess(f), compiler)
-                       for f in ("viewer/blit.vert", "viewer/blit.frag")]
-            layout = device.create_bind_group_layout(entries=[
-                {"binding": 0, "visibility": wgpu.ShaderStage.FRAGMENT,
-                 "texture": {"sample_type": "float", "view_dimension": "2d"}},
-                {"binding": 1, "visibility": wgpu.ShaderStage.FRAGMENT, "sampler": {"type": "filtering"}},
-            ])
-            pipeline = device.create_render_pipeline(
-                layout=device.create_pipeline_layout(bind_group_layouts=[layout]),
-                vertex={"module": modules[0], "entry_point": "main", "buffers": []},
-                primitive={"topology": "triangle-list"},
-                fragment={"module": modules[1], "entry_point": "main", "targets": [{"format": self.format}]},
-            )
-            self._blits[compiler] = (layout, pipeline)
-        return self._blits[compiler]
-
     def draw(self) -> None:
         """Render one frame offscreen and blit it to the window."""
         device = self.renderer.gpu.device
@@ -250,21 +291,9 @@ class Viewer:
             self.say(f"refused: {exc}")
             self.scene = self.initial
             return
-        layout, pipeline = self._blit_pipeline()
-        key = (id(target), self.renderer.compiler)
-        if key not in self._blit_groups:  # one per target size, made once like every bind group
-            self._blit_groups[key] = device.create_bind_group(layout=layout, entries=[
-                {"binding": 0, "resource": target.color_view}, {"binding": 1, "resource": self.sampler}])
-        group = self._blit_groups[key]
-        encoder = device.create_command_encoder()
-        rpass = encoder.begin_render_pass(color_attachments=[{
-            "view": self.context.get_current_texture().create_view(), "load_op": "clear", "store_op": "store",
-            "clear_value": (0, 0, 0, 1)}])
-        rpass.set_pipeline(pipeline)
-        rpass.set_bind_group(0, group)
-        rpass.draw(3)
-        rpass.end()
-        device.queue.submit([commands, encoder.finish()])
+        blit = self.blitter.encode(target.color_view, self.context.get_current_texture().create_view(),
+                                   self.renderer.compiler)
+        device.queue.submit([commands, blit])
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
         self.frame_ms.append((time.perf_counter() - start) * 1000)
         for path in self.screenshot_requests:
@@ -290,22 +319,9 @@ class Viewer:
 def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot: str | None = None,
         keys: list[str] | None = None) -> int:
     """Open the window and run until it is closed (or for ``frames`` frames); returns the exit status."""
-    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise DeviceError("no display to open a window on: render offscreen with `relief-wgpu render`, "
-                          "or run the viewer under Xvfb (`xvfb-run relief-wgpu view`)")
-    try:
-        from rendercanvas.glfw import RenderCanvas, loop
-    except Exception as exc:  # glfw missing or unable to initialise
-        raise DeviceError(f"cannot open a glfw window ({exc}): use `relief-wgpu render` instead") from exc
     if screenshot:
         images.check_writable(screenshot)
-    camera = scene.camera
-    try:
-        canvas = RenderCanvas(size=(camera.width, camera.height), title="relief-wgpu",
-                              update_mode="continuous" if frames else "ondemand", max_fps=1000, vsync=False)
-    except Exception as exc:
-        raise DeviceError(f"cannot open a window on display {os.environ.get('DISPLAY')!r} ({exc}): "
-                          "use `relief-wgpu render`, or run under Xvfb") from exc
+    canvas, loop = open_window(scene.camera.width, scene.camera.height, continuous=bool(frames))
     viewer = Viewer(scene, renderer, canvas)
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     pending = list(keys or [])

@@ -4,6 +4,9 @@
 in vec3 colourOut;
 in float depthOut;
 
+// Window rows counted from the top, as this slide's images were made (GL's default is the bottom).
+layout(origin_upper_left) in vec4 gl_FragCoord;
+
 out vec4 frag_colour;
 
 void main() {

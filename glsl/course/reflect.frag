@@ -5,6 +5,9 @@
 // reflection vector in cube map coordinates
 in vec3 ViewReflectWorld;
 
+// Window rows counted from the top, as this slide's images were made (GL's default is the bottom).
+layout(origin_upper_left) in vec4 gl_FragCoord;
+
 // vertex in world coordinates
 uniform sampler2DRect planeSurface;
 

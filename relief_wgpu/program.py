@@ -1,0 +1,347 @@
+"""Running a user's GLSL program (``relief-wgpu glsl``, :func:`run_program`): the course dialect,
+its uniforms and textures bound, one draw of a mesh (or of a full-screen triangle), read back.
+
+As in GL by default, colours are not converted: a texture's texels are its file's values and the
+framebuffer stores what the program writes. With ``srgb=True`` (GL_FRAMEBUFFER_SRGB with sRGB
+textures, as the course's and the renderer's images are made) colour textures are decoded to linear
+light and the output encoded back.
+
+Textures are named by sampler: ``FILE`` (a colour image), ``linear:FILE`` (data such as a normal
+map, never decoded), ``height:FILE`` (a grey height map at full precision),
+``pattern:NAME[:albedo|height]`` (a procedural pattern), a ``.npy`` volume for a ``sampler3D``,
+or a numpy array. A sampler given nothing gets the course's: ``heightMap`` the bricks height,
+other 2-D and rectangle samplers the bricks albedo, cube samplers the sky.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import environment, images, patterns, shaders
+from . import mesh as meshes
+from .camera import Camera
+from .errors import ImageError, ParameterError, ShaderError
+from .glsl_dialect import Interface, Translation, translate
+from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
+from .renderer import RenderResult
+from .textures import linear_to_srgb, mip_chain, upload_albedo, upload_height, upload_levels
+from .uniform_values import pack_blocks
+from .well_known import COURSE_LIGHT, Frame
+
+CULL_MODES = ("none", "back", "front")
+WRAP_MODES = ("repeat", "clamp")
+BACKGROUND = (0.02, 0.025, 0.035, 1.0)
+DEFAULT_PATTERN = "bricks"
+PATTERN_TEXELS = 256
+SHADER_SUFFIXES = (".vert", ".frag", ".glsl", ".vs", ".fs")
+
+ProgramSource = str | os.PathLike[str]
+TextureSpec = str | os.PathLike[str] | np.ndarray
+
+
+def as_stage(source: ProgramSource | None) -> str | Path | None:
+    """A Path for a file, the text itself for GLSL source: a string naming a shader file (no newline,
+    a shader suffix) is a path, anything else with a newline or ``main`` is source."""
+    if source is None or isinstance(source, Path):
+        return source
+    if isinstance(source, os.PathLike):
+        return Path(source)
+    if "\n" not in source and source.strip().lower().endswith(SHADER_SUFFIXES):
+        return Path(source)
+    if "\n" in source or "main" in source:
+        return source
+    raise ShaderError(f"{source!r} is neither a shader file (*.vert, *.frag, *.glsl) nor GLSL source text")
+
+
+@dataclass
+class ProgramOptions:
+    """What a program is drawn with, besides its uniforms and textures."""
+
+    mesh: str = "plane"
+    cull: str = "none"
+    depth_test: bool = True
+    wrap: str = "repeat"
+    compiler: str = "naga"
+    srgb: bool = False
+
+    @property
+    def target_format(self) -> str:
+        """The colour target's format."""
+        return COLOR_FORMAT if self.srgb else "rgba8unorm"
+
+    def __post_init__(self) -> None:
+        if self.cull not in CULL_MODES:
+            raise ParameterError(f"cull must be one of {', '.join(CULL_MODES)} (got {self.cull!r})")
+        if self.wrap not in WRAP_MODES:
+            raise ParameterError(f"wrap must be one of {', '.join(WRAP_MODES)} (got {self.wrap!r})")
+        shaders.check_compiler(self.compiler)
+
+
+@dataclass
+class _Bound:
+    texture: object
+    size: tuple[int, ...]
+
+
+@dataclass
+class ProgramRunner:
+    """Compiles and draws translated programs on one device, keeping modules, textures and meshes."""
+
+    gpu: Gpu
+    _modules: dict[tuple[str, str], object] = field(default_factory=dict)
+    _textures: dict[tuple[str, str], _Bound] = field(default_factory=dict)
+    _meshes: dict[str, tuple[object, object, int]] = field(default_factory=dict)
+
+    def modules(self, translation: Translation, compiler: str) -> tuple[object, object]:
+        """(vertex, fragment) shader modules, compiled once per source and compiler."""
+        out = []
+        for source in (translation.vertex, translation.fragment):
+            key = (source.key, compiler)
+            if key not in self._modules:
+                self._modules[key] = shaders.create_module(self.gpu.device, source, compiler)
+            out.append(self._modules[key])
+        return out[0], out[1]
+
+    # -- inputs ------------------------------------------------------------------------------------
+
+    def texture(self, name: str, kind: str, spec: TextureSpec | None, srgb: bool) -> _Bound:
+        """The texture bound to sampler ``name`` of ``kind`` ('1d', '2d', '3d', 'cube', 'rect');
+        colour images are decoded from sRGB when ``srgb``."""
+        if isinstance(spec, np.ndarray):
+            return self._upload_array(name, kind, spec, srgb)
+        key = (kind, "" if spec is None else os.fspath(spec), srgb)
+        if spec is None and kind in ("2d", "rect"):
+            key = (kind, f"pattern:{DEFAULT_PATTERN}:{'height' if name == 'heightMap' else 'albedo'}", srgb)
+        if key not in self._textures:
+            self._textures[key] = self._load(name, kind, key[1], srgb)
+        return self._textures[key]
+
+    def _load(self, name: str, kind: str, spec: str, srgb: bool) -> _Bound:
+        what = f"texture for sampler {name!r}"
+        if kind == "cube":
+            faces = environment.load_environment(self.gpu, spec or "sky")
+            if not srgb:  # the values an image of these faces would store
+                faces = linear_to_srgb(np.clip(faces, 0.0, 1.0))
+            return _Bound(environment.upload_cube(self.gpu, faces), faces.shape[1:3][::-1])
+        if not spec:
+            raise ParameterError(f"sampler {name!r} ({kind}) has no default texture: give one with "
+                                 f"--texture {name}={'VOLUME.npy' if kind == '3d' else 'ROW.png'}")
+        if kind == "3d":
+            return self._upload_array(name, kind, _load_volume(spec, what))
+        mode, _, rest = spec.partition(":")
+        if mode == "pattern":
+            pattern_name, _, channel = rest.partition(":")
+            channel = channel or ("height" if name == "heightMap" else "albedo")
+            if channel not in ("albedo", "height"):
+                raise ParameterError(f"--texture {name}={spec}: the channel must be albedo or height")
+            pattern = patterns.make_pattern(pattern_name, PATTERN_TEXELS)
+            data = pattern.height if channel == "height" else pattern.albedo
+            return self._upload_array(name, kind, data, srgb and channel == "albedo")
+        if mode == "height":
+            return self._upload_array(name, kind, images.load_height(rest), False)
+        if mode == "linear":
+            return self._upload_array(name, kind, images.load_albedo(rest), False)
+        return self._upload_array(name, kind, images.load_albedo(spec), srgb)
+
+    def _upload_array(self, name: str, kind: str, data: np.ndarray, srgb: bool) -> _Bound:
+        data = np.asarray(data)
+        if kind == "3d":
+            volume = data.astype(np.float32)
+            if volume.ndim == 3:
+                volume = volume[..., None]
+            if volume.ndim != 4 or volume.shape[-1] > 4 or not np.all(np.isfinite(volume)):
+                raise ImageError(f"sampler3D {name!r}: a volume is a finite (D, H, W) or (D, H, W, C<=4) array "
+                                 f"(got {data.shape})")
+            rgba = np.zeros((*volume.shape[:3], 4), np.float32)
+            rgba[..., :volume.shape[-1]] = volume
+            rgba[..., 3] = volume[..., 3] if volume.shape[-1] == 4 else 1.0
+            texture = upload_levels(self.gpu, [rgba.astype(np.float16)], "rgba16float", name,
+                                    depth=rgba.shape[0], dimension="3d")
+            return _Bound(texture, (rgba.shape[2], rgba.shape[1], rgba.shape[0]))
+        if data.ndim == 2 and np.issubdtype(data.dtype, np.floating):  # a height field
+            if kind == "1d" and data.shape[0] != 1:
+                raise ImageError(f"sampler1D {name!r} needs a one-row image (got {data.shape[1]}x{data.shape[0]})")
+            if kind == "1d":
+                texture = upload_levels(self.gpu, [data[0].astype(np.float32)[None]], "r32float", name,
+                                        dimension="1d")
+            else:
+                texture = upload_height(self.gpu, data, name)
+            return _Bound(texture, (data.shape[1], data.shape[0]))
+        if data.ndim != 3 or data.shape[-1] != 4 or data.dtype != np.uint8:
+            raise ImageError(f"texture {name!r}: an array must be (H, W) float or (H, W, 4) uint8 (got "
+                             f"{data.shape} {data.dtype})")
+        if kind == "1d":
+            if data.shape[0] != 1:
+                raise ImageError(f"sampler1D {name!r} needs a one-row image (got {data.shape[1]}x{data.shape[0]})")
+            fmt = "rgba8unorm-srgb" if srgb else "rgba8unorm"
+            return _Bound(upload_levels(self.gpu, [data[0]], fmt, name, dimension="1d"), (data.shape[1], 1))
+        if srgb:
+            return _Bound(upload_albedo(self.gpu, data, name), (data.shape[1], data.shape[0]))
+        levels = [np.round(level).astype(np.uint8) for level in mip_chain(data.astype(np.float64))]
+        return _Bound(upload_levels(self.gpu, levels, "rgba8unorm", name), (data.shape[1], data.shape[0]))
+
+    def mesh(self, spec: str) -> tuple[object, object, int]:
+        """(vertex buffer, index buffer, index count) of a mesh name or OBJ path."""
+        import wgpu
+
+        if spec not in self._meshes:
+            mesh = meshes.make_mesh(spec)
+            device = self.gpu.device
+            vertices = device.create_buffer_with_data(data=np.ascontiguousarray(mesh.interleaved),
+                                                      usage=wgpu.BufferUsage.VERTEX)
+            indices = device.create_buffer_with_data(data=np.ascontiguousarray(mesh.indices.reshape(-1)),
+                                                     usage=wgpu.BufferUsage.INDEX)
+            self._meshes[spec] = (vertices, indices, mesh.indices.size)
+        return self._meshes[spec]
+
+    # -- drawing -----------------------------------------------------------------------------------
+
+    def render(self, translation: Translation, camera: Camera, options: ProgramOptions,
+               uniforms: Mapping[str, object] | None = None, textures: Mapping[str, TextureSpec] | None = None,
+               light: tuple[float, float, float] = COURSE_LIGHT, time: float = 0.0, frame: int = 0,
+               mouse: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> RenderResult:
+        """Draw ``translation`` once and read the sRGB colour back."""
+        import wgpu
+
+        interface = translation.interface
+        textures = dict(textures or {})
+        names = {t.name for t in interface.textures}
+        for name in textures:
+            if name not in names:
+                raise ParameterError(f"--texture {name}: the program has no sampler {name!r} (its samplers: "
+                                     f"{', '.join(sorted(names)) or 'none'})")
+        bound = {t.name: self.texture(t.name, t.kind, textures.get(t.name), options.srgb) for t in interface.textures}
+        info = Frame(camera=camera, light=tuple(light), time=time, frame=frame, mouse=mouse,
+                     texture_sizes={name: b.size for name, b in bound.items()})
+        blocks = pack_blocks(interface, uniforms or {}, info)
+        vertex, fragment = self.modules(translation, options.compiler)
+        device = self.gpu.device
+        stages = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
+        entries0, resources0 = [], []
+        for stage, binding in (("vert", 0), ("frag", 1)):
+            if stage in blocks:
+                buffer = device.create_buffer_with_data(data=blocks[stage], usage=wgpu.BufferUsage.UNIFORM)
+                entries0.append({"binding": binding, "visibility": stages, "buffer": {}})
+                resources0.append({"binding": binding, "resource": {"buffer": buffer, "offset": 0,
+                                                                    "size": blocks[stage].size}})
+        sampler = self._sampler(options.wrap)
+        entries1, resources1 = [], []
+        for texture in interface.textures:
+            binding = interface.texture_binding(texture.name)
+            dimension = {"rect": "2d"}.get(texture.kind, texture.kind)
+            float32 = bound[texture.name].texture.format == "r32float" and not self.gpu.has("float32-filterable")
+            entries1.append({"binding": binding, "visibility": stages, "texture": {
+                "sample_type": "unfilterable-float" if float32 else "float", "view_dimension": dimension}})
+            entries1.append({"binding": binding + 1, "visibility": stages,
+                             "sampler": {"type": "non-filtering" if float32 else "filtering"}})
+            resources1.append({"binding": binding,
+                               "resource": bound[texture.name].texture.create_view(dimension=dimension)})
+            resources1.append({"binding": binding + 1, "resource": sampler})
+        layouts = [device.create_bind_group_layout(entries=entries0), device.create_bind_group_layout(entries=entries1)]
+        groups = [device.create_bind_group(layout=layouts[0], entries=resources0),
+                  device.create_bind_group(layout=layouts[1], entries=resources1)]
+        buffers = [] if interface.fullscreen else [meshes.vertex_buffer_layout(interface.attributes)]
+        try:
+            pipeline = device.create_render_pipeline(
+                layout=device.create_pipeline_layout(bind_group_layouts=layouts),
+                vertex={"module": vertex, "entry_point": "main", "buffers": buffers},
+                primitive={"topology": "triangle-list", "cull_mode": options.cull, "front_face": "ccw"},
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": options.depth_test,
+                               "depth_compare": "less" if options.depth_test else "always"},
+                fragment={"module": fragment, "entry_point": "main", "targets": [{"format": options.target_format}]},
+            )
+        except Exception as exc:
+            raise ShaderError(f"{translation.vertex.name} + {translation.fragment.name}: the stages do not link: "
+                              f"{_first_reason(str(exc))}") from exc
+        usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
+        size = (camera.width, camera.height, 1)
+        color = device.create_texture(size=size, format=options.target_format, usage=usage)
+        depth = device.create_texture(size=size, format=DEPTH_FORMAT, usage=usage)
+        encoder = device.create_command_encoder()
+        rpass = encoder.begin_render_pass(
+            color_attachments=[{"view": color.create_view(), "clear_value": BACKGROUND, "load_op": "clear",
+                                "store_op": "store"}],
+            depth_stencil_attachment={"view": depth.create_view(), "depth_clear_value": 1.0,
+                                      "depth_load_op": "clear", "depth_store_op": "store"},
+        )
+        rpass.set_pipeline(pipeline)
+        rpass.set_bind_group(0, groups[0])
+        rpass.set_bind_group(1, groups[1])
+        if interface.fullscreen:
+            rpass.draw(3)
+        else:
+            vertices, indices, count = self.mesh(options.mesh)
+            rpass.set_vertex_buffer(0, vertices)
+            rpass.set_index_buffer(indices, "uint32")
+            rpass.draw_indexed(count)
+        rpass.end()
+        device.queue.submit([encoder.finish()])
+        return RenderResult(color=read_texture(device, color, 4, np.uint8), aux={})
+
+    def _sampler(self, wrap: str) -> object:
+        key = ("sampler", wrap)
+        if key not in self._textures:
+            mode = "repeat" if wrap == "repeat" else "clamp-to-edge"
+            self._textures[key] = self.gpu.device.create_sampler(
+                mag_filter="linear", min_filter="linear", mipmap_filter="linear",
+                address_mode_u=mode, address_mode_v=mode, address_mode_w=mode)
+        return self._textures[key]
+
+
+def _first_reason(message: str) -> str:
+    lines = [line.strip() for line in message.splitlines() if line.strip()]
+    useful = [line for line in lines if not line.startswith(("Validation Error", "Caused by", "In wgpu"))]
+    return " ".join(useful) or message
+
+
+def _load_volume(spec: str, what: str) -> np.ndarray:
+    path = Path(spec)
+    if path.suffix.lower() != ".npy":
+        raise ImageError(f"{what}: a sampler3D reads a .npy volume (D, H, W[, C]); got {spec!r}")
+    try:
+        return np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise ImageError(f"{what}: {spec!r} does not exist: check the path") from None
+    except (OSError, ValueError) as exc:
+        raise ImageError(f"{what}: {spec!r} is not a readable .npy array ({exc})") from exc
+
+
+_RUNNERS: dict[int, ProgramRunner] = {}
+
+
+def runner_for(gpu: Gpu) -> ProgramRunner:
+    """The device's program runner (one per device, so textures and modules are made once)."""
+    if id(gpu) not in _RUNNERS:
+        _RUNNERS[id(gpu)] = ProgramRunner(gpu)
+    return _RUNNERS[id(gpu)]
+
+
+def run_program(vertex: ProgramSource | None, fragment: ProgramSource, *, uniforms: Mapping[str, object] | None = None,
+                textures: Mapping[str, TextureSpec] | None = None, camera: Camera | None = None, mesh: str = "plane",
+                light: tuple[float, float, float] = COURSE_LIGHT, time: float = 0.0, cull: str = "none",
+                depth_test: bool = True, compiler: str = "naga", subroutines: Mapping[str, str] | None = None,
+                wrap: str = "repeat", srgb: bool = False, gpu: Gpu | None = None) -> RenderResult:
+    """Render a GLSL program (each stage a path or source text; ``vertex=None`` for a fragment-only,
+    full-screen program) once, offscreen; returns the same :class:`RenderResult` as ``render``.
+
+    ``textures`` maps sampler names to files, ``pattern:NAME`` strings, arrays or, for cube
+    samplers, ``sky``/``faces``/a folder/an equirectangular image; ``uniforms`` maps uniform
+    names (or paths such as ``lights[0].color``) to numbers or lists."""
+    translation = translate(as_stage(vertex), as_stage(fragment), dict(subroutines or {}))
+    options = ProgramOptions(mesh=mesh, cull=cull, depth_test=depth_test, wrap=wrap, compiler=compiler, srgb=srgb)
+    runner = runner_for(gpu or get_gpu())
+    return runner.render(translation, camera or Camera(), options, uniforms, textures, light=light, time=time)
+
+
+def interface_summary(interface: Interface) -> list[str]:
+    """One line per input the program reads (for ``--verbose`` and the docs)."""
+    lines = [f"sampler {t.name} ({t.kind}) at {t.where}" for t in interface.textures]
+    for stage in ("vert", "frag"):
+        lines += [f"uniform {u.field.type} {u.field.name} ({stage}) at {u.where}"
+                  for u in interface.uniforms[stage] if not u.implicit]
+    return lines

@@ -1,0 +1,206 @@
+"""``relief-wgpu glsl --view``: the user's program in a window, reloaded when a file is saved.
+
+The program's files (and the files they ``#include``) are polled by modification time; a
+change is translated and compiled at once. On an error the window keeps drawing the last good
+program under a banner with the message (file:line: ...), which also goes to stderr; the next
+good save clears it. Drags orbit the camera as in ``relief-wgpu view``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from . import images
+from .camera import Camera
+from .errors import ReliefError
+from .font import draw_text
+from .glsl_command import ProgramArgs
+from .glsl_dialect import Translation, translate
+from .gpu import COLOR_FORMAT, get_gpu
+from .program import ProgramOptions, runner_for
+from .viewer import Blitter, Orbit, open_window
+
+BANNER = (150, 20, 30, 235)
+
+
+def program_files(translation: Translation) -> set[Path]:
+    """Every file the program was read from (its stages and their includes)."""
+    files = set()
+    for source in (translation.vertex, translation.fragment):
+        files.update(Path(file) for file, _ in source.line_map if not file.startswith("<"))
+    return files
+
+
+def mtimes(files: set[Path]) -> dict[Path, float]:
+    """Modification time of each file (0 for one that is gone, e.g. while an editor saves)."""
+    out = {}
+    for path in files:
+        try:
+            out[path] = path.stat().st_mtime_ns
+        except OSError:
+            out[path] = 0
+    return out
+
+
+def banner(image: np.ndarray, message: str) -> np.ndarray:
+    """``image`` with ``message`` in a red band at the top, wrapped to the image's width."""
+    out = image.copy()
+    columns = max((image.shape[1] - 8) // 6, 8)
+    rows = []
+    for line in message.splitlines()[:6]:
+        rows += [line[k:k + columns] for k in range(0, max(len(line), 1), columns)]
+    height = min(8 + 10 * len(rows), image.shape[0])
+    alpha = BANNER[3] / 255.0
+    out[:height, :, :3] = (out[:height, :, :3] * (1 - alpha) + np.array(BANNER[:3]) * alpha).astype(np.uint8)
+    for k, row in enumerate(rows):
+        if 4 + 10 * k + 7 <= height:
+            draw_text(out, row, 4, 4 + 10 * k, (255, 255, 255, 255))
+    return out
+
+
+class ProgramViewer:
+    """The window's state: the last good program, the error of the last try, the camera."""
+
+    def __init__(self, given: ProgramArgs, camera: Camera, options: ProgramOptions, light: tuple[float, float, float],
+                 time_offset: float, adapter: str | None, canvas: object, poll: float) -> None:
+        self.given = given
+        self.camera = camera
+        self.options = options
+        self.light = light
+        self.time_offset = time_offset
+        self.gpu = get_gpu(adapter)
+        self.runner = runner_for(self.gpu)
+        self.canvas = canvas
+        self.poll = poll
+        self.orbit = Orbit.from_camera(camera)
+        self.drag: tuple[float, float] | None = None
+        self.started = time.perf_counter()
+        self.frames = 0
+        self.error: str | None = None
+        self.translation = self._load()
+        self.watched = mtimes(program_files(self.translation))
+        self.last_poll = time.perf_counter()
+        device = self.gpu.device
+        self.context = canvas.get_wgpu_context()
+        self.format = self.context.get_preferred_format(self.gpu.adapter)
+        self.context.configure(device=device, format=self.format)
+        self.blitter = Blitter(device, self.format)
+        self._display: tuple[tuple[int, int], object, object] | None = None
+        self.last_image: np.ndarray | None = None
+
+    def _load(self) -> Translation:
+        translation = translate(self.given.vertex, self.given.fragment, self.given.subroutines)
+        self.runner.modules(translation, self.options.compiler)  # compile now, so errors show at once
+        return translation
+
+    def check_files(self) -> None:
+        """Reload the program if one of its files changed since the last look."""
+        now = mtimes(set(self.watched))
+        if now == self.watched:
+            return
+        self.watched = now
+        try:
+            translation = self._load()
+            # one frame with the new program, so an error in its inputs shows now, not later
+            self._render(translation)
+        except ReliefError as exc:
+            self.error = str(exc)
+            print(f"relief-wgpu glsl: {exc}", file=sys.stderr, flush=True)
+            return
+        self.translation = translation
+        self.watched = mtimes(program_files(translation))
+        self.error = None
+        print(f"reloaded {', '.join(sorted(str(p) for p in self.watched))}", flush=True)
+
+    def frame_camera(self, width: int, height: int) -> Camera:
+        """The orbit camera at the window's size."""
+        return replace(self.camera, eye=self.orbit.eye(), target=tuple(self.orbit.target), width=width, height=height)
+
+    def _render(self, translation: Translation) -> np.ndarray:
+        width, height = self.canvas.get_physical_size()
+        camera = self.frame_camera(max(width, 1), max(height, 1))
+        return self.runner.render(translation, camera, self.options, self.given.uniforms, self.given.textures,
+                                  light=self.light, time=self.time_offset + time.perf_counter() - self.started,
+                                  frame=self.frames).color
+
+    def draw(self) -> None:
+        """Poll the files when due, render the program, show it (with the error banner, if any)."""
+        if time.perf_counter() - self.last_poll >= self.poll:
+            self.last_poll = time.perf_counter()
+            self.check_files()
+        image = self._render(self.translation)
+        if self.error:
+            image = banner(image, self.error)
+        self.last_image = image
+        self._show(image)
+        self.frames += 1
+
+    def _show(self, image: np.ndarray) -> None:
+        import wgpu
+
+        device = self.gpu.device
+        size = (image.shape[1], image.shape[0])
+        if self._display is None or self._display[0] != size:
+            texture = device.create_texture(size=(*size, 1), format=COLOR_FORMAT,
+                                            usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+            self._display = (size, texture, texture.create_view())
+        _, texture, view = self._display
+        device.queue.write_texture({"texture": texture}, np.ascontiguousarray(image),
+                                   {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
+        device.queue.submit([self.blitter.encode(view, self.context.get_current_texture().create_view(),
+                                                 self.options.compiler)])
+
+    def on_event(self, event: dict) -> None:
+        """Drags orbit, the wheel zooms, Escape and q close the window."""
+        kind = event["event_type"]
+        if kind == "key_down" and event.get("key") in ("Escape", "q"):
+            self.canvas.close()
+        elif kind == "pointer_down":
+            self.drag = (event["x"], event["y"])
+        elif kind == "pointer_up":
+            self.drag = None
+        elif kind == "pointer_move" and self.drag:
+            dx, dy = event["x"] - self.drag[0], event["y"] - self.drag[1]
+            self.drag = (event["x"], event["y"])
+            self.orbit.yaw -= dx * 0.01
+            self.orbit.pitch = min(max(self.orbit.pitch + dy * 0.01, -1.5), 1.5)
+        elif kind == "wheel":
+            self.orbit.distance = min(max(self.orbit.distance * (1.1 if event.get("dy", 0) > 0 else 0.9), 0.05), 50)
+
+
+def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, light: tuple[float, float, float],
+               time: float, adapter: str | None, frames: int | None, screenshot: str | None, poll: float) -> int:
+    """Open the window and draw until it is closed (or for ``frames`` frames); returns the exit status."""
+    if screenshot:
+        images.check_writable(screenshot)
+    if frames is not None and frames < 1:
+        raise ReliefError(f"--frames must be at least 1 (got {frames})")
+    if not (math.isfinite(poll) and poll > 0):
+        raise ReliefError(f"--poll must be a positive number of seconds (got {poll})")
+    canvas, loop = open_window(camera.width, camera.height, continuous=True)
+    viewer = ProgramViewer(given, camera, options, light, time, adapter, canvas, poll)
+    canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
+    print(f"watching {', '.join(sorted(str(p) for p in viewer.watched))}", flush=True)
+
+    def draw() -> None:
+        viewer.draw()
+        if frames is not None and viewer.frames >= frames:
+            canvas.close()
+
+    canvas.request_draw(draw)
+    try:
+        loop.run()
+    except KeyboardInterrupt:
+        print("relief-wgpu glsl: interrupted", file=sys.stderr)
+        return 130
+    if screenshot and viewer.last_image is not None:
+        images.save_png(screenshot, viewer.last_image)
+        print(f"screenshot: {screenshot}")
+    print(f"relief-wgpu glsl: {viewer.frames} frames")
+    return 0 if viewer.error is None else 1
