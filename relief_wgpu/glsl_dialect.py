@@ -39,6 +39,7 @@ from .shaders import Source
 from .std140 import Field, basic
 
 DIALECT = "<dialect>"
+BLOCK, DISPATCH = "@@BLOCK@@", "@@DISPATCH@@"   # where the uniform block and subroutine dispatchers go
 VERTEX_BINDING, FRAGMENT_BINDING = 0, 1
 
 # The mesh attributes, and the names a vertex input may call them by (compared without case or '_',
@@ -270,7 +271,8 @@ class _Decl:
 
 
 def _parse_decl(tokens: list[Token]) -> _Decl | None:
-    tokens = [t for t in tokens if not (t.kind == "op" and t.text == ";")]
+    if tokens and tokens[-1].text == ";":
+        tokens = tokens[:-1]
     i, qualifiers, layout = 0, [], []
     while i < len(tokens) and tokens[i].kind == "id" and (tokens[i].text in QUALIFIERS or tokens[i].text == "layout"):
         if tokens[i].text == "layout":
@@ -457,34 +459,34 @@ class _Stage:
     # -- second pass: the rewrite ---------------------------------------------------------------------
 
     def rewrite(self) -> list[Token]:
-        """The stage's tokens in Vulkan GLSL, in output order (the header and main come later)."""
+        """The stage's tokens in Vulkan GLSL, in output order, with a BLOCK marker where the uniform
+        block goes (at the first uniform; structs declared later are moved above it) and a DISPATCH
+        marker after the last subroutine function or uniform."""
         out: list[Token] = []
-        self.block_at: int | None = None
-        self.dispatch_at: int | None = None
-        hoisted: list[Token] = []
-        pending_subroutines: list[tuple[Subroutine, int]] = []
-        for index, item in enumerate(self.items):
+        block_at: int | None = None
+        pending_subroutines: list[tuple[Subroutine, Token]] = []
+        for item in self.items:
             first = item.tokens[0]
             if item.kind == "pp":
                 out.extend(self._directive(first))
+            elif item.kind == "proto" and first.text == "subroutine" and item.tokens[1].text != "(":
+                self._subroutine_decl(item.tokens, pending_subroutines)
             elif item.kind in ("func", "proto"):
                 out.extend(self._function(item))
-                if any(t.text == "subroutine" for t in item.tokens[:3]):
-                    self.dispatch_at = len(out)
+                if first.text == "subroutine":
+                    out = [t for t in out if t.text != DISPATCH] + [first.becomes(DISPATCH, "pp")]
             else:
                 decl = _parse_decl(item.tokens)
-                if decl is None:
+                if decl is None or first.text == "precision":
                     continue
                 words = [q.text for q in decl.qualifiers]
-                if first.text == "precision":
-                    continue
                 if first.text == "subroutine":
                     self._subroutine_decl(item.tokens, pending_subroutines)
-                    self.dispatch_at = len(out)
-                    continue
-                if "uniform" in words:
-                    if self.block_at is None:
-                        self.block_at = len(out)
+                    out = [t for t in out if t.text != DISPATCH] + [first.becomes(DISPATCH, "pp")]
+                elif "uniform" in words:
+                    if block_at is None:
+                        block_at = len(out)
+                        out.append(first.becomes(BLOCK, "pp"))
                     out.extend(self._uniform(decl))
                 elif self.stage == "vert" and ("in" in words or "attribute" in words):
                     self._vertex_input(decl)
@@ -492,11 +494,14 @@ class _Stage:
                     out.extend(self._varying(decl, "in"))
                 elif "out" in words or "varying" in words:
                     out.extend(self._varying(decl, "out") if self.stage == "vert" else self._fragment_output(decl))
-                elif decl.type.kind == "struct" and self.block_at is not None and not self.program.struct_hoist_done:
-                    out.extend(self._code(item.tokens, self.samplers))
+                elif decl.type.kind == "struct" and block_at is not None:
+                    code = self._code(item.tokens, self.samplers)  # above the block, whose members may use it
+                    out[block_at:block_at] = code
+                    block_at += len(code)
                 else:
                     out.extend(self._code(item.tokens, self.samplers))
-        del hoisted
+        if block_at is None:
+            out.insert(0, Token("pp", BLOCK, DIALECT, 1, 1))
         self.pending_subroutines = pending_subroutines
         return out
 
@@ -881,7 +886,6 @@ class _Program:
         self.interface = Interface()
         self.subroutine_functions: dict[tuple[str, str], list[str]] = {}
         self.uses_rect = False
-        self.struct_hoist_done = False
         self._texture_where: dict[str, tuple[str, str]] = {}
 
     def add_texture(self, name: Token, kind: str) -> None:
@@ -1107,33 +1111,17 @@ def _assemble(stage: _Stage, body: list[Token], locations: dict[str, tuple[int, 
         block.append(anchor.becomes("};"))
         block += [anchor.becomes(g) for g in globals_]
     interface.structs[stage.stage] = dict(stage.structs)
-    position = stage.block_at if stage.block_at is not None else 0
-    # structs declared after the first uniform are hoisted above the block, with their origins
-    hoist: list[Token] = []
-    if stage.block_at is not None and stage.structs:
-        rest, kept = body[position:], []
-        k = 0
-        while k < len(rest):
-            if rest[k].text == "struct":
-                end = k
-                while rest[end].text != ";":
-                    end += 1
-                hoist += rest[k:end + 1]
-                k = end + 1
-            else:
-                kept.append(rest[k])
-                k += 1
-        body = body[:position] + kept
-    body = body[:position] + hoist + block + body[position:]
-    # subroutine dispatchers after the functions they call
-    if stage.pending_subroutines:
-        at = stage.dispatch_at if stage.dispatch_at is not None else len(body)
-        at += len(hoist) + len(block) if stage.block_at is not None and at >= position else 0
-        dispatch: list[Token] = []
-        for sub, token in stage.pending_subroutines:
-            ret, params = stage.subroutine_types[sub.type]
-            dispatch.append(token.becomes(_dispatcher(sub, ret, params), "pp"))
-        body = body[:at] + dispatch + body[at:]
+    dispatch = [token.becomes(_dispatcher(sub, *stage.subroutine_types[sub.type]), "pp")
+                for sub, token in stage.pending_subroutines]
+    expanded: list[Token] = []
+    for token in body:
+        if token.text == BLOCK:
+            expanded += block
+        elif token.text == DISPATCH:
+            expanded += dispatch
+        else:
+            expanded.append(token)
+    body = expanded
     main = _wrapper(stage, copies, interface)
     tokens = header + body + synthetic(main, 1000)
     text, origins, anchors = layout_lines(tokens)

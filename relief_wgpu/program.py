@@ -132,7 +132,7 @@ class ProgramRunner:
             raise ParameterError(f"sampler {name!r} ({kind}) has no default texture: give one with "
                                  f"--texture {name}={'VOLUME.npy' if kind == '3d' else 'ROW.png'}")
         if kind == "3d":
-            return self._upload_array(name, kind, _load_volume(spec, what))
+            return self._upload_array(name, kind, _load_volume(spec, what), False)
         mode, _, rest = spec.partition(":")
         if mode == "pattern":
             pattern_name, _, channel = rest.partition(":")
@@ -179,7 +179,7 @@ class ProgramRunner:
             if data.shape[0] != 1:
                 raise ImageError(f"sampler1D {name!r} needs a one-row image (got {data.shape[1]}x{data.shape[0]})")
             fmt = "rgba8unorm-srgb" if srgb else "rgba8unorm"
-            return _Bound(upload_levels(self.gpu, [data[0]], fmt, name, dimension="1d"), (data.shape[1], 1))
+            return _Bound(upload_levels(self.gpu, [data[:1]], fmt, name, dimension="1d"), (data.shape[1], 1))
         if srgb:
             return _Bound(upload_albedo(self.gpu, data, name), (data.shape[1], data.shape[0]))
         levels = [np.round(level).astype(np.uint8) for level in mip_chain(data.astype(np.float64))]

@@ -1,0 +1,202 @@
+"""The GLSL corpus (tests/glsl_corpus/): course-style programs of every vintage, each rendered by
+both compilers (identical images) and checked for the image property it is about."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from relief_wgpu.camera import Camera
+from relief_wgpu.environment import FACE_COLOURS
+from relief_wgpu.patterns import make_pattern
+from relief_wgpu.program import run_program
+
+CORPUS = Path(__file__).parent / "glsl_corpus"
+GREEN = np.array([0, 255, 0, 255])
+RED = np.array([255, 0, 0, 255])
+SIZE = 64
+TYPES = {"a": [1, 2, 3], "weights": [0.5, 1.5, 2.5], "count": -3, "mask": 5, "enabled": True, "flags": [True, False],
+         "cell": [7, -2], "rotation": [1, 2, 3, 4], "basis": list(range(1, 10)), "shear": [[1, 2], [3, 4], [5, 6]],
+         "transform": list(range(1, 17))}
+
+
+def draw(gpu, *files: str | None, size: int = SIZE, camera: Camera | None = None, **kw) -> np.ndarray:
+    """The program's image from both compilers, which must agree to the bit."""
+    stages = [CORPUS / f if isinstance(f, str) and "\n" not in f else f for f in files]
+    vertex, fragment = (None, stages[0]) if len(stages) == 1 else stages
+    camera = camera or Camera(width=size, height=size)
+    naga = run_program(vertex, fragment, camera=camera, compiler="naga", gpu=gpu, **kw).color
+    glslang = run_program(vertex, fragment, camera=camera, compiler="glslang", gpu=gpu, **kw).color
+    assert np.array_equal(naga, glslang), f"naga and glslang differ by up to {np.abs(naga.astype(int) - glslang).max()}"
+    return naga
+
+
+def pixel_centres(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) of every pixel centre with GL's lower-left origin, as (H, W) arrays."""
+    j, i = np.mgrid[0:size, 0:size]
+    return i + 0.5, size - j - 0.5
+
+
+def assert_close(image: np.ndarray, expected: np.ndarray, tolerance: int = 1) -> None:
+    worst = np.abs(image[..., :expected.shape[-1]].astype(int) - np.asarray(expected).astype(int)).max()
+    assert worst <= tolerance, f"differs by up to {worst}"
+
+
+def test_glsl110_initialiser_and_gl_fragcolor(gpu):
+    assert_close(draw(gpu, "flat_colour.frag"), np.array([255, 128, 64, 255]))
+
+
+def test_shadertoy_fragcoord_counts_from_the_bottom(gpu):
+    x, y = pixel_centres(SIZE)
+    expected = np.stack([x / SIZE * 255, y / SIZE * 255, 0 * x], -1)
+    assert_close(draw(gpu, "shadertoy_uv.frag"), np.round(expected))
+
+
+def test_glslviewer_varyings_resolution_and_time(gpu):
+    x, y = pixel_centres(SIZE)
+    expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, 127.5)], -1)
+    assert_close(draw(gpu, "glslviewer_texcoord.frag", time=5.0), np.round(expected))
+
+
+def test_texture2d_plane_equals_the_albedo(gpu, tmp_path):
+    rng = np.random.default_rng(3)
+    albedo = rng.integers(0, 256, (SIZE, SIZE, 4), dtype=np.uint8)
+    albedo[..., 3] = 255
+    iio.imwrite(tmp_path / "albedo.png", albedo)
+    image = draw(gpu, "texture2d_plane.vert", "texture2d_plane.frag", textures={"albedo": str(tmp_path / "albedo.png")})
+    # uv (0, 0) is the image's lower-left corner and texture row 0, as in GL
+    assert np.array_equal(image, albedo[::-1])
+
+
+def test_swapped_attribute_locations_still_show_bricks(gpu):
+    ordered = draw(gpu, "bump_ordered.vert", "bump.frag", size=96)
+    swapped = draw(gpu, "bump_swapped.vert", "bump.frag", size=96)
+    assert np.array_equal(ordered, swapped)
+    plane = ordered[48:90, 20:76, :3].astype(float).mean(-1)
+    assert plane.std() > 12, "an evenly lit plane: the tangent or texCoord did not arrive"
+
+
+def highlight(image: np.ndarray) -> np.ndarray:
+    grey = image[..., :3].astype(float).sum(-1)
+    return np.array(np.unravel_index(np.argmax(grey), grey.shape))   # (row, column)
+
+
+def test_phong_highlight_sits_where_the_light_says(gpu):
+    camera = Camera(eye=(0.0, 0.0, 3.0), width=96, height=96)
+    facing = draw(gpu, "phong_sphere.vert", "phong_sphere.frag", mesh="sphere", camera=camera, light=(0.0, 0.0, 3.0))
+    assert np.abs(highlight(facing) - 47.5).max() <= 1.5   # light at the eye: the highlight faces the camera
+    right = draw(gpu, "phong_sphere.vert", "phong_sphere.frag", mesh="sphere", camera=camera, light=(3.0, 0.0, 3.0))
+    row, column = highlight(right)
+    assert column > 52 and abs(row - 47.5) <= 1.5          # light to the right: halfway vector to the right
+
+
+def test_texturecube_mirror_shows_the_predicted_faces(gpu):
+    camera = Camera(eye=(0.0, 0.0, 3.0), width=96, height=96)
+    image = draw(gpu, "cube_mirror.vert", "cube_mirror.frag", mesh="sphere", camera=camera,
+                 textures={"environment": "faces"})
+    assert_close(image[48, 48], np.append(FACE_COLOURS[4], 255))      # straight back towards +z
+    top = image[30:40, 44:52, :3].reshape(-1, 3)
+    assert (np.abs(top.astype(int) - FACE_COLOURS[2]).max(-1) <= 1).any()   # the top of the ball sees +y
+
+
+def test_rectangle_texture_in_texels(gpu):
+    albedo = make_pattern("bricks", 256).albedo
+    x, y = pixel_centres(SIZE)
+    rows, columns = np.floor(y / SIZE * 256).astype(int), np.floor(x / SIZE * 256).astype(int)
+    assert np.array_equal(draw(gpu, "rect_texture.frag"), albedo[rows, columns])
+
+
+@pytest.mark.parametrize("values", [TYPES, {**TYPES, "mask": 4}, {**TYPES, "shear": [1, 2, 3, 4, 5, 7]}],
+                         ids=["right", "wrong-uint", "wrong-mat3x2"])
+def test_every_std140_type_arrives(gpu, values):
+    image = draw(gpu, "uniform_types.frag", uniforms=values)
+    assert (image == (GREEN if values is TYPES else RED)).all()
+
+
+def test_uniform_structs_from_tables_and_member_paths(gpu):
+    tables = {"key": {"position": [0, 2, 0], "intensity": 0.5},
+              "fills": [{"position": [0, 0, 0], "intensity": 0.25}, {"position": [0, 0, -1], "intensity": 0.75}]}
+    assert (draw(gpu, "uniform_structs.frag", uniforms=tables) == GREEN).all()
+    paths = {"key": {"position": [0, 2, 0], "intensity": 0.5}, "fills[0].position": [0, 0, 0],
+             "fills[0].intensity": 0.25, "fills[1].position": [0, 0, -1], "fills[1].intensity": 0.5}
+    assert (draw(gpu, "uniform_structs.frag", uniforms=paths) == RED).all()
+
+
+def test_doubles_compute_in_float(gpu):
+    assert (draw(gpu, "doubles.frag") == GREEN).all()
+
+
+def test_subroutines_are_chosen_by_name(gpu):
+    assert (draw(gpu, "subroutines.frag") == RED).all()          # the first declared
+    assert (draw(gpu, "subroutines.frag", subroutines={"shade": "blue"}) == [0, 0, 255, 255]).all()
+
+
+@pytest.mark.parametrize("program", ["sampler_parameters.frag", "texel_fetch.frag", "texture_proj.frag",
+                                     "non_square.frag"])
+def test_self_checking_programs(gpu, program):
+    uniforms = {"two_by_three": [1, 2, 3, 4, 5, 6], "four_by_three": [0] * 9 + [10, 11, 12]} \
+        if program == "non_square.frag" else {}
+    textures = {"sky": "sky"} if program == "sampler_parameters.frag" else {}
+    assert (draw(gpu, program, size=256 if program == "texel_fetch.frag" else SIZE, uniforms=uniforms,
+                 textures=textures) == GREEN).all()
+
+
+def test_gl_fragdata_const_arrays_and_out_parameters(gpu):
+    assert (draw(gpu, "gl_fragdata.frag") == RED).all()
+
+
+def test_fixed_function_builtins_equal_the_course_names(gpu):
+    camera = Camera(width=96, height=96)
+    old = draw(gpu, "fixed_function.vert", "fixed_function.frag", camera=camera)
+    new = draw(gpu, "modern_transform.vert", "modern_transform.frag", camera=camera)
+    assert np.array_equal(old, new) and old[..., :3].std() > 10
+
+
+def test_reserved_words_as_names(gpu):
+    plain = "uniform sampler2D albedo;\nvarying vec2 v_texcoord;\nvoid main() { gl_FragColor = texture2D(albedo, v_texcoord); }\n"
+    image = draw(gpu, "reserved_names.frag")
+    assert np.array_equal(image, draw(gpu, plain)) and image[..., :3].std() > 10
+
+
+def test_include_relative_to_the_program(gpu):
+    x, _ = pixel_centres(SIZE)
+    t = x / SIZE
+    assert_close(draw(gpu, "includes.frag"), np.round(np.stack([t, 1 - t, np.full_like(t, 0.5)], -1) * 255))
+
+
+def test_vertex_stage_texture_reads_displace_the_grid(gpu):
+    flat = draw(gpu, "vertex_texture.vert", "vertex_texture.frag", mesh="grid", uniforms={"lift": 0.0})
+    lifted = draw(gpu, "vertex_texture.vert", "vertex_texture.frag", mesh="grid")
+    assert lifted[..., 0].max() > 200                       # brick tops (height 1) reach the output
+    covered = lambda image: (image[..., :3].astype(int) - [5, 6, 9] != 0).any(-1).sum()  # noqa: E731
+    assert covered(lifted) != covered(flat)                # the silhouette moved
+
+
+def test_flat_and_smooth_interpolation(gpu):
+    camera = Camera(eye=(1.5, 1.2, 2.0), width=96, height=96)
+    kw = {"mesh": "cube", "camera": camera}
+    flat = draw(gpu, "interpolation.vert", "interpolation.frag", **kw).reshape(-1, 4)
+    smooth = draw(gpu, "interpolation.vert", "interpolation.frag", uniforms={"showFlat": False}, **kw).reshape(-1, 4)
+    background = (flat[:, :3] == flat[0, :3]).all(-1)
+    assert len(np.unique(flat[~background], axis=0)) <= 12  # one colour per triangle
+    assert len(np.unique(smooth[~background], axis=0)) > 200
+
+
+def test_sampler1d_reads_a_one_row_image(gpu, tmp_path):
+    ramp = np.zeros((1, SIZE, 4), np.uint8)
+    ramp[0, :, 0] = np.arange(SIZE) * 4
+    ramp[..., 3] = 255
+    iio.imwrite(tmp_path / "ramp.png", ramp)
+    image = draw(gpu, "sampler1d.frag", textures={"ramp": str(tmp_path / "ramp.png")})
+    assert np.array_equal(image[..., 0], np.broadcast_to(ramp[0, :, 0], (SIZE, SIZE)))
+
+
+def test_sampler3d_reads_a_npy_volume(gpu, tmp_path):
+    volume = np.random.default_rng(5).random((4, SIZE, SIZE, 3)).astype(np.float32)
+    np.save(tmp_path / "volume.npy", volume)
+    image = draw(gpu, "sampler3d.frag", textures={"volume": str(tmp_path / "volume.npy")},
+                 uniforms={"slice": 2.5 / 4})
+    assert_close(image[..., :3], np.round(volume[2][::-1] * 255))
