@@ -549,7 +549,7 @@ class _Stage:
             name, array, init = _declarator(part)
             length = self._array_length(array if array is not None else (decl.type_array or None), name)
             self._check_block_type(type_name, name)
-            default = _constant_value(init, name) if init else None
+            default = _constant_value(init, name, set(self.structs)) if init else None
             uniform = Uniform(Field(type_name, name.text, length), name.where(), default)
             self.program.add_uniform(self.stage, uniform, name)
         return out
@@ -823,7 +823,7 @@ class _Stage:
             self.program.interface.attributes.add(meshes.VERTEX_ATTRIBUTES[attribute][0])
 
 
-def _constant_value(tokens: list[Token], name: Token) -> object:
+def _constant_value(tokens: list[Token], name: Token, structs: set[str]) -> object:
     """The numbers of a uniform's initialiser: a number, true/false, or constructors of them."""
     text = " ".join(t.text for t in tokens)
     position = 0
@@ -853,10 +853,13 @@ def _constant_value(tokens: list[Token], name: Token) -> object:
             position += 1
             return 1.0 if t.text == "true" else 0.0
         if t.kind == "id" and position + 1 < len(tokens) and tokens[position + 1].text in ("(", "["):
-            constructor = t.text
+            constructor = DOUBLE_TYPES.get(t.text, t.text)
+            if basic(constructor) is None and constructor not in structs:
+                raise fail()
             position += 1
             if tokens[position].text == "[":  # float[3](...)
                 position = matching(tokens, position) + 1
+                constructor += "[]"
             if position >= len(tokens) or tokens[position].text != "(":
                 raise fail()
             close = matching(tokens, position)
@@ -869,7 +872,7 @@ def _constant_value(tokens: list[Token], name: Token) -> object:
                 elif position != close:
                     raise fail()
             position = close + 1
-            return {"constructor": DOUBLE_TYPES.get(constructor, constructor), "args": args, "sign": sign}
+            return {"constructor": constructor, "args": args, "sign": sign}
         raise fail()
 
     value = parse()

@@ -49,12 +49,13 @@ def mtimes(files: set[Path]) -> dict[Path, float]:
 
 
 def banner(image: np.ndarray, message: str) -> np.ndarray:
-    """``image`` with ``message`` in a red band at the top, wrapped to the image's width."""
+    """``image`` with ``message`` in a red band at the top (at most a third of it), wrapped to its width."""
     out = image.copy()
     columns = max((image.shape[1] - 8) // 6, 8)
     rows = []
     for line in message.splitlines()[:6]:
         rows += [line[k:k + columns] for k in range(0, max(len(line), 1), columns)]
+    rows = rows[:max(image.shape[0] // 30, 1)]
     height = min(8 + 10 * len(rows), image.shape[0])
     alpha = BANNER[3] / 255.0
     out[:height, :, :3] = (out[:height, :, :3] * (1 - alpha) + np.array(BANNER[:3]) * alpha).astype(np.uint8)
@@ -194,13 +195,14 @@ def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, ligh
             canvas.close()
 
     canvas.request_draw(draw)
+    status = 0
     try:
         loop.run()
     except KeyboardInterrupt:
         print("relief-wgpu glsl: interrupted", file=sys.stderr)
-        return 130
+        status = 130
     if screenshot and viewer.last_image is not None:
         images.save_png(screenshot, viewer.last_image)
-        print(f"screenshot: {screenshot}")
-    print(f"relief-wgpu glsl: {viewer.frames} frames")
-    return 0 if viewer.error is None else 1
+        print(f"screenshot: {screenshot}", flush=True)
+    print(f"relief-wgpu glsl: {viewer.frames} frames", flush=True)
+    return status

@@ -204,11 +204,22 @@ def _error(source: Source, line: int | None, column: int | None, message: str, c
         text_lines = source.text.splitlines()
         code = text_lines[line - 1] if 1 <= line <= len(text_lines) else None
         column = None if code is None else column
-    if column is None and token and code and re.search(rf"\b{re.escape(token)}\b", code):
-        column = re.search(rf"\b{re.escape(token)}\b", code).start() + 1
+    if column is None and token and code:
+        found = re.search(rf"\b{re.escape(token)}\b" if token[0].isalnum() or token[0] == "_" else re.escape(token), code)
+        column = found.start() + 1 if found else None
+    message = _user_names(message)
     where = f"{file}:{file_line}" + (f":{column}" if column else "")
     shown = "" if code is None else f"\n    {code}" + ("" if column is None else "\n    " + " " * (column - 1) + "^")
     return ShaderError(f"{where}: {compiler}: {message}{shown}")
+
+
+def _user_names(message: str) -> str:
+    """A compiler's message with the course dialect's generated names put back as the user wrote them."""
+    message = re.sub(r"\brelief_(?:tex|smp)_(\w+)", r"\1", message)
+    for generated, original in (("relief_main", "main"), ("relief_FragColor", "gl_FragColor"),
+                                ("relief_FragCoord", "gl_FragCoord")):
+        message = re.sub(rf"\b{generated}\b", original, message)
+    return message
 
 
 def _byte_to_char(text: str, offset: int) -> int:
@@ -232,7 +243,8 @@ def naga_error(source: Source, message: str) -> ShaderError:
     headline = next((r.strip() for r in message.splitlines() if "error" in r.lower() and "Caused" not in r
                      and "In wgpu" not in r and r.strip() not in ("Validation Error",)), "")
     summary = "; ".join(dict.fromkeys([headline.rstrip(":"), *reasons])).strip("; ") or message.strip()
-    named = re.search(r"(?:Local variable|Global variable|Function|Expression) \[\d+\] '(\w+)'", message)
+    named = next((m for kind in ("Local variable", "Global variable", "Function")
+                  if (m := re.search(rf"{kind} \[\d+\] '(\w+)'", message))), None)
     if named:
         line = _declaration_line(source, named.group(1))
         if line is not None:

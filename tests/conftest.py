@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import time
 from pathlib import Path
 
 import imageio.v3 as iio
@@ -92,3 +95,22 @@ def compare_golden(name: str, actual: np.ndarray, max_tol: float = GOLDEN_MAX, m
         pytest.fail(
             f"{name}: max diff {worst:.0f}/255 (tol {max_tol:.0f}), mean {mean:.3f} (tol {mean_tol}); see {diff}"
         )
+
+
+@pytest.fixture(scope="session")
+def display():
+    """A private Xvfb display for the session's window tests."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (make test installs it)")
+    for number in range(90, 110):
+        if not os.path.exists(f"/tmp/.X11-unix/X{number}") and not os.path.exists(f"/tmp/.X{number}-lock"):
+            break
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    for _ in range(50):
+        if os.path.exists(f"/tmp/.X11-unix/X{number}"):
+            break
+        time.sleep(0.1)
+    yield f":{number}"
+    server.terminate()
+    server.wait(timeout=10)

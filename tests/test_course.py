@@ -1,4 +1,4 @@
-"""The course dialect pass, and every slide program on both compilers."""
+"""The slides' programs: through the GLSL runner, on both compilers, their images unchanged (goldens)."""
 
 from __future__ import annotations
 
@@ -7,57 +7,15 @@ import pytest
 from conftest import compare_golden, image_difference
 
 from relief_wgpu import shaders
-from relief_wgpu.course import PROGRAMS, compile_program, course_dialect, render_program
-from relief_wgpu.errors import ShaderError
+from relief_wgpu.course import PROGRAMS, compile_program, program_translation, render_program
 
-SLIDE_VERT = """#version 330 core
-layout(location = 0) in vec3 vp;
-in vec3 norm;
-uniform mat4 projectionMatrix;
-uniform float alpha;
-out vec3 normalOut;
-out vec2 uvOut;
-void main() { normalOut = norm * alpha; uvOut = vp.xy; gl_Position = projectionMatrix * vec4(vp, 1.0); }
-"""
-SLIDE_FRAG = """#version 330 core
-in vec2 uvOut;
-in vec3 normalOut;
-uniform sampler2D heightMap;
-uniform sampler2DRect planeSurface;
-uniform samplerCube cubeMap;
-uniform vec3 eye;
-out vec4 frag_colour;
-void main() {
-    frag_colour = texture(heightMap, uvOut) + texture( planeSurface , gl_FragCoord.xy)
-                + texture(cubeMap, normalOut) + vec4(eye, 0.0);
-}
-"""
-
-
-def test_dialect_rewrites_what_webgpu_lacks():
-    vert, frag, interface = course_dialect(SLIDE_VERT, SLIDE_FRAG)
-    assert vert.startswith("#version 450\n") and frag.startswith("#version 450\n")
-    # Loose uniforms of both stages, in order, in one std140 block that both stages declare.
-    assert interface.uniforms == [("mat4", "projectionMatrix"), ("float", "alpha"), ("vec3", "eye")]
-    assert "uniform CourseUniforms" in vert and vert.count("vec3 eye;") == 1 and frag.count("float alpha;") == 1
-    assert interface.offsets() == ({"projectionMatrix": 0, "alpha": 64, "eye": 80}, 96)
-    # Combined samplers become texture + sampler; the rectangle texture is read in texels.
-    assert interface.textures == [("heightMap", "2d"), ("planeSurface", "rect"), ("cubeMap", "cube")]
-    assert "#define heightMap sampler2D(heightMap_texture, heightMap_sampler)" in frag
-    assert "#define cubeMap samplerCube(cubeMap_texture, cubeMap_sampler)" in frag
-    assert "planeSurface_rect( gl_FragCoord.xy)" in frag and "texelFetch" in frag
-    # Varyings are matched by name, whatever order the fragment shader declares them in.
-    assert "layout(location = 0) out vec3 normalOut;" in vert and "layout(location = 0) in vec3 normalOut;" in frag
-    assert "layout(location = 1) out vec2 uvOut;" in vert and "layout(location = 1) in vec2 uvOut;" in frag
-    assert "layout(location = 1) in vec3 norm;" in vert and interface.attributes == [0, 1]
-    assert "layout(location = 0) out vec4 frag_colour;" in frag
-
-
-def test_dialect_names_what_it_cannot_map():
-    with pytest.raises(ShaderError, match="unknown vertex attribute 'colour'"):
-        course_dialect("#version 330\nin vec3 colour;\nvoid main() {}\n", "#version 330\nvoid main() {}\n")
-    with pytest.raises(ShaderError, match="fragment input 'lost' is not a vertex output"):
-        course_dialect("#version 330\nvoid main() {}\n", "#version 330\nin vec3 lost;\nvoid main() {}\n")
+def test_course_programs_go_through_the_glsl_runner():
+    """The slides' programs are plain user programs: translated by the dialect like any other."""
+    translation = program_translation(next(p for p in PROGRAMS if p.name == "bump"))
+    assert [t.name for t in translation.interface.textures] == ["heightMap", "displacementMap"]
+    assert [u.field.name for u in translation.interface.uniforms["vert"]] == [
+        "projectionMatrix", "viewMatrix", "modelMatrix", "lightPosition"]
+    assert translation.interface.attributes == {0, 1, 2, 3}
 
 
 @pytest.mark.parametrize("compiler", shaders.COMPILERS)

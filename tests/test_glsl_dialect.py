@@ -1,0 +1,196 @@
+"""The course dialect's errors and interface: messages at the user's own file:line:col for both
+compilers and for the dialect itself; std140 layout; the ``glsl`` command's bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from relief_wgpu import RenderResult
+from relief_wgpu.cli import main
+from relief_wgpu.errors import ParameterError, ShaderError
+from relief_wgpu.glsl_dialect import attribute_for, translate
+from relief_wgpu.program import run_program
+from relief_wgpu.std140 import Field, block_size, leaves
+
+VERT = """#version 330 core
+// A course program with a typo on line 12 · and non-ASCII § comments
+layout(location = 0) in vec3 vp;
+uniform mat4 projectionMatrix;
+uniform mat4 viewMatrix;
+out vec3 colourOut;
+// § more comments · to shift naga's byte offsets
+void main() {
+    // one
+    // two
+    colourOut = vp;
+    gl_Position = projectionMatrix * viewMatirx * vec4(vp, 1.0);
+}
+"""
+FRAG = """#version 330 core
+in vec3 colourOut;
+out vec4 colour;
+void main() { colour = vec4(colourOut, 1.0); }
+"""
+
+
+def write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("compiler", ["naga", "glslang"])
+def test_a_typo_is_reported_at_the_users_line_and_column(gpu, tmp_path, compiler):
+    vert, frag = write(tmp_path, "typo.vert", VERT), write(tmp_path, "ok.frag", FRAG)
+    with pytest.raises(ShaderError) as info:
+        run_program(vert, frag, compiler=compiler, gpu=gpu)
+    message = str(info.value)
+    assert message.startswith(f"{vert}:12:38: {compiler}: "), message
+    assert "viewMatirx" in message and "gl_Position = projectionMatrix * viewMatirx" in message
+
+
+@pytest.mark.parametrize("compiler", ["naga", "glslang"])
+def test_a_type_error_is_placed_at_its_declaration_without_the_validator_dump(gpu, tmp_path, compiler):
+    frag = write(tmp_path, "bad.frag", FRAG.replace("void main() {", "void main() {\n    float x = vec3(1.0);"))
+    with pytest.raises(ShaderError) as info:
+        run_program(write(tmp_path, "ok.vert", VERT.replace("viewMatirx", "viewMatrix")), frag, compiler=compiler,
+                    gpu=gpu)
+    message = str(info.value)
+    assert message.startswith(f"{frag}:5:"), message
+    assert len(message.splitlines()) <= 3 and "┌─" not in message and "relief_" not in message
+
+
+@pytest.mark.parametrize(("vertex", "fragment", "expected"), [
+    ("in vec3 colour;\nvoid main() { gl_Position = vec4(colour, 1.0); }", None,
+     r"v\.vert:2:9: vertex input 'colour' is none of the mesh's attributes"),
+    ("in vec3 vp;\nout vec3 a;\nvoid main() { a = vp; gl_Position = vec4(vp, 1.0); }",
+     "in vec2 a;\nout vec4 c;\nvoid main() { c = vec4(a, 0.0, 1.0); }",
+     r"f\.frag:2:9: varying 'a' is vec2 here but vec3 at .*v\.vert:3:10"),
+    ("in vec3 vp;\nvoid main() { gl_Position = vec4(vp, 1.0); }",
+     "in vec3 lost;\nout vec4 c;\nvoid main() { c = vec4(lost, 1.0); }",
+     r"f\.frag:2:9: varying 'lost' is read by the fragment stage but the vertex stage .* does not write it"),
+    (None, "uniform sampler2D maps[2];\nout vec4 c;\nvoid main() { c = vec4(1.0); }",
+     r"f\.frag:2:19: arrays of samplers are not supported"),
+    (None, "uniform isampler2D ids;\nout vec4 c;\nvoid main() { c = vec4(1.0); }",
+     r"f\.frag:2:9: uniform type isampler2D is not supported"),
+    (None, "uniform Block { vec3 a; };\nout vec4 c;\nvoid main() { c = vec4(1.0); }",
+     r"f\.frag:2:1: uniform blocks are not supported yet"),
+    (None, "void main() { gl_FragColor = gl_TexCoord[0]; }", r"f\.frag:2:30: gl_TexCoord is a fixed-function built-in"),
+    (None, "void main() { gl_FragData[1] = vec4(1.0); }", r"f\.frag:2:15: only gl_FragData\[0\] is supported"),
+    (None, "out vec4 a;\nout vec4 b;\nvoid main() { a = b = vec4(1.0); }", r"f\.frag:3:10: a second fragment output"),
+    (None, "void helper() {}", r"no `void main\(\)` found"),
+    (None, "uniform float x[N];\nvoid main() {}", r"f\.frag:2:15: array length 'N' of 'x' must be a number"),
+    (None, "uniform float x = sin(1.0);\nvoid main() {}", r"f\.frag:2:15: the initialiser of uniform 'x'"),
+    (None, "/* never closed\nvoid main() {}", r"f\.frag:2:1: this /\* comment is never closed"),
+])
+def test_the_dialects_own_errors_name_file_and_line(tmp_path, vertex, fragment, expected):
+    vert = write(tmp_path, "v.vert", "#version 330\n" + vertex) if vertex else None
+    frag = write(tmp_path, "f.frag", "#version 330\n" + (fragment or "out vec4 c;\nvoid main() { c = vec4(1.0); }"))
+    with pytest.raises(ShaderError, match=expected):
+        translate(vert, frag)
+
+
+def test_uniform_values_are_checked_against_the_declarations(gpu):
+    frag = "uniform vec3 lightPos;\nuniform int n = 2;\nout vec4 c;\nvoid main() { c = vec4(lightPos * float(n), 1.0); }"
+    with pytest.raises(ShaderError, match=r"<fragment>:1:14: uniform 'lightPos' \(vec3\) has no value: give one with "
+                                          r"--uniform lightPos="):
+        run_program(None, frag, gpu=gpu)
+    with pytest.raises(ParameterError, match="needs 3 numbers .* got 2"):
+        run_program(None, frag, uniforms={"lightPos": [1, 2]}, gpu=gpu)
+    with pytest.raises(ParameterError, match="declares no uniform 'lightPo'"):
+        run_program(None, frag, uniforms={"lightPo": [1, 2, 3]}, gpu=gpu)
+    with pytest.raises(ParameterError, match="is an integer type"):
+        run_program(None, frag, uniforms={"lightPos": [0, 0, 0], "n": 1.5}, gpu=gpu)
+    with pytest.raises(ParameterError, match="not a finite number"):
+        run_program(None, frag, uniforms={"lightPos": [float("nan"), 0, 0]}, gpu=gpu)
+    with pytest.raises(ShaderError, match="projectionMatrix is a well-known uniform of type mat4 or mat3"):
+        run_program(None, "uniform vec3 projectionMatrix;\nvoid main() { gl_FragColor = vec4(projectionMatrix, 1); }",
+                    gpu=gpu)
+    result = run_program(None, frag, uniforms={"lightPos": [0.5, 0.25, 0]},
+                         camera=__import__("relief_wgpu").Camera(width=8, height=8), gpu=gpu)
+    assert isinstance(result, RenderResult) and (result.color[..., :3] == [255, 128, 0]).all()
+
+
+def test_vertex_inputs_are_bound_by_name():
+    for name, attribute in [("vp", "vp"), ("a_position", "vp"), ("inPosition", "vp"), ("aNormal", "norm"),
+                            ("texCoord", "texCoord"), ("a_texcoord", "texCoord"), ("aTexCoords", "texCoord"),
+                            ("uv", "texCoord"), ("a_tangent", "tangent"), ("vertexPosition", "vp")]:
+        assert attribute_for(name) == attribute, name
+    assert attribute_for("colour") is None and attribute_for("weights") is None
+
+
+def test_std140_layout():
+    structs = {"Light": [Field("vec3", "position"), Field("float", "intensity")]}
+    fields = [Field("float", "a"), Field("vec3", "b"), Field("mat3", "m"), Field("float", "w", 3),
+              Field("Light", "lights", 2), Field("mat2", "r"), Field("bool", "on")]
+    layout, _ = leaves(fields, structs)
+    offsets = {leaf.path: leaf.offset for leaf in layout}
+    assert offsets["a"] == 0 and offsets["b"] == 16 and offsets["m"] == 32            # vec3 aligns to 16
+    assert offsets["w[0]"] == 80 and offsets["w[2]"] == 112                              # array stride 16
+    assert offsets["lights[0].position"] == 128 and offsets["lights[0].intensity"] == 140
+    assert offsets["lights[1].position"] == 144 and offsets["r"] == 160 and offsets["on"] == 192
+    assert block_size(fields, structs) == 208
+
+
+def test_locations_are_rewritten_never_trusted():
+    vert = "#version 330\nlayout(location = 7) in vec2 texCoord;\nlayout(location = 0) in vec3 tangent;\n" \
+           "void main() { gl_Position = vec4(tangent + vec3(texCoord, 0.0), 1.0); }"
+    translation = translate(vert, "#version 330\nout vec4 c;\nvoid main() { c = vec4(1.0); }")
+    assert "layout(location = 2) in vec2 relief_in_texCoord;" in translation.vertex.text
+    assert "layout(location = 3) in vec4 relief_in_tangent;" in translation.vertex.text
+    assert translation.interface.attributes == {2, 3}
+
+
+def run_cli(*args: str) -> tuple[int, str]:
+    proc = subprocess.run([sys.executable, "-m", "relief_wgpu", "glsl", *args], capture_output=True, text=True,
+                          timeout=120)
+    return proc.returncode, proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize(("files", "options", "expected"), [
+    (["missing.frag"], [], "missing.frag: no such shader file"),
+    (["binary.frag"], [], "binary.frag: not a GLSL program"),
+    (["ok.frag"], ["--uniform", "lightPos=1,2"], "needs 3 numbers"),
+    (["ok.frag"], ["--uniform", "lightPos"], "give NAME=VALUE"),
+    (["ok.frag"], ["--uniform", "lightPos=1,2,3", "--texture", "albedo=gone.png"], "'gone.png' does not exist"),
+    (["ok.frag", "other.frag"], [], "need exactly one fragment stage"),
+    (["ok.frag"], ["--uniform", "lightPos=1,2,3", "--uniforms", "missing.toml"], "--uniforms missing.toml: no such"),
+])
+def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, monkeypatch, files, options, expected):
+    monkeypatch.chdir(tmp_path)
+    write(tmp_path, "ok.frag", "uniform vec3 lightPos;\nuniform sampler2D albedo;\n"
+                               "void main() { gl_FragColor = vec4(lightPos, 1.0) * texture2D(albedo, vec2(0.5)); }")
+    write(tmp_path, "other.frag", "void main() {}")
+    (tmp_path / "binary.frag").write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe")
+    status, output = run_cli(*files, *options, "-o", "out.png", "--size", "16")
+    assert status == 2 and expected in output and "Traceback" not in output, output
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_uniforms_from_toml_and_both_compilers(gpu, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    write(tmp_path, "p.frag", "#version 330\nstruct L { vec3 colour; float k; };\nuniform L light;\nout vec4 c;\n"
+                              "void main() { c = vec4(light.colour * light.k, 1.0); }")
+    write(tmp_path, "u.toml", "[light]\ncolour = [1.0, 0.5, 0.0]\nk = 0.5\n")
+    assert main(["glsl", "p.frag", "--uniforms", "u.toml", "--compiler", "both", "-o", "o.png", "--size", "8"]) == 0
+    assert "naga and glslang agree" in capsys.readouterr().out
+    import imageio.v3 as iio
+
+    assert (iio.imread(tmp_path / "o.png")[..., :3] == [128, 64, 0]).all()
+
+
+def test_program_source_strings_and_paths_are_told_apart(gpu, tmp_path):
+    from relief_wgpu.program import as_stage
+
+    assert as_stage("shader.frag") == Path("shader.frag")
+    assert isinstance(as_stage("void main() { gl_FragColor = vec4(1.0); }"), str)
+    with pytest.raises(ShaderError, match="neither a shader file"):
+        as_stage("shader.png")
+    image = run_program(None, "void main() { gl_FragColor = vec4(0.0, 0.0, 1.0, 1.0); }", gpu=gpu,
+                        camera=__import__("relief_wgpu").Camera(width=4, height=4)).color
+    assert (image == [0, 0, 255, 255]).all() and np.asarray(image).shape == (4, 4, 4)
