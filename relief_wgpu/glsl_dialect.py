@@ -83,7 +83,8 @@ DOUBLE_TYPES = {"double": "float", **{f"dvec{n}": f"vec{n}" for n in (2, 3, 4)},
 # The fixed-function built-ins of GLSL 1.10-1.20 that map onto the project's well-known inputs.
 COMPAT_UNIFORMS = {"gl_ModelViewMatrix": "mat4", "gl_ProjectionMatrix": "mat4", "gl_ModelViewProjectionMatrix": "mat4",
                    "gl_NormalMatrix": "mat3", "gl_ModelViewMatrixInverse": "mat4"}
-COMPAT_ATTRIBUTES = {"gl_Vertex": ("vp", "vec4"), "gl_Normal": ("norm", "vec3"), "gl_MultiTexCoord0": ("texCoord", "vec4")}
+COMPAT_ATTRIBUTES = {"gl_Vertex": ("vp", "vec4"), "gl_Normal": ("norm", "vec3"),
+                     "gl_MultiTexCoord0": ("texCoord", "vec4")}
 # A fragment-only program (Shadertoy, glslViewer style) may read these from the full-screen triangle.
 FULLSCREEN_VARYINGS = {"v_texcoord": "vec2", "v_position": "vec4", "texCoord": "vec2", "uv": "vec2"}
 
@@ -216,7 +217,7 @@ def _items(tokens: list[Token]) -> list[_Item]:
             items.append(_Item("pp", [tokens[i]]))
             i += 1
             continue
-        j, depth, kind = i, 0, "decl"
+        j, kind = i, "decl"
         while j < len(tokens):
             t = tokens[j]
             if t.kind == "op" and t.text in "([":
@@ -231,7 +232,7 @@ def _items(tokens: list[Token]) -> list[_Item]:
                     break
                 j = close + 1
                 continue
-            if t.kind == "op" and t.text == ";" and depth == 0:
+            if t.kind == "op" and t.text == ";":
                 break
             if t.kind == "op" and t.text == "}":
                 raise ShaderError(f"{t.where()}: unexpected '}}'")
@@ -348,7 +349,6 @@ class _Stage:
         self.originals = tuple((file, tuple(rows)) for file, rows in files.items())
         if not self.tokens:
             raise ShaderError(f"{display}: the file is empty: is this a GLSL program?")
-        self.version = 110
         self.items = _items(self.tokens)
         self.constants: dict[str, int] = {}
         self.samplers: dict[str, str] = {}        # global sampler name -> kind
@@ -358,7 +358,6 @@ class _Stage:
         self.outputs: list[tuple[str, str, Token]] = []    # fragment outputs: (type, name, token)
         self.inputs: list[tuple[str, str, str, int | None, Token]] = []  # (qualifier, type, name, array, token)
         self.varyings: list[tuple[str, str, str, int | None, Token]] = []  # outputs of the vertex stage
-        self.converted: list[tuple[str, str, int | None]] = []   # uniforms kept in a global: (type, name, array)
         self.compat_uniforms: dict[str, str] = {}
         self.compat_attributes: dict[str, tuple[str, str]] = {}
         self.subroutine_types: dict[str, tuple[list[Token], list[Token]]] = {}
@@ -374,9 +373,6 @@ class _Stage:
         for item in self.items:
             first = item.tokens[0]
             if item.kind == "pp":
-                match = re.match(r"#\s*version\s+(\d+)", first.text)
-                if match:
-                    self.version = int(match.group(1))
                 define = re.match(r"#\s*define\s+(\w+)\s+(\d+)\s*$", first.text)
                 if define:
                     self.constants[define.group(1)] = int(define.group(2))
@@ -405,8 +401,7 @@ class _Stage:
 
     def _function_name(self, tokens: list[Token]) -> Token:
         for k, token in enumerate(tokens):
-            if token.text == "(" and k > 0 and tokens[k - 1].kind == "id" and not (
-                    k > 1 and tokens[k - 2].text == "subroutine"):
+            if token.text == "(" and k > 0 and tokens[k - 1].kind == "id" and tokens[k - 1].text != "subroutine":
                 return tokens[k - 1]
         raise ShaderError(f"{tokens[0].where()}: cannot find this function's name")
 
@@ -698,7 +693,7 @@ class _Stage:
         if name.text == "main":
             head = [t.becomes("relief_main") if t.text == "main" else t for t in head]
         body = self._code(tokens[close + 1:], local)
-        return head + [tokens[open_paren]] + params + [tokens[close]] + body
+        return [*head, tokens[open_paren], *params, tokens[close], *body]
 
     def _code(self, tokens: list[Token], samplers: dict[str, str]) -> list[Token]:
         out: list[Token] = []
@@ -782,12 +777,10 @@ class _Stage:
         name = t.text
         if self.stage == "frag" and name == "gl_FragColor":
             out.append(t.becomes("relief_FragColor"))
-            self.uses_frag_color = True
         elif self.stage == "frag" and name == "gl_FragData":
             if i + 3 < len(tokens) and tokens[i + 1].text == "[" and tokens[i + 2].text in ("0", "0u") \
                     and tokens[i + 3].text == "]":
                 out.append(t.becomes("relief_FragColor"))
-                self.uses_frag_color = True
                 return i + 4
             raise ShaderError(f"{t.where()}: only gl_FragData[0] is supported (the program renders one colour "
                               "target)")
@@ -922,7 +915,8 @@ def _slots(type_name: str, array: int | None) -> int:
     return columns * (array or 1)
 
 
-def translate(vertex: str | Path | None, fragment: str | Path, subroutines: dict[str, str] | None = None) -> Translation:
+def translate(vertex: str | Path | None, fragment: str | Path,
+              subroutines: dict[str, str] | None = None) -> Translation:
     """Translate a program: each stage a path or GLSL source text; ``vertex=None`` draws the fragment
     stage over the whole image (a full-screen triangle, Shadertoy style). ``subroutines`` maps a
     subroutine uniform to the function it calls (default: the first declared for its type)."""
@@ -942,10 +936,10 @@ def translate(vertex: str | Path | None, fragment: str | Path, subroutines: dict
     else:
         vert_lines, vert_name = lines_of(vertex, "<vertex>")
         vert = _Stage(vert_lines, "vert", vert_name, program)
-    for stage, needs in ((vert, "main"), (frag, "main")):
+    for stage in (vert, frag):
         if not stage.has_main and not (stage is frag and stage.has_main_image):
-            raise ShaderError(f"{stage.display}: no `void main()` found{' (nor mainImage)' if stage is frag else ''}: "
-                              "is this a GLSL program of that stage?")
+            also = " (nor mainImage)" if stage is frag else ""
+            raise ShaderError(f"{stage.display}: no `void main()` found{also}: is this a GLSL program of that stage?")
     vert_tokens = vert.rewrite()
     frag_tokens = frag.rewrite()
     _choose_subroutines(program.interface, subroutines or {})
@@ -1058,7 +1052,11 @@ def _copy(name: str, stored: str, convert: str, array: int | None) -> str:
     return f"{name} = {convert.format(stored)};"
 
 
-RECT_HELPERS = """vec4 relief_rect(texture2D t, sampler s, vec2 p) { ivec2 last = textureSize(sampler2D(t, s), 0) - 1; return texelFetch(sampler2D(t, s), clamp(ivec2(floor(p)), ivec2(0), last), 0); }
+# A rectangle texture is read as GL reads one: in texels, clamped to its edge, one level.
+RECT_HELPERS = """vec4 relief_rect(texture2D t, sampler s, vec2 p) {
+    ivec2 last = textureSize(sampler2D(t, s), 0) - 1;
+    return texelFetch(sampler2D(t, s), clamp(ivec2(floor(p)), ivec2(0), last), 0);
+}
 vec4 relief_rect(texture2D t, sampler s, vec2 p, float bias) { return relief_rect(t, s, p); }
 vec4 relief_rect_proj(texture2D t, sampler s, vec3 p) { return relief_rect(t, s, p.xy / p.z); }
 vec4 relief_rect_proj(texture2D t, sampler s, vec4 p) { return relief_rect(t, s, p.xy / p.w); }"""
@@ -1125,7 +1123,7 @@ def _assemble(stage: _Stage, body: list[Token], locations: dict[str, tuple[int, 
         else:
             expanded.append(token)
     body = expanded
-    main = _wrapper(stage, copies, interface)
+    main = _wrapper(stage, copies)
     tokens = header + body + synthetic(main, 1000)
     text, origins, anchors = layout_lines(tokens)
     if "@vertex" in text or "@fragment" in text or "@compute" in text:
@@ -1164,12 +1162,14 @@ def _dispatcher(sub: Subroutine, ret: list[Token], params: list[Token]) -> str:
             f"{fallback} }}")
 
 
-def _wrapper(stage: _Stage, copies: list[str], interface: Interface) -> str:
+def _wrapper(stage: _Stage, copies: list[str]) -> str:
+    """The stage's ``main``: uniform and attribute copies, the user's main (or mainImage), then what
+    GL does after it (clip z remapped, the colour output widened to RGBA)."""
     lines = ["void main() {"]
     lines += [f"    {c}" for c in copies]
     if stage.stage == "vert":
         for attribute, type_name, name, _, _ in stage.inputs:
-            lines.append(f"    {name} = {_widen(f'relief_in_{name}', ATTRIBUTE_TYPES[attribute], type_name, attribute)};")
+            lines.append(f"    {name} = {_widen(f'relief_in_{name}', ATTRIBUTE_TYPES[attribute], type_name)};")
         lines.append("    relief_main();")
         lines.append("    gl_Position.z = (gl_Position.z + gl_Position.w) * 0.5;  // GL's clip z [-1, 1] -> [0, 1]")
     else:
@@ -1182,24 +1182,20 @@ def _wrapper(stage: _Stage, copies: list[str], interface: Interface) -> str:
             lines.append("    mainImage(relief_FragColor, relief_FragCoord.xy);")
         if stage.outputs:
             type_name, name, _ = stage.outputs[0]
-            lines.append(f"    relief_out = {_widen(name, type_name, 'vec4', 'colour')};")
+            lines.append(f"    relief_out = {_widen(name, type_name, 'vec4')};")
         else:
             lines.append("    relief_out = relief_FragColor;")
     lines.append("}")
     return "\n".join(lines)
 
 
-def _widen(value: str, have: str, want: str, attribute: str) -> str:
-    """``value`` of type ``have`` as ``want``: cut, or padded as GL pads (0, 0, 1 for w of points)."""
+def _widen(value: str, have: str, want: str) -> str:
+    """``value`` of type ``have`` as ``want``: cut, or filled from (0, 0, 0, 1) as GL fills a
+    vertex attribute or a colour with fewer components."""
     n_have = (basic(have) or ("f", 1, 1))[2]
     n_want = (basic(want) or ("f", 1, 1))[2]
     if n_have == n_want:
         return value
     if n_want < n_have:
         return f"{value}.{'xyzw'[:n_want]}" if n_want > 1 else f"{value}.x"
-    pad = {"vp": ["0.0", "0.0", "1.0"], "colour": ["0.0", "0.0", "1.0"]}.get(attribute, ["0.0", "0.0", "1.0"])
-    padding = ["0.0", "0.0", "0.0", "1.0"][n_have:n_want]
-    if attribute == "norm":
-        padding = ["0.0"] * (n_want - n_have)
-    del pad
-    return f"{want}({value}, {', '.join(padding)})"
+    return f"{want}({value}, {', '.join(['0.0', '0.0', '0.0', '1.0'][n_have:n_want])})"

@@ -205,7 +205,8 @@ def _error(source: Source, line: int | None, column: int | None, message: str, c
         code = text_lines[line - 1] if 1 <= line <= len(text_lines) else None
         column = None if code is None else column
     if column is None and token and code:
-        found = re.search(rf"\b{re.escape(token)}\b" if token[0].isalnum() or token[0] == "_" else re.escape(token), code)
+        word = token[0].isalnum() or token[0] == "_"
+        found = re.search(rf"\b{re.escape(token)}\b" if word else re.escape(token), code)
         column = found.start() + 1 if found else None
     message = _user_names(message)
     where = f"{file}:{file_line}" + (f":{column}" if column else "")

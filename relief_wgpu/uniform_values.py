@@ -99,7 +99,7 @@ def _evaluate(value: object, type_name: str, structs: Mapping[str, list[Field]],
     if info is None:  # an array constructor float[3](...)
         element = re.sub(r"\[.*$", "", constructor)
         return [_evaluate(a, element, structs, what) for a in args]
-    scalar, columns, rows = info
+    _, columns, rows = info
     flat: list[float] = []
     for a in args:
         flat.extend(_numbers(_evaluate(a, type_name, structs, what), what))
@@ -195,7 +195,8 @@ class _Packer:
         numbers = _numbers(value, what)
         need = sum(leaf.count for leaf in layout)
         if len(numbers) != need:
-            shape = " + ".join(f"{leaf.path} {leaf.count}" for leaf in layout[:4]) + (" + ..." if len(layout) > 4 else "")
+            shape = " + ".join(f"{leaf.path} {leaf.count}" for leaf in layout[:4])
+            shape += " + ..." if len(layout) > 4 else ""
             raise ParameterError(f"{what}: needs {need} number{'s' if need != 1 else ''} ({shape}), got "
                                  f"{len(numbers)}")
         out, k = {}, 0

@@ -53,9 +53,12 @@ def _normal_matrix(frame: Frame) -> np.ndarray:
     return np.linalg.inv(frame.model_view[:3, :3]).T
 
 
+Entry = tuple[tuple[str, ...], Callable[[Frame, str], np.ndarray]]
+
+
 # name -> (allowed types, value for each type). A value is a float array; a matrix is the (rows, columns)
 # matrix as written in mathematics, packed column-major by the caller.
-def _matrix(get: Callable[[Frame], np.ndarray]) -> tuple[tuple[str, ...], Callable[[Frame, str], np.ndarray]]:
+def _matrix(get: Callable[[Frame], np.ndarray]) -> Entry:
     def value(frame: Frame, type_name: str) -> np.ndarray:
         m = get(frame)
         n = 3 if type_name == "mat3" else 4
@@ -66,18 +69,18 @@ def _matrix(get: Callable[[Frame], np.ndarray]) -> tuple[tuple[str, ...], Callab
     return ("mat4", "mat3"), value
 
 
-def _point(get: Callable[[Frame], np.ndarray]) -> tuple[tuple[str, ...], Callable[[Frame, str], np.ndarray]]:
+def _point(get: Callable[[Frame], np.ndarray]) -> Entry:
     def value(frame: Frame, type_name: str) -> np.ndarray:
         p = get(frame)
         return np.append(p, 1.0) if type_name == "vec4" else p
     return ("vec3", "vec4"), value
 
 
-def _fixed(type_name: str, get: Callable[[Frame], object]) -> tuple[tuple[str, ...], Callable[[Frame, str], np.ndarray]]:
+def _fixed(type_name: str, get: Callable[[Frame], object]) -> Entry:
     return (type_name,), lambda frame, _: np.asarray(get(frame), float)
 
 
-WELL_KNOWN: dict[str, tuple[tuple[str, ...], Callable[[Frame, str], np.ndarray]]] = {
+WELL_KNOWN: dict[str, Entry] = {
     # the course's
     "projectionMatrix": _matrix(lambda f: f.gl_projection),
     "viewMatrix": _matrix(lambda f: f.camera.view),

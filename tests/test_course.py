@@ -9,6 +9,7 @@ from conftest import compare_golden, image_difference
 from relief_wgpu import shaders
 from relief_wgpu.course import PROGRAMS, compile_program, program_translation, render_program
 
+
 def test_course_programs_go_through_the_glsl_runner():
     """The slides' programs are plain user programs: translated by the dialect like any other."""
     translation = program_translation(next(p for p in PROGRAMS if p.name == "bump"))

@@ -156,7 +156,8 @@ def test_fixed_function_builtins_equal_the_course_names(gpu):
 
 
 def test_reserved_words_as_names(gpu):
-    plain = "uniform sampler2D albedo;\nvarying vec2 v_texcoord;\nvoid main() { gl_FragColor = texture2D(albedo, v_texcoord); }\n"
+    plain = ("uniform sampler2D albedo;\nvarying vec2 v_texcoord;\n"
+             "void main() { gl_FragColor = texture2D(albedo, v_texcoord); }\n")
     image = draw(gpu, "reserved_names.frag")
     assert np.array_equal(image, draw(gpu, plain)) and image[..., :3].std() > 10
 

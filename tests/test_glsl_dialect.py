@@ -96,11 +96,12 @@ def test_the_dialects_own_errors_name_file_and_line(tmp_path, vertex, fragment, 
 
 
 def test_uniform_values_are_checked_against_the_declarations(gpu):
-    frag = "uniform vec3 lightPos;\nuniform int n = 2;\nout vec4 c;\nvoid main() { c = vec4(lightPos * float(n), 1.0); }"
+    frag = ("uniform vec3 lightPos;\nuniform int n = 2;\nout vec4 c;\n"
+            "void main() { c = vec4(lightPos * float(n), 1.0); }")
     with pytest.raises(ShaderError, match=r"<fragment>:1:14: uniform 'lightPos' \(vec3\) has no value: give one with "
                                           r"--uniform lightPos="):
         run_program(None, frag, gpu=gpu)
-    with pytest.raises(ParameterError, match="needs 3 numbers .* got 2"):
+    with pytest.raises(ParameterError, match=r"needs 3 numbers .* got 2"):
         run_program(None, frag, uniforms={"lightPos": [1, 2]}, gpu=gpu)
     with pytest.raises(ParameterError, match="declares no uniform 'lightPo'"):
         run_program(None, frag, uniforms={"lightPo": [1, 2, 3]}, gpu=gpu)

@@ -3,13 +3,10 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
-import time
 
 import imageio.v3 as iio
-import pytest
 from conftest import image_difference
 
 from relief_wgpu.camera import Camera
