@@ -11,6 +11,7 @@ Typical use::
 from .camera import Camera
 from .errors import ReliefError
 from .material import Light
+from .program import run_program
 from .renderer import Renderer, RenderResult, Scene, render
 from .techniques import REGISTRY, get_technique
 
@@ -24,5 +25,6 @@ __all__ = [
     "Scene",
     "get_technique",
     "render",
+    "run_program",
 ]
 __version__ = "0.1.0"

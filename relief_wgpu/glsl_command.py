@@ -124,6 +124,9 @@ def cmd_glsl(args: argparse.Namespace) -> int:
 
     if not args.output and not args.view:
         raise ParameterError("say where the image goes: -o FILE.png, or --view for a window")
+    if args.output and args.view:
+        raise ParameterError("-o renders headless and --view opens a window: give one (with --view, "
+                             "--screenshot FILE saves the last frame)")
     if args.output and not args.output.lower().endswith(".png"):
         raise ParameterError(f"-o/--output must be a .png file (got {args.output!r})")
     given = program_args(args)
