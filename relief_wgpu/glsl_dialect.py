@@ -365,6 +365,7 @@ class _Stage:
         self.has_main_image = False
         self.frag_coord_upper_left = False
         self.frag_coord_integer = False
+        self.instances: dict[str, dict[str, str]] = {}   # interface block instance -> member -> varying
         self._scan()
 
     # -- first pass: what is declared ---------------------------------------------------------------
@@ -406,6 +407,10 @@ class _Stage:
         raise ShaderError(f"{tokens[0].where()}: cannot find this function's name")
 
     def _fields(self, tokens: list[Token]) -> list[Field]:
+        return [f for f, _ in self._fields_at(tokens)]
+
+    def _fields_at(self, tokens: list[Token]) -> list[tuple[Field, Token]]:
+        """The members of a struct or block body, each with the token of its name."""
         fields = []
         for statement in split_top_level(tokens, ";"):
             statement = [t for t in statement if t.text not in PRECISION]
@@ -417,8 +422,8 @@ class _Stage:
             type_name = self._type_name(decl.type)
             for part in decl.declarators:
                 name, array, _ = _declarator(part)
-                fields.append(Field(type_name, name.text, self._array_length(array or decl.type_array or None,
-                                                                           name)))
+                length = self._array_length(array if array is not None else (decl.type_array or None), name)
+                fields.append((Field(type_name, name.text, length), name))
         return fields
 
     def _type_name(self, token: Token) -> str:
@@ -483,6 +488,10 @@ class _Stage:
                         block_at = len(out)
                         out.append(first.becomes(BLOCK, "pp"))
                     out.extend(self._uniform(decl))
+                    if decl.body is not None and decl.declarators:  # its struct goes above the block
+                        code = self._block_struct(decl)
+                        out[block_at:block_at] = code
+                        block_at += len(code)
                 elif self.stage == "vert" and ("in" in words or "attribute" in words):
                     self._vertex_input(decl)
                 elif ("in" in words or "varying" in words) and self.stage == "frag":
@@ -519,9 +528,20 @@ class _Stage:
 
     def _uniform(self, decl: _Decl) -> list[Token]:
         out: list[Token] = []
-        if decl.body is not None:
-            raise ShaderError(f"{decl.first.where()}: uniform blocks are not supported yet: declare the members "
-                              "as loose uniforms (`uniform vec3 a;`)")
+        if decl.body is not None:  # a uniform block: its members join the stage's block
+            if not decl.declarators:
+                for member, token in self._fields_at(decl.body):
+                    self._check_block_type(member.type, token)
+                    self.program.add_uniform(self.stage, Uniform(member, token.where()), token)
+                return out
+            if len(decl.declarators) > 1 or _declarator(decl.declarators[0])[1] is not None:
+                raise ShaderError(f"{decl.first.where()}: arrays of uniform blocks are not supported")
+            instance = decl.declarators[0][0]
+            struct = f"relief_block_{decl.type.text}"
+            self.structs[struct] = self._fields(decl.body)
+            self._check_block_type(struct, instance)
+            self.program.add_uniform(self.stage, Uniform(Field(struct, instance.text), instance.where()), instance)
+            return out
         if decl.type.text in SAMPLERS:
             kind = SAMPLERS[decl.type.text]
             for part in decl.declarators:
@@ -548,6 +568,12 @@ class _Stage:
             uniform = Uniform(Field(type_name, name.text, length), name.where(), default)
             self.program.add_uniform(self.stage, uniform, name)
         return out
+
+    def _block_struct(self, decl: _Decl) -> list[Token]:
+        """``uniform Name { ... } instance;`` as the struct the stage's block holds ``instance`` as."""
+        members = self._code([t for t in decl.body if t.text not in PRECISION], self.samplers)
+        head = decl.type.becomes(f"struct relief_block_{decl.type.text} {{", "pp")
+        return [head, *members, decl.body[-1].becomes("};", "pp") if decl.body else head.becomes("};")]
 
     def _check_block_type(self, type_name: str, name: Token) -> None:
         if basic(type_name) is None and type_name not in self.structs:
@@ -579,8 +605,7 @@ class _Stage:
 
     def _varying(self, decl: _Decl, direction: str) -> list[Token]:
         if decl.body is not None:
-            raise ShaderError(f"{decl.first.where()}: interface blocks are not supported yet: declare the "
-                              "varyings one by one")
+            return self._interface_block(decl, direction)
         interpolation = [q.text for q in decl.qualifiers if q.text in INTERPOLATION]
         qualifier = interpolation[0] if interpolation else ""
         aux = [q.text for q in decl.qualifiers if q.text in ("centroid", "sample")]
@@ -606,6 +631,33 @@ class _Stage:
             out.append(name.becomes(
                 f"layout(location = {location}) @@INTERP:{name.text}@@{' '.join(aux) + ' ' if aux else ''}"
                 f"{direction} {type_name} {name.text}{suffix};"))
+        return out
+
+    def _interface_block(self, decl: _Decl, direction: str) -> list[Token]:
+        """``out Name { ... } instance;`` becomes one varying per member, named after the block (so the
+        stages match by block name, as in GL); ``instance.member`` in the code is that varying."""
+        block = decl.type.text
+        if len(decl.declarators) > 1 or (decl.declarators and _declarator(decl.declarators[0])[1] is not None):
+            raise ShaderError(f"{decl.first.where()}: arrays of interface blocks are not supported")
+        instance = decl.declarators[0][0].text if decl.declarators else None
+        out: list[Token] = []
+        renamed: dict[str, str] = {}
+        for statement in split_top_level(decl.body, ";"):
+            member_decl = _parse_decl([t for t in statement if t.text not in PRECISION]) if statement else None
+            if member_decl is None:
+                continue
+            member_decl.qualifiers += [q for q in decl.qualifiers if q.text in INTERPOLATION]
+            flattened = []
+            for part in member_decl.declarators:
+                name = part[0]
+                varying = f"relief_{block}_{name.text}" if instance else name.text
+                renamed[name.text] = varying
+                self.program.varying_names[varying] = f"{block}.{name.text}"
+                flattened.append([name.becomes(varying), *part[1:]])
+            member_decl.declarators = flattened
+            out += self._varying(member_decl, direction)
+        if instance:
+            self.instances[instance] = renamed
         return out
 
     def _fragment_output(self, decl: _Decl) -> list[Token]:
@@ -737,6 +789,13 @@ class _Stage:
                 raise ShaderError(f"{t.where()}: {t.text}() (depth-comparison lookups) is not supported")
             elif after is not None and after.text == "(" and t.text in ("texture2DRect", "texture2DRectProj"):
                 raise ShaderError(f"{t.where()}: {t.text}() needs a sampler2DRect as its first argument")
+            elif t.text in self.instances and after is not None and after.text == "." and i + 2 < len(tokens):
+                member = tokens[i + 2].text
+                if member not in self.instances[t.text]:
+                    raise ShaderError(f"{tokens[i + 2].where()}: interface block {t.text!r} has no member {member!r}")
+                out.append(t.becomes(self.instances[t.text][member]))
+                i += 3
+                continue
             elif t.text.startswith("gl_"):
                 i = self._builtin(tokens, i, out)
                 continue
@@ -882,6 +941,7 @@ class _Program:
         self.interface = Interface()
         self.subroutine_functions: dict[tuple[str, str], list[str]] = {}
         self.uses_rect = False
+        self.varying_names: dict[str, str] = {}   # flattened interface block member -> Block.member
         self._texture_where: dict[str, tuple[str, str]] = {}
 
     def add_texture(self, name: Token, kind: str) -> None:
@@ -910,6 +970,7 @@ class _Program:
 
 
 def _slots(type_name: str, array: int | None) -> int:
+    """Locations a varying takes: a column per matrix, an element per array entry."""
     info = basic(type_name)
     columns = info[1] if info else 1
     return columns * (array or 1)
@@ -1002,16 +1063,17 @@ def _match_varyings(vert: _Stage, frag: _Stage) -> dict[str, tuple[int, str]]:
         locations[name] = (slot, qualifier)
         slot += _slots(type_name, array)
     for qualifier, type_name, name, array, token in frag.inputs:
+        shown = vert.program.varying_names.get(name, name)
         if name not in written:
-            outputs = ", ".join(written) or "none"
-            raise ShaderError(f"{token.where()}: varying {name!r} is read by the fragment stage but the vertex "
+            outputs = ", ".join(vert.program.varying_names.get(n, n) for n in written) or "none"
+            raise ShaderError(f"{token.where()}: varying {shown!r} is read by the fragment stage but the vertex "
                               f"stage ({vert.display}) does not write it (its outputs: {outputs})")
         v_qualifier, v_type, v_array, v_token = written[name]
         if (v_type, v_array) != (type_name, array):
-            raise ShaderError(f"{token.where()}: varying {name!r} is {_describe(type_name, array)} here but "
+            raise ShaderError(f"{token.where()}: varying {shown!r} is {_describe(type_name, array)} here but "
                               f"{_describe(v_type, v_array)} at {v_token.where()}: make them agree")
         if qualifier and v_qualifier and qualifier != v_qualifier and "smooth" not in (qualifier, v_qualifier):
-            raise ShaderError(f"{token.where()}: varying {name!r} is {qualifier} here but {v_qualifier} at "
+            raise ShaderError(f"{token.where()}: varying {shown!r} is {qualifier} here but {v_qualifier} at "
                               f"{v_token.where()}: make the interpolation qualifiers agree")
         chosen = qualifier or v_qualifier
         if (basic(type_name) or ("f",))[0] in "iub":

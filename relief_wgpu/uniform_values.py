@@ -153,6 +153,19 @@ class _Packer:
             for path, numbers in self._split(f, default, f"{what}, its initialiser").items():
                 out.setdefault(path, numbers)
             missing = [leaf for leaf in layout if leaf.path not in out]
+        if missing and f.type.startswith("relief_block_"):  # a named uniform block: its members may be well known
+            for member in self.structs[f.type]:
+                if any(leaf.path.startswith(f"{prefix}.{member.name}") for leaf in missing):
+                    try:
+                        known = well_known_value(member.name, member.type, member.array, self.frame)
+                    except ValueError as exc:
+                        raise ShaderError(f"{uniform.where}: {exc}") from None
+                    if known is not None:
+                        info = basic(member.type)
+                        known = known.T if info and info[1] > 1 else known
+                        inner = [leaf for leaf in layout if leaf.path.startswith(f"{prefix}.{member.name}")]
+                        out.update(self._split_leaves(inner, known, what))
+            missing = [leaf for leaf in layout if leaf.path not in out]
         if missing:
             try:
                 known = well_known_value(f.name, f.type, f.array, self.frame)

@@ -201,3 +201,39 @@ def test_sampler3d_reads_a_npy_volume(gpu, tmp_path):
     image = draw(gpu, "sampler3d.frag", textures={"volume": str(tmp_path / "volume.npy")},
                  uniforms={"slice": 2.5 / 4})
     assert_close(image[..., :3], np.round(volume[2][::-1] * 255))
+
+
+LOOSE_VERT = """#version 330 core
+in vec3 aPos;
+in vec3 aNormal;
+in vec2 aTexCoords;
+uniform mat4 projectionMatrix, viewMatrix, modelMatrix;
+uniform float lift;
+out vec3 FragPos;
+out vec3 Normal;
+out vec2 TexCoords;
+void main() {
+    FragPos = vec3(modelMatrix * vec4(aPos, 1.0));
+    Normal = aNormal;
+    TexCoords = aTexCoords;
+    gl_Position = projectionMatrix * viewMatrix * vec4(FragPos + aNormal * lift, 1.0);
+}
+"""
+LOOSE_FRAG = """#version 330 core
+out vec4 FragColor;
+in vec3 FragPos;
+in vec3 Normal;
+in vec2 TexCoords;
+uniform sampler2D diffuseTexture;
+void main() {
+    FragColor = texture(diffuseTexture, TexCoords) * (0.5 + 0.5 * Normal.y);
+}
+"""
+
+
+def test_uniform_and_interface_blocks_equal_loose_declarations(gpu):
+    camera = Camera(eye=(0.0, 1.2, 1.4), width=96, height=96)
+    blocks = draw(gpu, "interface_blocks.vert", "interface_blocks.frag", mesh="sphere", camera=camera,
+                  uniforms={"object.lift": 0.1})
+    loose = draw(gpu, LOOSE_VERT, LOOSE_FRAG, mesh="sphere", camera=camera, uniforms={"lift": 0.1})
+    assert np.array_equal(blocks, loose) and blocks[..., :3].std() > 10
