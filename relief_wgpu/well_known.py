@@ -107,6 +107,12 @@ WELL_KNOWN: dict[str, Entry] = {
     "u_modelMatrix": _matrix(lambda f: f.model),
     "u_modelViewProjectionMatrix": _matrix(lambda f: f.gl_projection @ f.model_view),
     "u_normalMatrix": _matrix(_normal_matrix),
+    # LearnOpenGL's
+    "model": _matrix(lambda f: f.model),
+    "view": _matrix(lambda f: f.camera.view),
+    "projection": _matrix(lambda f: f.gl_projection),
+    "viewPos": _point(lambda f: np.array(f.camera.eye)),
+    "lightPos": _point(lambda f: np.array(f.light)),
     # Shadertoy's
     "iTime": _fixed("float", lambda f: f.time),
     "iTimeDelta": _fixed("float", lambda f: 1.0 / 60.0),

@@ -99,23 +99,23 @@ def test_the_dialects_own_errors_name_file_and_line(tmp_path, vertex, fragment, 
 
 
 def test_uniform_values_are_checked_against_the_declarations(gpu):
-    frag = ("uniform vec3 lightPos;\nuniform int n = 2;\nout vec4 c;\n"
-            "void main() { c = vec4(lightPos * float(n), 1.0); }")
-    with pytest.raises(ShaderError, match=r"<fragment>:1:14: uniform 'lightPos' \(vec3\) has no value: give one with "
-                                          r"--uniform lightPos="):
+    frag = ("uniform vec3 tint;\nuniform int n = 2;\nout vec4 c;\n"
+            "void main() { c = vec4(tint * float(n), 1.0); }")
+    with pytest.raises(ShaderError, match=r"<fragment>:1:14: uniform 'tint' \(vec3\) has no value: give one with "
+                                          r"--uniform tint="):
         run_program(None, frag, gpu=gpu)
     with pytest.raises(ParameterError, match=r"needs 3 numbers .* got 2"):
-        run_program(None, frag, uniforms={"lightPos": [1, 2]}, gpu=gpu)
-    with pytest.raises(ParameterError, match="declares no uniform 'lightPo'"):
-        run_program(None, frag, uniforms={"lightPo": [1, 2, 3]}, gpu=gpu)
+        run_program(None, frag, uniforms={"tint": [1, 2]}, gpu=gpu)
+    with pytest.raises(ParameterError, match="declares no uniform 'tin'"):
+        run_program(None, frag, uniforms={"tin": [1, 2, 3]}, gpu=gpu)
     with pytest.raises(ParameterError, match="is an integer type"):
-        run_program(None, frag, uniforms={"lightPos": [0, 0, 0], "n": 1.5}, gpu=gpu)
+        run_program(None, frag, uniforms={"tint": [0, 0, 0], "n": 1.5}, gpu=gpu)
     with pytest.raises(ParameterError, match="not a finite number"):
-        run_program(None, frag, uniforms={"lightPos": [float("nan"), 0, 0]}, gpu=gpu)
+        run_program(None, frag, uniforms={"tint": [float("nan"), 0, 0]}, gpu=gpu)
     with pytest.raises(ShaderError, match="projectionMatrix is a well-known uniform of type mat4 or mat3"):
         run_program(None, "uniform vec3 projectionMatrix;\nvoid main() { gl_FragColor = vec4(projectionMatrix, 1); }",
                     gpu=gpu)
-    result = run_program(None, frag, uniforms={"lightPos": [0.5, 0.25, 0]},
+    result = run_program(None, frag, uniforms={"tint": [0.5, 0.25, 0]},
                          camera=__import__("relief_wgpu").Camera(width=8, height=8), gpu=gpu)
     assert isinstance(result, RenderResult) and (result.color[..., :3] == [255, 128, 0]).all()
 
@@ -159,16 +159,16 @@ def run_cli(*args: str) -> tuple[int, str]:
 @pytest.mark.parametrize(("files", "options", "expected"), [
     (["missing.frag"], [], "missing.frag: no such shader file"),
     (["binary.frag"], [], "binary.frag: not a GLSL program"),
-    (["ok.frag"], ["--uniform", "lightPos=1,2"], "needs 3 numbers"),
-    (["ok.frag"], ["--uniform", "lightPos"], "give NAME=VALUE"),
-    (["ok.frag"], ["--uniform", "lightPos=1,2,3", "--texture", "albedo=gone.png"], "'gone.png' does not exist"),
+    (["ok.frag"], ["--uniform", "tint=1,2"], "needs 3 numbers"),
+    (["ok.frag"], ["--uniform", "tint"], "give NAME=VALUE"),
+    (["ok.frag"], ["--uniform", "tint=1,2,3", "--texture", "albedo=gone.png"], "'gone.png' does not exist"),
     (["ok.frag", "other.frag"], [], "need exactly one fragment stage"),
-    (["ok.frag"], ["--uniform", "lightPos=1,2,3", "--uniforms", "missing.toml"], "--uniforms missing.toml: no such"),
+    (["ok.frag"], ["--uniform", "tint=1,2,3", "--uniforms", "missing.toml"], "--uniforms missing.toml: no such"),
 ])
 def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, monkeypatch, files, options, expected):
     monkeypatch.chdir(tmp_path)
-    write(tmp_path, "ok.frag", "uniform vec3 lightPos;\nuniform sampler2D albedo;\n"
-                               "void main() { gl_FragColor = vec4(lightPos, 1.0) * texture2D(albedo, vec2(0.5)); }")
+    write(tmp_path, "ok.frag", "uniform vec3 tint;\nuniform sampler2D albedo;\n"
+                               "void main() { gl_FragColor = vec4(tint, 1.0) * texture2D(albedo, vec2(0.5)); }")
     write(tmp_path, "other.frag", "void main() {}")
     (tmp_path / "binary.frag").write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe")
     status, output = run_cli(*files, *options, "-o", "out.png", "--size", "16")
