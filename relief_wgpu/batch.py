@@ -1,31 +1,13 @@
 """``relief-wgpu batch JOB.toml``: scenes × techniques × views to PNG (and aux npz), turntables.
 
-A job file (TOML, read with the standard library)::
-
-    [output]
-    dir = "out/batch"                         # created if missing
-    name = "{scene}-{technique}-{view:03d}"   # file name template (without .png)
-    size = 256                                # or "320x240"
-    aux = ["uv", "depth"]                     # optional: NAME.npz beside each PNG
-    gif = true                                # optional: one turntable GIF per scene x technique
-    mp4 = false                               # optional: the same as MP4 (needs imageio-ffmpeg)
-
-    [[scene]]                                 # one or more; any `render` scene option
-    name = "bricks"
-    pattern = "bricks"
-    depth_scale = 0.08
-
-    [views]                                   # explicit eyes, or an orbit, or both
-    eyes = [[0.0, 0.9, 1.1]]
-    orbit = { count = 8, radius = 1.3, height = 0.9 }
-    target = [0.0, 0.0, 0.0]
-
-    techniques = ["relief", "cone"]           # top level; default: the whole registry
-
+The job format is in docs/batch.md. Every key and value is checked, and every item built and
+validated, before anything renders: a mistake is one ParameterError naming ``file: [table] key``.
 One Renderer serves the whole job, so the device, shaders, pipelines and maps are made once.
 Rendering and readback run on the calling thread while PNG encoding runs on worker threads.
-Every output is written atomically; ``--resume`` skips outputs that exist; a failing item is
-reported at the end and makes the exit status 1 without stopping the others.
+An item is complete when all its files are: its npz is written before its PNG, each atomically,
+so ``--resume`` (which skips items whose files all exist) repairs an interrupted run; stale
+temporary files are removed when a run starts. A failing item is reported at the end and makes
+the exit status 1 without stopping the others.
 """
 
 from __future__ import annotations
@@ -48,8 +30,44 @@ from .material import Light
 from .renderer import Renderer, Scene, check_aux
 from .techniques import REGISTRY, get_technique
 
-SCENE_KEYS = {"name", "pattern", "height", "albedo", "mesh", "depth_scale", "tiling", "steps", "min_steps", "refine",
-              "iters", "subdiv", "slices", "shadows", "envmap", "fov", "light"}
+NUMBER, WHOLE, TEXT, FLAG, TABLE, LIST = "a number", "a whole number", "a string", "true or false", "a table", \
+    "a list"
+SCENE_KEYS = {"name": TEXT, "pattern": TEXT, "height": TEXT, "albedo": TEXT, "mesh": TEXT, "depth_scale": NUMBER,
+              "tiling": NUMBER, "steps": WHOLE, "min_steps": WHOLE, "refine": WHOLE, "iters": WHOLE, "subdiv": WHOLE,
+              "slices": WHOLE, "shadows": TEXT, "envmap": TEXT, "fov": NUMBER, "light": LIST, "height_invert": FLAG}
+OUTPUT_KEYS = {"dir": TEXT, "name": TEXT, "size": "N or \"WxH\"", "aux": LIST, "gif": FLAG, "mp4": FLAG}
+VIEWS_KEYS = {"eyes": LIST, "orbit": TABLE, "target": LIST}
+ORBIT_KEYS = {"count": WHOLE, "radius": NUMBER, "height": NUMBER}
+TOP_KEYS = {"output": TABLE, "scene": "a list of [[scene]] tables", "views": TABLE, "techniques": LIST}
+
+
+def _is(value: object, kind: str) -> bool:
+    if kind == NUMBER:
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if kind == WHOLE:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if kind == TEXT:
+        return isinstance(value, str)
+    if kind == FLAG:
+        return isinstance(value, bool)
+    if kind == TABLE:
+        return isinstance(value, dict)
+    if kind == LIST:
+        return isinstance(value, list)
+    return True  # checked where it is read
+
+
+def _table(value: object, keys: dict[str, str], source: str, where: str) -> dict:
+    """``value`` as a table whose keys are all known and of the right type."""
+    if not isinstance(value, dict):
+        raise _fail(source, where, f"must be a table (got {value!r})")
+    for key, item in value.items():
+        name = f"{where}.{key}" if where else key
+        if key not in keys:
+            raise _fail(source, name, f"unknown key; {where or 'the job'} has {', '.join(keys)}")
+        if not _is(item, keys[key]):
+            raise _fail(source, name, f"must be {keys[key]} (got {item!r})")
+    return value
 
 
 @dataclass(frozen=True)
@@ -96,13 +114,12 @@ def _views(table: dict, source: str) -> list[tuple[float, float, float]]:
     eyes = [_vec3(e, source, "views.eyes") for e in table.get("eyes", [])]
     orbit = table.get("orbit")
     if orbit is not None:
-        if not isinstance(orbit, dict):
-            raise _fail(source, "views.orbit", "must be a table {count, radius, height}")
+        _table(orbit, ORBIT_KEYS, source, "views.orbit")
         count, radius, height = orbit.get("count", 8), orbit.get("radius", 1.3), orbit.get("height", 0.9)
-        if not (isinstance(count, int) and count >= 1):
-            raise _fail(source, "views.orbit.count", f"must be a whole number >= 1 (got {count!r})")
-        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in (radius, height)) or radius <= 0:
-            raise _fail(source, "views.orbit", f"radius must be > 0 and height finite (got {radius!r}, {height!r})")
+        if count < 1:
+            raise _fail(source, "views.orbit.count", f"must be at least 1 (got {count!r})")
+        if radius <= 0:
+            raise _fail(source, "views.orbit.radius", f"must be > 0 (got {radius!r})")
         angles = [2 * math.pi * k / count for k in range(count)]
         eyes += [(radius * math.sin(a), float(height), radius * math.cos(a)) for a in angles]
     if not eyes:
@@ -110,43 +127,78 @@ def _views(table: dict, source: str) -> list[tuple[float, float, float]]:
     return eyes
 
 
+def _check_files(table: dict, source: str, index: int) -> None:
+    """The files a scene names must exist (before anything renders)."""
+    from .environment import PROCEDURAL
+
+    for key in ("height", "albedo", "mesh", "envmap"):
+        value = table.get(key)
+        if value is None or (key == "mesh" and not value.lower().endswith(".obj")) or (
+                key == "envmap" and value in PROCEDURAL):
+            continue
+        if not Path(value).exists():
+            raise _fail(source, f"scene[{index}].{key}", f"{value!r} does not exist: check the path")
+
+
+def _output_path(out_dir: Path, stem: str, source: str) -> Path:
+    path = out_dir / f"{stem}.png"
+    inside = out_dir.resolve()
+    if Path(stem).is_absolute() or not path.resolve().is_relative_to(inside):
+        raise _fail(source, "output.name", f"the template gives {stem!r}, which is outside the output folder")
+    return path
+
+
 def load_job(path: str | Path) -> Job:
-    """Parse and check a job file; every mistake is a ParameterError naming the key or line."""
-    try:
-        import tomllib
-    except ImportError:  # Python 3.10
-        raise ParameterError("batch jobs need Python 3.11 or newer (tomllib)") from None
+    """Parse and check a job file; every mistake is a ParameterError naming the key or line.
+
+    Every item is built and validated here, so a job that loads renders nothing it should refuse."""
+    import tomllib
+
     source = str(path)
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)
     except OSError as exc:
         raise ParameterError(f"job file '{source}' cannot be read: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"job file '{source}' is not UTF-8 text: save it as UTF-8") from exc
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"job file '{source}' is not valid TOML: {exc}") from exc
-    unknown = set(data) - {"output", "scene", "views", "techniques"}
-    if unknown:
-        raise _fail(source, sorted(unknown)[0], "unknown key; the job has output, scene, views, techniques")
-    output = data.get("output", {})
+    _table(data, TOP_KEYS, source, "")
+    output = _table(data.get("output", {}), OUTPUT_KEYS, source, "output")
+    views = _table(data.get("views", {}), VIEWS_KEYS, source, "views")
     out_dir = Path(output.get("dir", "out/batch"))
     template = output.get("name", "{scene}-{technique}-{view:03d}")
     width, height = _size(output.get("size", 256), source)
-    aux = check_aux(tuple(output.get("aux", ())))
+    aux_names = output.get("aux", [])
+    if not all(isinstance(a, str) for a in aux_names):
+        raise _fail(source, "output.aux", f"must be a list of names (got {aux_names!r})")
+    try:
+        aux = check_aux(tuple(aux_names))
+    except ParameterError as exc:
+        raise _fail(source, "output.aux", str(exc)) from None
     techniques = data.get("techniques", [t.name for t in REGISTRY])
-    if not isinstance(techniques, list) or not techniques:
+    if not techniques or not all(isinstance(t, str) for t in techniques):
         raise _fail(source, "techniques", "must be a non-empty list of technique names")
+    for technique in techniques:
+        try:
+            get_technique(technique)
+        except ReliefError as exc:
+            raise _fail(source, "techniques", str(exc)) from None
     scenes = data.get("scene")
-    if not isinstance(scenes, list) or not scenes:
+    if not isinstance(scenes, list) or not scenes or not all(isinstance(t, dict) for t in scenes):
         raise _fail(source, "scene", "give at least one [[scene]] table")
-    eyes = _views(data.get("views", {}), source)
-    target = _vec3(data.get("views", {}).get("target", [0.0, 0.0, 0.0]), source, "views.target")
-    job = Job([], aux, bool(output.get("gif", False)), bool(output.get("mp4", False)), out_dir)
+    eyes = _views(views, source)
+    target = _vec3(views.get("target", [0.0, 0.0, 0.0]), source, "views.target")
+    job = Job([], aux, output.get("gif", False), output.get("mp4", False), out_dir)
+    names: dict[str, str] = {}
     for index, table in enumerate(scenes):
-        bad = set(table) - SCENE_KEYS
-        if bad:
-            raise _fail(source, f"scene[{index}].{sorted(bad)[0]}",
-                        f"unknown scene key; known: {', '.join(sorted(SCENE_KEYS))}")
-        name = str(table.get("name", f"scene{index}"))
+        _table(table, SCENE_KEYS, source, f"scene[{index}]")
+        _check_files(table, source, index)
+        name = table.get("name", f"scene{index}")
+        if name in names:
+            raise _fail(source, f"scene[{index}].name", f"{name!r} is also scene[{names[name]}]'s name")
+        names[name] = str(index)
         fields = {k: v for k, v in table.items() if k not in ("name", "fov", "light")}
         if "light" in table:
             fields["light"] = Light(position=_vec3(table["light"], source, f"scene[{index}].light"))
@@ -154,14 +206,44 @@ def load_job(path: str | Path) -> Job:
             fields["pattern"] = None
         for technique in techniques:
             for view, eye in enumerate(eyes):
-                camera = Camera(eye=eye, target=target, fov=float(table.get("fov", 45.0)), width=width, height=height)
-                scene = Scene(technique=technique, camera=camera, **fields)
+                try:
+                    camera = Camera(eye=eye, target=target, fov=float(table.get("fov", 45.0)), width=width,
+                                    height=height)
+                    scene = Scene(technique=technique, camera=camera, **fields).validated()
+                except ReliefError as exc:
+                    raise _fail(source, f"scene[{index}]", str(exc)) from None
                 try:
                     stem = template.format(scene=name, technique=technique, view=view)
-                except (KeyError, ValueError, IndexError) as exc:
+                except (KeyError, ValueError, IndexError, AttributeError) as exc:
                     raise _fail(source, "output.name", f"bad template {template!r}: {exc}") from exc
-                job.items.append(Item(scene, name, technique, view, out_dir / f"{stem}.png"))
+                job.items.append(Item(scene, name, technique, view, _output_path(out_dir, stem, source)))
+    seen: dict[Path, Item] = {}
+    for item in job.items:
+        if item.path in seen:
+            first = seen[item.path]
+            raise _fail(source, "output.name", f"{template!r} gives {item.path.name!r} to two images "
+                        f"({first.scene_name}, {first.technique}, view {first.view} and {item.scene_name}, "
+                        f"{item.technique}, view {item.view}): use {{scene}}, {{technique}} and {{view}}")
+        seen[item.path] = item
     return job
+
+
+def prepare_output(job: Job) -> None:
+    """Create the output folder and remove temporary files an interrupted run left in it."""
+    if job.out_dir.exists() and not job.out_dir.is_dir():
+        raise ParameterError(f"output folder '{job.out_dir}' is a file: choose another [output] dir")
+    try:
+        job.out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(f"output folder '{job.out_dir}' cannot be created ({exc.strerror or exc}): "
+                             "choose another [output] dir") from None
+    for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()} | {job.out_dir}:
+        images.remove_stale_temporaries(folder)
+
+
+def item_done(item: Item, aux: tuple[str, ...]) -> bool:
+    """Whether every file of ``item`` exists (its npz when the job has aux buffers, then its PNG)."""
+    return item.path.is_file() and (not aux or item.path.with_suffix(".npz").is_file())
 
 
 class Progress:
@@ -203,9 +285,11 @@ class Report:
 
 
 def _write(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
-    images.save_png(item.path, color)
+    # the PNG last: an item whose PNG exists is complete
+    item.path.parent.mkdir(parents=True, exist_ok=True)
     if arrays:
         images.save_npz(item.path.with_suffix(".npz"), **arrays)
+    images.save_png(item.path, color)
 
 
 def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = False, overlap: bool = True,
@@ -215,7 +299,7 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
     ``encode=False`` renders and reads back only (the render-only throughput to compare with).
     """
     report = Report()
-    job.out_dir.mkdir(parents=True, exist_ok=True)
+    prepare_output(job)
     progress = Progress(len(job.items), quiet)
     frames: dict[tuple[str, str], list[np.ndarray]] = {}
     pending: list[tuple[Item, Future]] = []
@@ -230,12 +314,11 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         for item in job.items:
-            if resume and item.path.is_file():
+            if resume and item_done(item, job.aux):
                 report.skipped += 1
                 progress.step(f"skip {item.path.name}")
                 continue
             try:
-                get_technique(item.technique)
                 result = renderer.render(item.scene, job.aux)
             except ReliefError as exc:
                 report.failures.append((str(item.path), str(exc)))

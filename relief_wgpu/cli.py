@@ -56,6 +56,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--height", help="height map image (first channel; H = 1 on the polygon)")
     source.add_argument("--pattern", help=f"procedural height field: {', '.join(pattern_names())} (default bricks)")
+    parser.add_argument("--height-invert", action="store_true",
+                        help="the height map is a depth map (white = deep, e.g. LearnOpenGL's *_disp images)")
     parser.add_argument("--albedo", help="albedo image (sRGB)")
     for name, p in PARAMETERS.items():
         kind = int if p.integer else float
@@ -99,6 +101,7 @@ def scene_from_args(args: argparse.Namespace) -> object:
         mesh=args.mesh,
         pattern=None if args.height else (args.pattern or "bricks"),
         height=args.height,
+        height_invert=args.height_invert,
         albedo=args.albedo,
         shadows=args.shadows,
         camera=camera,
@@ -400,12 +403,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Render a job file; exit 1 when any item failed."""
-    from .batch import load_job, run_job
+    from .batch import load_job, prepare_output, run_job
     from .renderer import Renderer
 
     job = load_job(args.job)
     job.gif = job.gif or args.gif
     job.mp4 = job.mp4 or args.mp4
+    prepare_output(job)   # a folder that cannot be made fails now, before the device starts
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     report = run_job(job, renderer, resume=args.resume, quiet=args.quiet, overlap=not args.no_overlap,
                      encode=not args.render_only)
@@ -459,7 +463,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("batch", help="render a TOML job: scenes x techniques x views")
-    p.add_argument("job", help="the job file (see relief_wgpu/batch.py for its format)")
+    p.add_argument("job", help="the job file (TOML; its format is in docs/batch.md)")
     p.add_argument("--resume", action="store_true", help="skip outputs that exist")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-overlap", action="store_true", help="encode PNGs on the rendering thread (to compare)")
@@ -523,11 +527,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread like Ctrl-C's KeyboardInterrupt, so that a write in
+    progress removes its temporary file before the process exits."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``relief-wgpu``; returns the exit status."""
+    """Entry point of ``relief-wgpu``; returns the exit status (2 for a user error, 130 after
+    Ctrl-C, 143 after SIGTERM)."""
+    import signal
+    import threading
+
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     parser = build_parser()
     args = parser.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except ReliefError as exc:
@@ -536,6 +555,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("relief-wgpu: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("relief-wgpu: terminated", file=sys.stderr)
+        return 143
 
 
 if __name__ == "__main__":

@@ -211,13 +211,27 @@ def _new_file_mode() -> int:
     return 0o666 & ~mask
 
 
+TEMP_GLOB = ".*.tmp.*"   # the temporary files atomic_write makes
+
+
+def remove_stale_temporaries(folder: PathLike) -> int:
+    """Remove the temporary files an interrupted write left in ``folder``; returns how many."""
+    count = 0
+    for stale in Path(folder).glob(TEMP_GLOB):
+        with contextlib.suppress(OSError):
+            stale.unlink()
+            count += 1
+    return count
+
+
 def atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> None:
     """Call ``write(tmp_path)`` on a temporary file beside ``path``, then
     rename it onto ``path``; on any failure remove it and raise ImageError."""
     check_writable(path)
     p = Path(path)
     try:
-        fd, tmp = tempfile.mkstemp(suffix=suffix, prefix=f".{p.name}.", dir=p.parent)
+        # ".NAME.XXXX.tmp.png": hidden, recognisable as a leftover (TEMP_GLOB), the format's suffix last
+        fd, tmp = tempfile.mkstemp(suffix=f".tmp{suffix}", prefix=f".{p.name}.", dir=p.parent)
     except OSError as exc:
         raise ImageError(
             f"cannot write '{p}': cannot create a file in '{p.parent}' "

@@ -11,12 +11,14 @@ The names and bindings mirror ``glsl/common/bindings.glsl`` one for one:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .camera import Camera, gpu_matrix
 from .environment import ENV_MODES, ENV_PARAMS, EnvironmentParams, rotation
+from .errors import ParameterError
 from .gpu import Gpu
 from .textures import height_format
 
@@ -55,6 +57,21 @@ class Light:
     position: tuple[float, float, float] = (0.6, 1.6, 0.9)
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     ambient: float = 0.12
+
+    def check(self) -> Light:
+        """This light, its numbers checked (ParameterError naming the bad one)."""
+        for name, size in (("position", 3), ("color", 3)):
+            value = getattr(self, name)
+            if not (isinstance(value, (tuple, list, np.ndarray)) and len(value) == size and all(
+                    isinstance(v, (int, float, np.number)) and not isinstance(v, bool) and math.isfinite(v)
+                    for v in value)):
+                raise ParameterError(f"light {name} must be {size} finite numbers (got {value!r})")
+        if min(self.color) < 0:
+            raise ParameterError(f"light color must not be negative (got {self.color!r})")
+        if isinstance(self.ambient, bool) or not isinstance(self.ambient, (int, float)) or not (
+                math.isfinite(self.ambient) and 0 <= self.ambient <= 1):
+            raise ParameterError(f"light ambient must be a number from 0 to 1 (got {self.ambient!r})")
+        return self
 
 
 def pack_frame(camera: Camera, light: Light, env: EnvironmentParams | None = None, has_env: bool = False) -> bytes:

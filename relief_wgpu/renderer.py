@@ -11,6 +11,7 @@ for a technique change, only when a map is added or changes.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -65,6 +66,7 @@ class Scene:
     mesh: str = "plane"
     pattern: str | None = "bricks"
     height: str | None = None
+    height_invert: bool = False   # the file is a depth map (white = deep): H = 1 - value
     albedo: str | None = None
     pattern_size: int = DEFAULT_PATTERN_SIZE
     depth_scale: float | None = None
@@ -107,6 +109,20 @@ class Scene:
 
     def validated(self) -> Scene:
         """This scene with every parameter checked (ParameterError naming the first bad one)."""
+        for name in ("technique", "mesh", "shadows"):
+            if not isinstance(getattr(self, name), (str, os.PathLike)):
+                raise ParameterError(f"Scene {name} must be a string (got {getattr(self, name)!r})")
+        for name in ("pattern", "height", "albedo", "envmap"):
+            if getattr(self, name) is not None and not isinstance(getattr(self, name), (str, os.PathLike)):
+                raise ParameterError(f"Scene {name} must be a string or a path (got {getattr(self, name)!r})")
+        for name, kind in (("camera", Camera), ("light", Light), ("env", EnvironmentParams)):
+            if not isinstance(getattr(self, name), kind):
+                raise ParameterError(f"Scene {name} must be a {kind.__name__} (got {getattr(self, name)!r})")
+        if not isinstance(self.height_invert, bool):
+            raise ParameterError(f"Scene height_invert must be true or false (got {self.height_invert!r})")
+        if self.height_invert and self.height is None:
+            raise ParameterError("--height-invert inverts a height map file: give one with --height FILE")
+        self.light.check()
         get_technique(self.technique)
         for name in PARAMETERS:
             if getattr(self, name) is not None:
@@ -292,11 +308,13 @@ class Renderer:
             ("file", str(Path(scene.height).resolve())) if scene.height else ("pattern", scene.pattern,
                                                                               scene.pattern_size)
         )
-        key = (height_key, scene.albedo)
+        key = (height_key, scene.height_invert, scene.albedo)
         if key not in self._source_cache:
             max_size = self.gpu.device.limits["max-texture-dimension-2d"]
             if scene.height:
                 height, albedo = images.load_height(scene.height, max_size=max_size), None
+                if scene.height_invert:
+                    height = 1.0 - height
             else:
                 pattern = patterns.make_pattern(scene.pattern, scene.pattern_size)
                 height, albedo = pattern.height, pattern.albedo
@@ -496,6 +514,8 @@ class Renderer:
         and the requested aux arrays."""
         aux = check_aux(aux)
         scenes = scene if isinstance(scene, list) else [scene]
+        if not scenes or not all(isinstance(item, Scene) for item in scenes):
+            raise ParameterError(f"render takes a Scene or a non-empty list of Scenes (got {scene!r})")
         for k, item in enumerate(scenes):
             target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0, aux=bool(aux))
             self.gpu.device.queue.submit([commands])

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .errors import ParameterError
 
 
@@ -27,10 +29,9 @@ class Parameter:
     def check(self, value: float) -> float | int:
         """``value`` validated against the range (ParameterError naming the parameter otherwise)."""
         flag = "--" + self.name.replace("_", "-")
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            raise ParameterError(f"{flag} must be a number (got {value!r})") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"{flag} must be a number (got {type(value).__name__} {value!r})")
+        number = float(value)
         if not math.isfinite(number) or not self.low <= number <= self.high:
             raise ParameterError(f"{flag} must be between {self.low:g} and {self.high:g} (got {value!r}): {self.help}")
         if self.integer:

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import imageio.v3 as iio
 import numpy as np
 import pytest
@@ -59,10 +65,11 @@ def test_resume_skips_what_exists(tmp_path, renderer):
 
 def test_one_failing_item_does_not_stop_the_others(tmp_path, capsys):
     out = tmp_path / "out"
-    text = JOB.format(out=out) + '\n[[scene]]\nname = "broken"\nheight = "missing.png"\n'
+    (tmp_path / "corrupt.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")
+    text = JOB.format(out=out) + f'\n[[scene]]\nname = "broken"\nheight = "{tmp_path / "corrupt.png"}"\n'
     assert main(["batch", write_job(tmp_path, text), "--quiet"]) == 1
     err = capsys.readouterr().err
-    assert "FAILED" in err and "missing.png" in err
+    assert "FAILED" in err and "corrupt.png" in err
     assert (out / "bricks-relief-000.png").is_file()                     # the good scene still rendered
     assert not (out / "broken-relief-000.png").exists()
 
@@ -100,3 +107,105 @@ def test_mp4_without_imageio_ffmpeg_is_a_clear_failure(tmp_path, renderer):
     assert report.written == 6                                            # the stills still land
     assert any("imageio-ffmpeg" in problem for _, problem in report.failures)
     assert not list(out.glob("*.mp4"))
+
+
+BASE = '[output]\ndir = "{out}"\nsize = 16\n[[scene]]\nname = "s"\n[views]\neyes = [[0.0, 0.9, 1.1]]\n'
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        # the format as an old docstring showed it: `techniques` after [views] belongs to [views]
+        (BASE + 'techniques = ["relief"]\n', r"\[views\.techniques\] unknown key"),
+        (BASE.replace("size = 16", "sise = 64"), r"\[output\.sise\] unknown key"),
+        (BASE + "orbits = { count = 2 }\n", r"\[views\.orbits\] unknown key"),
+        (BASE.replace("size = 16", 'size = 16\ngif = "no"'), r"\[output\.gif\] must be true or false"),
+        (BASE + "orbit = { count = true }\n", r"\[views\.orbit\.count\] must be a whole number"),
+        (BASE + "orbit = { count = 2, radius = false }\n", r"\[views\.orbit\.radius\] must be a number"),
+        (BASE.replace("size = 16", 'size = 16\nname = "all"'), r"\[output\.name\] 'all' gives 'all\.png' to two"),
+        (BASE.replace("size = 16", 'size = 16\nname = "../{scene}-{technique}-{view}"'),
+         r"\[output\.name\] .* outside the output folder"),
+        (BASE.replace('name = "s"', 'name = "s"\nfov = "wide"'), r"\[scene\[0\]\.fov\] must be a number"),
+        (BASE.replace('dir = "{out}"', "dir = 5"), r"\[output\.dir\] must be a string"),
+        (BASE.replace("size = 16", "size = 16\nname = 5"), r"\[output\.name\] must be a string"),
+        (BASE.replace('name = "s"', 'name = "s"\nmesh = 5'), r"\[scene\[0\]\.mesh\] must be a string"),
+        ('views = 5\n' + BASE.split("[views]")[0], r"\[views\] must be a table"),
+        (BASE.replace("eyes = [[0.0, 0.9, 1.1]]", "eyes = 5"), r"\[views\.eyes\] must be a list"),
+        ("scene = [1, 2]\n", r"\[scene\] give at least one \[\[scene\]\] table"),
+        ('techniques = ["nope"]\n' + BASE, r"\[techniques\] unknown technique 'nope'"),
+        (BASE.replace('name = "s"', 'name = "s"\ndepth_scale = nan'), r"\[scene\[0\]\.depth_scale\] must be a number \(got nan\)"),
+        (BASE.replace('name = "s"', 'name = "s"\nheight = "missing.png"'), r"\[scene\[0\]\.height\] 'missing\.png'"),
+        (BASE.replace('name = "s"', 'name = "s"\nsteps = 1.5'), r"\[scene\[0\]\.steps\] must be a whole number"),
+        (BASE + '[[scene]]\nname = "s"\n', r"\[scene\[1\]\.name\] 's' is also scene\[0\]'s name"),
+    ],
+)
+def test_every_key_and_value_is_checked_before_anything_renders(tmp_path, capsys, text, message):
+    out = tmp_path / "out"
+    job = write_job(tmp_path, text.replace("{out}", str(out)))
+    with pytest.raises(ParameterError, match=message):
+        load_job(job)
+    assert main(["batch", job, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.count("\n") == 1
+    assert not out.exists()                                               # nothing rendered, nothing made
+
+
+def test_unusable_job_files_and_output_folders_exit_2(tmp_path, capsys):
+    (tmp_path / "latin1.toml").write_bytes(b'[output]\ndir = "\xe9t\xe9"\n')
+    assert main(["batch", str(tmp_path / "latin1.toml")]) == 2
+    assert "not UTF-8" in capsys.readouterr().err
+    (tmp_path / "afile").write_text("x")
+    for folder, expected in ((tmp_path / "afile", "is a file"), (tmp_path / "afile" / "below", "cannot be created"),
+                             (Path("/proc/relief-wgpu-test"), "cannot be created")):
+        assert main(["batch", write_job(tmp_path, BASE.replace("{out}", str(folder))), "--quiet"]) == 2
+        assert expected in capsys.readouterr().err
+
+
+def test_a_template_may_make_sub_folders(tmp_path, renderer):
+    out = tmp_path / "out"
+    text = BASE.replace("{out}", str(out)).replace("size = 16", 'size = 16\nname = "{technique}/{view}"')
+    job = load_job(write_job(tmp_path, 'techniques = ["normal", "relief"]\n' + text))
+    assert run_job(job, renderer, quiet=True).written == 2
+    assert (out / "relief" / "0.png").is_file() and (out / "normal" / "0.png").is_file()
+
+
+SIGNAL_JOB = """techniques = ["relief", "normal", "parallax", "secant"]
+[output]
+dir = "{out}"
+size = 96
+aux = ["uv", "depth", "normal"]
+[[scene]]
+name = "a"
+[views]
+orbit = {{ count = 10, radius = 1.3, height = 0.9 }}
+"""
+
+
+def incomplete(out: Path) -> tuple[list[str], list[str]]:
+    """(PNGs without their npz, leftover temporary files)."""
+    pngs = [p.name for p in out.glob("*.png") if not p.name.startswith(".") and not p.with_suffix(".npz").is_file()]
+    return pngs, [p.name for p in out.glob(".*")]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_a_killed_batch_leaves_no_half_item_and_resume_completes_it(tmp_path, sig):
+    out = tmp_path / "out"
+    job = write_job(tmp_path, SIGNAL_JOB.format(out=out))
+    command = [sys.executable, "-m", "relief_wgpu", "batch", job, "--quiet"]
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(list(out.glob("*.png"))) < 6 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    written = len([p for p in out.glob("*.png") if not p.name.startswith(".")])
+    assert 0 < written < 40, "the batch was not interrupted mid-run"
+    if sig == signal.SIGTERM:
+        assert proc.returncode == 143 and "terminated" in err and "Traceback" not in err
+        assert incomplete(out) == ([], [])
+    else:
+        assert incomplete(out)[0] == []            # the npz is written first: a PNG means a whole item
+    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert len(list(out.glob("*.png"))) == 40 and incomplete(out) == ([], [])
+    assert f"{written} skipped" in resumed.stdout or f"{written - 1} skipped" in resumed.stdout
