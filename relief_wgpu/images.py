@@ -29,6 +29,26 @@ PathLike = str | os.PathLike[str]
 # reading
 
 
+def _is_deep_colour_png(path: Path) -> bool:
+    """Whether ``path`` is a 16-bit PNG with colour or alpha, which Pillow (imageio's PNG reader)
+    cuts to 8 bits; 16-bit grey it reads whole."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(26)
+    except OSError:
+        return False
+    # signature, IHDR length and type, width, height, then bit depth (byte 24) and colour type (25)
+    return len(head) == 26 and head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR" and head[24] == 16 \
+        and head[25] in (2, 4, 6)
+
+
+def _read_deep_png(path: Path) -> np.ndarray:
+    """A 16-bit colour PNG at full precision (imagecodecs: the scientific codec library, libpng)."""
+    import imagecodecs
+
+    return imagecodecs.png_decode(path.read_bytes())
+
+
 def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
     """Read ``path`` into an array of shape (H, W) or (H, W, C), C in 1..4."""
     p = Path(path)
@@ -47,7 +67,7 @@ def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
         with warnings.catch_warnings():
             # Probing a corrupt file makes imageio try (and deprecate) its legacy plugins.
             warnings.simplefilter("ignore", DeprecationWarning)
-            data = iio.imread(p)
+            data = _read_deep_png(p) if _is_deep_colour_png(p) else iio.imread(p)
     except PermissionError as exc:
         raise ImageError(f"{label} is not readable (permission denied): check its permissions") from exc
     except Exception as exc:

@@ -402,3 +402,32 @@ def test_check_writable(tmp_path: Path) -> None:
 def test_check_writable_relative_path(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
     check_writable("out.png")  # parent is "." and exists
+
+
+def write_png16(path, pixels: np.ndarray) -> None:
+    """A 16-bit PNG written with the standard library (no filter), colour type from the channels."""
+    import struct
+    import zlib
+
+    height, width = pixels.shape[:2]
+    channels = 1 if pixels.ndim == 2 else pixels.shape[2]
+    colour_type = {1: 0, 2: 4, 3: 2, 4: 6}[channels]
+    rows = pixels.astype(">u2").reshape(height, -1).view(np.uint8).reshape(height, -1)
+    raw = b"".join(b"\x00" + row.tobytes() for row in rows)
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    header = struct.pack(">IIBBBBB", width, height, 16, colour_type, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw))
+                     + chunk(b"IEND", b""))
+
+
+@pytest.mark.parametrize("channels", [2, 3, 4], ids=["grey+alpha", "RGB", "RGBA"])
+def test_16_bit_colour_height_maps_keep_their_precision(tmp_path, channels):
+    ramp = np.arange(256 * 256, dtype=np.int64).reshape(256, 256)            # 65536 levels
+    pixels = np.stack([ramp] + [ramp[::-1]] * (channels - 1), -1).astype(np.uint16)
+    write_png16(tmp_path / "ramp.png", pixels)
+    height = load_height(tmp_path / "ramp.png")
+    assert len(np.unique(height)) >= 60000
+    assert np.allclose(height, ramp / 65535.0, atol=1e-7)                       # the first channel, whole
