@@ -127,19 +127,6 @@ def _views(table: dict, source: str) -> list[tuple[float, float, float]]:
     return eyes
 
 
-def _check_files(table: dict, source: str, index: int) -> None:
-    """The files a scene names must exist (before anything renders)."""
-    from .environment import PROCEDURAL
-
-    for key in ("height", "albedo", "mesh", "envmap"):
-        value = table.get(key)
-        if value is None or (key == "mesh" and not value.lower().endswith(".obj")) or (
-                key == "envmap" and value in PROCEDURAL):
-            continue
-        if not Path(value).exists():
-            raise _fail(source, f"scene[{index}].{key}", f"{value!r} does not exist: check the path")
-
-
 def _output_path(out_dir: Path, stem: str, source: str) -> Path:
     path = out_dir / f"{stem}.png"
     inside = out_dir.resolve()
@@ -194,7 +181,6 @@ def load_job(path: str | Path) -> Job:
     names: dict[str, str] = {}
     for index, table in enumerate(scenes):
         _table(table, SCENE_KEYS, source, f"scene[{index}]")
-        _check_files(table, source, index)
         name = table.get("name", f"scene{index}")
         if name in names:
             raise _fail(source, f"scene[{index}].name", f"{name!r} is also scene[{names[name]}]'s name")

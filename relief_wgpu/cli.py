@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from .errors import ParameterError, ReliefError
 from .techniques import get_technique
@@ -24,7 +26,45 @@ def _vector(text: str) -> tuple[float, float, float]:
         raise argparse.ArgumentTypeError(f"expected x,y,z numbers, got {text!r}") from None
     if len(values) != 3:
         raise argparse.ArgumentTypeError(f"expected three numbers x,y,z, got {text!r}")
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected three finite numbers x,y,z, got {text!r}")
     return values  # type: ignore[return-value]
+
+
+def _count(text: str) -> int:
+    """A whole number >= 1 (sizes, steps, repeats)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1 (got {value})")
+    return value
+
+
+def _view_angle(text: str) -> float:
+    """An angle from the surface normal, degrees in [0, 90): at 90 the view is edge-on."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected degrees, got {text!r}") from None
+    if not (math.isfinite(value) and 0.0 <= value < 90.0):
+        raise argparse.ArgumentTypeError(f"must be at least 0 and below 90 degrees (at 90 the plane is edge-on; "
+                                         f"got {text})")
+    return value
+
+
+def json_text(value: object) -> str:
+    """``value`` as JSON, NaN and infinities as null (JSON has no NaN)."""
+    def clean(v: object) -> object:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+    return json.dumps(clean(value), indent=2, allow_nan=False) + "\n"
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -123,17 +163,22 @@ def cmd_render(args: argparse.Namespace) -> int:
     aux = check_aux(tuple(a for a in (args.aux or "").split(",") if a))
     scene = scene_from_args(args)
     output = args.output
-    if not output.lower().endswith(".png"):
-        raise ParameterError(f"-o/--output must be a .png file (got {output!r})")
+    images.check_png_output(output)
     npz = output[:-4] + ".npz"
-    images.check_writable(output)
+    if aux:
+        images.check_writable(npz)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     start = time.perf_counter()
     result = renderer.render(scene, aux)
     elapsed = time.perf_counter() - start
-    images.save_png(output, result.color)
-    if aux:
+    if aux:  # the npz first and the PNG last, so a PNG means both are there
         images.save_npz(npz, **result.aux)
+    try:
+        images.save_png(output, result.color)
+    except BaseException:
+        if aux:
+            Path(npz).unlink(missing_ok=True)
+        raise
     print(output + (f" (+ {npz})" if aux else "") + f"  [{scene.technique}, {elapsed * 1000:.0f} ms]")
     return 0
 
@@ -240,7 +285,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     if args.json:
         from . import images
 
-        images.save_text(args.json, json.dumps([r.as_dict() for r in rows], indent=2) + "\n")
+        images.save_text(args.json, json_text([r.as_dict() for r in rows]))
         print(args.json)
     return 0
 
@@ -270,6 +315,9 @@ def cmd_precompute(args: argparse.Namespace) -> int:
         start, built = time.perf_counter(), cache.built
         result = make()
         gpu.device._poll_wait()
+        if cache.write_error:
+            raise ParameterError(f"{label}: built, but the map cache cannot be written: {cache.write_error}; set "
+                                 "RELIEF_WGPU_CACHE to a writable folder")
         state = "built" if cache.built > built else "cached"
         print(f"{name} {height.shape[1]}x{height.shape[0]} {label}: {state} in {time.perf_counter() - start:.2f} s")
         return result
@@ -305,7 +353,7 @@ def cmd_dynamic(args: argparse.Namespace) -> int:
     from .dynamic import mirror_ball
     from .renderer import Renderer
 
-    images.check_writable(args.output)
+    images.check_png_output(args.output)
     image = mirror_ball(Renderer(adapter=args.adapter, compiler=args.compiler), technique=args.technique,
                         size=args.size)
     images.save_png(args.output, image)
@@ -315,13 +363,17 @@ def cmd_dynamic(args: argparse.Namespace) -> int:
 
 def cmd_view(args: argparse.Namespace) -> int:
     """The interactive viewer."""
+    from dataclasses import replace
+
     from . import viewer
     from .renderer import Renderer
 
     scene = scene_from_args(args)
     keys = [k for k in (args.keys or "").split(",") if k]
-    return viewer.run(scene, Renderer(adapter=args.adapter, compiler=args.compiler), frames=args.frames,
-                      screenshot=args.screenshot, keys=keys)
+    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
+    # a scene that cannot render (a corrupt mesh or map) fails now, not on every frame of the window
+    renderer.render(replace(scene, camera=replace(scene.camera, width=8, height=8)))
+    return viewer.run(scene, renderer, frames=args.frames, screenshot=args.screenshot, keys=keys)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -335,7 +387,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     names = args.techniques.split(",") if args.techniques else [t.name for t in REGISTRY]
     for name in names:
         get_technique(name)
-    images.check_writable(args.output)
+    images.check_png_output(args.output)
     camera = Camera(eye=args.eye or GRAZING_EYE, target=GRAZING_TARGET if args.eye is None else (0, 0, 0))
     base = Scene(pattern=args.pattern, shadows=args.shadows, camera=camera).validated()
     grid, timings = compare_grid(Renderer(adapter=args.adapter, compiler=args.compiler), names, base, args.size)
@@ -358,9 +410,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
             import matplotlib  # noqa: F401
         except ImportError:
             raise ParameterError("--plot needs matplotlib: pip install 'relief-wgpu[plot]'") from None
-    for path in (args.json, args.plot):
-        if path:
-            images.check_writable(path)
+    if args.json:
+        images.check_writable(args.json)
+    if args.plot:
+        images.check_png_output(args.plot, "--plot")
     names = args.techniques.split(",") if args.techniques else [t.name for t in REGISTRY]
     for name in names:
         get_technique(name)
@@ -393,7 +446,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     result = {"device": renderer.gpu.name, "size": args.size, "pattern": args.pattern, "angle": args.angle,
               "repeats": args.repeats, "floor_ms": floor_ms, "techniques": rows}
     if args.json:
-        images.save_text(args.json, json.dumps(result, indent=2) + "\n")
+        images.save_text(args.json, json_text(result))
         print(args.json)
     if args.plot:
         pareto_plot(rows, args.plot, f"{renderer.gpu.name}, {args.size}², {args.pattern}, {args.angle:g}°")
@@ -435,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("view", help="an interactive window (glfw); h lists the keys")
     add_scene_options(p)
-    p.add_argument("--frames", type=int, help="draw this many frames, then exit")
+    p.add_argument("--frames", type=_count, help="draw this many frames, then exit")
     p.add_argument("--screenshot", help="with --frames: write the last frame to this PNG")
     p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+): for tests and demos")
     p.set_defaults(func=cmd_view)
@@ -444,19 +497,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", default="out/grid.png", help="PNG to write")
     p.add_argument("--techniques", help="comma-separated names (default: the whole registry, in order)")
     p.add_argument("--pattern", default="bricks", help="procedural height field")
-    p.add_argument("--size", type=int, default=256, help="tile side in pixels")
+    p.add_argument("--size", type=_count, default=256, help="tile side in pixels")
     p.add_argument("--eye", type=_vector, help="camera position x,y,z (default: a grazing view)")
     p.add_argument("--shadows", default="none", choices=("none", "hard", "soft"))
     _add_device_options(p)
     p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser("bench", help="cost and accuracy of every technique, with the full-screen floor")
-    p.add_argument("--size", type=int, default=512, help="image side in pixels")
-    p.add_argument("--steps", type=int, help="fixed linear-search budget for the search techniques")
+    p.add_argument("--size", type=_count, default=512, help="image side in pixels")
+    p.add_argument("--steps", type=_count, help="fixed linear-search budget for the search techniques")
     p.add_argument("--techniques", help="comma-separated names (default: the whole registry)")
     p.add_argument("--pattern", default="bricks")
-    p.add_argument("--angle", type=float, default=60.0, help="view angle from the normal, degrees")
-    p.add_argument("--repeats", type=int, default=11, help="timed frames per technique (median)")
+    p.add_argument("--angle", type=_view_angle, default=60.0, help="view angle from the normal, degrees")
+    p.add_argument("--repeats", type=_count, default=11, help="timed frames per technique (median)")
     p.add_argument("--json", help="also write the results to this JSON file")
     p.add_argument("--plot", help="also write a cost-versus-error (Pareto) plot PNG (needs matplotlib)")
     _add_device_options(p)
@@ -485,8 +538,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_shaders)
 
     p = sub.add_parser("accuracy", help="uv error of each technique against the CPU reference")
-    p.add_argument("--size", type=int, default=256, help="image size in pixels (square)")
-    p.add_argument("--steps", type=int, help="fixed linear-search budget (min = max) for every technique")
+    p.add_argument("--size", type=_count, default=256, help="image size in pixels (square)")
+    p.add_argument("--steps", type=_count, help="fixed linear-search budget (min = max) for every technique")
     p.add_argument("--techniques", help="comma-separated names (default: the parallax and search families)")
     p.add_argument("--patterns", default="bricks,noise", help="comma-separated pattern names")
     p.add_argument("--json", help="also write the rows to this JSON file")
@@ -498,17 +551,17 @@ def build_parser() -> argparse.ArgumentParser:
     source = p.add_mutually_exclusive_group()
     source.add_argument("--height", help="height map image")
     source.add_argument("--pattern", help="procedural pattern name (default bricks)")
-    p.add_argument("--pattern-size", type=int, default=256, help="texels per side of a pattern")
+    p.add_argument("--pattern-size", type=_count, default=256, help="texels per side of a pattern")
     p.add_argument("--tiled", action="store_true", help="also build the maps for tiled (repeating) use")
     p.add_argument("--depth-scale", type=float, default=0.08, help="depth scale of the distance map (uv units)")
-    p.add_argument("--slices", type=int, default=16, help="depth slices of the distance map")
+    p.add_argument("--slices", type=_count, default=16, help="depth slices of the distance map")
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_precompute)
 
     p = sub.add_parser("dynamic", help="a mirror ball reflecting a relief floor through a dynamic cube map")
     p.add_argument("-o", "--output", default="out/dynamic.png", help="PNG to write")
     p.add_argument("--technique", default="relief", help="the floor's technique")
-    p.add_argument("--size", type=int, default=320, help="image side in pixels")
+    p.add_argument("--size", type=_count, default=320, help="image side in pixels")
     _add_device_options(p)
     p.set_defaults(func=cmd_dynamic)
 

@@ -127,13 +127,11 @@ def cmd_glsl(args: argparse.Namespace) -> int:
     if args.output and args.view:
         raise ParameterError("-o renders headless and --view opens a window: give one (with --view, "
                              "--screenshot FILE saves the last frame)")
-    if args.output and not args.output.lower().endswith(".png"):
-        raise ParameterError(f"-o/--output must be a .png file (got {args.output!r})")
     given = program_args(args)
     camera = Camera(eye=args.eye, target=args.target, fov=args.fov, width=args.size[0], height=args.size[1])
     compilers = ["naga", "glslang"] if args.compiler == "both" else [args.compiler or default_compiler()]
     if args.output:
-        images.check_writable(args.output)
+        images.check_png_output(args.output)
     translation = translate(given.vertex, given.fragment, given.subroutines)
     for warning in translation.interface.warnings:
         print(warning, file=sys.stderr)

@@ -196,6 +196,14 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarr
 # writing
 
 
+def check_png_output(path: PathLike, option: str = "-o/--output") -> None:
+    """ParameterError unless ``path`` names a .png file (the only format the writers make), then
+    :func:`check_writable`."""
+    if not str(path).lower().endswith(".png"):
+        raise ParameterError(f"{option} must be a .png file (got {str(path)!r})")
+    check_writable(path)
+
+
 def check_writable(path: PathLike) -> None:
     """Raise ImageError unless a file can be written at ``path``.
 
@@ -207,10 +215,8 @@ def check_writable(path: PathLike) -> None:
     if p.is_dir():
         raise ImageError(f"output '{p}' is a directory: give a file name, e.g. '{p / 'out.png'}'")
     parent = p.parent
-    if not parent.exists():
-        raise ImageError(
-            f"cannot write '{p}': directory '{parent}' does not exist: create it first or choose another output path"
-        )
+    while not parent.exists() and parent != parent.parent:  # missing folders are made when writing
+        parent = parent.parent
     if not parent.is_dir():
         raise ImageError(f"cannot write '{p}': '{parent}' is not a directory: choose another output path")
     # os.access is only advisory (root passes it always); the atomic writer
@@ -250,6 +256,7 @@ def atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> N
     check_writable(path)
     p = Path(path)
     try:
+        p.parent.mkdir(parents=True, exist_ok=True)
         # ".NAME.XXXX.tmp.png": hidden, recognisable as a leftover (TEMP_GLOB), the format's suffix last
         fd, tmp = tempfile.mkstemp(suffix=f".tmp{suffix}", prefix=f".{p.name}.", dir=p.parent)
     except OSError as exc:

@@ -5,13 +5,16 @@ of the kernels that build them, so editing a kernel invalidates its maps. The ma
 map are in units of H and texels, so the depth scale is not part of their key (changing
 ``--depth-scale`` reuses them); the distance map is Euclidean and so belongs to one depth scale,
 which is in its key. Files live in ``~/.cache/relief-wgpu/maps`` (``RELIEF_WGPU_CACHE`` moves the
-root) and are written atomically; an unreadable entry is rebuilt.
+root) and are written atomically; an entry that cannot be read whole (truncated, damaged, of the
+wrong shape) is deleted and rebuilt, with a one-line warning.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -76,20 +79,38 @@ class MapCache:
         self._distance_kernel: DistanceMaps | None = None
         self._relaxed_kernel: RelaxedConeMaps | None = None
         self.built = 0  # how many map sets this cache computed (the rest came from disk)
+        self.write_error: str | None = None  # why the last store failed, if it did
 
     def path(self, key: str, kind: str = "cone") -> Path:
         """Where the maps of ``key`` are stored."""
         return self.root / f"{kind}-{key}.npz"
 
+    def _load(self, path: Path, shapes: dict[str, tuple[int, ...]]) -> dict[str, np.ndarray] | None:
+        """The arrays of a cache entry, each of the shape given (None for "any"); None when there is no
+        entry, or when it is damaged: then it is deleted, with a warning, to be rebuilt."""
+        if not path.is_file():
+            return None
+        try:
+            with np.load(path, allow_pickle=False) as stored:
+                arrays = {name: stored[name] for name in stored.files}
+            for name, shape in shapes.items():
+                if name not in arrays or (shape is not None and arrays[name].shape != shape):
+                    raise ValueError(f"{name} is missing or of the wrong shape")
+                if not np.all(np.isfinite(arrays[name])):
+                    raise ValueError(f"{name} holds NaN or infinite values")
+            return arrays
+        except Exception as exc:  # zipfile, EOF, pickle and value errors alike mean "damaged"
+            print(f"relief-wgpu: warning: damaged map cache entry {path.name} ({type(exc).__name__}: {exc}); "
+                  "rebuilding it", file=sys.stderr)
+            path.unlink(missing_ok=True)
+            return None
+
     def relaxed(self, height: np.ndarray, height_texture: object, wrap: bool) -> object:
         """The relaxed cone map texture of ``height``."""
         path = self.path(relaxed_cone_key(height, wrap), "relaxed")
-        if path.is_file():
-            try:
-                with np.load(path) as stored:
-                    return upload_levels(self.gpu, [stored["relaxed"]], "rg32float", "relaxed cones")
-            except (OSError, KeyError, ValueError):
-                pass
+        stored = self._load(path, {"relaxed": (*height.shape, 2)})
+        if stored is not None:
+            return upload_levels(self.gpu, [stored["relaxed"]], "rg32float", "relaxed cones")
         if self._relaxed_kernel is None:
             self._relaxed_kernel = RelaxedConeMaps(self.gpu)
         cones = self._relaxed_kernel.run(height_texture, wrap)
@@ -100,14 +121,11 @@ class MapCache:
     def distance(self, height: np.ndarray, maxmip: object, scale: float, slices: int, wrap: bool) -> object:
         """The distance-map texture of ``height`` at depth ``scale`` (its max-mip already built)."""
         path = self.path(distance_map_key(height, scale, slices, wrap), "distance")
-        if path.is_file():
-            try:
-                with np.load(path) as stored:
-                    volume = stored["distance"]
-                    return upload_levels(self.gpu, [volume], "r32float", "distance map", depth=volume.shape[0],
-                                         dimension="3d")
-            except (OSError, KeyError, ValueError):
-                pass
+        stored = self._load(path, {"distance": (slices, *height.shape)})
+        if stored is not None:
+            volume = stored["distance"]
+            return upload_levels(self.gpu, [volume], "r32float", "distance map", depth=volume.shape[0],
+                                 dimension="3d")
         if self._distance_kernel is None:
             self._distance_kernel = DistanceMaps(self.gpu)
         volume = self._distance_kernel.run(maxmip, (height.shape[1], height.shape[0]), scale, slices, wrap)
@@ -118,15 +136,11 @@ class MapCache:
     def cones(self, height: np.ndarray, height_texture: object, wrap: bool) -> tuple[object, object]:
         """(max-mip texture, cone-map texture) of ``height``."""
         path = self.path(cone_maps_key(height, wrap))
-        if path.is_file():
-            try:
-                with np.load(path) as stored:
-                    levels = [stored[f"maxmip{k}"] for k in range(int(stored["levels"]))]
-                    cones = stored["cones"]
-                return (upload_levels(self.gpu, levels, "r32float", "max-mip"),
-                        upload_levels(self.gpu, [cones], "rgba32float", "cone map"))
-            except (OSError, KeyError, ValueError):
-                pass  # a damaged entry is rebuilt below
+        stored = self._load(path, {"levels": (), "cones": (*height.shape, 4), "maxmip0": height.shape})
+        if stored is not None and all(f"maxmip{k}" in stored for k in range(int(stored["levels"]))):
+            levels = [stored[f"maxmip{k}"] for k in range(int(stored["levels"]))]
+            return (upload_levels(self.gpu, levels, "r32float", "max-mip"),
+                    upload_levels(self.gpu, [stored["cones"]], "rgba32float", "cone map"))
         if self._kernels is None:
             self._kernels = ConeMaps(self.gpu)
         maxmip, cones = self._kernels.run(height_texture, wrap)
@@ -140,11 +154,14 @@ class MapCache:
         return maxmip, cones
 
     def _store(self, path: Path, arrays: dict[str, np.ndarray]) -> None:
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
             with open(tmp, "wb") as f:
                 np.savez(f, **arrays)
             os.replace(tmp, path)
-        except OSError:
-            pass  # a read-only cache only costs time
+            self.write_error = None
+        except OSError as exc:  # a read-only cache only costs time when rendering; precompute reports it
+            self.write_error = f"{exc.strerror or exc} ({path.parent})"
+            with contextlib.suppress(OSError):
+                tmp.unlink(missing_ok=True)

@@ -179,7 +179,7 @@ def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, ligh
                time: float, adapter: str | None, frames: int | None, screenshot: str | None, poll: float) -> int:
     """Open the window and draw until it is closed (or for ``frames`` frames); returns the exit status."""
     if screenshot:
-        images.check_writable(screenshot)
+        images.check_png_output(screenshot, "--screenshot")
     if frames is not None and frames < 1:
         raise ReliefError(f"--frames must be at least 1 (got {frames})")
     if not (math.isfinite(poll) and poll > 0):

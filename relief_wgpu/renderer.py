@@ -23,13 +23,14 @@ from .camera import Camera
 from .environment import (
     CUBE_FACE_VIEWS,
     ENV_PARAMS,
+    PROCEDURAL,
     EnvironmentParams,
     load_environment,
     planar_map,
     upload_cube,
     upload_planar,
 )
-from .errors import ParameterError
+from .errors import ImageError, ParameterError
 from .gpu import Gpu, OffscreenTarget, color_formats, get_gpu
 from .mapcache import MapCache
 from .material import (
@@ -133,6 +134,11 @@ class Scene:
             raise ParameterError("give a height map (--height FILE) or a pattern (--pattern NAME)")
         if self.height is None:
             patterns.check_pattern_name(self.pattern)
+        for what, value in (("height map", self.height), ("albedo", self.albedo),
+                            ("mesh", self.mesh if str(self.mesh).lower().endswith(".obj") else None),
+                            ("environment", None if self.envmap in (None, *PROCEDURAL) else self.envmap)):
+            if value is not None and not Path(value).exists():
+                raise ImageError(f"{what} '{value}' does not exist: check the path")
         if not (math.isfinite(self.scale) and self.scale > 0) or not all(math.isfinite(p) for p in self.position):
             raise ParameterError(f"object scale must be > 0 and position finite (got {self.scale}, {self.position})")
         return self
@@ -528,7 +534,10 @@ class Renderer:
 
 def render(scene: Scene | None = None, aux: tuple[str, ...] = (), **changes: object) -> RenderResult:
     """Render one image with a fresh-or-shared :class:`Renderer` (see its docstring for reuse)."""
-    scene = replace(scene or Scene(), **changes)
+    if scene is None:
+        scene = Scene()
+    if isinstance(scene, Scene):
+        scene = replace(scene, **changes)
     return _default_renderer().render(scene, aux)
 
 

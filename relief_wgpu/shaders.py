@@ -282,19 +282,43 @@ def cache_dir() -> Path:
     return Path(base)
 
 
-def spirv(source: Source) -> bytes:
-    """SPIR-V for ``source`` from glslangValidator, cached on disk."""
+SPIRV_MAGIC = (0x07230203).to_bytes(4, "little")
+
+
+def _spirv_path(source: Source) -> Path | None:
+    """Where ``source``'s SPIR-V is cached (keyed by the source and glslang's version); None
+    without glslangValidator."""
     from .gpu import glslang_version
 
     version = glslang_version()
     if version is None:
+        return None
+    return cache_dir() / "spirv" / f"{hashlib.sha256(f'{version}{chr(0)}{source.key}'.encode()).hexdigest()}.spv"
+
+
+def discard_spirv(source: Source, why: str) -> None:
+    """Delete ``source``'s cached SPIR-V (damaged: ``why``), with a one-line warning."""
+    import sys
+
+    path = _spirv_path(source)
+    if path is not None and path.is_file():
+        print(f"relief-wgpu: warning: damaged SPIR-V cache entry for {source.name} ({why}); rebuilding it",
+              file=sys.stderr)
+        path.unlink(missing_ok=True)
+
+
+def spirv(source: Source) -> bytes:
+    """SPIR-V for ``source`` from glslangValidator, cached on disk."""
+    cached = _spirv_path(source)
+    if cached is None:
         raise ShaderError(
             "glslangValidator not found: install it (`sudo apt-get install glslang-tools`) or use --compiler naga"
         )
-    key = hashlib.sha256(f"{version}\0{source.key}".encode()).hexdigest()
-    cached = cache_dir() / "spirv" / f"{key}.spv"
     if cached.is_file():
-        return cached.read_bytes()
+        code = cached.read_bytes()
+        if len(code) >= 20 and len(code) % 4 == 0 and code[:4] in (SPIRV_MAGIC, SPIRV_MAGIC[::-1]):
+            return code
+        discard_spirv(source, "not SPIR-V")
     with tempfile.TemporaryDirectory(prefix="relief-glslang-") as tmp:
         src = Path(tmp) / f"shader.{source.stage}"
         out = Path(tmp) / "shader.spv"
@@ -326,11 +350,17 @@ def create_module(device: object, source: Source, compiler: str) -> object:
             return device.create_shader_module(label=source.stage, code=source.text)
         except Exception as exc:
             raise naga_error(source, str(exc)) from exc
-    code = spirv(source)
-    try:
-        return device.create_shader_module(label=source.name, code=code)
-    except Exception as exc:
-        raise ShaderError(f"{source.name}: naga rejected glslang's SPIR-V:\n{exc}") from exc
+    for attempt in range(2):
+        code = spirv(source)
+        try:
+            return device.create_shader_module(label=source.name, code=code)
+        except Exception as exc:
+            cached = _spirv_path(source)
+            if attempt == 0 and cached is not None and cached.is_file():
+                discard_spirv(source, "refused by naga")  # a cached file may be damaged: build it afresh once
+                continue
+            raise ShaderError(f"naga rejected glslang's SPIR-V: {naga_error(source, str(exc))}") from exc
+    raise AssertionError("unreachable")
 
 
 def load_wgsl(name: str) -> Source:

@@ -320,7 +320,7 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
         keys: list[str] | None = None) -> int:
     """Open the window and run until it is closed (or for ``frames`` frames); returns the exit status."""
     if screenshot:
-        images.check_writable(screenshot)
+        images.check_png_output(screenshot, "--screenshot")
     canvas, loop = open_window(scene.camera.width, scene.camera.height, continuous=bool(frames))
     viewer = Viewer(scene, renderer, canvas)
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")

@@ -62,8 +62,9 @@ def test_bad_input_exits_2_with_a_clear_message_and_no_output(tmp_path, capsys, 
 
 
 def test_unwritable_output_is_refused_before_rendering(tmp_path, capsys):
-    assert main(["render", "-o", str(tmp_path / "no" / "such" / "x.png"), "--size", "32"]) == 2
-    assert "does not exist" in capsys.readouterr().err
+    (tmp_path / "afile").write_text("")
+    assert main(["render", "-o", str(tmp_path / "afile" / "such" / "x.png"), "--size", "32"]) == 2
+    assert "is not a directory" in capsys.readouterr().err
 
 
 def test_render_reads_a_16_bit_height_map_and_an_albedo(tmp_path):

@@ -255,11 +255,12 @@ def test_save_png_writes_png_whatever_the_suffix(tmp_path: Path) -> None:
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_save_png_missing_directory(tmp_path: Path) -> None:
-    out = tmp_path / "missing" / "out.png"
-    with pytest.raises(ImageError, match=r"out\.png.*does not exist"):
-        save_png(out, np.zeros((2, 2, 3), np.uint8))
-    assert sorted(os.listdir(tmp_path)) == []
+def test_save_png_makes_missing_folders(tmp_path: Path) -> None:
+    out = tmp_path / "missing" / "deeper" / "out.png"
+    save_png(out, np.zeros((2, 2, 3), np.uint8))
+    assert out.is_file() and sorted(os.listdir(out.parent)) == ["out.png"]
+    with pytest.raises(ImageError, match="not a directory"):
+        save_png(out / "below.png", np.zeros((2, 2, 3), np.uint8))
 
 
 def test_save_png_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
@@ -381,21 +382,22 @@ def test_save_npz_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
     assert os.listdir(tmp_path) == []
 
 
-def test_save_npz_missing_directory(tmp_path: Path) -> None:
-    with pytest.raises(ImageError, match=r"gone.*does not exist"):
-        save_npz(tmp_path / "gone" / "out.npz", a=np.zeros(3))
+def test_save_npz_makes_missing_folders(tmp_path: Path) -> None:
+    save_npz(tmp_path / "gone" / "out.npz", a=np.zeros(3))
+    assert np.load(tmp_path / "gone" / "out.npz")["a"].shape == (3,)
 
 
 def test_check_writable(tmp_path: Path) -> None:
     check_writable(tmp_path / "new.png")  # fine: directory exists
     with pytest.raises(ImageError, match="is a directory"):
         check_writable(tmp_path)
-    with pytest.raises(ImageError, match="does not exist"):
-        check_writable(tmp_path / "no" / "x.png")
+    check_writable(tmp_path / "no" / "x.png")  # fine: the folders are made when writing
     afile = tmp_path / "afile"
     afile.write_text("x")
     with pytest.raises(ImageError, match="not a directory"):
         check_writable(afile / "x.png")
+    with pytest.raises(ImageError, match="not a directory"):
+        check_writable(afile / "deeper" / "x.png")
     assert sorted(os.listdir(tmp_path)) == ["afile"]
 
 

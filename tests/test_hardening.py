@@ -1,0 +1,145 @@
+"""Nothing silently wrong: bad numbers, types and caches are refused or repaired, each with one
+clear line; the cases here also make docs/bad-input.md (tools/bad_input_table.py)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from relief_wgpu import Light, Scene, render
+from relief_wgpu.cli import main
+from relief_wgpu.errors import ParameterError, ShaderError
+from relief_wgpu.mapcache import MapCache
+from relief_wgpu.patterns import make_pattern
+from relief_wgpu.textures import upload_height
+
+# (what, command line, what the one-line message must say): run by test_bad_command_lines and
+# listed in docs/bad-input.md
+BAD_COMMAND_LINES = [
+    ("a NaN light", ["render", "--light", "nan,nan,nan"], "expected three finite numbers"),
+    ("an infinite light", ["render", "--light", "inf,0,0"], "expected three finite numbers"),
+    ("a two-number eye", ["render", "--eye", "1,2"], "expected three numbers"),
+    ("no search steps", ["accuracy", "--steps", "0"], "--steps: must be at least 1"),
+    ("no bench steps", ["bench", "--steps", "0"], "--steps: must be at least 1"),
+    ("an edge-on bench view", ["bench", "--angle", "90"], "must be at least 0 and below 90 degrees"),
+    ("no timed frames", ["bench", "--repeats", "0"], "--repeats: must be at least 1"),
+    ("a zero-pixel compare tile", ["compare", "--size", "0"], "--size: must be at least 1"),
+    ("--height-invert without a height map", ["render", "--height-invert"], "--height-invert inverts a height map"),
+    ("a depth scale out of range", ["render", "--depth-scale", "7"], "--depth-scale must be between"),
+    ("an unknown technique", ["render", "-t", "magic"], "unknown technique 'magic'"),
+    ("a missing height map", ["render", "--height", "missing.png"], "missing.png' does not exist"),
+    ("a render to a .jpg", ["render", "-o", "x.jpg"], "must be a .png file"),
+    ("a compare grid to a .jpg", ["compare", "-o", "x.jpg"], "must be a .png file"),
+    ("a dynamic cube map to a name without .png", ["dynamic", "-o", "x"], "must be a .png file"),
+    ("a GLSL program that does not exist", ["glsl", "missing.frag", "-o", "x.png"], "no such shader file"),
+]
+
+
+@pytest.mark.parametrize(("what", "argv", "expected"), BAD_COMMAND_LINES, ids=[c[0] for c in BAD_COMMAND_LINES])
+def test_bad_command_lines(tmp_path, monkeypatch, what, argv, expected):
+    monkeypatch.chdir(tmp_path)
+    proc = subprocess.run([sys.executable, "-m", "relief_wgpu", *argv], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert expected in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert not [p for p in tmp_path.iterdir()], "an output was left behind"
+
+
+@pytest.mark.parametrize(("changes", "message"), [
+    ({"depth_scale": "0.1"}, "--depth-scale must be a number"),
+    ({"steps": True}, "--steps must be a number"),
+    ({"mesh": 5}, "Scene mesh must be a string"),
+    ({"technique": None}, "Scene technique must be a string"),
+    ({"light": Light(position=(float("nan"), 0, 0))}, "light position must be 3 finite numbers"),
+    ({"light": Light(color=(1, -1, 1))}, "light color must not be negative"),
+    ({"light": Light(ambient=2.0)}, "light ambient must be a number from 0 to 1"),
+    ({"camera": "front"}, "Scene camera must be a Camera"),
+])
+def test_the_api_checks_types(changes, message):
+    with pytest.raises(ParameterError, match=message):
+        Scene(**changes).validated()
+
+
+def test_render_of_no_scenes_is_refused(renderer):
+    with pytest.raises(ParameterError, match="non-empty list of Scenes"):
+        renderer.render([])
+    with pytest.raises(ParameterError, match="non-empty list of Scenes"):
+        render([])
+
+
+def test_a_truncated_map_cache_entry_is_rebuilt_with_a_warning(gpu, tmp_path, capsys):
+    height = make_pattern("bricks", 64).height
+    texture = upload_height(gpu, height)
+    cache = MapCache(gpu, tmp_path)
+    cache.cones(height, texture, False)
+    (entry,) = tmp_path.glob("cone-*.npz")
+    good = entry.read_bytes()
+    entry.write_bytes(good[: len(good) // 2])
+    fresh = MapCache(gpu, tmp_path)
+    fresh.cones(height, texture, False)
+    assert fresh.built == 1 and "damaged map cache entry" in capsys.readouterr().err
+    assert entry.read_bytes() == good                                       # rebuilt whole
+    again = MapCache(gpu, tmp_path)
+    again.cones(height, texture, False)
+    assert again.built == 0 and capsys.readouterr().err == ""
+
+
+def test_a_damaged_spirv_cache_entry_is_rebuilt(gpu, capsys):
+    from relief_wgpu import shaders
+
+    source = shaders.preprocess("texture.frag")
+    shaders.create_module(gpu.device, source, "glslang")
+    cached = shaders._spirv_path(source)
+    assert cached.is_file()
+    good = cached.read_bytes()
+    for damage in (good[:-8], b"\x03\x02\x23\x07" + bytes(len(good) - 4)):  # truncated; a zeroed body
+        cached.write_bytes(damage)
+        shaders.create_module(gpu.device, source, "glslang")
+        assert "damaged SPIR-V cache entry" in capsys.readouterr().err
+        assert cached.read_bytes() == good
+
+
+def test_precompute_into_an_unwritable_cache_fails(tmp_path, monkeypatch, capsys):
+    (tmp_path / "afile").write_text("")
+    monkeypatch.setenv("RELIEF_WGPU_CACHE", str(tmp_path / "afile" / "cache"))
+    assert main(["precompute", "--pattern", "bricks", "--pattern-size", "32"]) == 2
+    err = capsys.readouterr().err
+    assert "the map cache cannot be written" in err and "RELIEF_WGPU_CACHE" in err
+
+
+def test_bench_json_has_null_where_a_number_is_undefined(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--techniques", "texture", "--repeats", "1", "--size", "32", "--json", str(out)]) == 0
+    text = out.read_text()
+    assert "NaN" not in text
+    row = json.loads(text)["techniques"][0]
+    assert row["mean_texels"] is None and row["ms"] > 0
+
+
+def test_render_makes_the_output_folder(tmp_path):
+    out = tmp_path / "new" / "deeper" / "x.png"
+    assert main(["render", "--size", "16", "-t", "texture", "-o", str(out)]) == 0
+    assert out.is_file()
+
+
+def test_depth_maps_invert_to_their_height_map(tmp_path, renderer):
+    import imageio.v3 as iio
+
+    height = make_pattern("bumps", 64).height
+    iio.imwrite(tmp_path / "h.png", np.round(height * 65535).astype(np.uint16))
+    iio.imwrite(tmp_path / "d.png", np.round((1 - height) * 65535).astype(np.uint16))
+    camera = __import__("relief_wgpu").Camera(width=48, height=48)
+    plain = renderer.render(Scene(technique="relief", height=str(tmp_path / "h.png"), camera=camera)).color
+    inverted = renderer.render(Scene(technique="relief", height=str(tmp_path / "d.png"), height_invert=True,
+                                     camera=camera)).color
+    assert np.array_equal(plain, inverted)
+
+
+def test_shader_errors_name_the_user_file_not_raise(gpu, tmp_path):
+    (tmp_path / "x.frag").write_text("void main() { gl_FragColor = vec4(undefinedName); }")
+    with pytest.raises(ShaderError, match=r"x\.frag:1:"):
+        __import__("relief_wgpu").run_program(None, Path(tmp_path / "x.frag"), gpu=gpu)
