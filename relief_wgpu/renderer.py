@@ -23,7 +23,6 @@ from .camera import Camera
 from .environment import (
     CUBE_FACE_VIEWS,
     ENV_PARAMS,
-    PROCEDURAL,
     EnvironmentParams,
     load_environment,
     planar_map,
@@ -135,8 +134,7 @@ class Scene:
         if self.height is None:
             patterns.check_pattern_name(self.pattern)
         for what, value in (("height map", self.height), ("albedo", self.albedo),
-                            ("mesh", self.mesh if str(self.mesh).lower().endswith(".obj") else None),
-                            ("environment", None if self.envmap in (None, *PROCEDURAL) else self.envmap)):
+                            ("mesh", self.mesh if str(self.mesh).lower().endswith(".obj") else None)):
             if value is not None and not Path(value).exists():
                 raise ImageError(f"{what} '{value}' does not exist: check the path")
         if not (math.isfinite(self.scale) and self.scale > 0) or not all(math.isfinite(p) for p in self.position):
