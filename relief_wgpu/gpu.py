@@ -83,7 +83,7 @@ def select_adapter(adapters: list, name: str | None) -> object:
     vulkan = [a for a in adapters if a.info.get("backend_type") == "Vulkan"]
     candidates = vulkan or list(adapters)
     if not candidates:
-        raise DeviceError(f"no GPU or Vulkan adapter found; {INSTALL_HINT}")
+        raise DeviceError(f"no GPU or Vulkan adapter found: {no_adapter_help()}")
     if name:
         wanted = name.lower()
         matching = [
@@ -97,8 +97,23 @@ def select_adapter(adapters: list, name: str | None) -> object:
     return min(candidates, key=lambda a: _TYPE_RANK.get(a.info.get("adapter_type", "Unknown"), 4))
 
 
+def no_adapter_help() -> str:
+    """What was searched for a Vulkan driver, and what to do: unset a variable that hides the
+    installed drivers, or install one."""
+    for variable in ("VK_DRIVER_FILES", "VK_ICD_FILENAMES"):
+        if os.environ.get(variable):
+            return (f"{variable}={os.environ[variable]} restricts the Vulkan loader to those drivers: unset it to "
+                    "use the installed ones")
+    folders = [f for f in ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
+               if os.path.isdir(f)]
+    found = sorted(p for f in folders for p in os.listdir(f) if p.endswith(".json"))
+    where = f"the Vulkan loader searched {', '.join(folders) or 'no driver folder'} ({', '.join(found) or 'no driver'})"
+    return f"{where}; {INSTALL_HINT}"
+
+
 @cache
-def _get_gpu_cached(name: str | None) -> Gpu:
+def _adapters() -> tuple:
+    """Every adapter of this process's wgpu instance (the instance is made once, Vulkan only)."""
     try:
         import wgpu
     except ImportError as exc:  # pragma: no cover - the package depends on wgpu
@@ -111,10 +126,13 @@ def _get_gpu_cached(name: str | None) -> Gpu:
             from wgpu.backends.wgpu_native.extras import set_instance_extras
 
             set_instance_extras(backends=["Vulkan"])
-        adapters = wgpu.gpu.enumerate_adapters_sync()
+        return tuple(wgpu.gpu.enumerate_adapters_sync())
     except Exception as exc:
-        raise DeviceError(f"could not enumerate GPU adapters ({exc}); {INSTALL_HINT}") from exc
-    adapter = select_adapter(adapters, name)
+        raise DeviceError(f"could not enumerate GPU adapters ({exc}); {no_adapter_help()}") from exc
+
+
+@cache
+def _device(adapter: object) -> Gpu:
     features = [f for f in WANTED_FEATURES if f in adapter.features]
     try:
         device = adapter.request_device_sync(required_features=features, label="relief-wgpu")
@@ -129,7 +147,7 @@ def get_gpu(adapter: str | None = None) -> Gpu:
     ``adapter`` selects by substring; when None, ``RELIEF_WGPU_ADAPTER`` is read.
     """
     name = adapter or os.environ.get("RELIEF_WGPU_ADAPTER") or None
-    return _get_gpu_cached(name)
+    return _device(select_adapter(list(_adapters()), name))
 
 
 def mesa_version(gpu: Gpu) -> str | None:

@@ -143,3 +143,18 @@ def test_shader_errors_name_the_user_file_not_raise(gpu, tmp_path):
     (tmp_path / "x.frag").write_text("void main() { gl_FragColor = vec4(undefinedName); }")
     with pytest.raises(ShaderError, match=r"x\.frag:1:"):
         __import__("relief_wgpu").run_program(None, Path(tmp_path / "x.frag"), gpu=gpu)
+
+
+def test_a_second_renderer_may_name_the_adapter():
+    from relief_wgpu import Renderer
+
+    first, second = Renderer(), Renderer(adapter="llvmpipe")
+    assert second.gpu is first.gpu          # the same adapter, so the same device
+
+
+def test_hidden_drivers_are_named_in_the_no_adapter_message():
+    env = {**__import__("os").environ, "VK_ICD_FILENAMES": "/nonexistent/icd.json"}
+    proc = subprocess.run([sys.executable, "-m", "relief_wgpu", "info"], capture_output=True, text=True, env=env,
+                          timeout=120)
+    assert proc.returncode == 2 and "VK_ICD_FILENAMES=/nonexistent/icd.json restricts" in proc.stderr
+    assert "apt-get install" not in proc.stderr     # nothing to install: the driver is hidden, not missing
