@@ -70,8 +70,14 @@ def render_program(gpu: Gpu, program: CourseProgram, compiler: str = "naga") -> 
 def render_all(gpu: Gpu, folder: Path, compiler: str = "naga") -> list[Path]:
     """Render every program to ``folder/<slide>.png``; returns the paths."""
     from . import images
+    from .errors import ImageError
 
-    folder.mkdir(parents=True, exist_ok=True)
+    if folder.exists() and not folder.is_dir():
+        raise ImageError(f"course -o '{folder}' is a file: give a folder for the PNGs")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ImageError(f"cannot make the folder '{folder}' ({exc.strerror or exc}): choose another -o") from None
     paths = []
     for program in PROGRAMS:
         path = folder / f"{program.slide}.png"

@@ -212,7 +212,9 @@ def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:
 
         data = iio.imread(path)
     except Exception as exc:
-        raise ImageError(f"environment image '{path}' cannot be read ({exc}): give a PNG, JPEG or HDR file") from exc
+        reason = str(exc).splitlines()[0].rstrip(".") if str(exc).strip() else type(exc).__name__
+        raise ImageError(f"environment image '{path}' cannot be read ({reason}): give a PNG, JPEG or HDR file") \
+            from exc
     if data.ndim != 3 or data.shape[2] < 3 or data.shape[1] != 2 * data.shape[0]:
         raise ImageError(f"environment image '{path}' must be an RGB equirectangular image twice as wide as high "
                          f"(got shape {data.shape})")

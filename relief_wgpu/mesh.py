@@ -821,7 +821,8 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     # corner, so corners split only by their uv still share one normal.
     pos_tri = key_arr[:, 0][tri]
     p0, p1, p2 = pos_all[pos_tri[:, 0]], pos_all[pos_tri[:, 1]], pos_all[pos_tri[:, 2]]
-    face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught as non-finite normals below
+        face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
     smooth = sum(_scatter_add(pos_tri[:, k], face_n, pos_all.shape[0]) for k in range(3))
     normals = smooth[key_arr[:, 0]]
     if vnormals:
@@ -831,12 +832,13 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         ok = np.linalg.norm(from_file, axis=1) > 0.0
         sel = np.flatnonzero(has_n)[ok]
         normals[sel] = from_file[ok]
-    length = np.linalg.norm(normals, axis=1)
-    # A position touched only by zero-area faces has no defined normal;
-    # any unit vector keeps the mesh valid and such faces are invisible.
-    normals[length == 0.0] = (0.0, 1.0, 0.0)
-    length[length == 0.0] = 1.0
-    normals /= length[:, None]
+    with np.errstate(over="ignore", invalid="ignore"):
+        length = np.linalg.norm(normals, axis=1)
+        # A position touched only by zero-area faces has no defined normal;
+        # any unit vector keeps the mesh valid and such faces are invisible.
+        normals[length == 0.0] = (0.0, 1.0, 0.0)
+        length[length == 0.0] = 1.0
+        normals /= length[:, None]
 
     uvs = np.zeros((len(corners), 2))
     if texcoords:
@@ -845,8 +847,11 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         uvs[has_t] = tex[key_arr[has_t, 1]]
         uvs[has_t, 1] = 1.0 - uvs[has_t, 1]
 
-    tangents = compute_tangents(positions, normals, uvs, tri)
-    return Mesh(Path(path).stem, positions, normals, uvs, tangents, tri)
+    try:
+        tangents = compute_tangents(positions, normals, uvs, tri)
+        return Mesh(Path(path).stem, positions, normals, uvs, tangents, tri)
+    except MeshError as exc:  # e.g. coordinates so large that the normals overflow
+        raise MeshError(f"{path}: {exc}") from None
 
 
 def make_mesh(spec: str | os.PathLike[str], subdiv: int = 64) -> Mesh:

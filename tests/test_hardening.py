@@ -37,16 +37,25 @@ BAD_COMMAND_LINES = [
     ("a compare grid to a .jpg", ["compare", "-o", "x.jpg"], "must be a .png file"),
     ("a dynamic cube map to a name without .png", ["dynamic", "-o", "x"], "must be a .png file"),
     ("a GLSL program that does not exist", ["glsl", "missing.frag", "-o", "x.png"], "no such shader file"),
+    ("course -o an existing file", ["course", "-o", "afile"], "course -o 'afile' is a file"),
+    ("course -o below a file", ["course", "-o", "afile/sub"], "cannot make the folder 'afile/sub'"),
+    ("an environment that is not an image", ["render", "--envmap", "bad.hdr"], "cannot be read (Could not find"),
+    ("an OBJ whose normals overflow", ["render", "--mesh", "huge.obj"], "huge.obj: normals must be finite"),
+    ("a render below a file", ["render", "-o", "afile/x.png"], "'afile' is not a directory"),
 ]
+FIXTURES = {"afile": "", "bad.hdr": "not an image", "huge.obj": "v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\nf 1 2 3\n"}
 
 
 @pytest.mark.parametrize(("what", "argv", "expected"), BAD_COMMAND_LINES, ids=[c[0] for c in BAD_COMMAND_LINES])
 def test_bad_command_lines(tmp_path, monkeypatch, what, argv, expected):
     monkeypatch.chdir(tmp_path)
+    for name, text in FIXTURES.items():
+        (tmp_path / name).write_text(text)
     proc = subprocess.run([sys.executable, "-m", "relief_wgpu", *argv], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert expected in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
-    assert not [p for p in tmp_path.iterdir()], "an output was left behind"
+    assert len(proc.stderr.strip().splitlines()) == 1 or proc.stderr.startswith("usage:"), proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(FIXTURES), "an output was left behind"
 
 
 @pytest.mark.parametrize(("changes", "message"), [

@@ -110,3 +110,11 @@ def test_pointer_and_keys_drive_the_view(renderer, capsys):
     out = capsys.readouterr().out
     assert "technique: offset" in out and "steps: 8..64" in out and "reset" in out
     assert canvas.draw_requests >= 6
+
+
+def test_a_scene_that_cannot_render_exits_2_before_the_window(display, tmp_path):
+    (tmp_path / "bad.obj").write_text("v 0 0 0\nf 1 2 3\n")
+    start = time.monotonic()
+    run = view(["--frames", "3", "--mesh", str(tmp_path / "bad.obj")], display)
+    assert run.returncode == 2 and "bad.obj" in run.stderr and "refused" not in run.stdout
+    assert len(run.stderr.strip().splitlines()) == 1 and time.monotonic() - start < 60
