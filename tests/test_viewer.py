@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 
 import imageio.v3 as iio
 from conftest import image_difference
