@@ -141,6 +141,17 @@ def _to_unit(arr: np.ndarray, label: str) -> np.ndarray:
     raise ImageError(f"{label} has unsupported pixel type {arr.dtype}: save it as an 8- or 16-bit PNG")
 
 
+def image_size(path: PathLike) -> tuple[int, int] | None:
+    """(width, height) of an image from its header, without decoding it; None if it cannot be read
+    (the loaders then say why)."""
+    try:
+        shape = iio.improps(path).shape
+    except Exception:  # any reader error: the full read reports it properly
+        return None
+    shape = shape[1:] if len(shape) == 4 else shape
+    return (int(shape[1]), int(shape[0])) if len(shape) >= 2 else None
+
+
 def load_height(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
     """Load a height map as float32 (H, W) in [0, 1].
 

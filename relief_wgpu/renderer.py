@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import images, patterns, shaders
+from . import images, memory, patterns, shaders
 from . import mesh as meshes
 from .camera import Camera
 from .environment import (
@@ -316,6 +316,9 @@ class Renderer:
         if key not in self._source_cache:
             max_size = self.gpu.device.limits["max-texture-dimension-2d"]
             if scene.height:
+                size = images.image_size(scene.height)
+                if size is not None:
+                    memory.check_height_map(scene.height, *size)
                 height, albedo = images.load_height(scene.height, max_size=max_size), None
                 if scene.height_invert:
                     height = 1.0 - height
@@ -450,6 +453,7 @@ class Renderer:
         """The offscreen target of this size, with or without aux attachments (made once, then reused)."""
         key = (width, height, aux)
         if key not in self._targets:
+            memory.check_render(self.gpu.device.limits, width, height, aux)
             self._targets[key] = OffscreenTarget(self.gpu.device, width, height, aux)
         return self._targets[key]
 

@@ -13,7 +13,7 @@ import pytest
 
 from relief_wgpu import Light, Scene, render
 from relief_wgpu.cli import main
-from relief_wgpu.errors import ParameterError, ShaderError
+from relief_wgpu.errors import ImageError, ParameterError, ShaderError
 from relief_wgpu.mapcache import MapCache
 from relief_wgpu.patterns import make_pattern
 from relief_wgpu.textures import upload_height
@@ -167,3 +167,20 @@ def test_hidden_drivers_are_named_in_the_no_adapter_message():
                           timeout=120)
     assert proc.returncode == 2 and "VK_ICD_FILENAMES=/nonexistent/icd.json restricts" in proc.stderr
     assert "apt-get install" not in proc.stderr     # nothing to install: the driver is hidden, not missing
+
+
+def test_renders_and_height_maps_too_large_are_refused_with_the_figure(tmp_path, monkeypatch, renderer):
+    import imageio.v3 as iio
+
+    from relief_wgpu import Camera, memory
+
+    proc = subprocess.run([sys.executable, "-m", "relief_wgpu", "render", "--size", "16384x8200", "--aux", "uv",
+                           "-o", str(tmp_path / "big.png")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "readback buffer, more than this device's" in proc.stderr
+    assert "Traceback" not in proc.stderr and not list(tmp_path.iterdir())
+    monkeypatch.setattr(memory, "available_bytes", lambda: 64 * 2**20)   # a machine with 64 MB free
+    with pytest.raises(ParameterError, match=r"a 1000x1000 render with aux buffers needs about 114 MB, and 64 MB"):
+        renderer.render(Scene(camera=Camera(width=1000, height=1000)), aux=("uv",))
+    iio.imwrite(tmp_path / "h.png", np.zeros((1024, 1024), np.uint8))
+    with pytest.raises(ImageError, match=r"is 1024x1024: it and its maps need about 150 MB, and 64 MB"):
+        renderer.render(Scene(height=str(tmp_path / "h.png"), camera=Camera(width=8, height=8)))

@@ -1,0 +1,68 @@
+"""Memory estimated before the work: a render or a height map too large for the device or the host
+is refused up front with the figure and what to do, instead of failing (or swapping) half-way.
+
+The per-texel figure of a height map was measured (peak RSS of ``render --height`` at 1024², 2048²
+and 4096²: 147 bytes per texel above a ~250 MB base, cone maps included); a render's is its targets,
+their readback buffers and the arrays read back.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .errors import ImageError, ParameterError
+
+HEIGHT_MAP_BYTES_PER_TEXEL = 150
+COLOR_BYTES, DEPTH_BYTES, AUX_BYTES = 4, 4, 2 * 16    # rgba8, depth32float, two rgba32float targets
+GIB = 1024**3
+
+
+def available_bytes() -> int | None:
+    """Memory the system can give now (MemAvailable), or None where it cannot be read."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _gib(n: float) -> str:
+    return f"{n / GIB:.1f} GB" if n >= 10 * GIB else f"{n / 2**20:.0f} MB"
+
+
+def check_render(limits: dict, width: int, height: int, aux: bool) -> None:
+    """ParameterError unless a ``width`` x ``height`` render (with aux targets) fits the device's
+    limits and the memory available."""
+    side = limits["max-texture-dimension-2d"]
+    if max(width, height) > side:
+        raise ParameterError(f"a {width}x{height} image exceeds this device's {side}-pixel texture limit: render "
+                             "smaller tiles")
+    pixels = width * height
+    largest = pixels * (16 if aux else COLOR_BYTES)            # one target's readback buffer
+    if largest > limits["max-buffer-size"]:
+        allowed = _gib(limits["max-buffer-size"])
+        raise ParameterError(f"a {width}x{height} render{' with aux buffers' if aux else ''} needs a "
+                             f"{_gib(largest)} readback buffer, more than this device's {allowed}: render smaller "
+                             f"tiles{' or without --aux' if aux else ''}")
+    per_pixel = COLOR_BYTES + DEPTH_BYTES + (AUX_BYTES if aux else 0)
+    need = pixels * per_pixel * 3                               # targets, readback, arrays
+    free = available_bytes()
+    if free is not None and need > free:
+        raise ParameterError(f"a {width}x{height} render{' with aux buffers' if aux else ''} needs about "
+                             f"{_gib(need)}, and {_gib(free)} is available: render smaller tiles or free memory")
+
+
+def check_height_map(path: str | os.PathLike[str], width: int, height: int) -> None:
+    """ImageError unless a ``width`` x ``height`` height map and its maps fit the memory available."""
+    need = width * height * HEIGHT_MAP_BYTES_PER_TEXEL
+    free = available_bytes()
+    if free is not None and need > free:
+        raise ImageError(f"height map '{Path(path)}' is {width}x{height}: it and its maps need about {_gib(need)}, "
+                         f"and {_gib(free)} is available: downscale it or free memory")
