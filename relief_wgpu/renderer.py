@@ -31,6 +31,7 @@ from .environment import (
 )
 from .errors import ImageError, ParameterError
 from .gpu import Gpu, OffscreenTarget, color_formats, get_gpu
+from .lru import LruCache, textures_bytes
 from .mapcache import MapCache
 from .material import (
     FRAME_BYTES,
@@ -46,9 +47,15 @@ from .material import (
     pack_object,
     placeholder_textures,
 )
+from .memory import AUX_BYTES, COLOR_BYTES, DEPTH_BYTES
 from .precompute import SurfaceMaps
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
 from .textures import srgb_to_linear, upload_albedo, upload_height
+
+SOURCE_BUDGET = 2 * 1024**3      # height maps and albedos kept for reuse
+MATERIAL_BUDGET = 32 * 1024**2   # surface and distance maps per depth scale
+SHARED_BUDGET = 512 * 1024**2    # cone, max-mip and relaxed cone maps per height field
+TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer makes one per size)
 
 # The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
 AUX_LAYOUT = {"uv": (0, slice(0, 2)), "depth": (0, 2), "normal": (1, slice(0, 3)), "steps": (1, 3)}
@@ -188,18 +195,41 @@ class _GpuMesh:
 
 @dataclass
 class _Sources:
+    key: tuple
     albedo: object
     height: object
     size: tuple[int, int]
     height_array: np.ndarray
 
+    @property
+    def bytes(self) -> int:
+        """GPU and host bytes held."""
+        return textures_bytes([self.albedo, self.height]) + self.height_array.nbytes
+
 
 @dataclass
 class _Material:
+    """A material's maps, its parameter buffer and bind group."""
+
     maps: MaterialMaps
     size: tuple[int, int]
     params_buffer: object
     bind_group: object
+
+    @property
+    def bytes(self) -> int:
+        """GPU bytes of the maps made for this material alone (not its source's, nor the shared maps)."""
+        m = self.maps
+        return textures_bytes([m.normal, m.offset, m.distance])
+
+
+@dataclass
+class _SharedMaps:
+    """A height field's maps that every depth scale shares."""
+
+    maxmip: object | None = None
+    cone: object | None = None
+    relaxed: object | None = None
 
 
 class Renderer:
@@ -217,14 +247,18 @@ class Renderer:
         self._samplers = {repeat: create_sampler(self.gpu, repeat) for repeat in (False, True)}
         self._pipelines: dict[tuple, object] = {}
         self._meshes: dict[tuple, _GpuMesh] = {}
-        self._source_cache: dict[tuple, _Sources] = {}
+        # Bounded by bytes, so long sessions (many depth scales, maps, sizes) stay within budget.
+        self._source_cache: LruCache[_Sources] = LruCache(SOURCE_BUDGET, lambda s: s.bytes)
         self._environments: dict[str, object] = {}
         self._environment_faces_cache: dict[str, np.ndarray] = {}
         self._planar: dict[tuple[str, str], object] = {}
-        self._materials: dict[tuple, _Material] = {}
+        self._materials: LruCache[_Material] = LruCache(MATERIAL_BUDGET, lambda m: m.bytes)
+        self._shared_maps: LruCache[_SharedMaps] = LruCache(
+            SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed]))
         self._surface_maps: SurfaceMaps | None = None
         self._map_cache = MapCache(self.gpu)
-        self._targets: dict[tuple[int, int, bool], OffscreenTarget] = {}
+        self._targets: LruCache[OffscreenTarget] = LruCache(
+            TARGET_BUDGET, lambda t: t.width * t.height * (COLOR_BYTES + DEPTH_BYTES + (AUX_BYTES if t.aux else 0)))
         import wgpu
 
         usage = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
@@ -330,10 +364,8 @@ class Renderer:
             if albedo is None:
                 albedo = np.full((*height.shape, 4), 200, np.uint8)  # a neutral light grey
                 albedo[..., 3] = 255
-            self._source_cache[key] = _Sources(
-                upload_albedo(self.gpu, albedo), upload_height(self.gpu, height), (height.shape[1], height.shape[0]),
-                height,
-            )
+            self._source_cache[key] = _Sources(key, upload_albedo(self.gpu, albedo), upload_height(self.gpu, height),
+                                               (height.shape[1], height.shape[0]), height)
         return self._source_cache[key]
 
     def _material(self, scene: Scene, technique: Technique) -> _Material:
@@ -347,7 +379,7 @@ class Renderer:
         sources = self._sources(scene)
         scale = float(scene.value("depth_scale")) * float(scene.value("tiling"))  # depth in texture-uv units
         repeat = scene.repeats
-        key = (id(sources), scale, repeat, scene.envmap, scene.env.param)
+        key = (sources.key, scale, repeat, scene.envmap, scene.env.param)
         if key not in self._materials:
             if self._surface_maps is None:
                 self._surface_maps = SurfaceMaps(self.gpu)
@@ -370,8 +402,11 @@ class Renderer:
                     f"technique {technique.name!r} with --tiling needs a square power-of-two height map "
                     f"(this one is {w}x{h}): resize it, or use --tiling 1"
                 )
-            material.maps.maxmip, material.maps.cone = self._map_cache.cones(sources.height_array, sources.height,
-                                                                            wrap=repeat)
+            shared = self._shared(sources, repeat)
+            if shared.cone is None:
+                shared.maxmip, shared.cone = self._map_cache.cones(sources.height_array, sources.height, wrap=repeat)
+                self._shared_maps.trim()
+            material.maps.maxmip, material.maps.cone = shared.maxmip, shared.cone
             changed = True
         slices = int(scene.value("slices"))
         if "distance" in needs and (material.maps.distance is None or material.maps.distance.size[2] != slices):
@@ -379,19 +414,31 @@ class Renderer:
                                                               slices, wrap=repeat)
             changed = True
         if "relaxed" in needs and material.maps.relaxed is None:
-            material.maps.relaxed = self._map_cache.relaxed(sources.height_array, sources.height, wrap=repeat)
+            shared = self._shared(sources, repeat)
+            if shared.relaxed is None:
+                shared.relaxed = self._map_cache.relaxed(sources.height_array, sources.height, wrap=repeat)
+                self._shared_maps.trim()
+            material.maps.relaxed = shared.relaxed
             changed = True
         if changed:
             material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
+            self._materials.trim()   # the maps just built count now
         return material
+
+    def _shared(self, sources: _Sources, repeat: bool) -> _SharedMaps:
+        """The maps of a height field that do not depend on the depth scale (cone, max-mip, relaxed)."""
+        key = (sources.key, repeat)
+        if key not in self._shared_maps:
+            self._shared_maps[key] = _SharedMaps()
+        return self._shared_maps[key]
 
     def set_environment(self, name: str, faces: np.ndarray) -> None:
         """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""
         self._environments[name] = upload_cube(self.gpu, faces)
         self._environment_faces_cache[name] = faces
         self._planar = {k: v for k, v in self._planar.items() if k[0] != name}
-        for key in [k for k in self._materials if k[3] == name]:
-            del self._materials[key]  # their bind groups hold the old cube
+        for key in [k for k in self._materials.keys() if k[3] == name]:
+            self._materials.discard(key)  # their bind groups hold the old cube
 
     def capture_cube(self, scenes: list[Scene], probe: tuple[float, float, float], size: int = 128) -> np.ndarray:
         """A dynamic cube map: ``scenes`` rendered from ``probe`` into the six faces, as linear

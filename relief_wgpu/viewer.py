@@ -76,7 +76,7 @@ class Blitter:
         self.format = surface_format
         self.sampler = device.create_sampler(mag_filter="linear", min_filter="linear")
         self._pipelines: dict[str, tuple[object, object]] = {}
-        self._groups: dict[tuple[int, str], object] = {}
+        self._groups: dict[str, tuple[object, object]] = {}   # compiler -> (source view, its bind group)
 
     def _pipeline(self, compiler: str) -> tuple[object, object]:
         import wgpu
@@ -101,15 +101,16 @@ class Blitter:
     def encode(self, source_view: object, surface_view: object, compiler: str) -> object:
         """A command buffer drawing ``source_view`` over ``surface_view``."""
         layout, pipeline = self._pipeline(compiler)
-        key = (id(source_view), compiler)
-        if key not in self._groups:  # one per source texture, made once like every bind group
-            self._groups[key] = self.device.create_bind_group(layout=layout, entries=[
+        view, group = self._groups.get(compiler, (None, None))
+        if view is not source_view:  # a new source (the window was resized): one bind group, the old one freed
+            group = self.device.create_bind_group(layout=layout, entries=[
                 {"binding": 0, "resource": source_view}, {"binding": 1, "resource": self.sampler}])
+            self._groups[compiler] = (source_view, group)
         encoder = self.device.create_command_encoder()
         rpass = encoder.begin_render_pass(color_attachments=[{
             "view": surface_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}])
         rpass.set_pipeline(pipeline)
-        rpass.set_bind_group(0, self._groups[key])
+        rpass.set_bind_group(0, group)
         rpass.draw(3)
         rpass.end()
         return encoder.finish()

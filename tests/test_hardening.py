@@ -184,3 +184,32 @@ def test_renders_and_height_maps_too_large_are_refused_with_the_figure(tmp_path,
     iio.imwrite(tmp_path / "h.png", np.zeros((1024, 1024), np.uint8))
     with pytest.raises(ImageError, match=r"is 1024x1024: it and its maps need about 150 MB, and 64 MB"):
         renderer.render(Scene(height=str(tmp_path / "h.png"), camera=Camera(width=8, height=8)))
+
+
+RSS_SCRIPT = """
+from relief_wgpu import Renderer, Scene, Camera
+def rss():
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("VmRSS")) / 1024
+renderer, camera = Renderer(), Camera(width=64, height=64)
+renderer.render(Scene(technique="cone", depth_scale=0.05, camera=camera))
+first = rss()
+for k in range(300):
+    renderer.render(Scene(technique="cone", depth_scale=0.02 + k * 0.0005, camera=camera))
+print(rss() - first)
+"""
+
+
+def test_memory_stays_bounded_over_300_depth_scales():
+    proc = subprocess.run([sys.executable, "-c", RSS_SCRIPT], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert float(proc.stdout) < 50, f"RSS grew by {float(proc.stdout):.0f} MB"
+
+
+def test_targets_of_many_sizes_stay_within_their_budget(renderer):
+    from relief_wgpu import Camera
+    from relief_wgpu.renderer import TARGET_BUDGET
+
+    for side in range(100, 1300, 30):                          # a window resized 40 times
+        renderer.render(Scene(technique="texture", camera=Camera(width=side, height=side // 2)))
+    assert renderer._targets.bytes <= TARGET_BUDGET and len(renderer._targets) < 40
