@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from . import patterns, reference
+from . import images, patterns, reference
 from .bench import scene_ms
 from .camera import Camera
 from .renderer import Renderer, Scene
@@ -70,15 +70,19 @@ def measure(
     depth_scale: float = 0.08,
     steps: int | None = None,
     time_it: bool = False,
+    height: str | None = None,
+    albedo: str | None = None,
 ) -> Accuracy:
-    """Render one technique at one view and compare it with the reference."""
+    """Render one technique at one view and compare it with the reference; ``height`` (a file) is
+    measured instead of ``pattern`` when given."""
     camera = view_camera(angle, size)
     budget = {"steps": steps, "min_steps": steps} if steps else {}
-    scene = Scene(technique=technique, pattern=pattern, pattern_size=PATTERN_SIZE, depth_scale=depth_scale,
-                  camera=camera, **budget)
+    scene = Scene(technique=technique, pattern=None if height else pattern, height=height, albedo=albedo,
+                  pattern_size=PATTERN_SIZE, depth_scale=depth_scale, camera=camera, **budget)
     result = renderer.render(scene, aux=("uv", "steps"))
-    truth = _reference(pattern, PATTERN_SIZE, depth_scale, camera)
-    error, disagree = uv_errors(result.aux["uv"], truth, PATTERN_SIZE)
+    field = images.load_height(height) if height else patterns.make_pattern(pattern, PATTERN_SIZE).height
+    truth = _reference(height or pattern, field, depth_scale, camera)
+    error, disagree = uv_errors(result.aux["uv"], truth, field.shape[1])
     fetches = result.aux["steps"]
     return Accuracy(
         technique=technique,
@@ -96,11 +100,11 @@ def measure(
 _REFERENCE_CACHE: dict[tuple, np.ndarray] = {}
 
 
-def _reference(pattern: str, pattern_size: int, depth_scale: float, camera: Camera) -> np.ndarray:
-    """The reference uv of one view, traced once per process (the tables compare many techniques)."""
-    key = (pattern, pattern_size, depth_scale, camera)
+def _reference(name: str, height: np.ndarray, depth_scale: float, camera: Camera) -> np.ndarray:
+    """The reference uv of one view of height field ``name``, traced once per process (the tables
+    compare many techniques)."""
+    key = (name, height.shape, depth_scale, camera)
     if key not in _REFERENCE_CACHE:
-        height = patterns.make_pattern(pattern, pattern_size).height
         _REFERENCE_CACHE[key] = reference.trace(height, depth_scale, camera).uv
     return _REFERENCE_CACHE[key]
 

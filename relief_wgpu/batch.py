@@ -13,7 +13,6 @@ the exit status 1 without stopping the others.
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -27,6 +26,7 @@ from . import images
 from .camera import Camera, parse_size
 from .errors import ParameterError, ReliefError
 from .material import Light
+from .progress import Progress
 from .renderer import Renderer, Scene, check_aux
 from .techniques import REGISTRY, get_technique
 
@@ -232,29 +232,6 @@ def item_done(item: Item, aux: tuple[str, ...]) -> bool:
     return item.path.is_file() and (not aux or item.path.with_suffix(".npz").is_file())
 
 
-class Progress:
-    """A one-line progress bar on stderr: count, rate, ETA."""
-
-    def __init__(self, total: int, quiet: bool) -> None:
-        self.total, self.quiet, self.done, self.start = total, quiet, 0, time.perf_counter()
-
-    def step(self, label: str) -> None:
-        """Count one item."""
-        self.done += 1
-        if self.quiet:
-            return
-        elapsed = time.perf_counter() - self.start
-        rate = self.done / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else 0.0
-        width = 24
-        filled = int(width * self.done / max(self.total, 1))
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                         f"{rate:5.1f} img/s ETA {eta:5.1f} s  {label[:40]:<40}")
-        if self.done == self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
 @dataclass
 class Report:
     """What a run did."""
@@ -286,7 +263,7 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
     """
     report = Report()
     prepare_output(job)
-    progress = Progress(len(job.items), quiet)
+    progress = Progress(len(job.items), "img", enabled=False if quiet else None)
     frames: dict[tuple[str, str], list[np.ndarray]] = {}
     pending: list[tuple[Item, Future]] = []
     start = time.perf_counter()

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from .errors import ParameterError, ReliefError
+from .progress import Progress
 from .techniques import get_technique
 
 
@@ -274,12 +275,14 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
         from . import images
 
         images.check_writable(args.json)
-    rows = [
-        accuracy.measure(renderer, name, pattern, angle, size=args.size, steps=args.steps, time_it=not args.no_timing)
-        for pattern in args.patterns.split(",")
-        for angle in accuracy.VIEW_ANGLES
-        for name in names
-    ]
+    cases = [(pattern, angle, name) for pattern in args.patterns.split(",") for angle in accuracy.VIEW_ANGLES
+             for name in names]
+    progress = Progress(len(cases), "cases")
+    rows = []
+    for pattern, angle, name in cases:
+        rows.append(accuracy.measure(renderer, name, pattern, angle, size=args.size, steps=args.steps,
+                                     time_it=not args.no_timing))
+        progress.step(f"{name} {pattern} {angle:g}°")
     print(f"{renderer.gpu.name}; {args.size}x{args.size} pixels, height maps {accuracy.PATTERN_SIZE} texels")
     print(accuracy.table(rows))
     if args.json:
@@ -421,29 +424,34 @@ def cmd_bench(args: argparse.Namespace) -> int:
     camera = accuracy.view_camera(args.angle, args.size)
     floor_ms = Floor(renderer).ms(args.size, args.size, args.repeats)
     rows = []
+    progress = Progress(len(names), "techniques")
+    source = {"height": args.height, "pattern": None} if args.height else {"pattern": args.pattern}
     for name in names:
         budget = {"steps": args.steps, "min_steps": args.steps} if args.steps else {}
-        scene = Scene(technique=name, pattern=args.pattern, camera=camera, pattern_size=accuracy.PATTERN_SIZE,
-                      **budget)
+        scene = Scene(technique=name, camera=camera, pattern_size=accuracy.PATTERN_SIZE, albedo=args.albedo,
+                      **source, **budget).validated()
         ms = scene_ms(renderer, scene, args.repeats)
         row = {"technique": name, "ms": ms, "x_floor": ms / floor_ms}
         family = get_technique(name).family
         if family in ("parallax", "search"):
-            measured = accuracy.measure(renderer, name, args.pattern, args.angle, size=args.size, steps=args.steps)
+            measured = accuracy.measure(renderer, name, args.pattern, args.angle, size=args.size, steps=args.steps,
+                                        height=args.height, albedo=args.albedo)
             row.update(mean_texels=measured.mean_texels, p95_texels=measured.p95_texels,
                        disagree=measured.disagree, mean_steps=measured.mean_steps)
         else:
             row.update(mean_texels=float("nan"), p95_texels=float("nan"), disagree=float("nan"),
                        mean_steps=0.0)
         rows.append(row)
-    print(f"{renderer.gpu.name}; {args.size}x{args.size}, {args.pattern}, {args.angle:g} deg from the normal, "
-          f"median of {args.repeats} frames; floor (full-screen trivial shader) {floor_ms:.2f} ms")
+        progress.step(name)
+    print(f"{renderer.gpu.name}; {args.size}x{args.size}, {args.height or args.pattern}, {args.angle:g} deg from the "
+          f"normal, median of {args.repeats} frames; floor (full-screen trivial shader) {floor_ms:.2f} ms")
     print(f"{'technique':<15}{'ms/frame':>9}{'x floor':>8}{'mean steps':>11}{'mean texel':>11}{'p95 texel':>10}"
           f"{'disagree':>9}")
     for r in rows:
         print(f"{r['technique']:<15}{r['ms']:>9.2f}{r['x_floor']:>8.1f}{r['mean_steps']:>11.1f}"
               f"{r['mean_texels']:>11.3f}{r['p95_texels']:>10.3f}{r['disagree']:>9.2%}")
-    result = {"device": renderer.gpu.name, "size": args.size, "pattern": args.pattern, "angle": args.angle,
+    result = {"device": renderer.gpu.name, "size": args.size, "pattern": args.height or args.pattern,
+              "angle": args.angle,
               "repeats": args.repeats, "floor_ms": floor_ms, "techniques": rows}
     if args.json:
         images.save_text(args.json, json_text(result))
@@ -475,10 +483,49 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 1 if report.failures else 0
 
 
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Help with each option's default where it has one (not None or False)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if action.default not in (None, False, argparse.SUPPRESS) and "default" not in text and action.option_strings:
+            text += " (default: %(default)s)"
+        return text
+
+
+METAVARS = {"_vector": "X,Y,Z", "_size": "WxH", "_count": "N", "_view_angle": "DEGREES"}
+
+
+def _finish(parser: argparse.ArgumentParser) -> None:
+    """Metavars that show each option's form (X,Y,Z, WxH, N), and a description from the help."""
+    for action in parser._actions:
+        name = getattr(action.type, "__name__", "")
+        if name in METAVARS and action.metavar is None:
+            if name == "_size" and isinstance(action.default, tuple):
+                action.default = "x".join(map(str, action.default))
+            elif name == "_vector" and isinstance(action.default, tuple):
+                action.default = ",".join(f"{v:g}" for v in action.default)
+            action.metavar = METAVARS[name]
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
-    parser = argparse.ArgumentParser(prog="relief-wgpu", description="GPU relief mapping with wgpu")
-    sub = parser.add_subparsers(dest="command", required=True)
+    from . import __version__
+    from .viewer import KEYS
+
+    parser = argparse.ArgumentParser(prog="relief-wgpu", formatter_class=_Help,
+                                     description="Every GPU relief-mapping technique of Szirmay-Kalos & Umenhoffer's "
+                                                 "survey, rendered with wgpu on Vulkan (lavapipe or a GPU).")
+    parser.add_argument("--version", action="version", version=f"relief-wgpu {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    add_parser = sub.add_parser
+
+    def add_with_description(name: str, **kw: object) -> argparse.ArgumentParser:
+        kw.setdefault("description", str(kw.get("help", "")).capitalize() + ".")
+        kw.setdefault("formatter_class", _Help)
+        return add_parser(name, **kw)
+
+    sub.add_parser = add_with_description  # every sub-command: a description and the defaults shown
 
     p = sub.add_parser("render", help="render one image offscreen")
     add_scene_options(p)
@@ -486,7 +533,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--aux", help="also write NAME.npz with these float32 arrays: uv,depth,normal,steps")
     p.set_defaults(func=cmd_render)
 
-    p = sub.add_parser("view", help="an interactive window (glfw); h lists the keys")
+    keys = "\n".join(f"  {k:<8} {v}" for k, v in KEYS.items())
+    p = sub.add_parser("view", help="an interactive window (glfw); h lists the keys", epilog=f"keys:\n{keys}")
     add_scene_options(p)
     p.add_argument("--frames", type=_count, help="draw this many frames, then exit")
     p.add_argument("--screenshot", help="with --frames: write the last frame to this PNG")
@@ -507,7 +555,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_count, default=512, help="image side in pixels")
     p.add_argument("--steps", type=_count, help="fixed linear-search budget for the search techniques")
     p.add_argument("--techniques", help="comma-separated names (default: the whole registry)")
-    p.add_argument("--pattern", default="bricks")
+    bench_source = p.add_mutually_exclusive_group()
+    bench_source.add_argument("--pattern", default="bricks", help="procedural height field to measure on")
+    bench_source.add_argument("--height", help="your own height map to measure on (the CPU reference traces it)")
+    p.add_argument("--albedo", help="an albedo image for --height")
     p.add_argument("--angle", type=_view_angle, default=60.0, help="view angle from the normal, degrees")
     p.add_argument("--repeats", type=_count, default=11, help="timed frames per technique (median)")
     p.add_argument("--json", help="also write the results to this JSON file")
@@ -577,6 +628,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="print the adapter and versions")
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_info)
+    for command in sub.choices.values():
+        _finish(command)
     return parser
 
 

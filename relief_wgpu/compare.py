@@ -11,6 +11,7 @@ import numpy as np
 from .bench import scene_ms
 from .camera import Camera
 from .font import GLYPH_H, draw_text
+from .progress import Progress
 from .renderer import Renderer, Scene
 
 GRAZING_EYE = (0.25, 0.32, 0.85)
@@ -28,6 +29,7 @@ def compare_grid(renderer: Renderer, techniques: Sequence[str], base: Scene, siz
     cell_h = size + LABEL_HEIGHT
     grid = np.full((rows * cell_h, columns * size, 3), 18, np.uint8)
     timings: dict[str, float] = {}
+    progress = Progress(len(techniques), "tiles")
     for k, name in enumerate(techniques):
         scene = replace(base, technique=name, camera=camera)
         image = renderer.render(scene).color[..., :3]
@@ -38,4 +40,5 @@ def compare_grid(renderer: Renderer, techniques: Sequence[str], base: Scene, siz
         draw_text(grid, name, x + 4, y + size + 3, (235, 235, 235), LABEL_SCALE)
         draw_text(grid, f"{timings[name]:.1f} ms", x + 4, y + size + 6 + GLYPH_H * LABEL_SCALE, (160, 200, 255),
                   LABEL_SCALE)
+        progress.step(name)
     return grid, timings
