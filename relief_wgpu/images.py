@@ -308,8 +308,10 @@ def save_png(path: PathLike, image: np.ndarray) -> None:
         raise ParameterError(f"save_png needs shape (H, W), (H, W, 3) or (H, W, 4), got {arr.shape}")
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ParameterError(f"save_png got an empty image of shape {arr.shape}")
-    arr = np.ascontiguousarray(arr)
-    atomic_write(path, ".png", lambda tmp: iio.imwrite(tmp, arr, extension=".png"))
+    # Encoded in memory and written with a plain file: imageio's own file handle, closed late on a
+    # full disk, would print "Exception ignored ... OSError 28" after the clean message.
+    data = iio.imwrite("<bytes>", np.ascontiguousarray(arr), extension=".png")
+    atomic_write(path, ".png", lambda tmp: Path(tmp).write_bytes(data))
 
 
 def save_npz(path: PathLike, **arrays: np.ndarray) -> None:

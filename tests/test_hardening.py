@@ -213,3 +213,29 @@ def test_targets_of_many_sizes_stay_within_their_budget(renderer):
     for side in range(100, 1300, 30):                          # a window resized 40 times
         renderer.render(Scene(technique="texture", camera=Camera(width=side, height=side // 2)))
     assert renderer._targets.bytes <= TARGET_BUDGET and len(renderer._targets) < 40
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 40 kB tmpfs filled to the brim (needs root, as CI here has; skipped elsewhere)."""
+    folder = tmp_path / "full"
+    folder.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=40k", "tmpfs", str(folder)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    try:
+        with open(folder / "fill", "wb") as f:
+            with pytest.raises(OSError):
+                f.write(bytes(1 << 20))
+                f.flush()
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], capture_output=True)
+
+
+def test_a_full_disk_is_one_clean_line(full_disk):
+    proc = subprocess.run([sys.executable, "-m", "relief_wgpu", "render", "-t", "texture", "--size", "64", "-o",
+                           str(full_disk / "x.png")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "No space left on device" in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Exception ignored" not in proc.stderr, proc.stderr
+    assert sorted(p.name for p in full_disk.iterdir()) == ["fill"]
