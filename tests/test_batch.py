@@ -112,9 +112,8 @@ def test_mp4_without_imageio_ffmpeg_is_a_clear_failure(tmp_path, renderer):
 BASE = '[output]\ndir = "{out}"\nsize = 16\n[[scene]]\nname = "s"\n[views]\neyes = [[0.0, 0.9, 1.1]]\n'
 
 
-@pytest.mark.parametrize(
-    "text, message",
-    [
+# (job file text, what the one-line message must say): also listed in docs/bad-input.md
+BAD_JOBS = [
         # the format as an old docstring showed it: `techniques` after [views] belongs to [views]
         (BASE + 'techniques = ["relief"]\n', r"\[views\.techniques\] unknown key"),
         (BASE.replace("size = 16", "sise = 64"), r"\[output\.sise\] unknown key"),
@@ -139,8 +138,10 @@ BASE = '[output]\ndir = "{out}"\nsize = 16\n[[scene]]\nname = "s"\n[views]\neyes
          r"\[scene\[0\]\] height map 'missing\.png' does not exist"),
         (BASE.replace('name = "s"', 'name = "s"\nsteps = 1.5'), r"\[scene\[0\]\.steps\] must be a whole number"),
         (BASE + '[[scene]]\nname = "s"\n', r"\[scene\[1\]\.name\] 's' is also scene\[0\]'s name"),
-    ],
-)
+]
+
+
+@pytest.mark.parametrize("text, message", BAD_JOBS)
 def test_every_key_and_value_is_checked_before_anything_renders(tmp_path, capsys, text, message):
     out = tmp_path / "out"
     job = write_job(tmp_path, text.replace("{out}", str(out)))

@@ -239,3 +239,12 @@ def test_a_full_disk_is_one_clean_line(full_disk):
     assert proc.returncode == 2 and "No space left on device" in proc.stderr
     assert proc.stderr.count("\n") == 1 and "Exception ignored" not in proc.stderr, proc.stderr
     assert sorted(p.name for p in full_disk.iterdir()) == ["fill"]
+
+
+def test_the_bad_input_table_lists_every_case():
+    """docs/bad-input.md is made from these lists (tools/bad_input_table.py): it must not fall behind."""
+    from test_batch import BAD_JOBS
+
+    table = (Path(__file__).parent.parent / "docs" / "bad-input.md").read_text(encoding="utf-8")
+    assert all(f"| {what} |" in table for what, _, _ in BAD_COMMAND_LINES)
+    assert table.count("\n| `") >= len(BAD_COMMAND_LINES) + len(BAD_JOBS)
