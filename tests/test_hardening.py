@@ -247,4 +247,5 @@ def test_the_bad_input_table_lists_every_case():
 
     table = (Path(__file__).parent.parent / "docs" / "bad-input.md").read_text(encoding="utf-8")
     assert all(f"| {what} |" in table for what, _, _ in BAD_COMMAND_LINES)
-    assert table.count("\n| `") >= len(BAD_COMMAND_LINES) + len(BAD_JOBS)
+    rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith(("| case", "| job"))]
+    assert len(rows) == len(BAD_COMMAND_LINES) + len(BAD_JOBS)

@@ -7,7 +7,6 @@ changing a message:  .venv/bin/python tools/bad_input_table.py
 
 from __future__ import annotations
 
-import re
 import subprocess
 import sys
 import tempfile
@@ -16,7 +15,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
-from test_batch import BAD_JOBS  # noqa: E402
+from test_batch import BAD_JOBS, BASE  # noqa: E402
 from test_hardening import BAD_COMMAND_LINES, FIXTURES  # noqa: E402
 
 
@@ -44,14 +43,19 @@ def main() -> None:
                 (folder / name).write_text(text)
             status, message = run(argv, folder)
             rows.append(f"| {cell(what)} | `relief-wgpu {' '.join(argv)}` | {status} | {cell(message)} |")
-        rows += ["", "## Batch job files", "", "| job file (differs from a minimal job by) | exit | message |",
+        minimal = BASE.replace("{out}", "out").strip().replace("\n", " ; ")
+        rows += ["", "## Batch job files", "", f"Each case is the minimal job `{minimal}` with the lines shown.", "",
+                 "| job file lines | exit | message |",
                  "|---|---|---|"]
         for text, _ in BAD_JOBS:
             job = folder / "job.toml"
             job.write_text(text.replace("{out}", str(folder / "out")))
             status, message = run(["batch", str(job), "--quiet"], folder)
-            shown = re.sub(r"\s+", " ", text.replace("{out}", "out")).strip()
-            rows.append(f"| `{cell(shown[:90])}` | {status} | {cell(message.replace('job.toml: ', ''))} |")
+            base = BASE.splitlines()
+            added = text[len(BASE):].splitlines() if text.startswith(BASE) else []
+            changed = added or [line for line in text.splitlines() if line not in base]
+            shown = " ; ".join(changed).replace("{out}", "out")
+            rows.append(f"| `{cell(shown)}` | {status} | {cell(message.replace('job.toml: ', ''))} |")
     (ROOT / "docs" / "bad-input.md").write_text("\n".join(rows) + "\n", encoding="utf-8")
     print(ROOT / "docs" / "bad-input.md")
 
