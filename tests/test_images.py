@@ -268,11 +268,13 @@ def test_save_png_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
     old = np.full((2, 2, 3), 7, np.uint8)
     save_png(out, old)
 
-    def half_write(uri, *args, **kwargs):
-        Path(uri).write_bytes(b"\x89PNG partial")
+    real_write = Path.write_bytes
+
+    def half_write(self, data):
+        real_write(self, data[:8])
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(images.iio, "imwrite", half_write)
+    monkeypatch.setattr(images.Path, "write_bytes", half_write)
     with pytest.raises(ImageError, match=r"out\.png.*No space left"):
         save_png(out, np.zeros((2, 2, 3), np.uint8))
     monkeypatch.undo()
@@ -281,7 +283,7 @@ def test_save_png_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
     assert np.array_equal(iio.imread(out), old)
 
     fresh = tmp_path / "fresh.png"
-    monkeypatch.setattr(images.iio, "imwrite", half_write)
+    monkeypatch.setattr(images.Path, "write_bytes", half_write)
     with pytest.raises(ImageError, match=r"fresh\.png"):
         save_png(fresh, np.zeros((2, 2, 3), np.uint8))
     assert not fresh.exists()
@@ -289,11 +291,13 @@ def test_save_png_failure_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
 
 
 def test_save_png_interrupt_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
-    def interrupted(uri, *args, **kwargs):
-        Path(uri).write_bytes(b"partial")
+    real_write = Path.write_bytes
+
+    def interrupted(self, data):
+        real_write(self, b"partial")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(images.iio, "imwrite", interrupted)
+    monkeypatch.setattr(images.Path, "write_bytes", interrupted)
     with pytest.raises(KeyboardInterrupt):
         save_png(tmp_path / "out.png", np.zeros((2, 2, 3), np.uint8))
     assert os.listdir(tmp_path) == []
@@ -332,13 +336,13 @@ def test_temp_file_creation_refused(tmp_path: Path, monkeypatch) -> None:
 
 def test_temp_file_is_beside_the_output(tmp_path: Path, monkeypatch) -> None:
     seen: list[Path] = []
-    real = images.iio.imwrite
+    real = Path.write_bytes
 
-    def spy(uri, *args, **kwargs):
-        seen.append(Path(uri))
-        return real(uri, *args, **kwargs)
+    def spy(self, data):
+        seen.append(self)
+        return real(self, data)
 
-    monkeypatch.setattr(images.iio, "imwrite", spy)
+    monkeypatch.setattr(images.Path, "write_bytes", spy)
     save_png(tmp_path / "out.png", np.zeros((2, 2, 3), np.uint8))
     # Same directory, so os.replace is an atomic rename on one file system.
     assert len(seen) == 1 and seen[0].parent == tmp_path and seen[0].suffix == ".png"

@@ -20,29 +20,31 @@ float binarySearch(ReliefRay ray, int steps) {
     if (rayGap(ray, 0.0) >= 0.0) {
         return 0.0;
     }
-    return binaryRefine(ray, Bracket(0.0, 1.0), steps);
+    return binaryRefine(ray, Bracket(0.0, 1.0, 0.0, 0.0), steps);  // binaryRefine needs no gaps
 }
 
 // Secant refinement: intersect the chord between the bracket ends with the ray and keep the
 // sub-bracket that still holds the crossing (Risser, Shah, Pattanaik 2007; one step is POM's
-// linear interpolation, Tatarchuk 2006).
+// linear interpolation, Tatarchuk 2006). The ends' gaps come with the bracket, and the last
+// intersection is the answer, so ``steps`` intersections cost ``steps - 1`` fetches.
 float secantRefine(ReliefRay ray, Bracket b, int steps) {
-    float gapAbove = rayGap(ray, b.above);
-    float gapBelow = rayGap(ray, b.below);
     float t = b.below;
     for (int i = 0; i < steps; i++) {
-        float denominator = gapBelow - gapAbove;
+        float denominator = b.gapBelow - b.gapAbove;
         if (denominator <= 1e-7) {
             break;
         }
-        t = b.above + (b.below - b.above) * (-gapAbove) / denominator;
+        t = b.above + (b.below - b.above) * (-b.gapAbove) / denominator;
+        if (i == steps - 1) {
+            break;
+        }
         float gap = rayGap(ray, t);
         if (gap >= 0.0) {
             b.below = t;
-            gapBelow = gap;
+            b.gapBelow = gap;
         } else {
             b.above = t;
-            gapAbove = gap;
+            b.gapAbove = gap;
         }
     }
     return t;

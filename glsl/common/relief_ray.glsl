@@ -49,8 +49,11 @@ float rayGap(ReliefRay ray, float t) {
     return t - surfaceDepth(rayUv(ray, t));
 }
 
-// A bracket [above, below] on the ray: t values on either side of the surface.
+// A bracket [above, below] on the ray: t values on either side of the surface, with the gaps the
+// search measured there (so a refinement does not fetch them again).
 struct Bracket {
     float above;
     float below;
+    float gapAbove;  // rayGap at above (< 0 unless the ray starts on the surface)
+    float gapBelow;  // rayGap at below (>= 0)
 };
