@@ -11,7 +11,6 @@ Typical use::
 from .camera import Camera
 from .errors import ReliefError
 from .material import Light
-from .program import run_program
 from .renderer import Renderer, RenderResult, Scene, render
 from .techniques import REGISTRY, get_technique
 
@@ -28,3 +27,12 @@ __all__ = [
     "run_program",
 ]
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> object:
+    # run_program is imported on first use: the GLSL dialect is not needed to render
+    if name == "run_program":
+        from .program import run_program
+
+        return run_program
+    raise AttributeError(f"module 'relief_wgpu' has no attribute {name!r}")

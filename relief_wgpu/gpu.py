@@ -120,6 +120,9 @@ def _adapters() -> tuple:
         raise DeviceError(f"wgpu is not installed ({exc}); run `make demo` or `pip install -e .`") from exc
     # lavapipe complains on stderr when XDG_RUNTIME_DIR is unset although offscreen work needs none.
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+    from .cffi_speedup import install
+
+    install()  # most of a cold start is cffi parsing wgpu's descriptor types
     try:
         if sys.platform != "darwin":
             # Vulkan only: probing the GL backend as well costs about a second per process.

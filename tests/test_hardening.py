@@ -249,3 +249,28 @@ def test_the_bad_input_table_lists_every_case():
     assert all(f"| {what} |" in table for what, _, _ in BAD_COMMAND_LINES)
     rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith(("| case", "| job"))]
     assert len(rows) == len(BAD_COMMAND_LINES) + len(BAD_JOBS)
+
+
+def test_the_faster_cffi_type_parse_gives_the_same_types():
+    import cffi
+    from cffi import cparser
+    from wgpu.backends.wgpu_native._ffi import get_wgpu_header
+
+    from relief_wgpu.cffi_speedup import install
+
+    assert install()
+    names = ["WGPUTextureDescriptor *", "WGPURenderPipelineDescriptor *", "WGPUBindGroupEntry[]", "uint32_t *",
+             "WGPUVertexAttribute *", "WGPUColorTargetState *", "WGPUStringView", "void(*)(WGPUMapAsyncStatus)"]
+    fast, slow = cffi.FFI(), cffi.FFI()
+    fast.cdef(get_wgpu_header())
+    slow.cdef(get_wgpu_header())
+    quick = [(fast.getctype(fast.typeof(n)), fast.sizeof(fast.typeof(n)) if "(" not in n and "[]" not in n else 0)
+             for n in names]
+    patched = cparser.Parser._parse
+    cparser.Parser._parse = patched.original
+    try:
+        plain = [(slow.getctype(slow.typeof(n)), slow.sizeof(slow.typeof(n)) if "(" not in n and "[]" not in n else 0)
+                 for n in names]
+    finally:
+        cparser.Parser._parse = patched
+    assert quick == plain
