@@ -55,6 +55,7 @@ from .textures import srgb_to_linear, upload_albedo, upload_height
 SOURCE_BUDGET = 2 * 1024**3      # height maps and albedos kept for reuse
 MATERIAL_BUDGET = 32 * 1024**2   # surface and distance maps per depth scale
 SHARED_BUDGET = 512 * 1024**2    # cone, max-mip and relaxed cone maps per height field
+MESH_BUDGET = 64 * 1024**2       # vertex and index buffers (displacement grids of several sizes)
 TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer makes one per size)
 
 # The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
@@ -191,6 +192,7 @@ class _GpuMesh:
         self.vertex_buffer = device.create_buffer_with_data(data=vertices, usage=wgpu.BufferUsage.VERTEX)
         self.index_buffer = device.create_buffer_with_data(data=indices, usage=wgpu.BufferUsage.INDEX)
         self.index_count = int(indices.size)
+        self.bytes = vertices.nbytes + indices.nbytes
 
 
 @dataclass
@@ -246,7 +248,7 @@ class Renderer:
         self._placeholders = placeholder_textures(self.gpu)
         self._samplers = {repeat: create_sampler(self.gpu, repeat) for repeat in (False, True)}
         self._pipelines: dict[tuple, object] = {}
-        self._meshes: dict[tuple, _GpuMesh] = {}
+        self._meshes: LruCache[_GpuMesh] = LruCache(MESH_BUDGET, lambda m: m.bytes)
         # Bounded by bytes, so long sessions (many depth scales, maps, sizes) stay within budget.
         self._source_cache: LruCache[_Sources] = LruCache(SOURCE_BUDGET, lambda s: s.bytes)
         self._environments: dict[str, object] = {}
@@ -534,8 +536,10 @@ class Renderer:
         env_param = ENV_PARAMS.index(scene.env.param) + 1 if scene.envmap is not None else 0
         pipeline = self.pipeline(technique, aux, env_param)
         mesh_name = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
-        gpu_mesh = self._mesh(mesh_name, int(scene.value("subdiv")))
         material = self._material(scene, technique)
+        subdiv = scene.subdiv if scene.subdiv is not None or mesh_name != "grid" else \
+            footprint_subdiv(scene, material.size[0])
+        gpu_mesh = self._mesh(mesh_name, int(subdiv if subdiv is not None else scene.value("subdiv")))
         camera = scene.camera
         target = self.target(camera.width, camera.height, aux)
         queue = self.gpu.device.queue
@@ -579,6 +583,30 @@ class Renderer:
         if aux:
             arrays = _aux_arrays((target.read_aux(0), target.read_aux(1)), aux)
         return RenderResult(color, arrays)
+
+
+PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid
+GRID_STEP = 32          # grid sizes are multiples of this, so a moving camera reuses a few meshes
+MIN_GRID = 64           # below this the mortar of a 256² brick map smears even in small images
+
+
+def footprint_subdiv(scene: Scene, texels: int) -> int:
+    """Grid cells per side for per-vertex displacement of the standard plane: vertices about
+    PIXELS_PER_VERTEX pixels apart over the plane's area on screen, at most one per height texel,
+    at least MIN_GRID."""
+    corners = np.array([(-0.5, 0.0, -0.5), (0.5, 0.0, -0.5), (0.5, 0.0, 0.5), (-0.5, 0.0, 0.5)])
+    depth = float(scene.value("depth_scale"))
+    points = np.concatenate([corners, corners - (0.0, depth, 0.0)])
+    world = (np.c_[points, np.ones(len(points))] @ scene.model.T)[:, :3]
+    camera = scene.camera
+    eye_z = (np.c_[world, np.ones(len(world))] @ camera.view.T)[:, 2]
+    if np.any(eye_z > -camera.near):   # a corner behind the eye: the plane fills the view, the finest grid
+        return texels
+    pixels = camera.project(world)
+    x, y = pixels[:4, 0], pixels[:4, 1]
+    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))  # the top quad on screen
+    cells = math.ceil(math.sqrt(area) / PIXELS_PER_VERTEX / GRID_STEP) * GRID_STEP
+    return int(min(max(cells, MIN_GRID), max(texels, MIN_GRID)))
 
 
 def render(scene: Scene | None = None, aux: tuple[str, ...] = (), **changes: object) -> RenderResult:

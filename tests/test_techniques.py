@@ -41,7 +41,10 @@ def test_registry_entries_are_complete():
 def test_golden(renderer, name, pattern, mesh):
     eye = SPHERE_EYE if mesh == "sphere" else Camera().eye
     depth = 0.04 if mesh == "sphere" else None
-    scene = Scene(technique=name, mesh=mesh, pattern=pattern, depth_scale=depth, camera=small_camera(eye=eye))
+    # per-vertex displacement: the goldens were made on the 256² grid (the default follows the footprint)
+    subdiv = 256 if get_technique(name).per_vertex else None
+    scene = Scene(technique=name, mesh=mesh, pattern=pattern, depth_scale=depth, subdiv=subdiv,
+                  camera=small_camera(eye=eye))
     compare_golden(f"{name}-{pattern}-{mesh}", renderer.render(scene).color)
 
 
@@ -125,3 +128,28 @@ def test_golden_grazing(renderer, name):
     cam = small_camera(eye=(0.15, 0.28, 0.75), target=(0.0, -0.03, 0.0))
     scene = Scene(technique=name, pattern="bricks", camera=cam, **GRAZING.get(name, {}))
     compare_golden(f"grazing-{name}", renderer.render(scene).color)
+
+
+def dilated(mask: np.ndarray) -> np.ndarray:
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    out[:, 1:] |= mask[:, :-1]
+    out[:, :-1] |= mask[:, 1:]
+    return out
+
+
+@pytest.mark.parametrize(("size", "eye"), [(256, (0.0, 0.9, 1.1)), (512, (0.0, 0.9, 1.1)), (384, (0.6, 0.5, 0.9))])
+def test_displacement_grid_follows_the_footprint_with_the_same_silhouette(renderer, size, eye):
+    from relief_wgpu.renderer import footprint_subdiv
+
+    camera = Camera(eye=eye, width=size, height=size)
+    cells = footprint_subdiv(Scene(technique="displacement", camera=camera), 256)
+    assert cells < 256                                                   # coarser than the fixed grid ...
+    masks = [np.isfinite(renderer.render(Scene(technique="displacement", subdiv=subdiv, camera=camera),
+                                         aux=("depth",)).aux["depth"]) for subdiv in (None, 256)]
+    footprint, fixed = masks
+    assert not (footprint & ~dilated(fixed)).any() and not (fixed & ~dilated(footprint)).any()  # ... within a pixel
+    far = footprint_subdiv(Scene(technique="displacement", camera=Camera(eye=(0, 2.7, 3.3), width=size, height=size)),
+                           256)
+    assert far <= cells and footprint_subdiv(Scene(technique="displacement", camera=camera), 64) == 64
