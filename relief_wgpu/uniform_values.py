@@ -155,31 +155,31 @@ class _Packer:
             missing = [leaf for leaf in layout if leaf.path not in out]
         if missing and f.type.startswith("relief_block_"):  # a named uniform block: its members may be well known
             for member in self.structs[f.type]:
-                if any(leaf.path.startswith(f"{prefix}.{member.name}") for leaf in missing):
-                    try:
-                        known = well_known_value(member.name, member.type, member.array, self.frame)
-                    except ValueError as exc:
-                        raise ShaderError(f"{uniform.where}: {exc}") from None
-                    if known is not None:
-                        info = basic(member.type)
-                        known = known.T if info and info[1] > 1 else known
-                        inner = [leaf for leaf in layout if leaf.path.startswith(f"{prefix}.{member.name}")]
-                        out.update(self._split_leaves(inner, known, what))
+                inner = [leaf for leaf in layout if leaf.path.startswith(f"{prefix}.{member.name}")]
+                known = self._well_known(member, uniform.where) if set(inner) & set(missing) else None
+                if known is not None:
+                    for path, numbers in self._split_leaves(inner, known, what).items():
+                        out.setdefault(path, numbers)
             missing = [leaf for leaf in layout if leaf.path not in out]
         if missing:
-            try:
-                known = well_known_value(f.name, f.type, f.array, self.frame)
-            except ValueError as exc:
-                raise ShaderError(f"{uniform.where}: {exc}") from None
+            known = self._well_known(f, uniform.where)
             if known is not None:
-                info = basic(f.type)
-                out.update(self._split(f, known.T if info and info[1] > 1 else known, what))
+                out.update(self._split(f, known, what))
                 missing = []
         if missing:
             raise ShaderError(f"{uniform.where}: uniform {f.name!r} ({f.type}{f'[{f.array}]' if f.array else ''}) has "
                               f"no value: give one with --uniform {missing[0].path}=..., in a --uniforms TOML file, "
                               "or with an initialiser in the declaration")
         return out
+
+    def _well_known(self, f: Field, where: str) -> np.ndarray | None:
+        """The well-known value of ``f`` (matrices column-major), None if its name is not well known."""
+        try:
+            known = well_known_value(f.name, f.type, f.array, self.frame)
+        except ValueError as exc:
+            raise ShaderError(f"{where}: {exc}") from None
+        info = basic(f.type)
+        return known.T if known is not None and info and info[1] > 1 else known
 
     def _split(self, f: Field, value: object, what: str) -> dict[str, list[float]]:
         layout, _ = leaves([f], self.structs)
