@@ -268,6 +268,41 @@ class OffscreenTarget:
             "depth_store_op": wgpu.StoreOp.store,
         }
 
+    def copy_out(self, aux: bool) -> object:
+        """A command buffer copying the colour (and, with ``aux``, both aux) attachments into this
+        target's readback buffers, made once: submitted with the draw, one submit reads a frame."""
+        import wgpu
+
+        if not hasattr(self, "_readback"):
+            self._readback: dict[int, tuple[object, int]] = {}
+        encoder = self.device.create_command_encoder()
+        attachments = [(self.color, 4)] + ([(t, 16) for t in self.aux] if aux else [])
+        for index, (texture, pixel_bytes) in enumerate(attachments):
+            stride = _padded_bytes_per_row(self.width, pixel_bytes)
+            if index not in self._readback:
+                buffer = self.device.create_buffer(size=stride * self.height,
+                                                   usage=wgpu.BufferUsage.COPY_DST | wgpu.BufferUsage.MAP_READ)
+                self._readback[index] = (buffer, stride)
+            buffer, _ = self._readback[index]
+            encoder.copy_texture_to_buffer(
+                {"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+                {"buffer": buffer, "offset": 0, "bytes_per_row": stride, "rows_per_image": self.height},
+                (self.width, self.height, 1))
+        return encoder.finish()
+
+    def read_copied(self, index: int, channels: int, dtype: type) -> np.ndarray:
+        """Attachment ``index`` (0 colour, 1 and 2 aux) from the readback buffer that copy_out filled."""
+        import wgpu
+
+        buffer, stride = self._readback[index]
+        buffer.map_sync(wgpu.MapMode.READ)
+        try:
+            raw = np.frombuffer(buffer.read_mapped(copy=False), dtype=np.uint8).reshape(self.height, stride)
+            pixels = raw[:, : self.width * channels * np.dtype(dtype).itemsize].copy()
+        finally:
+            buffer.unmap()
+        return pixels.view(dtype).reshape(self.height, self.width, channels)
+
     def read_color(self) -> np.ndarray:
         """The colour attachment as (H, W, 4) uint8, sRGB-encoded."""
         return read_texture(self.device, self.color, 4, np.uint8)

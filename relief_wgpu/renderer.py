@@ -260,7 +260,9 @@ class Renderer:
         self._surface_maps: SurfaceMaps | None = None
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
-            TARGET_BUDGET, lambda t: t.width * t.height * (COLOR_BYTES + DEPTH_BYTES + (AUX_BYTES if t.aux else 0)))
+            # the attachments and their readback buffers
+            TARGET_BUDGET,
+            lambda t: t.width * t.height * (2 * COLOR_BYTES + DEPTH_BYTES + (2 * AUX_BYTES if t.aux else 0)))
         import wgpu
 
         usage = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
@@ -577,11 +579,13 @@ class Renderer:
             raise ParameterError(f"render takes a Scene or a non-empty list of Scenes (got {scene!r})")
         for k, item in enumerate(scenes):
             target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0, aux=bool(aux))
-            self.gpu.device.queue.submit([commands])
-        color = target.read_color()
+            last = k == len(scenes) - 1
+            # the copies to the readback buffers go with the last draw: one submit per frame
+            self.gpu.device.queue.submit([commands, target.copy_out(bool(aux))] if last else [commands])
+        color = target.read_copied(0, 4, np.uint8)
         arrays: dict[str, np.ndarray] = {}
         if aux:
-            arrays = _aux_arrays((target.read_aux(0), target.read_aux(1)), aux)
+            arrays = _aux_arrays((target.read_copied(1, 4, np.float32), target.read_copied(2, 4, np.float32)), aux)
         return RenderResult(color, arrays)
 
 
