@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -77,6 +78,11 @@ def _vector(name: str, value: object) -> np.ndarray:
     return vec
 
 
+def _read_only(matrix: np.ndarray) -> np.ndarray:
+    matrix.flags.writeable = False
+    return matrix
+
+
 @dataclass(frozen=True)
 class Camera:
     """A pinhole camera; pixel (i, j) is sampled at (i + 0.5, j + 0.5), row 0 at the top."""
@@ -110,15 +116,15 @@ class Camera:
         """Width over height."""
         return self.width / self.height
 
-    @property
+    @cached_property
     def view(self) -> np.ndarray:
-        """World-to-eye matrix."""
-        return look_at(np.array(self.eye), np.array(self.target), np.array(self.up))
+        """World-to-eye matrix (computed once, read-only: the camera is immutable)."""
+        return _read_only(look_at(np.array(self.eye), np.array(self.target), np.array(self.up)))
 
-    @property
+    @cached_property
     def projection(self) -> np.ndarray:
-        """Eye-to-clip matrix."""
-        return perspective(self.fov, self.aspect, self.near, self.far)
+        """Eye-to-clip matrix (computed once, read-only, like view)."""
+        return _read_only(perspective(self.fov, self.aspect, self.near, self.far))
 
     def rays(self) -> tuple[np.ndarray, np.ndarray]:
         """(origin (3,), unit directions (H, W, 3)) of the world-space rays through every pixel centre."""
