@@ -34,6 +34,7 @@ from pathlib import Path
 
 from . import mesh as meshes
 from .errors import ShaderError
+from .glsl_conditionals import resolve_conditionals
 from .glsl_lexer import Token, layout_lines, matching, split_top_level, tokenize
 from .shaders import Source
 from .std140 import Field, basic
@@ -340,7 +341,7 @@ class _Stage:
         self.stage = stage
         self.display = display
         self.program = program
-        self.tokens = tokenize(lines)
+        self.tokens = resolve_conditionals(tokenize(lines))
         files: dict[str, list[str]] = {}
         for file, number, text in lines:
             rows = files.setdefault(file, [])

@@ -237,3 +237,10 @@ def test_uniform_and_interface_blocks_equal_loose_declarations(gpu):
                   uniforms={"object.lift": 0.1})
     loose = draw(gpu, LOOSE_VERT, LOOSE_FRAG, mesh="sphere", camera=camera, uniforms={"lift": 0.1})
     assert np.array_equal(blocks, loose) and blocks[..., :3].std() > 10
+
+
+def test_preprocessor_conditionals_take_desktop_gls_branches(gpu):
+    assert_close(draw(gpu, "conditionals.frag", size=8), np.array([128, 255, 0, 255]))
+    x, y = pixel_centres(SIZE)
+    expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, abs(np.sin(1.0)) * 255)], -1)
+    assert_close(draw(gpu, "glslviewer_gl_es.frag", time=1.0), np.round(expected))
