@@ -28,6 +28,7 @@ compilers' messages are mapped to the user's file:line:col by :mod:`relief_wgpu.
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -342,6 +343,8 @@ class _Stage:
         self.display = display
         self.program = program
         self.tokens = resolve_conditionals(tokenize(lines))
+        if stage == "frag":
+            self.tokens = _shadertoy_inputs(self.tokens)
         files: dict[str, list[str]] = {}
         for file, number, text in lines:
             rows = files.setdefault(file, [])
@@ -874,6 +877,34 @@ class _Stage:
             attribute, type_name = COMPAT_ATTRIBUTES[name]
             self.inputs.append((attribute, type_name, f"relief_{name}", None, token))
             self.program.interface.attributes.add(meshes.VERTEX_ATTRIBUTES[attribute][0])
+
+
+SHADERTOY_INPUTS = {"iResolution": "vec3", "iTime": "float", "iTimeDelta": "float", "iFrame": "int",
+                    "iFrameRate": "float", "iMouse": "vec4", "iDate": "vec4", "iChannelResolution": "vec3[4]",
+                    **{f"iChannel{k}": "sampler2D" for k in range(4)}}
+
+
+def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
+    """A Shadertoy program (one defining mainImage) uses its inputs undeclared: declare those it
+    uses and does not declare itself, as Shadertoy's own header does."""
+    ids = [t.text for t in tokens if t.kind == "id"]
+    if not any(t.text == "mainImage" and n.text == "(" for t, n in itertools.pairwise(tokens)):
+        return tokens
+    declared = {tokens[k + 2].text for k in range(len(tokens) - 2) if tokens[k].text == "uniform"}
+    missing = [name for name in SHADERTOY_INPUTS if name in ids and name not in declared]
+    if not missing:
+        return tokens
+    header: list[Token] = []
+    for k, name in enumerate(missing):
+        kind, _, array = SHADERTOY_INPUTS[name].partition("[")
+        header.append(Token("pp", f"uniform {kind} {name}{'[' + array if array else ''};", "<shadertoy inputs>",
+                            k + 1, 1))
+    # after #version (and the other directives at the top), before the program's first declaration
+    first = next((i for i, t in enumerate(tokens) if t.kind != "pp"), len(tokens))
+    body = []
+    for token in header:  # tokenised again so the dialect reads them as declarations
+        body += tokenize([(token.file, token.line, token.text)])
+    return tokens[:first] + body + tokens[first:]
 
 
 def _constant_value(tokens: list[Token], name: Token, structs: set[str]) -> object:

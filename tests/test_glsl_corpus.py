@@ -244,3 +244,10 @@ def test_preprocessor_conditionals_take_desktop_gls_branches(gpu):
     x, y = pixel_centres(SIZE)
     expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, abs(np.sin(1.0)) * 255)], -1)
     assert_close(draw(gpu, "glslviewer_gl_es.frag", time=1.0), np.round(expected))
+
+
+def test_shadertoy_inputs_are_declared_when_a_program_leaves_them_out(gpu):
+    x, y = pixel_centres(SIZE)
+    uv = np.stack([x / SIZE, y / SIZE, x / SIZE], -1)
+    expected = (0.5 + 0.5 * np.cos(1.5 + uv + np.array([0, 2, 4]))) * 255
+    assert_close(draw(gpu, "shadertoy_implicit.frag", time=1.5), np.round(expected))
