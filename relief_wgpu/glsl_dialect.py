@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import itertools
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from . import mesh as meshes
@@ -89,6 +89,11 @@ COMPAT_ATTRIBUTES = {"gl_Vertex": ("vp", "vec4"), "gl_Normal": ("norm", "vec3"),
                      "gl_MultiTexCoord0": ("texCoord", "vec4")}
 # A fragment-only program (Shadertoy, glslViewer style) may read these from the full-screen triangle.
 FULLSCREEN_VARYINGS = {"v_texcoord": "vec2", "v_position": "vec4", "texCoord": "vec2", "uv": "vec2"}
+
+
+def safe(name: str) -> str:
+    """``name`` as the rewritten program calls it: renamed when Vulkan GLSL reserves it."""
+    return f"relief_{name}" if name in RESERVED_NAMES else name
 
 
 def texture_name(name: str) -> str:
@@ -634,7 +639,7 @@ class _Stage:
             location = f"@@LOCATION:{name.text}@@"
             out.append(name.becomes(
                 f"layout(location = {location}) @@INTERP:{name.text}@@{' '.join(aux) + ' ' if aux else ''}"
-                f"{direction} {type_name} {name.text}{suffix};"))
+                f"{direction} {type_name} {safe(name.text)}{suffix};"))
         return out
 
     def _interface_block(self, decl: _Decl, direction: str) -> list[Token]:
@@ -680,7 +685,7 @@ class _Stage:
                 first = self.outputs[0][2]
                 raise ShaderError(f"{name.where()}: a second fragment output {name.text!r} (the first is "
                                   f"{first.text!r} at {first.where()}): the program renders one colour target")
-            out.append(name.becomes(f"{type_name} {name.text} = {type_name}(0.0);"))
+            out.append(name.becomes(f"{type_name} {safe(name.text)} = {type_name}(0.0);"))
         return out
 
     def _subroutine_decl(self, tokens: list[Token], pending: list) -> None:
@@ -1120,7 +1125,7 @@ def _describe(type_name: str, array: int | None) -> str:
 
 def _member(uniform: Uniform) -> tuple[str, str | None]:
     """The block member's declaration and, for a type kept in a global, the copy statement."""
-    f = uniform.field
+    f = replace(uniform.field, name=safe(uniform.field.name))
     info = basic(f.type)
     suffix = f"[{f.array}]" if f.array else ""
     if info is not None and info[0] == "b":
@@ -1185,7 +1190,7 @@ def _assemble(stage: _Stage, body: list[Token], locations: dict[str, tuple[int, 
         location = meshes.VERTEX_ATTRIBUTES[attribute][0]
         header.append(token.becomes(f"layout(location = {location}) in {ATTRIBUTE_TYPES[attribute]} relief_in_{name};",
                                     "pp"))
-        header.append(token.becomes(f"{type_name} {name};", "pp"))
+        header.append(token.becomes(f"{type_name} {safe(name)};", "pp"))
     # the uniform block, after the structs its members use
     members = interface.uniforms[stage.stage]
     block: list[Token] = []
@@ -1201,7 +1206,7 @@ def _assemble(stage: _Stage, body: list[Token], locations: dict[str, tuple[int, 
             block.append(Token("pp", "    " + declaration, file, line, col))
             if copy:
                 suffix = f"[{uniform.field.array}]" if uniform.field.array else ""
-                globals_.append(f"{uniform.field.type} {uniform.field.name}{suffix};")
+                globals_.append(f"{uniform.field.type} {safe(uniform.field.name)}{suffix};")
                 copies.append(copy)
         block.append(anchor.becomes("};"))
         block += [anchor.becomes(g) for g in globals_]
@@ -1263,7 +1268,7 @@ def _wrapper(stage: _Stage, copies: list[str]) -> str:
     lines += [f"    {c}" for c in copies]
     if stage.stage == "vert":
         for attribute, type_name, name, _, _ in stage.inputs:
-            lines.append(f"    {name} = {_widen(f'relief_in_{name}', ATTRIBUTE_TYPES[attribute], type_name)};")
+            lines.append(f"    {safe(name)} = {_widen(f'relief_in_{name}', ATTRIBUTE_TYPES[attribute], type_name)};")
         lines.append("    relief_main();")
         lines.append("    gl_Position.z = (gl_Position.z + gl_Position.w) * 0.5;  // GL's clip z [-1, 1] -> [0, 1]")
     else:
@@ -1276,7 +1281,7 @@ def _wrapper(stage: _Stage, copies: list[str]) -> str:
             lines.append("    mainImage(relief_FragColor, relief_FragCoord.xy);")
         if stage.outputs:
             type_name, name, _ = stage.outputs[0]
-            lines.append(f"    relief_out = {_widen(name, type_name, 'vec4')};")
+            lines.append(f"    relief_out = {_widen(safe(name), type_name, 'vec4')};")
         else:
             lines.append("    relief_out = relief_FragColor;")
     lines.append("}")

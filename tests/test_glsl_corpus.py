@@ -251,3 +251,9 @@ def test_shadertoy_inputs_are_declared_when_a_program_leaves_them_out(gpu):
     uv = np.stack([x / SIZE, y / SIZE, x / SIZE], -1)
     expected = (0.5 + 0.5 * np.cos(1.5 + uv + np.array([0, 2, 4]))) * 255
     assert_close(draw(gpu, "shadertoy_implicit.frag", time=1.5), np.round(expected))
+
+
+def test_reserved_words_as_uniform_and_varying_names(gpu):
+    image = draw(gpu, "reserved_interface.vert", "reserved_interface.frag", uniforms={"sample": 0.5,
+                                                                                     "filter": [1, 0.5, 0]})
+    assert_close(image, np.array([128, 64, 0, 255]))
