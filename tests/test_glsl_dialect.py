@@ -13,7 +13,8 @@ import pytest
 from relief_wgpu import RenderResult
 from relief_wgpu.cli import main
 from relief_wgpu.errors import ParameterError, ShaderError
-from relief_wgpu.glsl_dialect import attribute_for, translate
+from relief_wgpu.glsl_dialect import translate
+from relief_wgpu.glsl_names import attribute_for
 from relief_wgpu.program import run_program
 from relief_wgpu.std140 import Field, block_size, leaves
 

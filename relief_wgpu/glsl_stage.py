@@ -1,0 +1,610 @@
+"""One stage of a program through the course dialect: its declarations read (uniforms, samplers,
+inputs, outputs, varyings, structs, subroutines), then its code rewritten token by token."""
+
+from __future__ import annotations
+
+import itertools
+import re
+
+from . import mesh as meshes
+from .errors import ShaderError
+from .glsl_conditionals import resolve_conditionals
+from .glsl_declarations import Decl, Item, constant_value, declarator, parse_decl, top_level_items
+from .glsl_interface import ProgramState, Subroutine, Uniform
+from .glsl_lexer import Token, matching, split_top_level, tokenize
+from .glsl_names import (
+    ATTRIBUTE_NAMES,
+    ATTRIBUTE_TYPES,
+    BLOCK,
+    COMBINED,
+    COMPAT_ATTRIBUTES,
+    COMPAT_UNIFORMS,
+    DIALECT,
+    DISPATCH,
+    DOUBLE_TYPES,
+    INTERPOLATION,
+    LEGACY_CALLS,
+    PRECISION,
+    RECT_CALLS,
+    RESERVED_NAMES,
+    SAMPLERS,
+    TEXTURE_TYPE,
+    UNSUPPORTED_OPAQUE,
+    attribute_for,
+    safe,
+    sampler_name,
+    texture_name,
+)
+from .std140 import Field, basic
+
+
+class Stage:
+    """One stage's parse and rewrite."""
+
+    def __init__(self, lines: list[tuple[str, int, str]], stage: str, display: str, program: ProgramState) -> None:
+        self.stage = stage
+        self.display = display
+        self.program = program
+        self.tokens = resolve_conditionals(tokenize(lines))
+        if stage == "frag":
+            self.tokens = _shadertoy_inputs(self.tokens)
+        files: dict[str, list[str]] = {}
+        for file, number, text in lines:
+            rows = files.setdefault(file, [])
+            rows.extend([""] * (number - len(rows)))
+            rows[number - 1] = text
+        self.originals = tuple((file, tuple(rows)) for file, rows in files.items())
+        if not self.tokens:
+            raise ShaderError(f"{display}: the file is empty: is this a GLSL program?")
+        self.items = top_level_items(self.tokens)
+        self.constants: dict[str, int] = {}
+        self.samplers: dict[str, str] = {}        # global sampler name -> kind
+        self.functions: set[str] = set()
+        self.structs: dict[str, list[Field]] = {}
+        self.uses_doubles = False
+        self.outputs: list[tuple[str, str, Token]] = []    # fragment outputs: (type, name, token)
+        self.inputs: list[tuple[str, str, str, int | None, Token]] = []  # (qualifier, type, name, array, token)
+        self.varyings: list[tuple[str, str, str, int | None, Token]] = []  # outputs of the vertex stage
+        self.compat_uniforms: dict[str, str] = {}
+        self.compat_attributes: dict[str, tuple[str, str]] = {}
+        self.subroutine_types: dict[str, tuple[list[Token], list[Token]]] = {}
+        self.has_main = False
+        self.has_main_image = False
+        self.frag_coord_upper_left = False
+        self.frag_coord_integer = False
+        self.instances: dict[str, dict[str, str]] = {}   # interface block instance -> member -> varying
+        self._scan()
+
+    # -- first pass: what is declared ---------------------------------------------------------------
+
+    def _scan(self) -> None:
+        for item in self.items:
+            first = item.tokens[0]
+            if item.kind == "pp":
+                define = re.match(r"#\s*define\s+(\w+)\s+(\d+)\s*$", first.text)
+                if define:
+                    self.constants[define.group(1)] = int(define.group(2))
+                if re.match(r"#\s*include\b", first.text):
+                    raise ShaderError(f"{first.where()}: #include needs the program given as a file path "
+                                      "(includes are read relative to it)")
+            elif item.kind in ("func", "proto"):
+                name = self._function_name(item.tokens)
+                self.functions.add(name.text)
+                if name.text == "main" and item.kind == "func":
+                    self.has_main = True
+                if name.text == "mainImage" and item.kind == "func":
+                    self.has_main_image = True
+            elif item.kind == "decl":
+                decl = parse_decl(item.tokens)
+                if decl is None:
+                    continue
+                words = {q.text for q in decl.qualifiers}
+                if decl.type.kind == "struct":
+                    self.structs[decl.type.text] = self._fields(decl.body or [])
+                if "const" in words and decl.type.text in ("int", "uint"):
+                    for part in decl.declarators:
+                        name, _, init = declarator(part)
+                        if len(init) == 1 and init[0].kind == "num":
+                            self.constants[name.text] = int(init[0].text.rstrip("uU"), 0)
+
+    def _function_name(self, tokens: list[Token]) -> Token:
+        for k, token in enumerate(tokens):
+            if token.text == "(" and k > 0 and tokens[k - 1].kind == "id" and tokens[k - 1].text != "subroutine":
+                return tokens[k - 1]
+        raise ShaderError(f"{tokens[0].where()}: cannot find this function's name")
+
+    def _fields(self, tokens: list[Token]) -> list[Field]:
+        return [f for f, _ in self._fields_at(tokens)]
+
+    def _fields_at(self, tokens: list[Token]) -> list[tuple[Field, Token]]:
+        """The members of a struct or block body, each with the token of its name."""
+        fields = []
+        for statement in split_top_level(tokens, ";"):
+            statement = [t for t in statement if t.text not in PRECISION]
+            if not statement:
+                continue
+            decl = parse_decl(statement)
+            if decl is None:
+                continue
+            type_name = self._type_name(decl.type)
+            for part in decl.declarators:
+                name, array, _ = declarator(part)
+                length = self._array_length(array if array is not None else (decl.type_array or None), name)
+                fields.append((Field(type_name, name.text, length), name))
+        return fields
+
+    def _type_name(self, token: Token) -> str:
+        if token.text in DOUBLE_TYPES:
+            self._double(token)
+            return DOUBLE_TYPES[token.text]
+        return token.text
+
+    def _double(self, token: Token) -> None:
+        if not self.uses_doubles:
+            self.uses_doubles = True
+            self.program.interface.warnings.append(
+                f"{token.where()}: warning: double precision is computed in float (naga's GLSL front end and this "
+                "device's wgpu have no f64)")
+
+    def _array_length(self, tokens: list[Token] | None, name: Token) -> int | None:
+        if tokens is None:
+            return None
+        if not tokens:
+            raise ShaderError(f"{name.where()}: {name.text!r} needs an explicit array length here")
+        text = " ".join(t.text for t in tokens)
+        if len(tokens) == 1 and tokens[0].kind == "num":
+            value = int(tokens[0].text.rstrip("uU"), 0)
+        elif len(tokens) == 1 and tokens[0].text in self.constants:
+            value = self.constants[tokens[0].text]
+        else:
+            raise ShaderError(f"{name.where()}: array length {text!r} of {name.text!r} must be a number or a "
+                              "constant defined before it")
+        if value < 1:
+            raise ShaderError(f"{name.where()}: array length of {name.text!r} must be at least 1")
+        return value
+
+    # -- second pass: the rewrite ---------------------------------------------------------------------
+
+    def rewrite(self) -> list[Token]:
+        """The stage's tokens in Vulkan GLSL, in output order, with a BLOCK marker where the uniform
+        block goes (at the first uniform; structs declared later are moved above it) and a DISPATCH
+        marker after the last subroutine function or uniform."""
+        out: list[Token] = []
+        block_at: int | None = None
+        pending_subroutines: list[tuple[Subroutine, Token]] = []
+        for item in self.items:
+            first = item.tokens[0]
+            if item.kind == "pp":
+                out.extend(self._directive(first))
+            elif item.kind == "proto" and first.text == "subroutine" and item.tokens[1].text != "(":
+                self._subroutine_decl(item.tokens, pending_subroutines)
+            elif item.kind in ("func", "proto"):
+                out.extend(self._function(item))
+                if first.text == "subroutine":
+                    out = [t for t in out if t.text != DISPATCH] + [first.becomes(DISPATCH, "pp")]
+            else:
+                decl = parse_decl(item.tokens)
+                if decl is None or first.text == "precision":
+                    continue
+                words = [q.text for q in decl.qualifiers]
+                if first.text == "subroutine":
+                    self._subroutine_decl(item.tokens, pending_subroutines)
+                    out = [t for t in out if t.text != DISPATCH] + [first.becomes(DISPATCH, "pp")]
+                elif "uniform" in words:
+                    if block_at is None:
+                        block_at = len(out)
+                        out.append(first.becomes(BLOCK, "pp"))
+                    out.extend(self._uniform(decl))
+                    if decl.body is not None and decl.declarators:  # its struct goes above the block
+                        code = self._block_struct(decl)
+                        out[block_at:block_at] = code
+                        block_at += len(code)
+                elif self.stage == "vert" and ("in" in words or "attribute" in words):
+                    self._vertex_input(decl)
+                elif ("in" in words or "varying" in words) and self.stage == "frag":
+                    out.extend(self._varying(decl, "in"))
+                elif "out" in words or "varying" in words:
+                    out.extend(self._varying(decl, "out") if self.stage == "vert" else self._fragment_output(decl))
+                elif decl.type.kind == "struct" and block_at is not None:
+                    code = self._code(item.tokens, self.samplers)  # above the block, whose members may use it
+                    out[block_at:block_at] = code
+                    block_at += len(code)
+                else:
+                    out.extend(self._code(item.tokens, self.samplers))
+        if block_at is None:
+            out.insert(0, Token("pp", BLOCK, DIALECT, 1, 1))
+        self.pending_subroutines = pending_subroutines
+        return out
+
+    def _directive(self, token: Token) -> list[Token]:
+        text = token.text
+        word = re.match(r"#\s*(\w*)", text).group(1)
+        if word in ("version", "extension", "line", "pragma", ""):
+            return []
+        if word == "define":
+            match = re.match(r"(#\s*define\s+\w+(?:\([^)]*\))?)(.*)$", text)
+            head, body = match.group(1), match.group(2)
+            if body.strip():
+                body_tokens = tokenize([(token.file, token.line, body)])
+                rewritten = self._code(body_tokens, self.samplers)
+                body = " ".join(t.text for t in rewritten)
+            return [token.becomes(f"{head} {body}".rstrip())]
+        return [token]
+
+    # -- declarations --------------------------------------------------------------------------------
+
+    def _uniform(self, decl: Decl) -> list[Token]:
+        out: list[Token] = []
+        if decl.body is not None:  # a uniform block: its members join the stage's block
+            if not decl.declarators:
+                for member, token in self._fields_at(decl.body):
+                    self._check_block_type(member.type, token)
+                    self.program.add_uniform(self.stage, Uniform(member, token.where()), token)
+                return out
+            if len(decl.declarators) > 1 or declarator(decl.declarators[0])[1] is not None:
+                raise ShaderError(f"{decl.first.where()}: arrays of uniform blocks are not supported")
+            instance = decl.declarators[0][0]
+            struct = f"relief_block_{decl.type.text}"
+            self.structs[struct] = self._fields(decl.body)
+            self._check_block_type(struct, instance)
+            self.program.add_uniform(self.stage, Uniform(Field(struct, instance.text), instance.where()), instance)
+            return out
+        if decl.type.text in SAMPLERS:
+            kind = SAMPLERS[decl.type.text]
+            for part in decl.declarators:
+                name, array, init = declarator(part)
+                if array is not None or decl.type_array:
+                    raise ShaderError(f"{name.where()}: arrays of samplers are not supported (WebGPU GLSL has no "
+                                      "texture arrays here): declare one sampler per texture")
+                self.samplers[name.text] = kind
+                self.program.add_texture(name, kind)
+                binding = self.program.interface.texture_binding(name.text)
+                out.extend(name.becomes(text) for text in (
+                    f"layout(set = 1, binding = {binding}) uniform {TEXTURE_TYPE[kind]} {texture_name(name.text)};",
+                    f"layout(set = 1, binding = {binding + 1}) uniform sampler {sampler_name(name.text)};"))
+            return out
+        if UNSUPPORTED_OPAQUE.match(decl.type.text):
+            raise ShaderError(f"{decl.type.where()}: uniform type {decl.type.text} is not supported: use a float "
+                              "sampler (sampler1D/2D/3D/Cube/2DRect)")
+        type_name = self._type_name(decl.type)
+        for part in decl.declarators:
+            name, array, init = declarator(part)
+            length = self._array_length(array if array is not None else (decl.type_array or None), name)
+            self._check_block_type(type_name, name)
+            default = constant_value(init, name, set(self.structs)) if init else None
+            uniform = Uniform(Field(type_name, name.text, length), name.where(), default)
+            self.program.add_uniform(self.stage, uniform, name)
+        return out
+
+    def _block_struct(self, decl: Decl) -> list[Token]:
+        """``uniform Name { ... } instance;`` as the struct the stage's block holds ``instance`` as."""
+        members = self._code([t for t in decl.body if t.text not in PRECISION], self.samplers)
+        head = decl.type.becomes(f"struct relief_block_{decl.type.text} {{", "pp")
+        return [head, *members, decl.body[-1].becomes("};", "pp") if decl.body else head.becomes("};")]
+
+    def _check_block_type(self, type_name: str, name: Token) -> None:
+        if basic(type_name) is None and type_name not in self.structs:
+            raise ShaderError(f"{name.where()}: uniform {name.text!r} has type {type_name!r}, which is neither a "
+                              "GLSL type nor a struct declared before it")
+        for member in self.structs.get(type_name, []):
+            info = basic(member.type)
+            if info is not None and (info[0] == "b" or (info[1] > 1 and info[2] == 2)):
+                raise ShaderError(f"{name.where()}: member {member.name!r} of struct {type_name} is a "
+                                  f"{member.type}, which a uniform struct cannot hold on WebGPU: use int or vec4")
+            self._check_block_type(member.type, name)
+
+    def _vertex_input(self, decl: Decl) -> None:
+        for part in decl.declarators:
+            name, array, _ = declarator(part)
+            attribute = attribute_for(name.text)
+            if attribute is None:
+                names = ", ".join(a for aliases in ATTRIBUTE_NAMES.values() for a in aliases[:3])
+                raise ShaderError(f"{name.where()}: vertex input {name.text!r} is none of the mesh's attributes; "
+                                  f"name it after one of them (e.g. {names}; 'a_', 'in' and 'v' prefixes are fine)")
+            type_name = self._type_name(decl.type)
+            source_type = ATTRIBUTE_TYPES[attribute]
+            size = basic(type_name)
+            if array is not None or size is None or size[0] != "f" or size[1] != 1:
+                raise ShaderError(f"{name.where()}: vertex input {name.text!r} must be a float or vecN "
+                                  f"(the mesh gives {source_type}), not {type_name}")
+            self.inputs.append((attribute, type_name, name.text, None, name))
+            self.program.interface.attributes.add(meshes.VERTEX_ATTRIBUTES[attribute][0])
+
+    def _varying(self, decl: Decl, direction: str) -> list[Token]:
+        if decl.body is not None:
+            return self._interface_block(decl, direction)
+        interpolation = [q.text for q in decl.qualifiers if q.text in INTERPOLATION]
+        qualifier = interpolation[0] if interpolation else ""
+        aux = [q.text for q in decl.qualifiers if q.text in ("centroid", "sample")]
+        type_name = self._type_name(decl.type)
+        out = []
+        for part in decl.declarators:
+            name, array, _ = declarator(part)
+            if name.text == "gl_FragCoord":  # GLSL 1.50's way to choose the window origin and pixel centre
+                words = {t.text for t in decl.layout}
+                self.frag_coord_upper_left = "origin_upper_left" in words
+                self.frag_coord_integer = "pixel_center_integer" in words
+                continue
+            if name.text.startswith("gl_"):
+                continue  # another redeclared built-in (gl_Position, gl_PerVertex members ...)
+            length = self._array_length(array if array is not None else (decl.type_array or None), name)
+            entry = (qualifier, type_name, name.text, length, name)
+            if direction == "out":
+                self.varyings.append(entry)
+            else:
+                self.inputs.append(entry)
+            suffix = f"[{length}]" if length is not None else ""
+            location = f"@@LOCATION:{name.text}@@"
+            out.append(name.becomes(
+                f"layout(location = {location}) @@INTERP:{name.text}@@{' '.join(aux) + ' ' if aux else ''}"
+                f"{direction} {type_name} {safe(name.text)}{suffix};"))
+        return out
+
+    def _interface_block(self, decl: Decl, direction: str) -> list[Token]:
+        """``out Name { ... } instance;`` becomes one varying per member, named after the block (so the
+        stages match by block name, as in GL); ``instance.member`` in the code is that varying."""
+        block = decl.type.text
+        if len(decl.declarators) > 1 or (decl.declarators and declarator(decl.declarators[0])[1] is not None):
+            raise ShaderError(f"{decl.first.where()}: arrays of interface blocks are not supported")
+        instance = decl.declarators[0][0].text if decl.declarators else None
+        out: list[Token] = []
+        renamed: dict[str, str] = {}
+        for statement in split_top_level(decl.body, ";"):
+            member_decl = parse_decl([t for t in statement if t.text not in PRECISION]) if statement else None
+            if member_decl is None:
+                continue
+            member_decl.qualifiers += [q for q in decl.qualifiers if q.text in INTERPOLATION]
+            flattened = []
+            for part in member_decl.declarators:
+                name = part[0]
+                varying = f"relief_{block}_{name.text}" if instance else name.text
+                renamed[name.text] = varying
+                self.program.varying_names[varying] = f"{block}.{name.text}"
+                flattened.append([name.becomes(varying), *part[1:]])
+            member_decl.declarators = flattened
+            out += self._varying(member_decl, direction)
+        if instance:
+            self.instances[instance] = renamed
+        return out
+
+    def _fragment_output(self, decl: Decl) -> list[Token]:
+        type_name = self._type_name(decl.type)
+        out = []
+        for part in decl.declarators:
+            name, array, _ = declarator(part)
+            if name.text.startswith("gl_"):
+                continue
+            info = basic(type_name)
+            if array is not None or info is None or info[0] != "f" or info[1] != 1:
+                raise ShaderError(f"{name.where()}: fragment output {name.text!r} must be a float or vecN "
+                                  f"(the target is RGBA colour), not {type_name}{'[]' if array else ''}")
+            self.outputs.append((type_name, name.text, name))
+            if len(self.outputs) > 1:
+                first = self.outputs[0][2]
+                raise ShaderError(f"{name.where()}: a second fragment output {name.text!r} (the first is "
+                                  f"{first.text!r} at {first.where()}): the program renders one colour target")
+            out.append(name.becomes(f"{type_name} {safe(name.text)} = {type_name}(0.0);"))
+        return out
+
+    def _subroutine_decl(self, tokens: list[Token], pending: list) -> None:
+        words = [t for t in tokens if t.text != ";"]
+        if len(words) > 1 and words[1].text == "uniform":
+            type_token = words[2]
+            if type_token.text not in self.subroutine_types:
+                raise ShaderError(f"{type_token.where()}: {type_token.text!r} is not a subroutine type declared "
+                                  "before it (`subroutine vec4 name(...);`)")
+            for part in split_top_level(words[3:]):
+                name, array, _ = declarator(part)
+                if array is not None:
+                    raise ShaderError(f"{name.where()}: arrays of subroutine uniforms are not supported")
+                functions = self.program.subroutine_functions.get((self.stage, type_token.text), [])
+                if not functions:
+                    raise ShaderError(f"{name.where()}: no function is declared `subroutine({type_token.text})` "
+                                      f"before the subroutine uniform {name.text!r}")
+                sub = Subroutine(name.text, type_token.text, list(functions), name.where())
+                self.program.interface.subroutines.append(sub)
+                self.program.add_uniform(self.stage, Uniform(Field("int", f"relief_sub_{name.text}"), name.where(),
+                                                             implicit=True), name)
+                pending.append((sub, name))
+            return
+        # subroutine RET NAME(PARAMS);
+        paren = next((k for k, t in enumerate(words) if t.text == "("), None)
+        if paren is None or paren < 3:
+            raise ShaderError(f"{tokens[0].where()}: expected `subroutine TYPE NAME(PARAMETERS);`")
+        self.subroutine_types[words[paren - 1].text] = (words[1:paren - 1], words[paren + 1:matching(words, paren)])
+
+    # -- functions and code ---------------------------------------------------------------------------
+
+    def _function(self, item: Item) -> list[Token]:
+        tokens = list(item.tokens)
+        if tokens[0].text == "subroutine":  # subroutine(type1, type2) RET NAME(...)
+            if len(tokens) < 2 or tokens[1].text != "(":
+                raise ShaderError(f"{tokens[0].where()}: expected `subroutine(TYPE) RET NAME(...)`")
+            close = matching(tokens, 1)
+            name = self._function_name(tokens[close + 1:])
+            for part in split_top_level(tokens[2:close]):
+                for type_token in part:
+                    if type_token.text not in self.subroutine_types:
+                        raise ShaderError(f"{type_token.where()}: {type_token.text!r} is not a subroutine type "
+                                          "declared before this function")
+                    self.program.subroutine_functions.setdefault((self.stage, type_token.text), []).append(name.text)
+            tokens = tokens[close + 1:]
+        name = self._function_name(tokens)
+        open_paren = tokens.index(name) + 1
+        close = matching(tokens, open_paren)
+        local = dict(self.samplers)
+        params: list[Token] = []
+        parameter_parts = split_top_level(tokens[open_paren + 1:close])
+        for n, part in enumerate(parameter_parts):
+            part = [t for t in part if t.text not in PRECISION]
+            sampler_type = next((t for t in part if t.text in SAMPLERS), None)
+            if sampler_type is not None:
+                kind = SAMPLERS[sampler_type.text]
+                pname = part[-1].text if part[-1] is not sampler_type else f"relief_p{n}"
+                local[pname] = kind
+                params.append(sampler_type.becomes(f"{TEXTURE_TYPE[kind]} {texture_name(pname)}, "
+                                                   f"sampler {sampler_name(pname)}"))
+            else:
+                params.extend(self._code(part, {}))
+            if n < len(parameter_parts) - 1:
+                params.append(tokens[close].becomes(",", "op"))
+        head = self._code(tokens[:open_paren], {})
+        if name.text == "main":
+            head = [t.becomes("relief_main") if t.text == "main" else t for t in head]
+        body = self._code(tokens[close + 1:], local)
+        return [*head, tokens[open_paren], *params, tokens[close], *body]
+
+    def _code(self, tokens: list[Token], samplers: dict[str, str]) -> list[Token]:
+        out: list[Token] = []
+        stack: list[tuple[str | None, list[Token]]] = []
+        i = 0
+        while i < len(tokens):
+            t = tokens[i]
+            after = tokens[i + 1] if i + 1 < len(tokens) else None
+            if t.kind == "pp":
+                out.extend(self._directive(t))
+            elif t.kind == "num":
+                if t.text.endswith(("lf", "LF")):
+                    self._double(t)
+                    out.append(t.becomes(t.text[:-2]))
+                else:
+                    out.append(t)
+            elif t.kind == "op":
+                if t.text == "(":
+                    stack.append((tokens[i - 1].text if i > 0 and tokens[i - 1].kind == "id" else None, []))
+                elif t.text == ")" and stack:
+                    out.extend(stack.pop()[1])
+                out.append(t)
+            elif (after is not None and after.text == "(" and t.text in RECT_CALLS and i + 3 < len(tokens)
+                  and samplers.get(tokens[i + 2].text) == "rect" and tokens[i + 3].text in (",", ")")):
+                i = self._rect_call(tokens, i, out, stack)
+                continue
+            elif t.text in samplers:
+                kind = samplers[t.text]
+                callee = stack[-1][0] if stack else None
+                whole = i > 0 and tokens[i - 1].text in ("(", ",") and after is not None and after.text in (",", ")")
+                if whole and callee in self.functions:
+                    out.extend([t.becomes(texture_name(t.text)), t.becomes(",", "op"), t.becomes(sampler_name(t.text))])
+                elif kind == "rect":
+                    raise ShaderError(f"{t.where()}: sampler2DRect {t.text!r} can be read here only through "
+                                      "texture(), texelFetch(), textureSize(), textureProj() or passed to a function")
+                else:
+                    out.append(t.becomes(f"{COMBINED[kind]}({texture_name(t.text)}, {sampler_name(t.text)})"))
+            elif after is not None and after.text == "(" and t.text in LEGACY_CALLS:
+                out.append(t.becomes(LEGACY_CALLS[t.text]))
+            elif after is not None and after.text == "(" and re.match(r"^shadow\d", t.text):
+                raise ShaderError(f"{t.where()}: {t.text}() (depth-comparison lookups) is not supported")
+            elif after is not None and after.text == "(" and t.text in ("texture2DRect", "texture2DRectProj"):
+                raise ShaderError(f"{t.where()}: {t.text}() needs a sampler2DRect as its first argument")
+            elif t.text in self.instances and after is not None and after.text == "." and i + 2 < len(tokens):
+                member = tokens[i + 2].text
+                if member not in self.instances[t.text]:
+                    raise ShaderError(f"{tokens[i + 2].where()}: interface block {t.text!r} has no member {member!r}")
+                out.append(t.becomes(self.instances[t.text][member]))
+                i += 3
+                continue
+            elif t.text.startswith("gl_"):
+                i = self._builtin(tokens, i, out)
+                continue
+            elif t.text in DOUBLE_TYPES:
+                self._double(t)
+                out.append(t.becomes(DOUBLE_TYPES[t.text]))
+            elif t.text == "ftransform" and self.stage == "vert":
+                self._compat("gl_ModelViewProjectionMatrix", t)
+                self._compat("gl_Vertex", t)
+                out.append(t.becomes("(relief_gl_ModelViewProjectionMatrix * relief_gl_Vertex)"))
+                if after is not None and after.text == "(" and i + 2 < len(tokens) and tokens[i + 2].text == ")":
+                    i += 3
+                    continue
+            elif t.text in RESERVED_NAMES and not (after is not None and after.text == "(" and t.text == "texture"):
+                out.append(t.becomes(f"relief_{t.text}"))
+            else:
+                out.append(t)
+            i += 1
+        return out
+
+    def _rect_call(self, tokens: list[Token], i: int, out: list[Token], stack: list) -> int:
+        call, sampler = tokens[i], tokens[i + 2]
+        tex, smp = texture_name(sampler.text), sampler_name(sampler.text)
+        if call.text in ("texture", "texture2DRect"):
+            out.append(call.becomes(f"relief_rect({tex}, {smp}"))
+            stack.append((call.text, []))
+        elif call.text in ("textureProj", "texture2DRectProj"):
+            out.append(call.becomes(f"relief_rect_proj({tex}, {smp}"))
+            stack.append((call.text, []))
+        else:  # textureSize(r), texelFetch(r, p): the rectangle has one level, level 0
+            out.append(call.becomes(f"{call.text}(sampler2D({tex}, {smp})"))
+            stack.append((call.text, [call.becomes(", 0")]))
+        self.program.uses_rect = True
+        return i + 3
+
+    def _builtin(self, tokens: list[Token], i: int, out: list[Token]) -> int:
+        t = tokens[i]
+        name = t.text
+        if self.stage == "frag" and name == "gl_FragColor":
+            out.append(t.becomes("relief_FragColor"))
+        elif self.stage == "frag" and name == "gl_FragData":
+            if i + 3 < len(tokens) and tokens[i + 1].text == "[" and tokens[i + 2].text in ("0", "0u") \
+                    and tokens[i + 3].text == "]":
+                out.append(t.becomes("relief_FragColor"))
+                return i + 4
+            raise ShaderError(f"{t.where()}: only gl_FragData[0] is supported (the program renders one colour "
+                              "target)")
+        elif self.stage == "frag" and name == "gl_FragCoord":
+            out.append(t.becomes("relief_FragCoord"))
+        elif name == "gl_VertexID":
+            out.append(t.becomes("gl_VertexIndex"))
+        elif name == "gl_InstanceID":
+            out.append(t.becomes("gl_InstanceIndex"))
+        elif name in COMPAT_UNIFORMS:
+            self._compat(name, t)
+            out.append(t.becomes(f"relief_{name}"))
+        elif name in COMPAT_ATTRIBUTES and self.stage == "vert":
+            self._compat(name, t)
+            out.append(t.becomes(f"relief_{name}"))
+        elif name in ("gl_TexCoord", "gl_Color", "gl_FrontColor", "gl_SecondaryColor", "gl_LightSource",
+                      "gl_FrontMaterial", "gl_Fog", "gl_ClipVertex", "gl_FogCoord", "gl_MultiTexCoord1"):
+            raise ShaderError(f"{t.where()}: {name} is a fixed-function built-in the dialect does not provide: "
+                              "declare your own varying or uniform instead")
+        else:
+            out.append(t)
+        return i + 1
+
+    def _compat(self, name: str, token: Token) -> None:
+        if name in COMPAT_UNIFORMS and name not in self.compat_uniforms:
+            self.compat_uniforms[name] = COMPAT_UNIFORMS[name]
+            self.program.add_uniform(self.stage, Uniform(Field(COMPAT_UNIFORMS[name], f"relief_{name}"),
+                                                         token.where(), implicit=True), token)
+        elif name in COMPAT_ATTRIBUTES and name not in self.compat_attributes:
+            self.compat_attributes[name] = COMPAT_ATTRIBUTES[name]
+            attribute, type_name = COMPAT_ATTRIBUTES[name]
+            self.inputs.append((attribute, type_name, f"relief_{name}", None, token))
+            self.program.interface.attributes.add(meshes.VERTEX_ATTRIBUTES[attribute][0])
+
+
+SHADERTOY_INPUTS = {"iResolution": "vec3", "iTime": "float", "iTimeDelta": "float", "iFrame": "int",
+                    "iFrameRate": "float", "iMouse": "vec4", "iDate": "vec4", "iChannelResolution": "vec3[4]",
+                    **{f"iChannel{k}": "sampler2D" for k in range(4)}}
+
+
+def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
+    """A Shadertoy program (one defining mainImage) uses its inputs undeclared: declare those it
+    uses and does not declare itself, as Shadertoy's own header does."""
+    ids = [t.text for t in tokens if t.kind == "id"]
+    if not any(t.text == "mainImage" and n.text == "(" for t, n in itertools.pairwise(tokens)):
+        return tokens
+    declared = {tokens[k + 2].text for k in range(len(tokens) - 2) if tokens[k].text == "uniform"}
+    missing = [name for name in SHADERTOY_INPUTS if name in ids and name not in declared]
+    if not missing:
+        return tokens
+    header: list[Token] = []
+    for k, name in enumerate(missing):
+        kind, _, array = SHADERTOY_INPUTS[name].partition("[")
+        header.append(Token("pp", f"uniform {kind} {name}{'[' + array if array else ''};", "<shadertoy inputs>",
+                            k + 1, 1))
+    # after #version (and the other directives at the top), before the program's first declaration
+    first = next((i for i, t in enumerate(tokens) if t.kind != "pp"), len(tokens))
+    body = []
+    for token in header:  # tokenised again so the dialect reads them as declarations
+        body += tokenize([(token.file, token.line, token.text)])
+    return tokens[:first] + body + tokens[first:]
