@@ -376,7 +376,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     # a scene that cannot render (a corrupt mesh or map) fails now, not on every frame of the window
     renderer.render(replace(scene, camera=replace(scene.camera, width=8, height=8)))
-    return viewer.run(scene, renderer, frames=args.frames, screenshot=args.screenshot, keys=keys)
+    return viewer.run(scene, renderer, frames=args.frames, screenshot=args.screenshot, keys=keys,
+                      screenshot_dir=args.screenshot_dir)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -537,7 +538,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("view", help="an interactive window (glfw); h lists the keys", epilog=f"keys:\n{keys}")
     add_scene_options(p)
     p.add_argument("--frames", type=_count, help="draw this many frames, then exit")
-    p.add_argument("--screenshot", help="with --frames: write the last frame to this PNG")
+    p.add_argument("--screenshot", help="write the last frame to this PNG (alone: the first frame, then exit)")
+    p.add_argument("--screenshot-dir", default=".", help="where the p key writes its screenshots")
     p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+): for tests and demos")
     p.set_defaults(func=cmd_view)
 

@@ -24,7 +24,7 @@ from .glsl_command import ProgramArgs
 from .glsl_dialect import Translation, translate
 from .gpu import COLOR_FORMAT, get_gpu
 from .program import ProgramOptions, runner_for
-from .viewer import Blitter, Orbit, open_window
+from .viewer import Blitter, Orbit, Signals, open_window
 
 BANNER = (150, 20, 30, 235)
 
@@ -187,20 +187,21 @@ def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, ligh
     canvas, loop = open_window(camera.width, camera.height, continuous=True)
     viewer = ProgramViewer(given, camera, options, light, time, adapter, canvas, poll)
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
-    print(f"watching {', '.join(sorted(str(p) for p in viewer.watched))}", flush=True)
+    signals = Signals(canvas, loop)
 
     def draw() -> None:
+        if not signals.installed:
+            signals.install()
+            print(f"watching {', '.join(sorted(str(p) for p in viewer.watched))}", flush=True)
         viewer.draw()
         if frames is not None and viewer.frames >= frames:
             canvas.close()
 
     canvas.request_draw(draw)
-    status = 0
-    try:
-        loop.run()
-    except KeyboardInterrupt:
-        print("relief-wgpu glsl: interrupted", file=sys.stderr)
-        status = 130
+    loop.run()
+    status = signals.status or 0
+    if status:
+        print(f"relief-wgpu glsl: {'interrupted' if status == 130 else 'terminated'}", file=sys.stderr)
     if screenshot and viewer.last_image is not None:
         images.save_png(screenshot, viewer.last_image)
         print(f"screenshot: {screenshot}", flush=True)

@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import math
 import os
+import signal
+import sys
 import time
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -36,7 +39,8 @@ KEYS = {
     "e": "environment mode cycle (needs --envmap)",
     "c": "compiler: naga / glslang",
     "arrows": "orbit the light",
-    "p": "screenshot to relief-wgpu-<time>.png",
+    "p": "screenshot to relief-wgpu-<time>.png (in --screenshot-dir); prints the path",
+    "Esc / q": "quit",
     "r": "reset the view and parameters",
     "h": "print this list",
     "drag": "left: orbit, right or middle: pan, wheel: zoom, shift + left: move the light",
@@ -147,6 +151,7 @@ class Viewer:
         self.moving_until = 0.0
         self.frame_ms: list[float] = []
         self.screenshot_requests: list[str] = []
+        self.screenshot_dir = "."
         device = renderer.gpu.device
         self.context = canvas.get_wgpu_context()
         self.format = self.context.get_preferred_format(renderer.gpu.adapter)
@@ -212,8 +217,11 @@ class Viewer:
                 self.light[1] = max(self.light[1] + (0.1 if key == "ArrowUp" else -0.1), 0.05)
             self.say(f"light: {', '.join(f'{v:.2f}' for v in self.light)}")
         elif key == "p":
-            path = f"relief-wgpu-{time.strftime('%Y%m%d-%H%M%S')}.png"
-            self.screenshot_requests.append(path)
+            path = Path(self.screenshot_dir) / f"relief-wgpu-{time.strftime('%Y%m%d-%H%M%S')}.png"
+            self.screenshot_requests.append(str(path.resolve()))
+        elif key in ("Escape", "q"):
+            self.canvas.close()
+            return
         elif key == "r":
             self.scene = self.initial
             self.orbit = Orbit.from_camera(self.initial.camera)
@@ -317,17 +325,56 @@ class Viewer:
         self.say(f"screenshot: {path}")
 
 
+class Signals:
+    """Ctrl-C and SIGTERM while a window is open: the window closes (which ends the loop, as
+    rendercanvas's own handler would stop it) and the signal is remembered, so the command exits
+    130 or 143 like every other command. Installed from inside the running loop, over the handler
+    rendercanvas puts in place."""
+
+    def __init__(self, canvas: object, loop: object) -> None:
+        self.canvas = canvas
+        self.loop = loop
+        self.received: int | None = None
+        self.installed = False
+
+    def install(self) -> None:
+        """Take over SIGINT and SIGTERM (once)."""
+        if self.installed:
+            return
+        self.installed = True
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, sig: int, frame: object) -> None:
+        self.received = sig
+        self.loop.call_soon(self.canvas.close)  # on the loop, between frames: not inside a draw
+
+    @property
+    def status(self) -> int | None:
+        """The exit status a signal asks for (None: no signal came)."""
+        return None if self.received is None else 128 + self.received
+
+
 def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot: str | None = None,
-        keys: list[str] | None = None) -> int:
-    """Open the window and run until it is closed (or for ``frames`` frames); returns the exit status."""
+        keys: list[str] | None = None, screenshot_dir: str = ".") -> int:
+    """Open the window and run until it is closed (or for ``frames`` frames; with ``screenshot``
+    alone, one); returns the exit status (130 after Ctrl-C, 143 after SIGTERM)."""
     if screenshot:
         images.check_png_output(screenshot, "--screenshot")
+        frames = frames or 1
+    if not Path(screenshot_dir).is_dir():
+        raise ReliefError(f"--screenshot-dir {screenshot_dir!r} is not a folder: make it first")
     canvas, loop = open_window(scene.camera.width, scene.camera.height, continuous=bool(frames))
     viewer = Viewer(scene, renderer, canvas)
+    viewer.screenshot_dir = screenshot_dir
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     pending = list(keys or [])
+    signals = Signals(canvas, loop)
 
     def draw() -> None:
+        if not signals.installed:
+            signals.install()
+            print("relief-wgpu view: window open (Esc or q closes it, h lists the keys)", flush=True)
         if pending:
             viewer.on_key(pending.pop(0))
         viewer.draw()
@@ -337,13 +384,14 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
             canvas.close()
 
     canvas.request_draw(draw)
-    try:
-        loop.run()
-    except KeyboardInterrupt:
-        print("relief-wgpu view: interrupted")
+    loop.run()
     steady = viewer.frame_ms[2:] or viewer.frame_ms  # the first frames pay for shader compilation
     median = float(np.median(steady)) if steady else float("nan")
     print(f"relief-wgpu view: {viewer.frames} frames, median {median:.1f} ms/frame ({1000 / median:.1f} fps)")
+    if signals.status is not None:
+        print(f"relief-wgpu view: {'interrupted' if signals.received == signal.SIGINT else 'terminated'}",
+              file=sys.stderr)
+        return signals.status
     return 0
 
 

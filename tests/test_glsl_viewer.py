@@ -73,6 +73,7 @@ def test_view_reloads_a_saved_program_and_shows_errors(display, tmp_path):
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=60)
+    assert proc.returncode == 130                  # Ctrl-C, as every command reports it
     image = iio.imread(shot)
     # the last good program (blue) still draws under the error banner
     assert (image[-10:, :, :3] == [0, 0, 255]).all()

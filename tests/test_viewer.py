@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
 
 import imageio.v3 as iio
+import pytest
 from conftest import image_difference
 
 from relief_wgpu.camera import Camera
@@ -119,3 +121,33 @@ def test_a_scene_that_cannot_render_exits_2_before_the_window(display, tmp_path)
     run = view(["--frames", "3", "--mesh", str(tmp_path / "bad.obj")], display)
     assert run.returncode == 2 and "bad.obj" in run.stderr and "refused" not in run.stdout
     assert len(run.stderr.strip().splitlines()) == 1 and time.monotonic() - start < 60
+
+
+def test_screenshot_alone_renders_one_frame_and_exits(display, tmp_path):
+    shot = tmp_path / "first.png"
+    run = view(["--screenshot", str(shot), "--size", "64", "--technique", "texture"], display)
+    assert run.returncode == 0, run.stderr
+    assert iio.imread(shot).shape == (64, 64, 4) and "1 frames" in run.stdout
+
+
+def test_q_quits_and_p_says_where_it_wrote(display, tmp_path):
+    run = view(["--size", "64", "--technique", "texture", "--keys", "p,n,q", "--screenshot-dir", str(tmp_path)],
+               display)
+    assert run.returncode == 0, run.stderr
+    (written,) = tmp_path.glob("relief-wgpu-*.png")
+    assert f"screenshot: {written}" in run.stdout
+
+
+@pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["Ctrl-C", "SIGTERM"])
+def test_a_signal_closes_the_window_with_its_exit_status(display, sig, status):
+    env = {**os.environ, "DISPLAY": display}
+    proc = subprocess.Popen([sys.executable, "-m", "relief_wgpu", "view", "--size", "64", "--technique", "texture"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    line = ""
+    while "window open" not in line and time.monotonic() < deadline:
+        line = proc.stdout.readline()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert "Traceback" not in err
