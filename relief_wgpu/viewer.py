@@ -27,7 +27,7 @@ from .material import SHADOW_MODES
 from .mesh import MESH_NAMES
 from .patterns import pattern_names
 from .renderer import Renderer, Scene
-from .techniques import PARAMETERS, REGISTRY
+from .techniques import PARAMETERS, REGISTRY, get_technique
 
 KEYS = {
     "n / b": "next / previous technique",
@@ -40,6 +40,7 @@ KEYS = {
     "c": "compiler: naga / glslang",
     "arrows": "orbit the light",
     "p": "screenshot to relief-wgpu-<time>.png (in --screenshot-dir); prints the path",
+    "i": "HUD on / off (technique, parameters, ms/frame)",
     "Esc / q": "quit",
     "r": "reset the view and parameters",
     "h": "print this list",
@@ -82,10 +83,11 @@ class Blitter:
         self._pipelines: dict[str, tuple[object, object]] = {}
         self._groups: dict[str, tuple[object, object]] = {}   # compiler -> (source view, its bind group)
 
-    def _pipeline(self, compiler: str) -> tuple[object, object]:
+    def _pipeline(self, compiler: str, blend: bool = False) -> tuple[object, object]:
         import wgpu
 
-        if compiler not in self._pipelines:
+        key = f"{compiler}{'+blend' if blend else ''}"
+        if key not in self._pipelines:
             modules = [shaders.create_module(self.device, shaders.preprocess(f), compiler)
                        for f in ("viewer/blit.vert", "viewer/blit.frag")]
             layout = self.device.create_bind_group_layout(entries=[
@@ -93,31 +95,89 @@ class Blitter:
                  "texture": {"sample_type": "float", "view_dimension": "2d"}},
                 {"binding": 1, "visibility": wgpu.ShaderStage.FRAGMENT, "sampler": {"type": "filtering"}},
             ])
+            over = {"src_factor": "src-alpha", "dst_factor": "one-minus-src-alpha", "operation": "add"}
+            target = {"format": self.format, **({"blend": {"color": over, "alpha": over}} if blend else {})}
             pipeline = self.device.create_render_pipeline(
                 layout=self.device.create_pipeline_layout(bind_group_layouts=[layout]),
                 vertex={"module": modules[0], "entry_point": "main", "buffers": []},
                 primitive={"topology": "triangle-list"},
-                fragment={"module": modules[1], "entry_point": "main", "targets": [{"format": self.format}]},
+                fragment={"module": modules[1], "entry_point": "main", "targets": [target]},
             )
-            self._pipelines[compiler] = (layout, pipeline)
-        return self._pipelines[compiler]
+            self._pipelines[key] = (layout, pipeline)
+        return self._pipelines[key]
 
-    def encode(self, source_view: object, surface_view: object, compiler: str) -> object:
-        """A command buffer drawing ``source_view`` over ``surface_view``."""
-        layout, pipeline = self._pipeline(compiler)
-        view, group = self._groups.get(compiler, (None, None))
-        if view is not source_view:  # a new source (the window was resized): one bind group, the old one freed
+    def _group(self, key: str, layout: object, view: object) -> object:
+        held, group = self._groups.get(key, (None, None))
+        if held is not view:  # a new source (the window was resized): one bind group, the old one freed
             group = self.device.create_bind_group(layout=layout, entries=[
-                {"binding": 0, "resource": source_view}, {"binding": 1, "resource": self.sampler}])
-            self._groups[compiler] = (source_view, group)
+                {"binding": 0, "resource": view}, {"binding": 1, "resource": self.sampler}])
+            self._groups[key] = (view, group)
+        return group
+
+    def encode(self, source_view: object, surface_view: object, compiler: str,
+               overlay_view: object | None = None) -> object:
+        """A command buffer drawing ``source_view`` over ``surface_view``, and ``overlay_view`` (a
+        window-sized RGBA image, the HUD) blended over that."""
+        layout, pipeline = self._pipeline(compiler)
+        group = self._group(compiler, layout, source_view)
         encoder = self.device.create_command_encoder()
         rpass = encoder.begin_render_pass(color_attachments=[{
             "view": surface_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}])
         rpass.set_pipeline(pipeline)
         rpass.set_bind_group(0, group)
         rpass.draw(3)
+        if overlay_view is not None:
+            layout, pipeline = self._pipeline(compiler, blend=True)
+            rpass.set_pipeline(pipeline)
+            rpass.set_bind_group(0, self._group(f"{compiler}+overlay", layout, overlay_view))
+            rpass.draw(3)
         rpass.end()
         return encoder.finish()
+
+
+class Hud:
+    """Text over the window's top-left corner in the project's font (the parameters and frame
+    time), kept in a window-sized RGBA texture that is rewritten only when the text changes."""
+
+    def __init__(self, device: object) -> None:
+        self.device = device
+        self.text = ""
+        self.size = (0, 0)
+        self.texture: object | None = None
+        self.view: object | None = None
+
+    def image(self, lines: list[str], width: int, height: int) -> np.ndarray:
+        """The HUD as an RGBA image: white text on a translucent band, transparent elsewhere."""
+        from .font import GLYPH_H, draw_text
+
+        image = np.zeros((height, width, 4), np.uint8)
+        columns = max((width - 8) // 6, 1)
+        lines = [line[k:k + columns] for line in lines for k in range(0, max(len(line), 1), columns)]
+        rows = min(len(lines), max((height - 4) // (GLYPH_H + 3), 0))
+        if rows:
+            band_w = min(width, 8 + 6 * max(len(line) for line in lines[:rows]))
+            image[: 6 + rows * (GLYPH_H + 3), :band_w] = (10, 12, 16, 170)
+            for k, line in enumerate(lines[:rows]):
+                draw_text(image, line, 4, 4 + k * (GLYPH_H + 3), (255, 255, 255, 255))
+        return image
+
+    def update(self, lines: list[str], width: int, height: int) -> object:
+        """The texture view of ``lines`` at the window's size (rewritten only on a change)."""
+        import wgpu
+
+        text = "\n".join(lines)
+        if (width, height) != self.size:
+            self.texture = self.device.create_texture(size=(width, height, 1), format="rgba8unorm-srgb",
+                                                      usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                                      | wgpu.TextureUsage.COPY_DST)
+            self.view = self.texture.create_view()
+            self.size, self.text = (width, height), None
+        if text != self.text:
+            self.device.queue.write_texture({"texture": self.texture}, self.image(lines, width, height),
+                                            {"bytes_per_row": width * 4, "rows_per_image": height},
+                                            (width, height, 1))
+            self.text = text
+        return self.view
 
 
 def open_window(width: int, height: int, continuous: bool) -> tuple[object, object]:
@@ -157,6 +217,9 @@ class Viewer:
         self.format = self.context.get_preferred_format(renderer.gpu.adapter)
         self.context.configure(device=device, format=self.format)
         self.blitter = Blitter(device, self.format)
+        self.hud = Hud(device)
+        self.show_hud = True
+        self._hud_ms = (0.0, 0.0)   # (frame time shown, when it was last refreshed)
         self.drag: tuple[str, float, float] | None = None
 
     # -- state ---------------------------------------------------------------------------------
@@ -222,6 +285,9 @@ class Viewer:
         elif key in ("Escape", "q"):
             self.canvas.close()
             return
+        elif key == "i":
+            self.show_hud = not self.show_hud
+            self.say(f"HUD: {'on' if self.show_hud else 'off'}")
         elif key == "r":
             self.scene = self.initial
             self.orbit = Orbit.from_camera(self.initial.camera)
@@ -300,8 +366,9 @@ class Viewer:
             self.say(f"refused: {exc}")
             self.scene = self.initial
             return
+        overlay = self.hud.update(self.hud_lines(moving), width, height) if self.show_hud else None
         blit = self.blitter.encode(target.color_view, self.context.get_current_texture().create_view(),
-                                   self.renderer.compiler)
+                                   self.renderer.compiler, overlay)
         device.queue.submit([commands, blit])
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
         self.frame_ms.append((time.perf_counter() - start) * 1000)
@@ -316,6 +383,18 @@ class Viewer:
                               f"({fps:.0f} fps){' (moving: half size)' if moving else ''}")
         if moving:
             self.canvas.request_draw()  # refine once the motion stops
+
+    def hud_lines(self, moving: bool) -> list[str]:
+        """What the HUD shows: the technique, its parameters, the frame time (refreshed 4 times a second)."""
+        s = self.scene
+        technique = get_technique(s.technique)
+        now = time.perf_counter()
+        if self.frame_ms and now - self._hud_ms[1] > 0.25:
+            self._hud_ms = (self.frame_ms[-1], now)
+        params = ", ".join(f"{name.replace('_', ' ')} {s.value(name):g}" for name in technique.parameters)
+        return [f"{s.technique}" + (" (moving: half size)" if moving else ""), params,
+                f"mesh {s.mesh}, shadows {s.shadows}, {self.renderer.compiler}",
+                f"{self._hud_ms[0]:.1f} ms/frame" if self.frame_ms else "", "h: keys, i: hide"]
 
     def save_screenshot(self, path: str) -> None:
         """Write the current view at the window's full size, rendered as `render` would."""

@@ -151,3 +151,21 @@ def test_a_signal_closes_the_window_with_its_exit_status(display, sig, status):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == status, err
     assert "Traceback" not in err
+
+
+def test_the_hud_shows_the_technique_and_the_frame_time(renderer, capsys):
+    import numpy as np
+
+    from relief_wgpu.viewer import Viewer
+
+    viewer = Viewer(Scene(technique="relief", camera=Camera(width=160, height=120)), renderer, _FakeCanvas())
+    viewer.frame_ms.append(12.5)
+    lines = viewer.hud_lines(moving=False)
+    assert lines[0] == "relief" and "depth scale 0.08" in lines[1] and "steps 32" in lines[1]
+    assert "12.5 ms/frame" in lines[3]
+    image = viewer.hud.image(lines, 160, 120)
+    band = np.flatnonzero(image[:, 0, 3])                             # the translucent band's rows
+    assert (image[: band.max(), :, 0] == 255).any()                   # text in it
+    assert band.max() < 119 and (image[band.max() + 1:, :, 3] == 0).all()  # the rest of the window shows through
+    viewer.on_key("i")
+    assert not viewer.show_hud and "HUD: off" in capsys.readouterr().out
