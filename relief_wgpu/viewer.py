@@ -115,9 +115,9 @@ class Blitter:
         return group
 
     def encode(self, source_view: object, surface_view: object, compiler: str,
-               overlay_view: object | None = None) -> object:
-        """A command buffer drawing ``source_view`` over ``surface_view``, and ``overlay_view`` (a
-        window-sized RGBA image, the HUD) blended over that."""
+               overlay: tuple[object, int, int] | None = None) -> object:
+        """A command buffer drawing ``source_view`` over ``surface_view``, and ``overlay`` (the view
+        of a width x height RGBA image, the HUD) blended over its top-left corner."""
         layout, pipeline = self._pipeline(compiler)
         group = self._group(compiler, layout, source_view)
         encoder = self.device.create_command_encoder()
@@ -126,10 +126,12 @@ class Blitter:
         rpass.set_pipeline(pipeline)
         rpass.set_bind_group(0, group)
         rpass.draw(3)
-        if overlay_view is not None:
+        if overlay is not None:
+            view, width, height = overlay
             layout, pipeline = self._pipeline(compiler, blend=True)
             rpass.set_pipeline(pipeline)
-            rpass.set_bind_group(0, self._group(f"{compiler}+overlay", layout, overlay_view))
+            rpass.set_bind_group(0, self._group(f"{compiler}+overlay", layout, view))
+            rpass.set_viewport(0, 0, width, height, 0, 1)   # only the band's pixels pay for the blend
             rpass.draw(3)
         rpass.end()
         return encoder.finish()
@@ -137,7 +139,7 @@ class Blitter:
 
 class Hud:
     """Text over the window's top-left corner in the project's font (the parameters and frame
-    time), kept in a window-sized RGBA texture that is rewritten only when the text changes."""
+    time), in an RGBA texture the size of its band, rewritten only when the text changes."""
 
     def __init__(self, device: object) -> None:
         self.device = device
@@ -147,37 +149,38 @@ class Hud:
         self.view: object | None = None
 
     def image(self, lines: list[str], width: int, height: int) -> np.ndarray:
-        """The HUD as an RGBA image: white text on a translucent band, transparent elsewhere."""
+        """The HUD's band for a ``width`` x ``height`` window: white text on translucent dark, the
+        lines wrapped to the window's width."""
         from .font import GLYPH_H, draw_text
 
-        image = np.zeros((height, width, 4), np.uint8)
         columns = max((width - 8) // 6, 1)
         lines = [line[k:k + columns] for line in lines for k in range(0, max(len(line), 1), columns)]
-        rows = min(len(lines), max((height - 4) // (GLYPH_H + 3), 0))
-        if rows:
-            band_w = min(width, 8 + 6 * max(len(line) for line in lines[:rows]))
-            image[: 6 + rows * (GLYPH_H + 3), :band_w] = (10, 12, 16, 170)
-            for k, line in enumerate(lines[:rows]):
-                draw_text(image, line, 4, 4 + k * (GLYPH_H + 3), (255, 255, 255, 255))
-        return image
+        rows = max(min(len(lines), (height - 6) // (GLYPH_H + 3)), 1)
+        band = np.zeros((min(6 + rows * (GLYPH_H + 3), height), min(8 + 6 * max(map(len, lines[:rows])), width), 4),
+                        np.uint8)
+        band[:] = (10, 12, 16, 170)
+        for k, line in enumerate(lines[:rows]):
+            draw_text(band, line, 4, 4 + k * (GLYPH_H + 3), (255, 255, 255, 255))
+        return band
 
-    def update(self, lines: list[str], width: int, height: int) -> object:
-        """The texture view of ``lines`` at the window's size (rewritten only on a change)."""
+    def update(self, lines: list[str], width: int, height: int) -> tuple[object, int, int]:
+        """(texture view, width, height) of the band of ``lines`` in a ``width`` x ``height`` window,
+        uploaded again only when the text or the window changes."""
         import wgpu
 
-        text = "\n".join(lines)
-        if (width, height) != self.size:
-            self.texture = self.device.create_texture(size=(width, height, 1), format="rgba8unorm-srgb",
-                                                      usage=wgpu.TextureUsage.TEXTURE_BINDING
-                                                      | wgpu.TextureUsage.COPY_DST)
-            self.view = self.texture.create_view()
-            self.size, self.text = (width, height), None
-        if text != self.text:
-            self.device.queue.write_texture({"texture": self.texture}, self.image(lines, width, height),
-                                            {"bytes_per_row": width * 4, "rows_per_image": height},
-                                            (width, height, 1))
-            self.text = text
-        return self.view
+        key = ("\n".join(lines), width, height)
+        if key != self.text:
+            band = self.image(lines, width, height)
+            size = (band.shape[1], band.shape[0])
+            if size != self.size:
+                self.texture = self.device.create_texture(size=(*size, 1), format="rgba8unorm-srgb",
+                                                          usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                                          | wgpu.TextureUsage.COPY_DST)
+                self.view, self.size = self.texture.create_view(), size
+            self.device.queue.write_texture({"texture": self.texture}, np.ascontiguousarray(band),
+                                            {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
+            self.text = key
+        return self.view, self.size[0], self.size[1]
 
 
 def open_window(width: int, height: int, continuous: bool) -> tuple[object, object]:

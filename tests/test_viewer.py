@@ -154,7 +154,6 @@ def test_a_signal_closes_the_window_with_its_exit_status(display, sig, status):
 
 
 def test_the_hud_shows_the_technique_and_the_frame_time(renderer, capsys):
-    import numpy as np
 
     from relief_wgpu.viewer import Viewer
 
@@ -163,9 +162,8 @@ def test_the_hud_shows_the_technique_and_the_frame_time(renderer, capsys):
     lines = viewer.hud_lines(moving=False)
     assert lines[0] == "relief" and "depth scale 0.08" in lines[1] and "steps 32" in lines[1]
     assert "12.5 ms/frame" in lines[3]
-    image = viewer.hud.image(lines, 160, 120)
-    band = np.flatnonzero(image[:, 0, 3])                             # the translucent band's rows
-    assert (image[: band.max(), :, 0] == 255).any()                   # text in it
-    assert band.max() < 119 and (image[band.max() + 1:, :, 3] == 0).all()  # the rest of the window shows through
+    band = viewer.hud.image(lines, 160, 120)
+    assert band.shape[0] < 120 and band.shape[1] <= 160               # a band, not the whole window ...
+    assert (band[..., 0] == 255).any() and (band[..., 3] == 170).any()  # ... white text on translucent dark
     viewer.on_key("i")
     assert not viewer.show_hud and "HUD: off" in capsys.readouterr().out
