@@ -531,7 +531,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="render one image offscreen")
     add_scene_options(p)
     p.add_argument("-o", "--output", default="out/render.png", help="PNG to write")
-    p.add_argument("--aux", help="also write NAME.npz with these float32 arrays: uv,depth,normal,steps")
+    p.add_argument("--aux", help="also write NAME.npz with these float32 arrays: uv,depth,normal,steps,error (uv error "
+                        "in texels against the exact tracer: NaN where both miss, inf where one hits)")
     p.set_defaults(func=cmd_render)
 
     keys = "\n".join(f"  {k:<8} {v}" for k, v in KEYS.items())

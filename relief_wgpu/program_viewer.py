@@ -22,9 +22,9 @@ from .errors import ReliefError
 from .font import draw_text
 from .glsl_command import ProgramArgs
 from .glsl_dialect import Translation, translate
-from .gpu import COLOR_FORMAT, get_gpu
+from .gpu import get_gpu
 from .program import ProgramOptions, runner_for
-from .viewer import Blitter, Orbit, Signals, open_window
+from .viewer import Blitter, ImageUpload, Orbit, Signals, open_window
 
 BANNER = (150, 20, 30, 235)
 
@@ -92,7 +92,7 @@ class ProgramViewer:
         self.format = self.context.get_preferred_format(self.gpu.adapter)
         self.context.configure(device=device, format=self.format)
         self.blitter = Blitter(device, self.format)
-        self._display: tuple[tuple[int, int], object, object] | None = None
+        self.upload = ImageUpload(device)
         self.last_image: np.ndarray | None = None
 
     def _load(self) -> Translation:
@@ -143,19 +143,9 @@ class ProgramViewer:
         self.frames += 1
 
     def _show(self, image: np.ndarray) -> None:
-        import wgpu
-
-        device = self.gpu.device
-        size = (image.shape[1], image.shape[0])
-        if self._display is None or self._display[0] != size:
-            texture = device.create_texture(size=(*size, 1), format=COLOR_FORMAT,
-                                            usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
-            self._display = (size, texture, texture.create_view())
-        _, texture, view = self._display
-        device.queue.write_texture({"texture": texture}, np.ascontiguousarray(image),
-                                   {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
-        device.queue.submit([self.blitter.encode(view, self.context.get_current_texture().create_view(),
-                                                 self.options.compiler)])
+        view = self.upload(image)
+        self.gpu.device.queue.submit([self.blitter.encode(view, self.context.get_current_texture().create_view(),
+                                                          self.options.compiler)])
 
     def on_event(self, event: dict) -> None:
         """Drags orbit, the wheel zooms, Escape and q close the window."""

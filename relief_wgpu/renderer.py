@@ -60,7 +60,10 @@ TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer 
 
 # The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
 AUX_LAYOUT = {"uv": (0, slice(0, 2)), "depth": (0, 2), "normal": (1, slice(0, 3)), "steps": (1, 3)}
-AUX_NAMES = tuple(AUX_LAYOUT)
+# error: the uv error in texels against the exact tracer (REFERENCE_TECHNIQUE) rendered in the same
+# call: NaN where both miss, +inf where one hits and the other misses.
+AUX_NAMES = (*AUX_LAYOUT, "error")
+REFERENCE_TECHNIQUE = "maxmip"
 # Linear-light background: a dark blue-grey that no shaded surface is likely to match.
 BACKGROUND = (0.02, 0.025, 0.035, 1.0)
 DEFAULT_PATTERN_SIZE = 256
@@ -167,6 +170,17 @@ def _aux_arrays(targets: tuple[np.ndarray, np.ndarray], names: tuple[str, ...]) 
         array[missed] = np.nan
         out[name] = array
     return out
+
+
+def uv_error_texels(uv: np.ndarray, reference: np.ndarray, texels: float) -> np.ndarray:
+    """Per-pixel distance in texels between two uv buffers: NaN where both miss, +inf where only
+    one hits."""
+    hit, reference_hit = ~np.isnan(uv[..., 0]), ~np.isnan(reference[..., 0])
+    error = np.full(uv.shape[:2], np.nan, np.float32)
+    both = hit & reference_hit
+    error[both] = np.linalg.norm(uv[both] - reference[both], axis=-1) * texels
+    error[hit != reference_hit] = np.inf
+    return error
 
 
 def aux_defines(aux: bool) -> dict[str, int]:
@@ -585,8 +599,24 @@ class Renderer:
         color = target.read_copied(0, 4, np.uint8)
         arrays: dict[str, np.ndarray] = {}
         if aux:
-            arrays = _aux_arrays((target.read_copied(1, 4, np.float32), target.read_copied(2, 4, np.float32)), aux)
+            buffers = tuple(a for a in aux if a in AUX_LAYOUT) + (("uv",) if "error" in aux else ())
+            arrays = _aux_arrays((target.read_copied(1, 4, np.float32), target.read_copied(2, 4, np.float32)),
+                                 buffers)
+        if "error" in aux:
+            arrays["error"] = self._uv_error(scenes, arrays["uv"])
+            if "uv" not in aux:
+                del arrays["uv"]
         return RenderResult(color, arrays)
+
+    def _uv_error(self, scenes: list[Scene], uv: np.ndarray) -> np.ndarray:
+        """The error aux: ``uv`` against the exact tracer's uv for the same view."""
+        if len(scenes) != 1:
+            raise ParameterError("the error aux buffer is measured on one scene at a time")
+        scene = scenes[0]
+        reference = self.render(replace(scene, technique=REFERENCE_TECHNIQUE, steps=None, min_steps=None),
+                                aux=("uv",)).aux["uv"]
+        width = self._sources(scene.validated()).size[0]
+        return uv_error_texels(uv, reference, width * float(scene.value("tiling")))
 
 
 PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid

@@ -22,11 +22,13 @@ import numpy as np
 from . import images, shaders
 from .camera import Camera
 from .environment import ENV_MODES
+from .error_view import error_image, error_stats
 from .errors import DeviceError, ReliefError
+from .gpu import COLOR_FORMAT
 from .material import SHADOW_MODES
 from .mesh import MESH_NAMES
 from .patterns import pattern_names
-from .renderer import Renderer, Scene
+from .renderer import REFERENCE_TECHNIQUE, Renderer, Scene
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 KEYS = {
@@ -41,6 +43,7 @@ KEYS = {
     "arrows": "orbit the light",
     "p": "screenshot to relief-wgpu-<time>.png (in --screenshot-dir); prints the path",
     "i": "HUD on / off (technique, parameters, ms/frame)",
+    "x": "error view: each pixel's uv error in texels against the exact tracer, mean / p95 / hit-miss",
     "Esc / q": "quit",
     "r": "reset the view and parameters",
     "h": "print this list",
@@ -137,6 +140,31 @@ class Blitter:
         return encoder.finish()
 
 
+class ImageUpload:
+    """An RGBA image from the CPU shown in the window: a texture rewritten each frame, remade only
+    when the size changes (the error view, the GLSL viewer's frames)."""
+
+    def __init__(self, device: object) -> None:
+        self.device = device
+        self.size: tuple[int, int] | None = None
+        self.view: object | None = None
+        self.texture: object | None = None
+
+    def __call__(self, image: np.ndarray) -> object:
+        """The texture view holding ``image`` (H, W, 4) uint8 sRGB."""
+        import wgpu
+
+        size = (image.shape[1], image.shape[0])
+        if size != self.size:
+            self.texture = self.device.create_texture(size=(*size, 1), format=COLOR_FORMAT,
+                                                      usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                                      | wgpu.TextureUsage.COPY_DST)
+            self.view, self.size = self.texture.create_view(), size
+        self.device.queue.write_texture({"texture": self.texture}, np.ascontiguousarray(image),
+                                        {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
+        return self.view
+
+
 class Hud:
     """Text over the window's top-left corner in the project's font (the parameters and frame
     time), in an RGBA texture the size of its band, rewritten only when the text changes."""
@@ -222,6 +250,9 @@ class Viewer:
         self.blitter = Blitter(device, self.format)
         self.hud = Hud(device)
         self.show_hud = True
+        self.error_mode = False
+        self.error_upload = ImageUpload(device)
+        self.error_summary = ""
         self._hud_ms = (0.0, 0.0)   # (frame time shown, when it was last refreshed)
         self.drag: tuple[str, float, float] | None = None
 
@@ -288,6 +319,9 @@ class Viewer:
         elif key in ("Escape", "q"):
             self.canvas.close()
             return
+        elif key == "x":
+            self.error_mode = not self.error_mode
+            self.say(f"error view: {'on (uv error against ' + REFERENCE_TECHNIQUE + ')' if self.error_mode else 'off'}")
         elif key == "i":
             self.show_hud = not self.show_hud
             self.say(f"HUD: {'on' if self.show_hud else 'off'}")
@@ -364,15 +398,22 @@ class Viewer:
         w, h = max(int(width * scale), 1), max(int(height * scale), 1)
         start = time.perf_counter()
         try:
-            target, commands = self.renderer.encode(self.frame_scene(w, h))
+            if self.error_mode:  # rendered twice and read back: the technique and the exact reference
+                error = self.renderer.render(self.frame_scene(w, h), aux=("error",)).aux["error"]
+                mean, p95, disagree = error_stats(error)
+                self.error_summary = f"error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}"
+                source, commands = self.error_upload(error_image(error)), None
+            else:
+                target, commands = self.renderer.encode(self.frame_scene(w, h))
+                source = target.color_view
         except ReliefError as exc:
             self.say(f"refused: {exc}")
             self.scene = self.initial
             return
         overlay = self.hud.update(self.hud_lines(moving), width, height) if self.show_hud else None
-        blit = self.blitter.encode(target.color_view, self.context.get_current_texture().create_view(),
+        blit = self.blitter.encode(source, self.context.get_current_texture().create_view(),
                                    self.renderer.compiler, overlay)
-        device.queue.submit([commands, blit])
+        device.queue.submit([commands, blit] if commands is not None else [blit])
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
         self.frame_ms.append((time.perf_counter() - start) * 1000)
         for path in self.screenshot_requests:
@@ -395,9 +436,12 @@ class Viewer:
         if self.frame_ms and now - self._hud_ms[1] > 0.25:
             self._hud_ms = (self.frame_ms[-1], now)
         params = ", ".join(f"{name.replace('_', ' ')} {s.value(name):g}" for name in technique.parameters)
-        return [f"{s.technique}" + (" (moving: half size)" if moving else ""), params,
-                f"mesh {s.mesh}, shadows {s.shadows}, {self.renderer.compiler}",
-                f"{self._hud_ms[0]:.1f} ms/frame" if self.frame_ms else "", "h: keys, i: hide"]
+        lines = [f"{s.technique}" + (" (moving: half size)" if moving else ""), params,
+                 f"mesh {s.mesh}, shadows {s.shadows}, {self.renderer.compiler}",
+                 f"{self._hud_ms[0]:.1f} ms/frame" if self.frame_ms else ""]
+        if self.error_mode:
+            lines.append(self.error_summary)
+        return [*lines, "h: keys, i: hide, x: error view"]
 
     def save_screenshot(self, path: str) -> None:
         """Write the current view at the window's full size, rendered as `render` would."""

@@ -88,3 +88,15 @@ def test_relief_depth_and_fragdepth_are_those_of_the_displaced_point(renderer):
     assert deep.mean() > 0.3
     assert np.median(np.abs(zbuffer[both][deep] - expected_z[deep])) < 0.1 * np.median(
         np.abs(polygon_z[deep] - expected_z[deep]))
+
+
+@pytest.mark.parametrize("technique", ["parallax", "linear", "relief"])
+def test_the_error_aux_agrees_with_the_cpu_ground_truth(renderer, technique):
+    """--aux error measures against the exact GPU tracer: its mean matches the CPU reference's."""
+    camera = view_camera(60.0, 256)
+    error = renderer.render(Scene(technique=technique, camera=camera), aux=("error",)).aux["error"]
+    measured = measure(renderer, technique, "bricks", 60.0, size=256)
+    finite = error[np.isfinite(error)]
+    assert error.dtype == np.float32 and np.isnan(error).any()           # NaN where both miss (the background)
+    assert abs(finite.mean() - measured.mean_texels) <= 0.02
+    assert abs(np.isinf(error).mean() - measured.disagree) <= 0.002      # +inf where only one hits

@@ -9,6 +9,7 @@ import sys
 import time
 
 import imageio.v3 as iio
+import numpy as np
 import pytest
 from conftest import image_difference
 
@@ -167,3 +168,21 @@ def test_the_hud_shows_the_technique_and_the_frame_time(renderer, capsys):
     assert (band[..., 0] == 255).any() and (band[..., 3] == 170).any()  # ... white text on translucent dark
     viewer.on_key("i")
     assert not viewer.show_hud and "HUD: off" in capsys.readouterr().out
+
+
+def test_the_error_view_key_shows_the_error_and_its_summary(renderer, capsys):
+    from relief_wgpu.error_view import DISAGREE, error_image, ramp
+
+    viewer = fake_viewer(renderer)
+    viewer.on_key("x")
+    assert viewer.error_mode and "error view: on" in capsys.readouterr().out
+    error = np.array([[np.nan, np.inf], [0.001, 10.0]], np.float32)
+    image = error_image(error)
+    assert tuple(image[0, 1, :3]) == DISAGREE and tuple(image[1, 0, :3]) == tuple(ramp(np.array([0.001]))[0])
+    assert image[1, 1, 0] > 200 and image[1, 1, 2] < 60                # 10 texels: red
+
+
+def fake_viewer(renderer):
+    from relief_wgpu.viewer import Viewer
+
+    return Viewer(Scene(technique="relief", camera=Camera(width=64, height=64)), renderer, _FakeCanvas())
