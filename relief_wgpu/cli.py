@@ -376,8 +376,17 @@ def cmd_view(args: argparse.Namespace) -> int:
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     # a scene that cannot render (a corrupt mesh or map) fails now, not on every frame of the window
     renderer.render(replace(scene, camera=replace(scene.camera, width=8, height=8)))
+    compare = None
+    if args.compare:
+        names = [n.strip() for n in args.compare.split(",")]
+        if len(names) != 2:
+            raise ParameterError(f"--compare takes two techniques, left and right: A,B (got {args.compare!r})")
+        for name in names:
+            get_technique(name)
+        scene = replace(scene, technique=names[0]).validated()
+        compare = names[1]
     return viewer.run(scene, renderer, frames=args.frames, screenshot=args.screenshot, keys=keys,
-                      screenshot_dir=args.screenshot_dir)
+                      screenshot_dir=args.screenshot_dir, compare=compare)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -541,6 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=_count, help="draw this many frames, then exit")
     p.add_argument("--screenshot", help="write the last frame to this PNG (alone: the first frame, then exit)")
     p.add_argument("--screenshot-dir", default=".", help="where the p key writes its screenshots")
+    p.add_argument("--compare", metavar="A,B", help="two techniques side by side under one camera; drag the divider")
     p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+): for tests and demos")
     p.set_defaults(func=cmd_view)
 

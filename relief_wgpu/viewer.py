@@ -130,12 +130,94 @@ class Blitter:
         rpass.set_bind_group(0, group)
         rpass.draw(3)
         if overlay is not None:
-            view, width, height = overlay
-            layout, pipeline = self._pipeline(compiler, blend=True)
-            rpass.set_pipeline(pipeline)
-            rpass.set_bind_group(0, self._group(f"{compiler}+overlay", layout, view))
-            rpass.set_viewport(0, 0, width, height, 0, 1)   # only the band's pixels pay for the blend
-            rpass.draw(3)
+            self.draw_overlay(rpass, compiler, overlay)
+        rpass.end()
+        return encoder.finish()
+
+    def draw_overlay(self, rpass: object, compiler: str, overlay: tuple[object, int, int]) -> None:
+        """Blend ``overlay`` (view, width, height) over the top-left corner, in an open render pass."""
+        view, width, height = overlay
+        layout, pipeline = self._pipeline(compiler, blend=True)
+        rpass.set_pipeline(pipeline)
+        rpass.set_bind_group(0, self._group(f"{compiler}+overlay", layout, view))
+        rpass.set_viewport(0, 0, width, height, 0, 1)   # only the band's pixels pay for the blend
+        rpass.draw(3)
+
+
+class SplitBlitter:
+    """Two frames side by side over the window (``view --compare a,b``), split at a divider."""
+
+    def __init__(self, device: object, surface_format: str) -> None:
+        import wgpu
+
+        self.device = device
+        self.format = surface_format
+        self.sampler = device.create_sampler(mag_filter="linear", min_filter="linear")
+        self.uniform = device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        self._pipelines: dict[str, tuple[object, object]] = {}
+        self._group: tuple[tuple[object, object], object] | None = None
+        self.left: object | None = None      # the copy of technique A's frame
+        self.left_view: object | None = None
+
+    def _pipeline(self, compiler: str) -> tuple[object, object]:
+        import wgpu
+
+        if compiler not in self._pipelines:
+            modules = [shaders.create_module(self.device, shaders.preprocess(f), compiler)
+                       for f in ("viewer/blit.vert", "viewer/split.frag")]
+            fragment = wgpu.ShaderStage.FRAGMENT
+            texture = {"sample_type": "float", "view_dimension": "2d"}
+            layout = self.device.create_bind_group_layout(entries=[
+                {"binding": 0, "visibility": fragment, "texture": texture},
+                {"binding": 1, "visibility": fragment, "sampler": {"type": "filtering"}},
+                {"binding": 2, "visibility": fragment, "texture": texture},
+                {"binding": 3, "visibility": fragment, "buffer": {}},
+            ])
+            pipeline = self.device.create_render_pipeline(
+                layout=self.device.create_pipeline_layout(bind_group_layouts=[layout]),
+                vertex={"module": modules[0], "entry_point": "main", "buffers": []},
+                primitive={"topology": "triangle-list"},
+                fragment={"module": modules[1], "entry_point": "main", "targets": [{"format": self.format}]},
+            )
+            self._pipelines[compiler] = (layout, pipeline)
+        return self._pipelines[compiler]
+
+    def keep_left(self, target: object) -> object:
+        """A command buffer copying technique A's frame (``target``'s colour) aside."""
+        import wgpu
+
+        size = (target.width, target.height, 1)
+        if self.left is None or tuple(self.left.size) != size:
+            self.left = self.device.create_texture(size=size, format=COLOR_FORMAT,
+                                                   usage=wgpu.TextureUsage.TEXTURE_BINDING
+                                                   | wgpu.TextureUsage.COPY_DST)
+            self.left_view = self.left.create_view()
+        encoder = self.device.create_command_encoder()
+        encoder.copy_texture_to_texture({"texture": target.color}, {"texture": self.left}, size)
+        return encoder.finish()
+
+    def encode(self, right_view: object, surface_view: object, compiler: str, divider: float, width: int,
+               overlay: tuple[object, int, int] | None, blitter: Blitter) -> object:
+        """A command buffer drawing the split frame (and the HUD, through ``blitter``'s blend)."""
+        import struct
+
+        layout, pipeline = self._pipeline(compiler)
+        views = (self.left_view, right_view)
+        if self._group is None or self._group[0][0] is not views[0] or self._group[0][1] is not views[1]:
+            group = self.device.create_bind_group(layout=layout, entries=[
+                {"binding": 0, "resource": views[0]}, {"binding": 1, "resource": self.sampler},
+                {"binding": 2, "resource": views[1]},
+                {"binding": 3, "resource": {"buffer": self.uniform, "offset": 0, "size": 16}}])
+            self._group = (views, group)
+        self.device.queue.write_buffer(self.uniform, 0, struct.pack("4f", divider, 0.5 / max(width, 1), 0, 0))
+        encoder = self.device.create_command_encoder()
+        rpass = encoder.begin_render_pass(color_attachments=[{
+            "view": surface_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}])
+        rpass.set_pipeline(pipeline)
+        rpass.set_bind_group(0, self._group[1])
+        rpass.draw(3)
+        if overlay is not None:
+            blitter.draw_overlay(rpass, compiler, overlay)
         rpass.end()
         return encoder.finish()
 
@@ -232,7 +314,9 @@ def open_window(width: int, height: int, continuous: bool) -> tuple[object, obje
 class Viewer:
     """The window's state: a Scene that key and pointer events change, and the draw function."""
 
-    def __init__(self, scene: Scene, renderer: Renderer, canvas: object) -> None:
+    def __init__(self, scene: Scene, renderer: Renderer, canvas: object, compare: str | None = None) -> None:
+        self.compare = compare      # technique B of the split view (technique A is the scene's)
+        self.divider = 0.5          # where the split view divides the window, in window widths
         self.initial = scene
         self.scene = scene
         self.renderer = renderer
@@ -248,6 +332,7 @@ class Viewer:
         self.format = self.context.get_preferred_format(renderer.gpu.adapter)
         self.context.configure(device=device, format=self.format)
         self.blitter = Blitter(device, self.format)
+        self.split = SplitBlitter(device, self.format) if compare else None
         self.hud = Hud(device)
         self.show_hud = True
         self.error_mode = False
@@ -355,6 +440,9 @@ class Viewer:
         elif kind == "pointer_down":
             button = event.get("button", 1)
             mode = "pan" if button in (2, 3) else ("light" if "Shift" in event.get("modifiers", ()) else "orbit")
+            width = max(self.canvas.get_logical_size()[0], 1) if hasattr(self.canvas, "get_logical_size") else 1
+            if self.compare and button == 1 and abs(event["x"] - self.divider * width) <= 6:
+                mode = "divider"
             self.drag = (mode, event["x"], event["y"])
         elif kind == "pointer_up":
             self.drag = None
@@ -362,6 +450,11 @@ class Viewer:
             mode, x0, y0 = self.drag
             dx, dy = event["x"] - x0, event["y"] - y0
             self.drag = (mode, event["x"], event["y"])
+            if mode == "divider":
+                width = max(self.canvas.get_logical_size()[0], 1)
+                self.divider = min(max(event["x"] / width, 0.0), 1.0)
+                self.canvas.request_draw()
+                return
             if mode == "orbit":
                 self.orbit.yaw -= dx * 0.01
                 self.orbit.pitch = min(max(self.orbit.pitch + dy * 0.01, -1.5), 1.5)
@@ -403,6 +496,11 @@ class Viewer:
                 mean, p95, disagree = error_stats(error)
                 self.error_summary = f"error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}"
                 source, commands = self.error_upload(error_image(error)), None
+            elif self.compare:  # technique A, kept aside, then B into the same target
+                target, commands = self.renderer.encode(self.frame_scene(w, h))
+                device.queue.submit([commands, self.split.keep_left(target)])
+                target, commands = self.renderer.encode(replace(self.frame_scene(w, h), technique=self.compare))
+                source = target.color_view
             else:
                 target, commands = self.renderer.encode(self.frame_scene(w, h))
                 source = target.color_view
@@ -411,8 +509,11 @@ class Viewer:
             self.scene = self.initial
             return
         overlay = self.hud.update(self.hud_lines(moving), width, height) if self.show_hud else None
-        blit = self.blitter.encode(source, self.context.get_current_texture().create_view(),
-                                   self.renderer.compiler, overlay)
+        surface = self.context.get_current_texture().create_view()
+        if self.compare and not self.error_mode:
+            blit = self.split.encode(source, surface, self.renderer.compiler, self.divider, w, overlay, self.blitter)
+        else:
+            blit = self.blitter.encode(source, surface, self.renderer.compiler, overlay)
         device.queue.submit([commands, blit] if commands is not None else [blit])
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
         self.frame_ms.append((time.perf_counter() - start) * 1000)
@@ -436,18 +537,29 @@ class Viewer:
         if self.frame_ms and now - self._hud_ms[1] > 0.25:
             self._hud_ms = (self.frame_ms[-1], now)
         params = ", ".join(f"{name.replace('_', ' ')} {s.value(name):g}" for name in technique.parameters)
-        lines = [f"{s.technique}" + (" (moving: half size)" if moving else ""), params,
+        title = f"{s.technique} | {self.compare}" if self.compare else s.technique
+        lines = [title + (" (moving: half size)" if moving else ""), params,
                  f"mesh {s.mesh}, shadows {s.shadows}, {self.renderer.compiler}",
                  f"{self._hud_ms[0]:.1f} ms/frame" if self.frame_ms else ""]
         if self.error_mode:
             lines.append(self.error_summary)
         return [*lines, "h: keys, i: hide, x: error view"]
 
+    def screenshot_image(self, width: int, height: int) -> np.ndarray:
+        """The current view at ``width`` x ``height``, rendered as `render` would (the split view: A
+        left of the divider, B right of it, the divider's column white, as in the window)."""
+        image = self.renderer.render(self.frame_scene(width, height)).color
+        if self.compare:
+            right = self.renderer.render(replace(self.frame_scene(width, height), technique=self.compare)).color
+            u = (np.arange(width) + 0.5) / width
+            image = np.where((u >= self.divider)[None, :, None], right, image)
+            image[:, np.abs(u - self.divider) < 0.5 / width] = 255
+        return image
+
     def save_screenshot(self, path: str) -> None:
-        """Write the current view at the window's full size, rendered as `render` would."""
+        """Write the current view at the window's full size."""
         width, height = self.canvas.get_physical_size()
-        result = self.renderer.render(self.frame_scene(width, height))
-        images.save_png(path, result.color)
+        images.save_png(path, self.screenshot_image(width, height))
         self.say(f"screenshot: {path}")
 
 
@@ -482,7 +594,7 @@ class Signals:
 
 
 def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot: str | None = None,
-        keys: list[str] | None = None, screenshot_dir: str = ".") -> int:
+        keys: list[str] | None = None, screenshot_dir: str = ".", compare: str | None = None) -> int:
     """Open the window and run until it is closed (or for ``frames`` frames; with ``screenshot``
     alone, one); returns the exit status (130 after Ctrl-C, 143 after SIGTERM)."""
     if screenshot:
@@ -491,7 +603,7 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
     if not Path(screenshot_dir).is_dir():
         raise ReliefError(f"--screenshot-dir {screenshot_dir!r} is not a folder: make it first")
     canvas, loop = open_window(scene.camera.width, scene.camera.height, continuous=bool(frames))
-    viewer = Viewer(scene, renderer, canvas)
+    viewer = Viewer(scene, renderer, canvas, compare)
     viewer.screenshot_dir = screenshot_dir
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     pending = list(keys or [])

@@ -186,3 +186,23 @@ def fake_viewer(renderer):
     from relief_wgpu.viewer import Viewer
 
     return Viewer(Scene(technique="relief", camera=Camera(width=64, height=64)), renderer, _FakeCanvas())
+
+
+def test_split_view_shows_two_techniques_under_one_camera(display, tmp_path, renderer):
+    shot = tmp_path / "split.png"
+    run = view(["--compare", "texture,normal", "--size", "96", "--screenshot", str(shot)], display)
+    assert run.returncode == 0, run.stderr
+    image = iio.imread(shot).astype(int)
+    camera = Camera(width=96, height=96)
+    left = renderer.render(Scene(technique="texture", camera=camera)).color.astype(int)
+    right = renderer.render(Scene(technique="normal", camera=camera)).color.astype(int)
+    assert np.abs(image[:, :47] - left[:, :47]).max() <= 4 and np.abs(image[:, 49:] - right[:, 49:]).max() <= 4
+    assert (image[:, 47:49] == 255).all(axis=-1).any(axis=1).all()      # the divider
+    assert np.abs(left[:, 49:] - right[:, 49:]).max() > 20               # the two halves do differ
+
+
+def test_split_view_needs_two_known_techniques(display):
+    run = view(["--compare", "texture", "--frames", "1"], display)
+    assert run.returncode == 2 and "--compare takes two techniques" in run.stderr
+    run = view(["--compare", "texture,magic", "--frames", "1"], display)
+    assert run.returncode == 2 and "unknown technique 'magic'" in run.stderr
