@@ -44,6 +44,7 @@ KEYS = {
     "p": "screenshot to relief-wgpu-<time>.png (in --screenshot-dir); prints the path",
     "i": "HUD on / off (technique, parameters, ms/frame)",
     "x": "error view: each pixel's uv error in texels against the exact tracer, mean / p95 / hit-miss",
+    "g": "parameter panel on / off (the [gui] extra)",
     "Esc / q": "quit",
     "r": "reset the view and parameters",
     "h": "print this list",
@@ -333,6 +334,7 @@ class Viewer:
         self.context.configure(device=device, format=self.format)
         self.blitter = Blitter(device, self.format)
         self.split = SplitBlitter(device, self.format) if compare else None
+        self.panel: object | None = None   # the imgui parameter panel, when the [gui] extra is there
         self.hud = Hud(device)
         self.show_hud = True
         self.error_mode = False
@@ -350,6 +352,24 @@ class Viewer:
     def _cycle(self, options: tuple | list, current: object, step: int = 1) -> object:
         options = list(options)
         return options[(options.index(current) + step) % len(options)]
+
+    def toggle_panel(self) -> None:
+        """Open the parameter panel (made on first use), or hide or show it again."""
+        from . import panel as panels
+
+        if self.panel is None:
+            if not panels.available():
+                self.say("panel: needs the [gui] extra (pip install 'relief-wgpu[gui]')")
+                return
+            self.panel = panels.Panel(self)
+        else:
+            self.panel.visible = not self.panel.visible
+        self.say(f"panel: {'on' if self.panel.visible else 'off'}")
+
+    def apply(self, **changes: object) -> None:
+        """Change the scene (from the panel), checked as a key press is, and redraw."""
+        self._set(**changes)
+        self.canvas.request_draw()
 
     def _set(self, **changes: object) -> None:
         try:
@@ -404,6 +424,8 @@ class Viewer:
         elif key in ("Escape", "q"):
             self.canvas.close()
             return
+        elif key == "g":
+            self.toggle_panel()
         elif key == "x":
             self.error_mode = not self.error_mode
             self.say(f"error view: {'on (uv error against ' + REFERENCE_TECHNIQUE + ')' if self.error_mode else 'off'}")
@@ -435,6 +457,9 @@ class Viewer:
     def on_event(self, event: dict) -> None:
         """rendercanvas event handler: keys, drags and the wheel."""
         kind = event["event_type"]
+        if kind.startswith(("pointer", "wheel")) and self.panel is not None and self.panel.wants_pointer() \
+                and self.drag is None:
+            return  # the panel's
         if kind == "key_down":
             self.on_key(event["key"], tuple(event.get("modifiers", ())))
         elif kind == "pointer_down":
@@ -515,6 +540,8 @@ class Viewer:
         else:
             blit = self.blitter.encode(source, surface, self.renderer.compiler, overlay)
         device.queue.submit([commands, blit] if commands is not None else [blit])
+        if self.panel is not None:
+            self.panel.render()
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
         self.frame_ms.append((time.perf_counter() - start) * 1000)
         for path in self.screenshot_requests:
@@ -594,7 +621,8 @@ class Signals:
 
 
 def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot: str | None = None,
-        keys: list[str] | None = None, screenshot_dir: str = ".", compare: str | None = None) -> int:
+        keys: list[str] | None = None, screenshot_dir: str = ".", compare: str | None = None,
+        panel: bool = False) -> int:
     """Open the window and run until it is closed (or for ``frames`` frames; with ``screenshot``
     alone, one); returns the exit status (130 after Ctrl-C, 143 after SIGTERM)."""
     if screenshot:
@@ -605,6 +633,8 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
     canvas, loop = open_window(scene.camera.width, scene.camera.height, continuous=bool(frames))
     viewer = Viewer(scene, renderer, canvas, compare)
     viewer.screenshot_dir = screenshot_dir
+    if panel:
+        viewer.toggle_panel()
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     pending = list(keys or [])
     signals = Signals(canvas, loop)

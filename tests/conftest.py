@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
@@ -97,12 +98,12 @@ def compare_golden(name: str, actual: np.ndarray, max_tol: float = GOLDEN_MAX, m
         )
 
 
-@pytest.fixture(scope="session")
-def display():
-    """A private Xvfb display for the session's window tests."""
+@contextlib.contextmanager
+def xvfb():
+    """A private Xvfb display (its name, ":N") for as long as the block runs."""
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb is not installed (make test installs it)")
-    for number in range(90, 110):
+    for number in range(90, 130):
         if not os.path.exists(f"/tmp/.X11-unix/X{number}") and not os.path.exists(f"/tmp/.X{number}-lock"):
             break
     server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "640x480x24", "-nolisten", "tcp"],
@@ -111,6 +112,15 @@ def display():
         if os.path.exists(f"/tmp/.X11-unix/X{number}"):
             break
         time.sleep(0.1)
-    yield f":{number}"
-    server.terminate()
-    server.wait(timeout=10)
+    try:
+        yield f":{number}"
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+
+
+@pytest.fixture(scope="session")
+def display():
+    """A private Xvfb display for the session's window tests (run in subprocesses)."""
+    with xvfb() as name:
+        yield name

@@ -1,0 +1,135 @@
+"""The viewer's parameter panel: Dear ImGui through wgpu-py's own integration
+(``wgpu.utils.imgui.ImguiRenderer``, imgui-bundle), the optional ``[gui]`` extra.
+
+The panel reads the registry: the technique list, and for the current technique a slider per
+registered parameter over its registered range; then mesh, pattern, shadows, the light and the
+field of view; the error view and HUD toggles; a graph of the last frame times. Every change goes
+through the viewer, so it is checked as a key press is. Without imgui-bundle the viewer works
+with keys and the HUD alone (``available()`` says which).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import replace
+
+import numpy as np
+
+from .mesh import MESH_NAMES
+from .patterns import pattern_names
+from .techniques import PARAMETERS, REGISTRY, get_technique
+
+WIDTH = 260
+
+
+def available() -> bool:
+    """Whether imgui-bundle (the [gui] extra) can be imported."""
+    # imgui-bundle points PYGLFW_LIBRARY at its own libglfw when imported; the window's glfw is
+    # loaded by then, and child processes must not inherit it (theirs crash on exit with it).
+    previous = os.environ.get("PYGLFW_LIBRARY")
+    try:
+        import imgui_bundle  # noqa: F401
+        from wgpu.utils.imgui import ImguiRenderer  # noqa: F401
+    except Exception:  # not installed, or its native library cannot load
+        return False
+    finally:
+        if previous is None:
+            os.environ.pop("PYGLFW_LIBRARY", None)
+        else:
+            os.environ["PYGLFW_LIBRARY"] = previous
+    return True
+
+
+class Panel:
+    """The panel of one viewer window (its widgets' rectangles kept for tests and tools)."""
+
+    def __init__(self, viewer: object) -> None:
+        from wgpu.utils.imgui import ImguiRenderer
+
+        self.viewer = viewer
+        self.imgui = ImguiRenderer(viewer.renderer.gpu.device, viewer.canvas, render_target_format=viewer.format)
+        self.imgui.set_gui(self.build)
+        self.visible = True
+        self.rects: dict[str, tuple[float, float, float, float]] = {}   # widget -> (x0, y0, x1, y1)
+
+    def wants_pointer(self) -> bool:
+        """Whether the pointer is over the panel (so drags there do not orbit the camera)."""
+        from imgui_bundle import imgui
+
+        return self.visible and imgui.get_io().want_capture_mouse
+
+    def _remember(self, name: str, framed: bool = True) -> None:
+        """Keep the last widget's rectangle: its frame (the slider or box, without the label)."""
+        from imgui_bundle import imgui
+
+        lo, hi = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+        right = lo.x + imgui.calc_item_width() if framed else hi.x
+        self.rects[name] = (lo.x, lo.y, min(right, hi.x), hi.y)
+
+    def build(self) -> None:
+        """The widgets of one frame (called by ImguiRenderer.render)."""
+        from imgui_bundle import imgui
+
+        v = self.viewer
+        width, height = v.canvas.get_logical_size()
+        imgui.set_next_window_pos(imgui.ImVec2(max(width - WIDTH, 0), 0), imgui.Cond_.always)
+        imgui.set_next_window_size(imgui.ImVec2(WIDTH, height), imgui.Cond_.always)
+        imgui.begin("relief-wgpu", None, imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_move)
+        imgui.push_item_width(WIDTH - 110)   # room for the labels
+        s = v.scene
+        names = [t.name for t in REGISTRY]
+        changed, index = imgui.combo("technique", names.index(s.technique), names)
+        self._remember("technique")
+        if changed:
+            v.apply(technique=names[index])
+        for name in get_technique(v.scene.technique).parameters:
+            p = PARAMETERS[name]
+            value = v.scene.value(name)
+            if p.integer:
+                changed, new = imgui.slider_int(name.replace("_", " "), int(value), int(p.low), int(p.high))
+            else:
+                changed, new = imgui.slider_float(name.replace("_", " "), float(value), float(p.low), float(p.high))
+            self._remember(name)
+            if changed:
+                v.apply(**{name: new})
+        meshes = [m for m in MESH_NAMES if m != "grid"]
+        if v.scene.mesh in meshes:
+            changed, index = imgui.combo("mesh", meshes.index(v.scene.mesh), meshes)
+            if changed:
+                v.apply(mesh=meshes[index])
+        if v.scene.pattern is not None:
+            patterns = pattern_names()
+            changed, index = imgui.combo("pattern", patterns.index(v.scene.pattern), patterns)
+            if changed:
+                v.apply(pattern=patterns[index])
+        from .material import SHADOW_MODES
+
+        changed, index = imgui.combo("shadows", SHADOW_MODES.index(v.scene.shadows), list(SHADOW_MODES))
+        if changed:
+            v.apply(shadows=SHADOW_MODES[index])
+        angle = math.degrees(math.atan2(v.light[2], v.light[0]))
+        changed, angle = imgui.slider_float("light angle", angle, -180.0, 180.0, "%.0f deg")
+        if changed:
+            radius = math.hypot(v.light[0], v.light[2])
+            v.light[0], v.light[2] = radius * math.cos(math.radians(angle)), radius * math.sin(math.radians(angle))
+        changed, fov = imgui.slider_float("fov", float(v.scene.camera.fov), 10.0, 120.0, "%.0f deg")
+        if changed:
+            v.apply(camera=replace(v.scene.camera, fov=fov))
+        changed, _ = imgui.checkbox("error view (x)", v.error_mode)
+        self._remember("error view", framed=False)
+        if changed:
+            v.on_key("x")
+        changed, _ = imgui.checkbox("HUD (i)", v.show_hud)
+        if changed:
+            v.on_key("i")
+        times = np.asarray(v.frame_ms[-120:] or [0.0], np.float32)
+        imgui.plot_lines("ms/frame", times, 0, f"{times[-1]:.1f} ms", 0.0, float(max(times.max(), 1.0)),
+                         imgui.ImVec2(0, 60))
+        imgui.pop_item_width()
+        imgui.end()
+
+    def render(self) -> None:
+        """Draw the panel over the window's current texture."""
+        if self.visible:
+            self.imgui.render()

@@ -1,0 +1,71 @@
+"""The viewer's parameter panel (the [gui] extra) in a real window under Xvfb, driven through
+imgui's own input: a click on a checkbox, a click on a slider, a drag over the panel. The window
+lives in a child process, as every other window test's does."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+# Not imported here: imgui-bundle's import sets PYGLFW_LIBRARY, which every later window process
+# of the session would inherit.
+if importlib.util.find_spec("imgui_bundle") is None:
+    pytest.skip("the [gui] extra is not installed (make test installs it)", allow_module_level=True)
+
+DRIVER = r"""
+import json
+from relief_wgpu.camera import Camera
+from relief_wgpu.panel import Panel
+from relief_wgpu.renderer import Renderer, Scene
+from relief_wgpu.viewer import Viewer, open_window
+
+canvas, _ = open_window(480, 320, continuous=False)
+viewer = Viewer(Scene(technique="relief", camera=Camera(width=480, height=320)), Renderer(), canvas)
+viewer.panel = Panel(viewer)
+canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
+canvas.request_draw(viewer.draw)
+
+
+def pointer(kind, x, y):
+    # one event as the window delivers it, then a frame (imgui takes one event per frame)
+    canvas.submit_event({"event_type": kind, "x": x, "y": y, "button": 1, "buttons": () if kind == "pointer_up"
+                         else (1,), "modifiers": (), "ntouches": 0, "touches": {}, "time_stamp": 0})
+    canvas._events.flush()   # delivered now, not mixed with the (idle) Xvfb cursor's events
+    canvas.force_draw()
+
+
+for _ in range(3):
+    canvas.force_draw()
+rects = dict(viewer.panel.rects)
+x0, y0, x1, y1 = rects["error view"]
+for kind in ("pointer_move", "pointer_down", "pointer_up"):
+    pointer(kind, (x0 + x1) / 2, (y0 + y1) / 2)
+error_mode = viewer.error_mode
+x0, y0, x1, y1 = rects["steps"]
+for kind in ("pointer_move", "pointer_down", "pointer_up"):
+    pointer(kind, x0 + 0.9 * (x1 - x0), (y0 + y1) / 2)
+steps = viewer.scene.value("steps")
+yaw = viewer.orbit.yaw
+for kind, x in (("pointer_down", x0 + 5), ("pointer_move", x0 + 60), ("pointer_up", x0 + 60)):
+    pointer(kind, x, (y0 + y1) / 2)
+print(json.dumps({"rects": sorted(rects), "error_mode": error_mode, "steps": steps,
+                  "orbited": viewer.orbit.yaw != yaw, "frames": viewer.frames}))
+canvas.close()
+"""
+
+
+def test_the_panel_drives_the_viewer(display):
+    proc = subprocess.run([sys.executable, "-c", DRIVER], env={**os.environ, "DISPLAY": display},
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert {"technique", "steps", "error view"} <= set(result["rects"])
+    assert result["error_mode"]                   # the checkbox turned the error view on
+    assert result["steps"] > 500                  # the slider runs over the registry's range (1..1024)
+    assert not result["orbited"]                  # a drag over the panel does not orbit the camera
+    assert result["frames"] >= 9
