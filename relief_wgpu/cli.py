@@ -386,7 +386,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         scene = replace(scene, technique=names[0]).validated()
         compare = names[1]
     return viewer.run(scene, renderer, frames=args.frames, screenshot=args.screenshot, keys=keys,
-                      screenshot_dir=args.screenshot_dir, compare=compare, panel=args.panel)
+                      screenshot_dir=args.screenshot_dir, compare=compare, panel=not args.no_panel)
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
@@ -551,7 +551,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshot", help="write the last frame to this PNG (alone: the first frame, then exit)")
     p.add_argument("--screenshot-dir", default=".", help="where the p key writes its screenshots")
     p.add_argument("--compare", metavar="A,B", help="two techniques side by side under one camera; drag the divider")
-    p.add_argument("--panel", action="store_true", help="open the parameter panel (the [gui] extra; key g)")
+    p.add_argument("--no-panel", action="store_true",
+                   help="start without the parameter panel (shown when the [gui] extra is installed; key g)")
     p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+): for tests and demos")
     p.set_defaults(func=cmd_view)
 

@@ -52,6 +52,17 @@ class Panel:
         self.imgui.set_gui(self.build)
         self.visible = True
         self.rects: dict[str, tuple[float, float, float, float]] = {}   # widget -> (x0, y0, x1, y1)
+        # The panel is drawn into a texture of its own size, again only after input (and the few
+        # frames imgui takes to settle) or four times a second for the graph; each frame blends that.
+        self.texture: object | None = None
+        self.view: object | None = None
+        self.busy_frames = 3
+        self.drawn_at = 0.0
+        viewer.canvas.add_event_handler(self._on_input, "pointer_move", "pointer_down", "pointer_up", "wheel",
+                                        "key_down", "key_up", "char")
+
+    def _on_input(self, event: dict) -> None:
+        self.busy_frames = 3
 
     def wants_pointer(self) -> bool:
         """Whether the pointer is over the panel (so drags there do not orbit the camera)."""
@@ -129,7 +140,61 @@ class Panel:
         imgui.pop_item_width()
         imgui.end()
 
-    def render(self) -> None:
-        """Draw the panel over the window's current texture."""
-        if self.visible:
-            self.imgui.render()
+    def overlay(self) -> tuple[object, int, int, int, int] | None:
+        """(texture view, x, y, width, height) of the panel for the viewer to blend over the window,
+        drawn again when input came or a quarter second passed; None when hidden."""
+        import time
+
+        if not self.visible:
+            return None
+        width, height = (int(v) for v in self.viewer.canvas.get_physical_size())
+        panel_w = min(WIDTH, width)
+        size = (panel_w, height, 1)
+        if self.texture is None or tuple(self.texture.size) != size:
+            import wgpu
+
+            self.texture = self.viewer.renderer.gpu.device.create_texture(
+                size=size, format=self.viewer.format,
+                usage=wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.TEXTURE_BINDING
+                | wgpu.TextureUsage.COPY_SRC)
+            self.view = self.texture.create_view()
+            self.busy_frames = max(self.busy_frames, 1)
+        now = time.perf_counter()
+        if self.busy_frames > 0 or now - self.drawn_at > 0.25:
+            self._draw(width - panel_w, panel_w, height)
+            self.busy_frames = max(self.busy_frames - 1, 0)
+            self.drawn_at = now
+        return self.view, width - panel_w, 0, panel_w, height
+
+    def image(self) -> np.ndarray | None:
+        """The panel as the window last blended it, (H, W, 4) uint8 RGBA (None before its first frame)."""
+        from .gpu import read_texture
+
+        if self.texture is None:
+            return None
+        pixels = read_texture(self.viewer.renderer.gpu.device, self.texture, 4, np.uint8)
+        return pixels[..., [2, 1, 0, 3]] if str(self.viewer.format).startswith("bgra") else pixels
+
+    def _draw(self, x: int, width: int, height: int) -> None:
+        """One imgui frame into the panel's texture: the window's region from x, width wide."""
+        from imgui_bundle import imgui
+
+        backend = self.imgui.backend
+        imgui.set_current_context(self.imgui.imgui_context)
+        backend.io.display_framebuffer_scale = (1.0, 1.0)
+        backend.io.display_size = self.viewer.canvas.get_logical_size()
+        imgui.new_frame()
+        try:
+            self.build()
+        finally:
+            imgui.render()
+        draw_data = imgui.get_draw_data()
+        draw_data.display_pos = imgui.ImVec2(x, 0)        # the panel's region becomes the whole texture
+        draw_data.display_size = imgui.ImVec2(width, height)
+        device = self.viewer.renderer.gpu.device
+        encoder = device.create_command_encoder()
+        rpass = encoder.begin_render_pass(color_attachments=[{
+            "view": self.view, "clear_value": (0, 0, 0, 0), "load_op": "clear", "store_op": "store"}])
+        backend.render(draw_data, rpass)
+        rpass.end()
+        device.queue.submit([encoder.finish()])

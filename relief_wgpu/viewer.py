@@ -119,9 +119,9 @@ class Blitter:
         return group
 
     def encode(self, source_view: object, surface_view: object, compiler: str,
-               overlay: tuple[object, int, int] | None = None) -> object:
-        """A command buffer drawing ``source_view`` over ``surface_view``, and ``overlay`` (the view
-        of a width x height RGBA image, the HUD) blended over its top-left corner."""
+               overlays: tuple[tuple[object, int, int, int, int] | None, ...] = ()) -> object:
+        """A command buffer drawing ``source_view`` over ``surface_view``, and each overlay (the
+        view of an RGBA image and the x, y, width, height it covers: the HUD, the panel) blended over."""
         layout, pipeline = self._pipeline(compiler)
         group = self._group(compiler, layout, source_view)
         encoder = self.device.create_command_encoder()
@@ -130,19 +130,20 @@ class Blitter:
         rpass.set_pipeline(pipeline)
         rpass.set_bind_group(0, group)
         rpass.draw(3)
-        if overlay is not None:
-            self.draw_overlay(rpass, compiler, overlay)
+        self.draw_overlays(rpass, compiler, overlays)
         rpass.end()
         return encoder.finish()
 
-    def draw_overlay(self, rpass: object, compiler: str, overlay: tuple[object, int, int]) -> None:
-        """Blend ``overlay`` (view, width, height) over the top-left corner, in an open render pass."""
-        view, width, height = overlay
-        layout, pipeline = self._pipeline(compiler, blend=True)
-        rpass.set_pipeline(pipeline)
-        rpass.set_bind_group(0, self._group(f"{compiler}+overlay", layout, view))
-        rpass.set_viewport(0, 0, width, height, 0, 1)   # only the band's pixels pay for the blend
-        rpass.draw(3)
+    def draw_overlays(self, rpass: object, compiler: str,
+                      overlays: tuple[tuple[object, int, int, int, int] | None, ...]) -> None:
+        """Blend each overlay (view, x, y, width, height) over its rectangle, in an open render pass."""
+        for k, overlay in enumerate(o for o in overlays if o is not None):
+            view, x, y, width, height = overlay
+            layout, pipeline = self._pipeline(compiler, blend=True)
+            rpass.set_pipeline(pipeline)
+            rpass.set_bind_group(0, self._group(f"{compiler}+overlay{k}", layout, view))
+            rpass.set_viewport(x, y, width, height, 0, 1)   # only the overlay's pixels pay for the blend
+            rpass.draw(3)
 
 
 class SplitBlitter:
@@ -198,7 +199,7 @@ class SplitBlitter:
         return encoder.finish()
 
     def encode(self, right_view: object, surface_view: object, compiler: str, divider: float, width: int,
-               overlay: tuple[object, int, int] | None, blitter: Blitter) -> object:
+               overlays: tuple, blitter: Blitter) -> object:
         """A command buffer drawing the split frame (and the HUD, through ``blitter``'s blend)."""
         import struct
 
@@ -217,8 +218,7 @@ class SplitBlitter:
         rpass.set_pipeline(pipeline)
         rpass.set_bind_group(0, self._group[1])
         rpass.draw(3)
-        if overlay is not None:
-            blitter.draw_overlay(rpass, compiler, overlay)
+        blitter.draw_overlays(rpass, compiler, overlays)
         rpass.end()
         return encoder.finish()
 
@@ -274,9 +274,9 @@ class Hud:
             draw_text(band, line, 4, 4 + k * (GLYPH_H + 3), (255, 255, 255, 255))
         return band
 
-    def update(self, lines: list[str], width: int, height: int) -> tuple[object, int, int]:
-        """(texture view, width, height) of the band of ``lines`` in a ``width`` x ``height`` window,
-        uploaded again only when the text or the window changes."""
+    def update(self, lines: list[str], width: int, height: int) -> tuple[object, int, int, int, int]:
+        """(texture view, x, y, width, height) of the band of ``lines`` in a ``width`` x ``height``
+        window, uploaded again only when the text or the window changes."""
         import wgpu
 
         key = ("\n".join(lines), width, height)
@@ -291,7 +291,7 @@ class Hud:
             self.device.queue.write_texture({"texture": self.texture}, np.ascontiguousarray(band),
                                             {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
             self.text = key
-        return self.view, self.size[0], self.size[1]
+        return self.view, 0, 0, self.size[0], self.size[1]
 
 
 def open_window(width: int, height: int, continuous: bool) -> tuple[object, object]:
@@ -533,15 +533,14 @@ class Viewer:
             self.say(f"refused: {exc}")
             self.scene = self.initial
             return
-        overlay = self.hud.update(self.hud_lines(moving), width, height) if self.show_hud else None
+        overlays = (self.hud.update(self.hud_lines(moving), width, height) if self.show_hud else None,
+                    self.panel.overlay() if self.panel is not None else None)
         surface = self.context.get_current_texture().create_view()
         if self.compare and not self.error_mode:
-            blit = self.split.encode(source, surface, self.renderer.compiler, self.divider, w, overlay, self.blitter)
+            blit = self.split.encode(source, surface, self.renderer.compiler, self.divider, w, overlays, self.blitter)
         else:
-            blit = self.blitter.encode(source, surface, self.renderer.compiler, overlay)
+            blit = self.blitter.encode(source, surface, self.renderer.compiler, overlays)
         device.queue.submit([commands, blit] if commands is not None else [blit])
-        if self.panel is not None:
-            self.panel.render()
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
         self.frame_ms.append((time.perf_counter() - start) * 1000)
         for path in self.screenshot_requests:
@@ -622,7 +621,7 @@ class Signals:
 
 def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot: str | None = None,
         keys: list[str] | None = None, screenshot_dir: str = ".", compare: str | None = None,
-        panel: bool = False) -> int:
+        panel: bool = True) -> int:
     """Open the window and run until it is closed (or for ``frames`` frames; with ``screenshot``
     alone, one); returns the exit status (130 after Ctrl-C, 143 after SIGTERM)."""
     if screenshot:
@@ -634,7 +633,10 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
     viewer = Viewer(scene, renderer, canvas, compare)
     viewer.screenshot_dir = screenshot_dir
     if panel:
-        viewer.toggle_panel()
+        from . import panel as panels
+
+        if panels.available():
+            viewer.toggle_panel()
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     pending = list(keys or [])
     signals = Signals(canvas, loop)

@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 
+import imageio.v3 as iio
 import pytest
 
 # Not imported here: imgui-bundle's import sets PYGLFW_LIBRARY, which every later window process
@@ -53,14 +54,18 @@ steps = viewer.scene.value("steps")
 yaw = viewer.orbit.yaw
 for kind, x in (("pointer_down", x0 + 5), ("pointer_move", x0 + 60), ("pointer_up", x0 + 60)):
     pointer(kind, x, (y0 + y1) / 2)
+import sys
+from relief_wgpu import images
+images.save_png(sys.argv[1], viewer.panel.image())   # the panel as the window blends it
 print(json.dumps({"rects": sorted(rects), "error_mode": error_mode, "steps": steps,
                   "orbited": viewer.orbit.yaw != yaw, "frames": viewer.frames}))
 canvas.close()
 """
 
 
-def test_the_panel_drives_the_viewer(display):
-    proc = subprocess.run([sys.executable, "-c", DRIVER], env={**os.environ, "DISPLAY": display},
+def test_the_panel_drives_the_viewer(display, tmp_path):
+    shot = tmp_path / "panel.png"
+    proc = subprocess.run([sys.executable, "-c", DRIVER, str(shot)], env={**os.environ, "DISPLAY": display},
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -69,3 +74,7 @@ def test_the_panel_drives_the_viewer(display):
     assert result["steps"] > 500                  # the slider runs over the registry's range (1..1024)
     assert not result["orbited"]                  # a drag over the panel does not orbit the camera
     assert result["frames"] >= 9
+    panel = iio.imread(shot)
+    assert panel.shape[1] == 260                                             # the panel's column of the window
+    assert (panel[..., 3] > 200).mean() > 0.9                                # an opaque window ...
+    assert (panel[..., :3].min(-1) > 200).mean() > 0.01                      # ... with light text on it
