@@ -1,4 +1,5 @@
-"""The live error view: each pixel's uv error in texels against the exact tracer, as colour.
+"""The live error view: each pixel's uv error in texels against the exact tracer, as colour (and
+the step heat map: each pixel's fetch count).
 
 The ramp is logarithmic, from 0.001 texel (dark blue) through 0.01, 0.1 and 1 to 10 texels and
 more (red); where both miss the pixel is dark grey, where one hits and the other misses magenta.
@@ -51,6 +52,22 @@ def _legend(image: np.ndarray) -> None:
         x = 4 + int(k / 4 * (span - 1))
         x = min(x, width - 6 * len(label) - 2)
         draw_text(image, label, x, top + bar_h + 3, (235, 235, 235, 255))
+
+
+def heat_image(steps: np.ndarray) -> np.ndarray:
+    """(H, W, 4) uint8 of a steps aux buffer: fetches per pixel from 0 (blue) to the frame's 99th
+    percentile and more (red; a few grazing pixels would otherwise set the scale), misses dark grey,
+    with the scale printed in the corner."""
+    image = np.zeros((*steps.shape, 4), np.uint8)
+    image[..., 3] = 255
+    hit = np.isfinite(steps)
+    top = float(np.percentile(steps[hit], 99)) if hit.any() else 1.0
+    fraction = np.minimum(steps[hit] / max(top, 1.0), 1.0)
+    image[hit, :3] = ramp(10 ** (LOG_LOW + (LOG_HIGH - LOG_LOW) * fraction))
+    image[~hit, :3] = BOTH_MISS
+    if image.shape[0] >= 12 and image.shape[1] >= 90:
+        draw_text(image, f"0 - {top:.0f}+ fetches", 4, image.shape[0] - GLYPH_H - 3, (235, 235, 235, 255))
+    return image
 
 
 def error_stats(error: np.ndarray) -> tuple[float, float, float]:

@@ -3,7 +3,9 @@
 
 The panel reads the registry: the technique list, and for the current technique a slider per
 registered parameter over its registered range; then mesh, pattern, shadows, the light and the
-field of view; the error view and HUD toggles; a graph of the last frame times. Every change goes
+field of view; a second technique for the split view; the environment mode (with --envmap); a
+height map file to load; the step heat map, error view and HUD toggles; a graph of the last frame
+times. Every change goes
 through the viewer, so it is checked as a key press is. Without imgui-bundle the viewer works
 with keys and the HUD alone (``available()`` says which).
 """
@@ -58,6 +60,7 @@ class Panel:
         self.view: object | None = None
         self.busy_frames = 3
         self.drawn_at = 0.0
+        self.height_file = viewer.scene.height or ""
         viewer.canvas.add_event_handler(self._on_input, "pointer_move", "pointer_down", "pointer_up", "wheel",
                                         "key_down", "key_up", "char")
 
@@ -127,6 +130,24 @@ class Panel:
         changed, fov = imgui.slider_float("fov", float(v.scene.camera.fov), 10.0, 120.0, "%.0f deg")
         if changed:
             v.apply(camera=replace(v.scene.camera, fov=fov))
+        choices = ["(none)", *names]
+        current = choices.index(v.compare) if v.compare in choices else 0
+        changed, index = imgui.combo("compare", current, choices)
+        self._remember("compare")
+        if changed:
+            v.set_compare(None if index == 0 else choices[index])
+        if v.scene.envmap is not None:
+            from .environment import ENV_MODES
+
+            changed, index = imgui.combo("environment", ENV_MODES.index(v.scene.env.mode), list(ENV_MODES))
+            if changed:
+                v.apply(env=replace(v.scene.env, mode=ENV_MODES[index]))
+        changed, self.height_file = imgui.input_text("height file", self.height_file)
+        if imgui.button("load height"):
+            v.apply(height=self.height_file or None, pattern=None if self.height_file else "bricks")
+        changed, _ = imgui.checkbox("step heat map (k)", v.heat_mode)
+        if changed:
+            v.on_key("k")
         changed, _ = imgui.checkbox("error view (x)", v.error_mode)
         self._remember("error view", framed=False)
         if changed:

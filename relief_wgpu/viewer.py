@@ -22,7 +22,7 @@ import numpy as np
 from . import images, shaders
 from .camera import Camera
 from .environment import ENV_MODES
-from .error_view import error_image, error_stats
+from .error_view import error_image, error_stats, heat_image
 from .errors import DeviceError, ReliefError
 from .gpu import COLOR_FORMAT
 from .material import SHADOW_MODES
@@ -45,6 +45,7 @@ KEYS = {
     "i": "HUD on / off (technique, parameters, ms/frame)",
     "x": "error view: each pixel's uv error in texels against the exact tracer, mean / p95 / hit-miss",
     "g": "parameter panel on / off (the [gui] extra)",
+    "k": "step heat map: each pixel's height fetches, 0 to the frame's maximum",
     "Esc / q": "quit",
     "r": "reset the view and parameters",
     "h": "print this list",
@@ -338,6 +339,7 @@ class Viewer:
         self.hud = Hud(device)
         self.show_hud = True
         self.error_mode = False
+        self.heat_mode = False
         self.error_upload = ImageUpload(device)
         self.error_summary = ""
         self._hud_ms = (0.0, 0.0)   # (frame time shown, when it was last refreshed)
@@ -365,6 +367,16 @@ class Viewer:
         else:
             self.panel.visible = not self.panel.visible
         self.say(f"panel: {'on' if self.panel.visible else 'off'}")
+
+    def set_compare(self, technique: str | None) -> None:
+        """Split the window with ``technique`` on the right (None: one technique again)."""
+        if technique is not None:
+            get_technique(technique)
+            if self.split is None:
+                self.split = SplitBlitter(self.renderer.gpu.device, self.format)
+        self.compare = technique
+        self.say(f"split view: {self.scene.technique} | {technique}" if technique else "split view: off")
+        self.canvas.request_draw()
 
     def apply(self, **changes: object) -> None:
         """Change the scene (from the panel), checked as a key press is, and redraw."""
@@ -426,6 +438,9 @@ class Viewer:
             return
         elif key == "g":
             self.toggle_panel()
+        elif key == "k":
+            self.heat_mode = not self.heat_mode
+            self.say(f"step heat map: {'on' if self.heat_mode else 'off'}")
         elif key == "x":
             self.error_mode = not self.error_mode
             self.say(f"error view: {'on (uv error against ' + REFERENCE_TECHNIQUE + ')' if self.error_mode else 'off'}")
@@ -521,6 +536,9 @@ class Viewer:
                 mean, p95, disagree = error_stats(error)
                 self.error_summary = f"error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}"
                 source, commands = self.error_upload(error_image(error)), None
+            elif self.heat_mode:  # the per-pixel fetch counts (--aux steps) as a heat map
+                steps = self.renderer.render(self.frame_scene(w, h), aux=("steps",)).aux["steps"]
+                source, commands = self.error_upload(heat_image(steps)), None
             elif self.compare:  # technique A, kept aside, then B into the same target
                 target, commands = self.renderer.encode(self.frame_scene(w, h))
                 device.queue.submit([commands, self.split.keep_left(target)])
@@ -536,7 +554,7 @@ class Viewer:
         overlays = (self.hud.update(self.hud_lines(moving), width, height) if self.show_hud else None,
                     self.panel.overlay() if self.panel is not None else None)
         surface = self.context.get_current_texture().create_view()
-        if self.compare and not self.error_mode:
+        if self.compare and not (self.error_mode or self.heat_mode):
             blit = self.split.encode(source, surface, self.renderer.compiler, self.divider, w, overlays, self.blitter)
         else:
             blit = self.blitter.encode(source, surface, self.renderer.compiler, overlays)

@@ -206,3 +206,17 @@ def test_split_view_needs_two_known_techniques(display):
     assert run.returncode == 2 and "--compare takes two techniques" in run.stderr
     run = view(["--compare", "texture,magic", "--frames", "1"], display)
     assert run.returncode == 2 and "unknown technique 'magic'" in run.stderr
+
+
+def test_heat_map_and_split_choice(renderer, capsys):
+    from relief_wgpu.error_view import BOTH_MISS, heat_image
+
+    viewer = fake_viewer(renderer)
+    viewer.on_key("k")
+    assert viewer.heat_mode and "step heat map: on" in capsys.readouterr().out
+    image = heat_image(np.array([[np.nan, 0.0], [5.0, 10.0]], np.float32))
+    assert tuple(image[0, 0, :3]) == BOTH_MISS and image[1, 1, 0] > 200 and image[0, 1, 2] > 60   # red at the top
+    viewer.set_compare("cone")
+    assert viewer.compare == "cone" and viewer.split is not None
+    viewer.set_compare(None)
+    assert viewer.compare is None and "split view: off" in capsys.readouterr().out
