@@ -3,7 +3,8 @@
 
 The panel reads the registry: the technique list, and for the current technique a slider per
 registered parameter over its registered range; then mesh, pattern, shadows, the light and the
-field of view; a second technique for the split view; the environment mode (with --envmap); a
+field of view; a second technique for the split view; an environment map (sky, faces, a folder,
+an image) and its mode; a
 height map file to load; the step heat map, error view and HUD toggles; a graph of the last frame
 times. Every change goes
 through the viewer, so it is checked as a key press is. Without imgui-bundle the viewer works
@@ -61,6 +62,7 @@ class Panel:
         self.busy_frames = 3
         self.drawn_at = 0.0
         self.height_file = viewer.scene.height or ""
+        self.envmap = viewer.scene.envmap or "sky"
         viewer.canvas.add_event_handler(self._on_input, "pointer_move", "pointer_down", "pointer_up", "wheel",
                                         "key_down", "key_up", "char")
 
@@ -136,6 +138,9 @@ class Panel:
         self._remember("compare")
         if changed:
             v.set_compare(None if index == 0 else choices[index])
+        changed, self.envmap = imgui.input_text("environment map", self.envmap)
+        if imgui.button("load environment"):
+            v.apply(envmap=self.envmap or None)
         if v.scene.envmap is not None:
             from .environment import ENV_MODES
 
