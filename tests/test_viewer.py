@@ -76,6 +76,9 @@ class _FakeCanvas:
     def request_draw(self, draw=None):
         self.draw_requests += 1
 
+    def get_logical_size(self):
+        return (200.0, 100.0)
+
 
 def test_pointer_and_keys_drive_the_view(renderer, capsys):
     import numpy as np
@@ -220,3 +223,16 @@ def test_heat_map_and_split_choice(renderer, capsys):
     assert viewer.compare == "cone" and viewer.split is not None
     viewer.set_compare(None)
     assert viewer.compare is None and "split view: off" in capsys.readouterr().out
+
+
+def test_the_split_views_divider_is_dragged(renderer):
+    viewer = fake_viewer(renderer)
+    viewer.set_compare("cone")
+    yaw = viewer.orbit.yaw
+    viewer.on_event({"event_type": "pointer_down", "x": 101, "y": 50, "button": 1, "modifiers": ()})  # on it
+    viewer.on_event({"event_type": "pointer_move", "x": 150, "y": 50})
+    viewer.on_event({"event_type": "pointer_up", "x": 150, "y": 50})
+    assert viewer.divider == 0.75 and viewer.orbit.yaw == yaw         # the divider moved, the camera did not
+    viewer.on_event({"event_type": "pointer_down", "x": 20, "y": 50, "button": 1, "modifiers": ()})   # elsewhere
+    viewer.on_event({"event_type": "pointer_move", "x": 60, "y": 50})
+    assert viewer.divider == 0.75 and viewer.orbit.yaw != yaw         # an orbit
