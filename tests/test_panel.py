@@ -4,7 +4,6 @@ lives in a child process, as every other window test's does."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import subprocess
@@ -13,10 +12,12 @@ import sys
 import imageio.v3 as iio
 import pytest
 
-# Not imported here: imgui-bundle's import sets PYGLFW_LIBRARY, which every later window process
-# of the session would inherit.
-if importlib.util.find_spec("imgui_bundle") is None:
-    pytest.skip("the [gui] extra is not installed (make test installs it)", allow_module_level=True)
+from relief_wgpu.panel import available
+
+# panel.available() imports imgui-bundle and puts back the PYGLFW_LIBRARY its import changes, which
+# every later window process of the session would otherwise inherit.
+if not available():
+    pytest.skip("the [gui] extra is not installed or cannot load (make test installs it)", allow_module_level=True)
 
 DRIVER = r"""
 import json
