@@ -274,3 +274,20 @@ def test_the_faster_cffi_type_parse_gives_the_same_types():
     finally:
         cparser.Parser._parse = patched
     assert quick == plain
+
+
+def test_sigterm_during_a_render_exits_143_and_leaves_nothing(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "big.png"
+    proc = subprocess.Popen([sys.executable, "-m", "relief_wgpu", "render", "-t", "maxmip", "--size", "3072",
+                             "--aux", "uv,depth", "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(2.0)
+    if proc.poll() is not None:
+        pytest.skip("the render finished before the signal could be sent")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143 and "terminated" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
