@@ -63,7 +63,8 @@ class Stage:
         self.structs: dict[str, list[Field]] = {}
         self.uses_doubles = False
         self.outputs: list[tuple[str, str, Token]] = []    # fragment outputs: (type, name, token)
-        self.inputs: list[tuple[str, str, str, int | None, Token]] = []  # (qualifier, type, name, array, token)
+        # (interpolation qualifier, or the mesh attribute of a vertex input; type; name; array; token)
+        self.inputs: list[tuple[str, str, str, int | None, Token]] = []
         self.varyings: list[tuple[str, str, str, int | None, Token]] = []  # outputs of the vertex stage
         self.compat_uniforms: dict[str, str] = {}
         self.compat_attributes: dict[str, tuple[str, str]] = {}
