@@ -28,7 +28,7 @@ from .camera import Camera
 from .errors import ImageError, ParameterError, ShaderError
 from .glsl_dialect import Interface, Translation, translate
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
-from .renderer import RenderResult
+from .renderer import GpuMesh, RenderResult
 from .textures import linear_to_srgb, mip_chain, upload_albedo, upload_height, upload_levels
 from .uniform_values import pack_blocks
 from .well_known import COURSE_LIGHT, Frame
@@ -94,8 +94,11 @@ class ProgramRunner:
 
     gpu: Gpu
     _modules: dict[tuple[str, str], object] = field(default_factory=dict)
-    _textures: dict[tuple[str, str], _Bound] = field(default_factory=dict)
-    _meshes: dict[str, tuple[object, object, int]] = field(default_factory=dict)
+    _textures: dict[tuple[str, str, bool], _Bound] = field(default_factory=dict)
+    _meshes: dict[str, GpuMesh] = field(default_factory=dict)
+    _samplers: dict[str, object] = field(default_factory=dict)
+    _pipelines: dict[tuple, tuple[list[object], object]] = field(default_factory=dict)
+    _targets: dict[tuple[int, int, str], tuple[object, object]] = field(default_factory=dict)
 
     def modules(self, translation: Translation, compiler: str) -> tuple[object, object]:
         """(vertex, fragment) shader modules, compiled once per source and compiler."""
@@ -185,18 +188,10 @@ class ProgramRunner:
         levels = [np.round(level).astype(np.uint8) for level in mip_chain(data.astype(np.float64))]
         return _Bound(upload_levels(self.gpu, levels, "rgba8unorm", name), (data.shape[1], data.shape[0]))
 
-    def mesh(self, spec: str) -> tuple[object, object, int]:
-        """(vertex buffer, index buffer, index count) of a mesh name or OBJ path."""
-        import wgpu
-
+    def mesh(self, spec: str) -> GpuMesh:
+        """The vertex and index buffers of a mesh name or OBJ path (uploaded once)."""
         if spec not in self._meshes:
-            mesh = meshes.make_mesh(spec)
-            device = self.gpu.device
-            vertices = device.create_buffer_with_data(data=np.ascontiguousarray(mesh.interleaved),
-                                                      usage=wgpu.BufferUsage.VERTEX)
-            indices = device.create_buffer_with_data(data=np.ascontiguousarray(mesh.indices.reshape(-1)),
-                                                     usage=wgpu.BufferUsage.INDEX)
-            self._meshes[spec] = (vertices, indices, mesh.indices.size)
+            self._meshes[spec] = GpuMesh(self.gpu, meshes.make_mesh(spec))
         return self._meshes[spec]
 
     # -- drawing -----------------------------------------------------------------------------------
@@ -219,7 +214,6 @@ class ProgramRunner:
         info = Frame(camera=camera, light=tuple(light), time=time, frame=frame, mouse=mouse,
                      texture_sizes={name: b.size for name, b in bound.items()})
         blocks = pack_blocks(interface, uniforms or {}, info)
-        vertex, fragment = self.modules(translation, options.compiler)
         device = self.gpu.device
         stages = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
         entries0, resources0 = [], []
@@ -242,26 +236,10 @@ class ProgramRunner:
             resources1.append({"binding": binding,
                                "resource": bound[texture.name].texture.create_view(dimension=dimension)})
             resources1.append({"binding": binding + 1, "resource": sampler})
-        layouts = [device.create_bind_group_layout(entries=entries0), device.create_bind_group_layout(entries=entries1)]
+        layouts, pipeline = self._pipeline(translation, options, entries0, entries1)
         groups = [device.create_bind_group(layout=layouts[0], entries=resources0),
                   device.create_bind_group(layout=layouts[1], entries=resources1)]
-        buffers = [] if interface.fullscreen else [meshes.vertex_buffer_layout(interface.attributes)]
-        try:
-            pipeline = device.create_render_pipeline(
-                layout=device.create_pipeline_layout(bind_group_layouts=layouts),
-                vertex={"module": vertex, "entry_point": "main", "buffers": buffers},
-                primitive={"topology": "triangle-list", "cull_mode": options.cull, "front_face": "ccw"},
-                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": options.depth_test,
-                               "depth_compare": "less" if options.depth_test else "always"},
-                fragment={"module": fragment, "entry_point": "main", "targets": [{"format": options.target_format}]},
-            )
-        except Exception as exc:
-            raise ShaderError(f"{translation.vertex.name} + {translation.fragment.name}: the stages do not link: "
-                              f"{_first_reason(str(exc))}") from exc
-        usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
-        size = (camera.width, camera.height, 1)
-        color = device.create_texture(size=size, format=options.target_format, usage=usage)
-        depth = device.create_texture(size=size, format=DEPTH_FORMAT, usage=usage)
+        color, depth = self._target(camera.width, camera.height, options.target_format)
         encoder = device.create_command_encoder()
         rpass = encoder.begin_render_pass(
             color_attachments=[{"view": color.create_view(), "clear_value": BACKGROUND, "load_op": "clear",
@@ -275,22 +253,62 @@ class ProgramRunner:
         if interface.fullscreen:
             rpass.draw(3)
         else:
-            vertices, indices, count = self.mesh(options.mesh)
-            rpass.set_vertex_buffer(0, vertices)
-            rpass.set_index_buffer(indices, "uint32")
-            rpass.draw_indexed(count)
+            mesh = self.mesh(options.mesh)
+            rpass.set_vertex_buffer(0, mesh.vertex_buffer)
+            rpass.set_index_buffer(mesh.index_buffer, "uint32")
+            rpass.draw_indexed(mesh.index_count)
         rpass.end()
         device.queue.submit([encoder.finish()])
         return RenderResult(color=read_texture(device, color, 4, np.uint8), aux={})
 
+    def _pipeline(self, translation: Translation, options: ProgramOptions, entries0: list[dict],
+                  entries1: list[dict]) -> tuple[list[object], object]:
+        """(bind group layouts, render pipeline) of a program drawn with ``options``, made once: a
+        window redraws the same program every frame."""
+        key = (translation.vertex.key, translation.fragment.key, options.compiler, options.cull, options.depth_test,
+               options.target_format, repr(entries0), repr(entries1))
+        if key not in self._pipelines:
+            device = self.gpu.device
+            vertex, fragment = self.modules(translation, options.compiler)
+            layouts = [device.create_bind_group_layout(entries=entries0),
+                       device.create_bind_group_layout(entries=entries1)]
+            buffers = [] if translation.interface.fullscreen else [
+                meshes.vertex_buffer_layout(translation.interface.attributes)]
+            try:
+                pipeline = device.create_render_pipeline(
+                    layout=device.create_pipeline_layout(bind_group_layouts=layouts),
+                    vertex={"module": vertex, "entry_point": "main", "buffers": buffers},
+                    primitive={"topology": "triangle-list", "cull_mode": options.cull, "front_face": "ccw"},
+                    depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": options.depth_test,
+                                   "depth_compare": "less" if options.depth_test else "always"},
+                    fragment={"module": fragment, "entry_point": "main",
+                              "targets": [{"format": options.target_format}]},
+                )
+            except Exception as exc:
+                raise ShaderError(f"{translation.vertex.name} + {translation.fragment.name}: the stages do not "
+                                  f"link: {_first_reason(str(exc))}") from exc
+            self._pipelines[key] = (layouts, pipeline)
+        return self._pipelines[key]
+
+    def _target(self, width: int, height: int, fmt: str) -> tuple[object, object]:
+        """(colour, depth) textures of this size and colour format (the last size's are kept)."""
+        import wgpu
+
+        key = (width, height, fmt)
+        if key not in self._targets:
+            usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC
+            self._targets = {key: (self.gpu.device.create_texture(size=(width, height, 1), format=fmt, usage=usage),
+                                   self.gpu.device.create_texture(size=(width, height, 1), format=DEPTH_FORMAT,
+                                                                  usage=usage))}
+        return self._targets[key]
+
     def _sampler(self, wrap: str) -> object:
-        key = ("sampler", wrap)
-        if key not in self._textures:
+        if wrap not in self._samplers:
             mode = "repeat" if wrap == "repeat" else "clamp-to-edge"
-            self._textures[key] = self.gpu.device.create_sampler(
+            self._samplers[wrap] = self.gpu.device.create_sampler(
                 mag_filter="linear", min_filter="linear", mipmap_filter="linear",
                 address_mode_u=mode, address_mode_v=mode, address_mode_w=mode)
-        return self._textures[key]
+        return self._samplers[wrap]
 
 
 def _first_reason(message: str) -> str:

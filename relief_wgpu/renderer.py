@@ -196,7 +196,9 @@ def check_aux(names: tuple[str, ...] | list[str]) -> tuple[str, ...]:
     return tuple(names)
 
 
-class _GpuMesh:
+class GpuMesh:
+    """A mesh's interleaved vertex buffer and index buffer on the device."""
+
     def __init__(self, gpu: Gpu, mesh: meshes.Mesh) -> None:
         import wgpu
 
@@ -262,7 +264,7 @@ class Renderer:
         self._placeholders = placeholder_textures(self.gpu)
         self._samplers = {repeat: create_sampler(self.gpu, repeat) for repeat in (False, True)}
         self._pipelines: dict[tuple, object] = {}
-        self._meshes: LruCache[_GpuMesh] = LruCache(MESH_BUDGET, lambda m: m.bytes)
+        self._meshes: LruCache[GpuMesh] = LruCache(MESH_BUDGET, lambda m: m.bytes)
         # Bounded by bytes, so long sessions (many depth scales, maps, sizes) stay within budget.
         self._source_cache: LruCache[_Sources] = LruCache(SOURCE_BUDGET, lambda s: s.bytes)
         self._environments: dict[str, object] = {}
@@ -352,10 +354,10 @@ class Renderer:
 
     # -- resources ---------------------------------------------------------------------------
 
-    def _mesh(self, spec: str, subdiv: int) -> _GpuMesh:
+    def _mesh(self, spec: str, subdiv: int) -> GpuMesh:
         key = (spec, subdiv if spec == "grid" else 0)
         if key not in self._meshes:
-            self._meshes[key] = _GpuMesh(self.gpu, meshes.make_mesh(spec, subdiv))
+            self._meshes[key] = GpuMesh(self.gpu, meshes.make_mesh(spec, subdiv))
         return self._meshes[key]
 
     def _sources(self, scene: Scene) -> _Sources:
