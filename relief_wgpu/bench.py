@@ -39,6 +39,16 @@ def median_ms(frame: Callable[[], None], device: object, repeats: int = 11, warm
     return statistics.median(samples)
 
 
+def alternated_medians(measures: dict[str, Callable[[], float]], rounds: int) -> dict[str, float]:
+    """Each measurement's median over ``rounds`` rounds, the measurements taken in turn within a
+    round, so load on a shared machine falls on all of them alike."""
+    samples: dict[str, list[float]] = {name: [] for name in measures}
+    for _ in range(rounds):
+        for name, measure in measures.items():
+            samples[name].append(measure())
+    return {name: statistics.median(values) for name, values in samples.items()}
+
+
 def scene_ms(renderer: Renderer, scene: Scene, repeats: int = 11) -> float:
     """Median ms per frame of ``scene`` (uniform writes + draw, waited for)."""
     queue = renderer.gpu.device.queue

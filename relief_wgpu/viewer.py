@@ -78,6 +78,33 @@ class Orbit:
         return tuple(self.target + offset)
 
 
+def fullscreen_pipeline(device: object, compiler: str, fragment: str, entries: list[dict],
+                        target: dict) -> tuple[object, object]:
+    """(bind group layout, pipeline) of a full-screen triangle (viewer/blit.vert) shaded by
+    ``fragment`` with the bind group ``entries`` (all fragment-stage), drawing into ``target``."""
+    import wgpu
+
+    modules = [shaders.create_module(device, shaders.preprocess(f), compiler) for f in ("viewer/blit.vert", fragment)]
+    layout = device.create_bind_group_layout(entries=[{"visibility": wgpu.ShaderStage.FRAGMENT, **e} for e in entries])
+    pipeline = device.create_render_pipeline(
+        layout=device.create_pipeline_layout(bind_group_layouts=[layout]),
+        vertex={"module": modules[0], "entry_point": "main", "buffers": []},
+        primitive={"topology": "triangle-list"},
+        fragment={"module": modules[1], "entry_point": "main", "targets": [target]},
+    )
+    return layout, pipeline
+
+
+def begin_surface_pass(encoder: object, surface_view: object) -> object:
+    """A render pass over the window's surface, cleared to black."""
+    return encoder.begin_render_pass(color_attachments=[{
+        "view": surface_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}])
+
+
+TEXTURE_ENTRY = {"texture": {"sample_type": "float", "view_dimension": "2d"}}
+SAMPLER_ENTRY = {"sampler": {"type": "filtering"}}
+
+
 class Blitter:
     """Draws an offscreen colour texture over a window's surface (a full-screen triangle)."""
 
@@ -89,26 +116,13 @@ class Blitter:
         self._groups: dict[str, tuple[object, object]] = {}   # compiler -> (source view, its bind group)
 
     def _pipeline(self, compiler: str, blend: bool = False) -> tuple[object, object]:
-        import wgpu
-
         key = f"{compiler}{'+blend' if blend else ''}"
         if key not in self._pipelines:
-            modules = [shaders.create_module(self.device, shaders.preprocess(f), compiler)
-                       for f in ("viewer/blit.vert", "viewer/blit.frag")]
-            layout = self.device.create_bind_group_layout(entries=[
-                {"binding": 0, "visibility": wgpu.ShaderStage.FRAGMENT,
-                 "texture": {"sample_type": "float", "view_dimension": "2d"}},
-                {"binding": 1, "visibility": wgpu.ShaderStage.FRAGMENT, "sampler": {"type": "filtering"}},
-            ])
             over = {"src_factor": "src-alpha", "dst_factor": "one-minus-src-alpha", "operation": "add"}
             target = {"format": self.format, **({"blend": {"color": over, "alpha": over}} if blend else {})}
-            pipeline = self.device.create_render_pipeline(
-                layout=self.device.create_pipeline_layout(bind_group_layouts=[layout]),
-                vertex={"module": modules[0], "entry_point": "main", "buffers": []},
-                primitive={"topology": "triangle-list"},
-                fragment={"module": modules[1], "entry_point": "main", "targets": [target]},
-            )
-            self._pipelines[key] = (layout, pipeline)
+            self._pipelines[key] = fullscreen_pipeline(self.device, compiler, "viewer/blit.frag",
+                                                       [{"binding": 0, **TEXTURE_ENTRY},
+                                                        {"binding": 1, **SAMPLER_ENTRY}], target)
         return self._pipelines[key]
 
     def _group(self, key: str, layout: object, view: object) -> object:
@@ -126,8 +140,7 @@ class Blitter:
         layout, pipeline = self._pipeline(compiler)
         group = self._group(compiler, layout, source_view)
         encoder = self.device.create_command_encoder()
-        rpass = encoder.begin_render_pass(color_attachments=[{
-            "view": surface_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}])
+        rpass = begin_surface_pass(encoder, surface_view)
         rpass.set_pipeline(pipeline)
         rpass.set_bind_group(0, group)
         rpass.draw(3)
@@ -163,26 +176,11 @@ class SplitBlitter:
         self.left_view: object | None = None
 
     def _pipeline(self, compiler: str) -> tuple[object, object]:
-        import wgpu
-
         if compiler not in self._pipelines:
-            modules = [shaders.create_module(self.device, shaders.preprocess(f), compiler)
-                       for f in ("viewer/blit.vert", "viewer/split.frag")]
-            fragment = wgpu.ShaderStage.FRAGMENT
-            texture = {"sample_type": "float", "view_dimension": "2d"}
-            layout = self.device.create_bind_group_layout(entries=[
-                {"binding": 0, "visibility": fragment, "texture": texture},
-                {"binding": 1, "visibility": fragment, "sampler": {"type": "filtering"}},
-                {"binding": 2, "visibility": fragment, "texture": texture},
-                {"binding": 3, "visibility": fragment, "buffer": {}},
-            ])
-            pipeline = self.device.create_render_pipeline(
-                layout=self.device.create_pipeline_layout(bind_group_layouts=[layout]),
-                vertex={"module": modules[0], "entry_point": "main", "buffers": []},
-                primitive={"topology": "triangle-list"},
-                fragment={"module": modules[1], "entry_point": "main", "targets": [{"format": self.format}]},
-            )
-            self._pipelines[compiler] = (layout, pipeline)
+            self._pipelines[compiler] = fullscreen_pipeline(
+                self.device, compiler, "viewer/split.frag",
+                [{"binding": 0, **TEXTURE_ENTRY}, {"binding": 1, **SAMPLER_ENTRY}, {"binding": 2, **TEXTURE_ENTRY},
+                 {"binding": 3, "buffer": {}}], {"format": self.format})
         return self._pipelines[compiler]
 
     def keep_left(self, target: object) -> object:
@@ -214,8 +212,7 @@ class SplitBlitter:
             self._group = (views, group)
         self.device.queue.write_buffer(self.uniform, 0, struct.pack("4f", divider, 0.5 / max(width, 1), 0, 0))
         encoder = self.device.create_command_encoder()
-        rpass = encoder.begin_render_pass(color_attachments=[{
-            "view": surface_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}])
+        rpass = begin_surface_pass(encoder, surface_view)
         rpass.set_pipeline(pipeline)
         rpass.set_bind_group(0, self._group[1])
         rpass.draw(3)
@@ -254,10 +251,8 @@ class Hud:
     time), in an RGBA texture the size of its band, rewritten only when the text changes."""
 
     def __init__(self, device: object) -> None:
-        self.device = device
-        self.text = ""
-        self.size = (0, 0)
-        self.texture: object | None = None
+        self.upload = ImageUpload(device)
+        self.shown: tuple[str, int, int] | None = None   # what the texture holds: text and window size
         self.view: object | None = None
 
     def image(self, lines: list[str], width: int, height: int) -> np.ndarray:
@@ -278,21 +273,11 @@ class Hud:
     def update(self, lines: list[str], width: int, height: int) -> tuple[object, int, int, int, int]:
         """(texture view, x, y, width, height) of the band of ``lines`` in a ``width`` x ``height``
         window, uploaded again only when the text or the window changes."""
-        import wgpu
-
         key = ("\n".join(lines), width, height)
-        if key != self.text:
-            band = self.image(lines, width, height)
-            size = (band.shape[1], band.shape[0])
-            if size != self.size:
-                self.texture = self.device.create_texture(size=(*size, 1), format="rgba8unorm-srgb",
-                                                          usage=wgpu.TextureUsage.TEXTURE_BINDING
-                                                          | wgpu.TextureUsage.COPY_DST)
-                self.view, self.size = self.texture.create_view(), size
-            self.device.queue.write_texture({"texture": self.texture}, np.ascontiguousarray(band),
-                                            {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
-            self.text = key
-        return self.view, 0, 0, self.size[0], self.size[1]
+        if key != self.shown:
+            self.view = self.upload(self.image(lines, width, height))
+            self.shown = key
+        return self.view, 0, 0, *self.upload.size
 
 
 def open_window(width: int, height: int, continuous: bool) -> tuple[object, object]:
@@ -340,7 +325,7 @@ class Viewer:
         self.show_hud = True
         self.error_mode = False
         self.heat_mode = False
-        self.error_upload = ImageUpload(device)
+        self.cpu_frame = ImageUpload(device)   # the error view and heat map are made on the CPU
         self.error_summary = ""
         self._hud_ms = (0.0, 0.0)   # (frame time shown, when it was last refreshed)
         self.drag: tuple[str, float, float] | None = None
@@ -535,10 +520,10 @@ class Viewer:
                 error = self.renderer.render(self.frame_scene(w, h), aux=("error",)).aux["error"]
                 mean, p95, disagree = error_stats(error)
                 self.error_summary = f"error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}"
-                source, commands = self.error_upload(error_image(error)), None
+                source, commands = self.cpu_frame(error_image(error)), None
             elif self.heat_mode:  # the per-pixel fetch counts (--aux steps) as a heat map
                 steps = self.renderer.render(self.frame_scene(w, h), aux=("steps",)).aux["steps"]
-                source, commands = self.error_upload(heat_image(steps)), None
+                source, commands = self.cpu_frame(heat_image(steps)), None
             elif self.compare:  # technique A, kept aside, then B into the same target
                 target, commands = self.renderer.encode(self.frame_scene(w, h))
                 device.queue.submit([commands, self.split.keep_left(target)])

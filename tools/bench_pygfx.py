@@ -88,6 +88,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=31)
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
+    from relief_wgpu.bench import alternated_medians
     from relief_wgpu.patterns import make_pattern
 
     pattern = make_pattern("bricks", 256)
@@ -96,15 +97,16 @@ def main() -> None:
         np.savez(maps, albedo=pattern.albedo, normal=tangent_normal_map(pattern.height))
         script = Path(tmp) / "pygfx_sphere.py"
         script.write_text(PYGFX_SCRIPT)
-        mine, theirs = [], []
-        for _ in range(args.rounds):
-            mine.append(ours(args.size, args.repeats))
+
+        def pygfx_ms() -> float:
             proc = subprocess.run([args.pygfx_python, str(script), str(args.size), str(args.repeats), str(maps)],
                                   capture_output=True, text=True, timeout=600)
             if proc.returncode != 0:
                 sys.exit(f"pygfx run failed:\n{proc.stderr[-2000:]}")
-            theirs.append(json.loads(proc.stdout.strip().splitlines()[-1])["ms"])
-    a, b = statistics.median(mine), statistics.median(theirs)
+            return json.loads(proc.stdout.strip().splitlines()[-1])["ms"]
+
+        medians = alternated_medians({"ours": lambda: ours(args.size, args.repeats), "pygfx": pygfx_ms}, args.rounds)
+    a, b = medians["ours"], medians["pygfx"]
     print(f"normal-mapped sphere, {args.size}², render + readback, median of {args.rounds} rounds x {args.repeats}")
     print(f"relief-wgpu {a:7.2f} ms/frame ({1000 / a:6.1f} fps)")
     print(f"pygfx       {b:7.2f} ms/frame ({1000 / b:6.1f} fps)")

@@ -9,9 +9,8 @@ the floor is measured in every round, interleaved with the techniques, so drift 
 from __future__ import annotations
 
 import argparse
-import statistics
 
-from relief_wgpu.bench import Floor, scene_ms
+from relief_wgpu.bench import Floor, alternated_medians, scene_ms
 from relief_wgpu.camera import Camera
 from relief_wgpu.renderer import Renderer, Scene
 
@@ -29,16 +28,14 @@ def main() -> None:
     floor = Floor(renderer)
     names = args.techniques.split(",")
     camera = Camera(width=args.size, height=args.size)
-    samples: dict[str, list[float]] = {name: [] for name in ["floor", *names]}
-    for _ in range(args.rounds):
-        samples["floor"].append(floor.ms(args.size, args.size))
-        for name in names:
-            samples[name].append(scene_ms(renderer, Scene(technique=name, camera=camera)))
-    base = statistics.median(samples["floor"])
+    measures = {"floor": lambda: floor.ms(args.size, args.size)}
+    measures.update({name: (lambda name=name: scene_ms(renderer, Scene(technique=name, camera=camera)))
+                     for name in names})
+    medians = alternated_medians(measures, args.rounds)
+    base = medians["floor"]
     print(f"{renderer.gpu.name}, {args.size}x{args.size}, median of {args.rounds} rounds x 11 frames")
     print(f"{'technique':<14}{'ms/frame':>10}{'x floor':>10}")
-    for name, values in samples.items():
-        ms = statistics.median(values)
+    for name, ms in medians.items():
         print(f"{name:<14}{ms:>10.2f}{ms / base:>10.2f}")
 
 

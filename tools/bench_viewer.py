@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import argparse
 import re
-import statistics
 import subprocess
 import sys
+
+from relief_wgpu.bench import alternated_medians
 
 VARIANTS = {"bare": ["--no-panel", "--keys", "i"], "HUD": ["--no-panel"], "HUD + panel": []}
 
@@ -35,14 +36,11 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
     common = ["--frames", str(args.frames), "--size", args.size, "-t", args.technique]
-    results: dict[str, list[float]] = {name: [] for name in VARIANTS}
-    for _ in range(args.rounds):
-        for name, extra in VARIANTS.items():
-            results[name].append(frame_ms(common + extra))
-    bare = statistics.median(results["bare"])
+    medians = alternated_medians({name: (lambda extra=extra: frame_ms(common + extra))
+                                  for name, extra in VARIANTS.items()}, args.rounds)
+    bare = medians["bare"]
     print(f"view -t {args.technique} --size {args.size}, median of {args.rounds} rounds x {args.frames} frames")
-    for name, values in results.items():
-        ms = statistics.median(values)
+    for name, ms in medians.items():
         print(f"{name:<12} {ms:7.2f} ms/frame  {ms / bare:5.2f}x bare")
 
 
