@@ -37,6 +37,11 @@ def _gib(n: float) -> str:
     return f"{n / GIB:.1f} GB" if n >= 10 * GIB else f"{n / 2**20:.0f} MB"
 
 
+def target_bytes(width: int, height: int, aux: bool) -> int:
+    """Device bytes of an offscreen target: its attachments and the colour (and aux) readback buffers."""
+    return width * height * (2 * COLOR_BYTES + DEPTH_BYTES + (2 * AUX_BYTES if aux else 0))
+
+
 def check_render(limits: dict, width: int, height: int, aux: bool) -> None:
     """ParameterError unless a ``width`` x ``height`` render (with aux targets) fits the device's
     limits and the memory available."""
@@ -51,8 +56,7 @@ def check_render(limits: dict, width: int, height: int, aux: bool) -> None:
         raise ParameterError(f"a {width}x{height} render{' with aux buffers' if aux else ''} needs a "
                              f"{_gib(largest)} readback buffer, more than this device's {allowed}: render smaller "
                              f"tiles{' or without --aux' if aux else ''}")
-    per_pixel = COLOR_BYTES + DEPTH_BYTES + (AUX_BYTES if aux else 0)
-    need = pixels * per_pixel * 3                               # targets, readback, arrays
+    need = target_bytes(width, height, aux) + pixels * (COLOR_BYTES + (AUX_BYTES if aux else 0))  # + arrays
     free = available_bytes()
     if free is not None and need > free:
         raise ParameterError(f"a {width}x{height} render{' with aux buffers' if aux else ''} needs about "

@@ -47,7 +47,6 @@ from .material import (
     pack_object,
     placeholder_textures,
 )
-from .memory import AUX_BYTES, COLOR_BYTES, DEPTH_BYTES
 from .precompute import SurfaceMaps
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
 from .textures import srgb_to_linear, upload_albedo, upload_height
@@ -276,9 +275,7 @@ class Renderer:
         self._surface_maps: SurfaceMaps | None = None
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
-            # the attachments and their readback buffers
-            TARGET_BUDGET,
-            lambda t: t.width * t.height * (2 * COLOR_BYTES + DEPTH_BYTES + (2 * AUX_BYTES if t.aux else 0)))
+            TARGET_BUDGET, lambda t: memory.target_bytes(t.width, t.height, bool(t.aux)))
         import wgpu
 
         usage = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST

@@ -179,7 +179,7 @@ def test_renders_and_height_maps_too_large_are_refused_with_the_figure(tmp_path,
     assert proc.returncode == 2 and "readback buffer, more than this device's" in proc.stderr
     assert "Traceback" not in proc.stderr and not list(tmp_path.iterdir())
     monkeypatch.setattr(memory, "available_bytes", lambda: 64 * 2**20)   # a machine with 64 MB free
-    with pytest.raises(ParameterError, match=r"a 1000x1000 render with aux buffers needs about 114 MB, and 64 MB"):
+    with pytest.raises(ParameterError, match=r"a 1000x1000 render with aux buffers needs about 107 MB, and 64 MB"):
         renderer.render(Scene(camera=Camera(width=1000, height=1000)), aux=("uv",))
     iio.imwrite(tmp_path / "h.png", np.zeros((1024, 1024), np.uint8))
     with pytest.raises(ImageError, match=r"is 1024x1024: it and its maps need about 150 MB, and 64 MB"):
