@@ -102,10 +102,11 @@ class Panel:
         for name in get_technique(v.scene.technique).parameters:
             p = PARAMETERS[name]
             value = v.scene.value(name)
+            label = name.replace("_", " ") + (" (auto)" if v.scene.automatic(name) else "")
             if p.integer:
-                changed, new = imgui.slider_int(name.replace("_", " "), int(value), int(p.low), int(p.high))
+                changed, new = imgui.slider_int(label, int(value), int(p.low), int(p.high))
             else:
-                changed, new = imgui.slider_float(name.replace("_", " "), float(value), float(p.low), float(p.high))
+                changed, new = imgui.slider_float(label, float(value), float(p.low), float(p.high))
             self._remember(name)
             if changed:
                 v.apply(**{name: new})

@@ -117,6 +117,11 @@ class Scene:
         given = getattr(self, name)
         return get_technique(self.technique).default(name) if given is None else given
 
+    def automatic(self, name: str) -> bool:
+        """Whether parameter ``name`` is not given and something other than a default decides it
+        (the displacement grid follows the plane's footprint on screen)."""
+        return getattr(self, name) is None and PARAMETERS[name].automatic is not None
+
     def validated(self) -> Scene:
         """This scene with every parameter checked (ParameterError naming the first bad one)."""
         for name in ("technique", "mesh", "shadows"):
@@ -352,7 +357,7 @@ class Renderer:
     # -- resources ---------------------------------------------------------------------------
 
     def _mesh(self, spec: str, subdiv: int) -> GpuMesh:
-        key = (spec, subdiv if spec == "grid" else 0)
+        key = (spec, subdiv)
         if key not in self._meshes:
             self._meshes[key] = GpuMesh(self.gpu, meshes.make_mesh(spec, subdiv))
         return self._meshes[key]
@@ -552,9 +557,8 @@ class Renderer:
         pipeline = self.pipeline(technique, aux, env_param)
         mesh_name = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
         material = self._material(scene, technique)
-        subdiv = scene.subdiv if scene.subdiv is not None or mesh_name != "grid" else \
-            footprint_subdiv(scene, material.size[0])
-        gpu_mesh = self._mesh(mesh_name, int(subdiv if subdiv is not None else scene.value("subdiv")))
+        subdiv = (scene.subdiv or footprint_subdiv(scene, material.size[0])) if mesh_name == "grid" else 0
+        gpu_mesh = self._mesh(mesh_name, int(subdiv))
         camera = scene.camera
         target = self.target(camera.width, camera.height, aux)
         queue = self.gpu.device.queue

@@ -25,6 +25,7 @@ class Parameter:
     high: float
     help: str
     integer: bool = False
+    automatic: str | None = None   # what decides the value when none is given, where it is not `default`
 
     def check(self, value: float) -> float | int:
         """``value`` validated against the range (ParameterError naming the parameter otherwise)."""
@@ -50,7 +51,8 @@ PARAMETERS: dict[str, Parameter] = {
         Parameter("min_steps", 8, 1, 1024, "linear search steps at normal incidence", integer=True),
         Parameter("refine", 6, 0, 64, "binary or secant refinement steps", integer=True),
         Parameter("iters", 4, 1, 256, "iterations of iterative parallax / tracer budget", integer=True),
-        Parameter("subdiv", 256, 1, 2048, "grid cells per side for per-vertex displacement", integer=True),
+        Parameter("subdiv", 256, 1, 2048, "grid cells per side for per-vertex displacement", integer=True,
+                  automatic="from the screen footprint"),
         Parameter("slices", 16, 2, 256, "depth slices of the 3-D distance map for sphere tracing", integer=True),
     )
 }
@@ -207,7 +209,7 @@ def markdown_table() -> str:
         "|---|---|---|---|---|---|",
     ]
     for t in REGISTRY:
-        params = ", ".join(f"`{p}` ({t.default(p):g})" for p in t.parameters)
+        params = ", ".join(f"`{p}` ({PARAMETERS[p].automatic or f'{t.default(p):g}'})" for p in t.parameters)
         shader = f"`glsl/{t.fragment}`" if not t.per_vertex else f"`glsl/{t.vertex}` + `glsl/{t.fragment}`"
         lines.append(f"| `{t.name}` | {t.description} | {', '.join(t.maps)} | {params} | {shader} | {t.paper} |")
     return "\n".join(lines) + "\n"

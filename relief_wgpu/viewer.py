@@ -565,7 +565,7 @@ class Viewer:
         now = time.perf_counter()
         if self.frame_ms and now - self._hud_ms[1] > 0.25:
             self._hud_ms = (self.frame_ms[-1], now)
-        params = ", ".join(f"{name.replace('_', ' ')} {s.value(name):g}" for name in technique.parameters)
+        params = ", ".join(f"{name.replace('_', ' ')} {shown_value(s, name)}" for name in technique.parameters)
         title = f"{s.technique} | {self.compare}" if self.compare else s.technique
         lines = [title + (" (moving: half size)" if moving else ""), params,
                  f"mesh {s.mesh}, shadows {s.shadows}, {self.renderer.compiler}",
@@ -590,6 +590,12 @@ class Viewer:
         width, height = self.canvas.get_physical_size()
         images.save_png(path, self.screenshot_image(width, height))
         self.say(f"screenshot: {path}")
+
+
+def shown_value(scene: Scene, name: str) -> str:
+    """Parameter ``name`` as the HUD and panel show it: 'auto' where none is given and something
+    other than a default decides it (the displacement grid follows the footprint)."""
+    return "auto" if scene.automatic(name) else f"{scene.value(name):g}"
 
 
 class Signals:

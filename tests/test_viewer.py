@@ -173,6 +173,16 @@ def test_the_hud_shows_the_technique_and_the_frame_time(renderer, capsys):
     assert not viewer.show_hud and "HUD: off" in capsys.readouterr().out
 
 
+def test_the_hud_says_auto_where_the_footprint_decides_the_grid(renderer):
+    from relief_wgpu.viewer import Viewer
+
+    camera = Camera(width=160, height=120)
+    auto = Viewer(Scene(technique="displacement", camera=camera), renderer, _FakeCanvas())
+    given = Viewer(Scene(technique="displacement", subdiv=96, camera=camera), renderer, _FakeCanvas())
+    assert "subdiv auto" in auto.hud_lines(moving=False)[1]
+    assert "subdiv 96" in given.hud_lines(moving=False)[1]
+
+
 def test_the_error_view_key_shows_the_error_and_its_summary(renderer, capsys):
     from relief_wgpu.error_view import DISAGREE, error_image, ramp
 
