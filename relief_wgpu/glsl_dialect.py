@@ -14,7 +14,8 @@ What a desktop GL program has and WebGPU lacks, and what becomes of it:
   2k and 2k+1, numbered over both stages); each use becomes ``sampler2D(t, s)``, a sampler passed
   to a function becomes two arguments, and a rectangle sampler's lookups are addressed in texels.
 * ``attribute``/``varying``/``in``/``out``: vertex inputs are bound to the mesh attributes by
-  name (a declared location is rewritten, never trusted); varyings get locations in the vertex
+  name (a declared location is rewritten, never trusted; a bitangent is rebuilt from the normal
+  and the tangent's handedness); varyings get locations in the vertex
   stage's order and are matched by name, with their types, in the fragment stage.
 * ``gl_FragColor``, ``gl_FragData[0]`` and user outputs of any float type write location 0;
   ``gl_FragCoord`` keeps GL's lower-left origin; clip-space z is mapped from GL's [-1, 1] to
@@ -46,6 +47,8 @@ from .glsl_names import (
     FULLSCREEN_VARYINGS,
     QUALIFIERS,
     VERTEX_BINDING,
+    attribute_sources,
+    attribute_value,
     safe,
 )
 from .glsl_stage import Stage
@@ -264,10 +267,14 @@ def _assemble(stage: Stage, body: list[Token], locations: dict[str, tuple[int, s
             interface.uniforms["frag"].append(Uniform(Field("vec2", "relief_viewport"), DIALECT, implicit=True))
     if program.uses_rect:
         header += synthetic(RECT_HELPERS, 10)
+    declared: set[str] = set()   # each mesh attribute once, however many inputs read it
     for attribute, type_name, name, _, token in stage.inputs if stage.stage == "vert" else []:
-        location = meshes.VERTEX_ATTRIBUTES[attribute][0]
-        header.append(token.becomes(f"layout(location = {location}) in {ATTRIBUTE_TYPES[attribute]} relief_in_{name};",
-                                    "pp"))
+        for source in attribute_sources(attribute):
+            if source not in declared:
+                declared.add(source)
+                location = meshes.VERTEX_ATTRIBUTES[source][0]
+                header.append(token.becomes(
+                    f"layout(location = {location}) in {ATTRIBUTE_TYPES[source]} relief_in_{source};", "pp"))
         header.append(token.becomes(f"{type_name} {safe(name)};", "pp"))
     # the uniform block, after the structs its members use
     members = interface.uniforms[stage.stage]
@@ -346,7 +353,8 @@ def _wrapper(stage: Stage, copies: list[str]) -> str:
     lines += [f"    {c}" for c in copies]
     if stage.stage == "vert":
         for attribute, type_name, name, _, _ in stage.inputs:
-            lines.append(f"    {safe(name)} = {_widen(f'relief_in_{name}', ATTRIBUTE_TYPES[attribute], type_name)};")
+            value = _widen(attribute_value(attribute), ATTRIBUTE_TYPES[attribute], type_name)
+            lines.append(f"    {safe(name)} = {value};")
         lines.append("    relief_main();")
         lines.append("    gl_Position.z = (gl_Position.z + gl_Position.w) * 0.5;  // GL's clip z [-1, 1] -> [0, 1]")
     else:

@@ -18,9 +18,15 @@ ATTRIBUTE_NAMES = {
     "texCoord": ("texcoord", "texcoords", "texcoord0", "uv", "uvs", "uv0", "st", "texturecoord",
                  "texturecoords", "vertexuv", "vertextexcoord"),
     "tangent": ("tangent", "tangents", "tan", "vertextangent"),
+    "bitangent": ("bitangent", "bitangents", "binormal", "binormals", "bitan", "vertexbitangent", "vertexbinormal"),
 }
 _PREFIXES = ("", "a", "in", "v", "attr", "attrib", "i")
-ATTRIBUTE_TYPES = {"vp": "vec3", "norm": "vec3", "texCoord": "vec2", "tangent": "vec4"}
+ATTRIBUTE_TYPES = {"vp": "vec3", "norm": "vec3", "texCoord": "vec2", "tangent": "vec4", "bitangent": "vec3"}
+# Attributes the meshes do not store but tutorials' vertex shaders read: the stored ones each is made
+# of, and how. The bitangent is the meshes' B = w * cross(N, T), which points along dP/dv (DESIGN §3).
+DERIVED_ATTRIBUTES = {
+    "bitangent": (("norm", "tangent"), "cross(relief_in_norm, relief_in_tangent.xyz) * relief_in_tangent.w"),
+}
 
 SAMPLERS = {"sampler1D": "1d", "sampler2D": "2d", "sampler3D": "3d", "samplerCube": "cube", "sampler2DRect": "rect"}
 TEXTURE_TYPE = {"1d": "texture1D", "2d": "texture2D", "3d": "texture3D", "cube": "textureCube", "rect": "texture2D"}
@@ -70,6 +76,16 @@ def texture_name(name: str) -> str:
 def sampler_name(name: str) -> str:
     """The sampler binding the dialect declares for sampler ``name``."""
     return f"relief_smp_{name}"
+
+
+def attribute_sources(attribute: str) -> tuple[str, ...]:
+    """The stored mesh attributes that vertex input ``attribute`` reads."""
+    return DERIVED_ATTRIBUTES[attribute][0] if attribute in DERIVED_ATTRIBUTES else (attribute,)
+
+
+def attribute_value(attribute: str) -> str:
+    """The GLSL expression of vertex input ``attribute`` over the declared ``relief_in_*`` inputs."""
+    return DERIVED_ATTRIBUTES[attribute][1] if attribute in DERIVED_ATTRIBUTES else f"relief_in_{attribute}"
 
 
 def attribute_for(name: str) -> str | None:

@@ -31,6 +31,7 @@ from .glsl_names import (
     TEXTURE_TYPE,
     UNSUPPORTED_OPAQUE,
     attribute_for,
+    attribute_sources,
     safe,
     sampler_name,
     texture_name,
@@ -309,7 +310,8 @@ class Stage:
                 raise ShaderError(f"{name.where()}: vertex input {name.text!r} must be a float or vecN "
                                   f"(the mesh gives {source_type}), not {type_name}")
             self.inputs.append((attribute, type_name, name.text, None, name))
-            self.program.interface.attributes.add(meshes.VERTEX_ATTRIBUTES[attribute][0])
+            self.program.interface.attributes.update(meshes.VERTEX_ATTRIBUTES[source][0]
+                                                     for source in attribute_sources(attribute))
 
     def _varying(self, decl: Decl, direction: str) -> list[Token]:
         if decl.body is not None:

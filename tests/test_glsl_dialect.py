@@ -129,6 +129,25 @@ def test_vertex_inputs_are_bound_by_name():
     assert attribute_for("colour") is None and attribute_for("weights") is None
 
 
+@pytest.mark.parametrize("compiler", ["naga", "glslang"])
+def test_a_bitangent_input_is_the_meshes_b(gpu, compiler):
+    # the tutorials' five attributes (LearnOpenGL's normal/parallax mapping); B = w * cross(N, T) = +z on
+    # the standard plane (DESIGN 3), and each stored attribute is declared once however many inputs read it
+    vert = ("#version 330 core\nlayout (location = 0) in vec3 aPos;\nlayout (location = 1) in vec3 aNormal;\n"
+            "layout (location = 3) in vec3 aTangent;\nlayout (location = 4) in vec3 aBitangent;\n"
+            "uniform mat4 projection, view, model;\nout vec3 B;\nout float frame;\n"
+            "void main() { B = aBitangent; frame = abs(dot(aBitangent, aNormal)) + abs(dot(aBitangent, aTangent));\n"
+            "  gl_Position = projection * view * model * vec4(aPos, 1.0); }")
+    frag = ("#version 330 core\nin vec3 B;\nin float frame;\nout vec4 colour;\n"
+            "void main() { colour = vec4(B * 0.5 + 0.5, 1.0 - frame); }")
+    translation = translate(vert, frag)
+    assert translation.vertex.text.count("layout(location = 1) in vec3 relief_in_norm;") == 1
+    assert translation.interface.attributes == {0, 1, 3}
+    camera = __import__("relief_wgpu").Camera(width=16, height=16, eye=(0.0, 0.5, 0.2))   # the plane fills the image
+    rgba = run_program(vert, frag, camera=camera, compiler=compiler, gpu=gpu).color
+    assert (np.abs(rgba.astype(int) - [128, 128, 255, 255]) <= 1).all()
+
+
 def test_std140_layout():
     structs = {"Light": [Field("vec3", "position"), Field("float", "intensity")]}
     fields = [Field("float", "a"), Field("vec3", "b"), Field("mat3", "m"), Field("float", "w", 3),
