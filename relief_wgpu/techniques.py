@@ -165,6 +165,11 @@ REGISTRY: tuple[Technique, ...] = (
         family="search", maps=("albedo", "height", "normal"), parameters=(*SEARCH, "refine"),
     ),
     Technique(
+        "relief_exact", "relief_exact.frag", "linear search, then the exact ray x bilinear-patch hit in its bracket",
+        "Policarpo, Oliveira, Comba 2005 (linear search); Tevs, Ihrke, Seidel 2008 (exact patch intersection)",
+        family="search", maps=("albedo", "height", "normal"), parameters=SEARCH,
+    ),
+    Technique(
         "sphere", "sphere.frag", "sphere tracing through a conservative 3-D distance map",
         "Donnelly 2005, Per-pixel displacement mapping with distance functions (GPU Gems 2, ch. 8)",
         family="search", maps=("albedo", "height", "normal", "distance"),

@@ -14,7 +14,7 @@ from relief_wgpu.renderer import Scene
 
 SIZE = 128
 PARALLAX = [t for t in accuracy_techniques() if t.startswith("parallax")]
-LINEAR_BASED = ["linear", "secant", "relief"]
+LINEAR_BASED = ["linear", "secant", "relief", "relief_exact"]
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +27,15 @@ def at60(renderer):
 def test_refined_searches_are_within_half_a_texel_at_60(at60, name):
     assert at60[name].mean_texels <= 0.5
     assert at60[name].disagree < 0.005
+
+
+def test_exact_refinement_finds_the_first_crossing_of_its_bracket(at60):
+    """relief_exact keeps relief's search, so its hit/miss is relief's; inside the bracket it is exact
+    (the p95 is float rounding), and what error it has left comes from features the search skipped."""
+    exact, relief = at60["relief_exact"], at60["relief"]
+    assert exact.p95_texels <= 0.002 < relief.p95_texels
+    assert exact.mean_texels <= relief.mean_texels
+    assert exact.disagree <= relief.disagree + 1e-4
 
 
 def test_relief_beats_linear_at_the_same_steps(at60):

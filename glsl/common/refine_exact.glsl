@@ -1,0 +1,34 @@
+// Exact refinement of a linear search's bracket: walk the bilinear patches the ray crosses
+// between the bracket's ends, nearest first, and return the first crossing of the exact
+// bilinear surface (the ray x bilinear patch test of texel_ray.glsl, Tevs et al. 2008).
+// The linear search bounds how far the walk goes: a bracket is 1 / steps of the ray, a few
+// patches at most, so this costs about what a binary refinement does and returns the first
+// crossing inside the bracket, where bisection returns *a* crossing of it to within 2^-steps.
+// What the linear search skipped before the bracket stays skipped (relief's hit/miss).
+#include "common/texel_ray.glsl"
+
+// Patches are the cells between texel centres: patch p spans texel coordinates [p + 0.5, p + 1.5).
+const int MAX_BRACKET_PATCHES = 64;
+
+float exactRefine(ReliefRay ray, Bracket b) {
+    if (b.below <= b.above) {
+        return b.below;  // the ray starts on the surface
+    }
+    TexelRay r = texelRay(ray);
+    TexelRay lattice = TexelRay(r.x0 - 0.5, r.dx, r.size);  // patch p is lattice cell [p, p + 1)
+    float t = b.above;
+    Hold hold = holdNowhere();
+    for (int i = 0; i < MAX_BRACKET_PATCHES && t < b.below; i++) {
+        vec2 lo = floor(heldPosition(lattice, t, hold));
+        float tExit = min(cellExit(lattice, lo, 1.0), b.below);
+        float hit = intersectPatch(r, ivec2(lo), t, tExit);
+        if (hit >= 0.0) {
+            return hit;
+        }
+        t = tExit;
+        hold = holdIn(nextCell(lattice, lo, 1.0), 1.0);
+    }
+    // No patch crossing found (float rounding between the filtered search samples and the
+    // patches, or a bracket longer than the walk): the search's own answer.
+    return b.below;
+}
