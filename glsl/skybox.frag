@@ -10,7 +10,7 @@ layout(location = 0) in vec3 texCoordOut;
 void main() {
     // Always through the cube: a sphere map is only good for directions toward its viewer, and a
     // cylinder map has no poles; they are for the reflections.
-    fragColor = vec4(environmentLookup(normalize(texCoordOut), 1), 1.0);
+    fragColor = vec4(environmentLookup(normalize(texCoordOut), 1, 0.0), 1.0);
 #ifndef RELIEF_NO_AUX
     auxHit = vec4(0.0);
     auxNormal = vec4(0.0);

@@ -34,7 +34,8 @@ NUMBER, WHOLE, TEXT, FLAG, TABLE, LIST = "a number", "a whole number", "a string
     "a list"
 SCENE_KEYS = {"name": TEXT, "pattern": TEXT, "height": TEXT, "albedo": TEXT, "mesh": TEXT, "depth_scale": NUMBER,
               "tiling": NUMBER, "steps": WHOLE, "min_steps": WHOLE, "refine": WHOLE, "iters": WHOLE, "subdiv": WHOLE,
-              "slices": WHOLE, "shadows": TEXT, "envmap": TEXT, "fov": NUMBER, "light": LIST, "height_invert": FLAG}
+              "slices": WHOLE, "shadows": TEXT, "envmap": TEXT, "fov": NUMBER, "light": LIST, "height_invert": FLAG,
+              "material": TEXT, "normal_convention": TEXT}
 OUTPUT_KEYS = {"dir": TEXT, "name": TEXT, "size": "N or \"WxH\"", "aux": LIST, "gif": FLAG, "mp4": FLAG}
 VIEWS_KEYS = {"eyes": LIST, "orbit": TABLE, "target": LIST}
 ORBIT_KEYS = {"count": WHOLE, "radius": NUMBER, "height": NUMBER}
@@ -188,7 +189,7 @@ def load_job(path: str | Path) -> Job:
         fields = {k: v for k, v in table.items() if k not in ("name", "fov", "light")}
         if "light" in table:
             fields["light"] = Light(position=_vec3(table["light"], source, f"scene[{index}].light"))
-        if "height" in fields:
+        if "height" in fields or "material" in fields:
             fields["pattern"] = None
         for technique in techniques:
             for view, eye in enumerate(eyes):

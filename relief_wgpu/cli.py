@@ -97,8 +97,14 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--height", help="height map image (first channel; H = 1 on the polygon)")
     source.add_argument("--pattern", help=f"procedural height field: {', '.join(pattern_names())} (default bricks)")
+    source.add_argument("--material", metavar="DIR|FILE.toml",
+                        help="a texture set (albedo, height, normal, roughness, AO, metallic) found by file-name "
+                             "suffixes in DIR, or named in FILE.toml (docs/materials.md)")
     parser.add_argument("--height-invert", action="store_true",
                         help="the height map is a depth map (white = deep, e.g. LearnOpenGL's *_disp images)")
+    parser.add_argument("--normal-convention", choices=("gl", "dx"),
+                        help="the material's normal map: gl (OpenGL, Blender: green up) or dx (DirectX: green down); "
+                             "needed where the file name does not say")
     parser.add_argument("--albedo", help="albedo image (sRGB)")
     for name, p in PARAMETERS.items():
         kind = int if p.integer else float
@@ -118,7 +124,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ior", type=float, default=env.ior, help="index of refraction (refract, fresnel)")
     parser.add_argument("--dispersion", type=float, default=env.dispersion,
                         help="dispersion: red/blue indices are ior -/+ this")
-    parser.add_argument("--roughness", type=float, default=env.roughness, help="mip level of the lookups")
+    parser.add_argument("--roughness", type=float, default=env.roughness,
+                        help="GGX roughness of the environment lookups, 0 (mirror) to 1")
     parser.add_argument("--env-rotate", type=_vector, default=env.rotate,
                         help="the cube map's rotation x,y,z in degrees (its model matrix)")
     parser.add_argument("--env-param", default=env.param, choices=ENV_PARAMS,
@@ -140,8 +147,10 @@ def scene_from_args(args: argparse.Namespace) -> object:
     scene = Scene(
         technique=args.technique,
         mesh=args.mesh,
-        pattern=None if args.height else (args.pattern or "bricks"),
+        pattern=None if args.height or args.material else (args.pattern or "bricks"),
         height=args.height,
+        material=args.material,
+        normal_convention=args.normal_convention,
         height_invert=args.height_invert,
         albedo=args.albedo,
         shadows=args.shadows,
@@ -153,7 +162,10 @@ def scene_from_args(args: argparse.Namespace) -> object:
                               skybox=not args.no_skybox, param=args.env_param),
         **params,
     )
-    return scene.validated()
+    scene = scene.validated()
+    if scene.material is not None:
+        print(scene.material_set().describe(), file=sys.stderr)
+    return scene
 
 
 def cmd_render(args: argparse.Namespace) -> int:

@@ -6,8 +6,11 @@ the shaders read.
 Faces follow the Vulkan (and OpenGL) cube-map convention: layer order +x, −x, +y, −y, +z, −z,
 and face texel (s, t) (s to the right, t down the image, both in [0, 1]) looks along
 :func:`face_directions`. Images are uploaded as they are, as the course's ``glTexImage2D`` loop
-does. The cube is stored as ``rgba16float`` (an equirectangular source may be HDR) with
-box-filtered mip levels; ``--roughness`` picks a level, a cheap stand-in for prefiltering.
+does. The cube is stored as ``rgba16float`` (an equirectangular source may be HDR). Surfaces
+look it up through :class:`GgxPrefilter`'s levels: level 0 the cube itself, level k its GGX
+prefilter for roughness k / (levels - 1), computed on the GPU by ``wgsl/prefilter_ggx.wgsl``
+(:func:`prefilter_reference` is the numpy reference); ``--roughness`` and a material's
+roughness map pick the level. Course programs get GL's box-filtered mips (:func:`upload_cube`).
 """
 
 from __future__ import annotations
@@ -250,6 +253,100 @@ def upload_cube(gpu: Gpu, faces: np.ndarray) -> object:
     return upload_levels(gpu, levels, "rgba16float", "environment", depth=6)
 
 
+PREFILTER_SAMPLES = 256
+SMALLEST_PREFILTER_FACE = 8   # the roughest level's face size: coarser faces would show their texels
+
+
+def roughness_levels(size: int) -> int:
+    """How many prefiltered levels a cube of face ``size`` gets: halving down to 8x8 faces."""
+    levels = 1
+    while size >> levels >= SMALLEST_PREFILTER_FACE:
+        levels += 1
+    return levels
+
+
+class GgxPrefilter:
+    """The prefilter_ggx.wgsl kernel of one device: linear faces to the cube surfaces look up."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        from .compute import ComputeKernel
+
+        self.gpu = gpu
+        self.kernel = ComputeKernel(gpu, "prefilter_ggx.wgsl", [
+            ("uniform",), ("texture", "float", "cube"), ("sampler",), ("storage", "rgba16float", "2d-array"),
+        ])
+        self.sampler = gpu.device.create_sampler(mag_filter="linear", min_filter="linear", mipmap_filter="linear")
+
+    def run(self, faces: np.ndarray, samples: int = PREFILTER_SAMPLES) -> object:
+        """An rgba16float cube texture of linear ``faces`` (6, n, n, 3) with :func:`roughness_levels` levels."""
+        import wgpu
+
+        from .compute import uniform_words, workgroups
+
+        device = self.gpu.device
+        source = upload_cube(self.gpu, faces)
+        n = faces.shape[1]
+        levels = roughness_levels(n)
+        usage = (wgpu.TextureUsage.STORAGE_BINDING | wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST
+                 | wgpu.TextureUsage.COPY_SRC)
+        cube = device.create_texture(size=(n, n, 6), format="rgba16float", mip_level_count=levels, usage=usage,
+                                     label="environment (GGX prefiltered)")
+        encoder = device.create_command_encoder()
+        encoder.copy_texture_to_texture({"texture": source, "mip_level": 0, "origin": (0, 0, 0)},
+                                        {"texture": cube, "mip_level": 0, "origin": (0, 0, 0)}, (n, n, 6))
+        source_view = source.create_view(dimension="cube")
+        for level in range(1, levels):
+            params = uniform_words(self.gpu, [level / (levels - 1), samples, float(n), float(source.mip_level_count)])
+            target = cube.create_view(dimension="2d-array", base_mip_level=level, mip_level_count=1)
+            self.kernel.dispatch(encoder, [params, source_view, self.sampler, target],
+                                 workgroups((n >> level, n >> level, 6), (8, 8, 1)))
+        device.queue.submit([encoder.finish()])
+        return cube
+
+
+def texel_solid_angles(size: int) -> np.ndarray:
+    """(size, size) solid angle of each texel of a cube face (the same on every face)."""
+    def corner(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return np.arctan2(a * b, np.sqrt(a * a + b * b + 1))
+
+    edges = np.linspace(-1.0, 1.0, size + 1)
+    x0, x1 = edges[:-1][None, :], edges[1:][None, :]
+    y0, y1 = edges[:-1][:, None], edges[1:][:, None]
+    return corner(x1, y1) - corner(x0, y1) - corner(x1, y0) + corner(x0, y0)
+
+
+def prefilter_reference(faces: np.ndarray, directions: np.ndarray, roughness: float) -> np.ndarray:
+    """numpy reference of one prefiltered texel per direction (..., 3): the integral over every
+    source texel of radiance x GGX(h) x (n.l) with N = V, normalised by its own weight. Exact up to
+    the texel grid (no sampling), so it checks the kernel's importance sampling."""
+    n = faces.shape[1]
+    texels = face_directions(n).reshape(-1, 3)
+    radiance = faces.reshape(-1, 3)
+    solid = np.broadcast_to(texel_solid_angles(n), (6, n, n)).reshape(-1)
+    a2 = max(roughness, 1e-3) ** 4
+    out = np.empty((*directions.shape[:-1], 3))
+    for index in np.ndindex(directions.shape[:-1]):
+        normal = directions[index]
+        n_dot_l = texels @ normal
+        half = texels + normal
+        half /= np.linalg.norm(half, axis=-1, keepdims=True) + 1e-12
+        cos_h = half @ normal
+        d = a2 / (np.pi * (cos_h * cos_h * (a2 - 1) + 1) ** 2)
+        # The lobe in l: D(h) / (4 v.h), v.h = n.h here; times n.l and the texel's solid angle.
+        weight = np.where(n_dot_l > 0, d / (4 * np.maximum(cos_h, 1e-6)) * n_dot_l * solid, 0.0)
+        out[index] = weight @ radiance / weight.sum()
+    return out
+
+
+def irradiance_reference(faces: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Cosine-weighted mean radiance about each direction (..., 3): E(n) / pi."""
+    n = faces.shape[1]
+    texels = face_directions(n).reshape(-1, 3)
+    solid = np.broadcast_to(texel_solid_angles(n), (6, n, n)).reshape(-1)
+    weight = np.maximum(directions @ texels.T, 0.0) * solid
+    return weight @ faces.reshape(-1, 3) / weight.sum(-1, keepdims=True)
+
+
 def rotation(degrees: tuple[float, float, float]) -> np.ndarray:
     """The cube map's model matrix: rotations about x, then y, then z (degrees)."""
     ax, ay, az = (math.radians(d) for d in degrees)
@@ -270,7 +367,7 @@ class EnvironmentParams:
     reflectivity: float = 1.0     # reflect: mix of mirror and lit albedo (1 = pure mirror)
     ior: float = 1.5              # refract / fresnel: index of refraction of the surface
     dispersion: float = 0.02      # dispersion: indices ior - d, ior, ior + d for red, green, blue
-    roughness: float = 0.0        # mip level bias of the lookups, 0 = sharp
+    roughness: float = 0.0        # GGX roughness of the lookups: 0 = mirror, 1 = the roughest prefiltered level
     rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
     skybox: bool = True
     param: str = "cube"           # cube, sphere or cylinder map lookups
@@ -281,7 +378,7 @@ class EnvironmentParams:
         if self.param not in ENV_PARAMS:
             raise ParameterError(f"--env-param must be one of {', '.join(ENV_PARAMS)} (got {self.param!r})")
         checks = [("--reflectivity", self.reflectivity, 0.0, 1.0), ("--ior", self.ior, 1.0, 4.0),
-                  ("--dispersion", self.dispersion, 0.0, 0.5), ("--roughness", self.roughness, 0.0, 16.0)]
+                  ("--dispersion", self.dispersion, 0.0, 0.5), ("--roughness", self.roughness, 0.0, 1.0)]
         for flag, value, low, high in checks:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
                 raise ParameterError(f"{flag} must be between {low:g} and {high:g} (got {value!r})")

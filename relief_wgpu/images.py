@@ -165,11 +165,34 @@ def load_height(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarr
     unreadable, corrupt, empty, not 2-D, or larger than ``max_size`` pixels
     per side.
     """
-    label = f"height map '{Path(path)}'"
-    arr = _read(path, "height map", max_size)
+    return load_channel(path, "height map", max_size=max_size)
+
+
+def load_channel(path: PathLike, what: str, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+    """The first channel of an image as float32 (H, W) in [0, 1], linear: height, roughness,
+    ambient occlusion and metallic maps. ``what`` names the map in errors, as :func:`load_height`."""
+    arr = _read(path, what, max_size)
     if arr.ndim == 3:
         arr = arr[..., 0]
-    return np.ascontiguousarray(_to_unit(arr, label))
+    return np.ascontiguousarray(_to_unit(arr, f"{what} '{Path(path)}'"))
+
+
+def load_normal_map(path: PathLike, convention: str, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+    """A tangent-space normal map as float32 (H, W, 4) in this renderer's convention, rgb = n * 0.5 + 0.5.
+
+    The tangent frame's B is +v, and image row 0 is v = 0 (DESIGN §3): B points down the
+    picture, as DirectX's green does. An OpenGL map (green up) has its green flipped; the
+    values are linear, not sRGB.
+    """
+    label = f"normal map '{Path(path)}'"
+    arr = _read(path, "normal map", max_size)
+    if arr.ndim != 3 or arr.shape[2] < 3:
+        raise ImageError(f"{label} has {1 if arr.ndim == 2 else arr.shape[2]} channel(s): a normal map is RGB")
+    out = np.ones((*arr.shape[:2], 4), np.float32)
+    out[..., :3] = _to_unit(arr[..., :3], label)
+    if convention == "gl":
+        out[..., 1] = 1.0 - out[..., 1]
+    return out
 
 
 def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:

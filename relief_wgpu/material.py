@@ -47,6 +47,8 @@ assert MATERIAL_DTYPE.itemsize == MATERIAL_BYTES
 
 FLAG_CLAMP = 1  # MATERIAL_FLAG_CLAMP: discard hits that leave the tile
 FLAG_REPEAT = 2  # MATERIAL_FLAG_REPEAT: the maps repeat (tiled material)
+# MATERIAL_FLAG_ROUGHNESS / _AO / _METALLIC: the surface map's r / g / b channel holds that map
+SURFACE_FLAGS = {"roughness": 4, "ao": 8, "metallic": 16}
 SHADOW_MODES = ("none", "hard", "soft")
 
 
@@ -124,6 +126,7 @@ class MaterialParams:
     maxmip_levels: int = 1
     specular: tuple[float, float, float] = (0.25, 0.25, 0.25)
     shininess: float = 48.0
+    surface_maps: tuple[str, ...] = ()   # which of SURFACE_FLAGS the surface map holds
 
     def pack(self) -> bytes:
         """The Material block (std140)."""
@@ -138,7 +141,8 @@ class MaterialParams:
         block["refineSteps"] = self.refine_steps
         block["iterations"] = self.iterations
         block["shadowMode"] = SHADOW_MODES.index(self.shadows)
-        block["flags"] = (FLAG_CLAMP if self.clamp else 0) | (FLAG_REPEAT if self.repeat else 0)
+        block["flags"] = ((FLAG_CLAMP if self.clamp else 0) | (FLAG_REPEAT if self.repeat else 0)
+                          | sum(SURFACE_FLAGS[name] for name in self.surface_maps))
         block["maxMipLevels"] = self.maxmip_levels
         return block.tobytes()
 
@@ -176,6 +180,7 @@ class Layouts:
                 tex(9, sample="unfilterable-float"),      # maxMipMap
                 tex(10),                                  # relaxedConeMap
                 tex(11),                                  # environmentPlanar
+                tex(12),                                  # surfaceMap
             ],
         )
         self.object = device.create_bind_group_layout(label="Object", entries=[ubo(0)])
@@ -196,6 +201,7 @@ class MaterialMaps:
     distance: object | None = None
     environment: object | None = None
     environment_planar: object | None = None
+    surface: object | None = None   # roughness, ambient occlusion, metallic (r, g, b)
 
 
 def placeholder_textures(gpu: Gpu) -> dict[str, object]:

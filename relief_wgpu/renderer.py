@@ -24,9 +24,9 @@ from .environment import (
     CUBE_FACE_VIEWS,
     ENV_PARAMS,
     EnvironmentParams,
+    GgxPrefilter,
     load_environment,
     planar_map,
-    upload_cube,
     upload_planar,
 )
 from .errors import ImageError, ParameterError
@@ -38,6 +38,7 @@ from .material import (
     MATERIAL_BYTES,
     OBJECT_BYTES,
     SHADOW_MODES,
+    SURFACE_FLAGS,
     Layouts,
     Light,
     MaterialMaps,
@@ -47,9 +48,10 @@ from .material import (
     pack_object,
     placeholder_textures,
 )
+from .material_set import MaterialSet, find_material
 from .precompute import SurfaceMaps
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
-from .textures import srgb_to_linear, upload_albedo, upload_height
+from .textures import srgb_to_linear, upload_albedo, upload_height, upload_linear, upload_normal_map
 
 SOURCE_BUDGET = 2 * 1024**3      # height maps and albedos kept for reuse
 MATERIAL_BUDGET = 32 * 1024**2   # surface and distance maps per depth scale
@@ -78,6 +80,8 @@ class Scene:
     height: str | None = None
     height_invert: bool = False   # the file is a depth map (white = deep): H = 1 - value
     albedo: str | None = None
+    material: str | None = None   # a texture-set folder or material .toml (material_set.find_material)
+    normal_convention: str | None = None   # the material's normal map: "gl" (green up) or "dx"
     pattern_size: int = DEFAULT_PATTERN_SIZE
     depth_scale: float | None = None
     tiling: float | None = None
@@ -117,6 +121,12 @@ class Scene:
         given = getattr(self, name)
         return get_technique(self.technique).default(name) if given is None else given
 
+    def material_set(self) -> MaterialSet | None:
+        """The files of ``material`` and the role of each (None without a material)."""
+        if self.material is None:
+            return None
+        return find_material(self.material, self.height_invert, self.normal_convention)
+
     def automatic(self, name: str) -> bool:
         """Whether parameter ``name`` is not given and something other than a default decides it
         (the displacement grid follows the plane's footprint on screen)."""
@@ -127,7 +137,7 @@ class Scene:
         for name in ("technique", "mesh", "shadows"):
             if not isinstance(getattr(self, name), (str, os.PathLike)):
                 raise ParameterError(f"Scene {name} must be a string (got {getattr(self, name)!r})")
-        for name in ("pattern", "height", "albedo", "envmap"):
+        for name in ("pattern", "height", "albedo", "material", "envmap"):
             if getattr(self, name) is not None and not isinstance(getattr(self, name), (str, os.PathLike)):
                 raise ParameterError(f"Scene {name} must be a string or a path (got {getattr(self, name)!r})")
         for name, kind in (("camera", Camera), ("light", Light), ("env", EnvironmentParams)):
@@ -135,7 +145,15 @@ class Scene:
                 raise ParameterError(f"Scene {name} must be a {kind.__name__} (got {getattr(self, name)!r})")
         if not isinstance(self.height_invert, bool):
             raise ParameterError(f"Scene height_invert must be true or false (got {self.height_invert!r})")
-        if self.height_invert and self.height is None:
+        if self.material is not None:
+            if self.height is not None or self.albedo is not None:
+                raise ParameterError("--material brings its own height and albedo maps: give --material, or "
+                                     "--height/--albedo, not both")
+            self.material_set()  # the files must be there and their roles decided
+        elif self.normal_convention is not None:
+            raise ParameterError("--normal-convention says how a material's normal map is stored: give the "
+                                 "material with --material DIR or FILE.toml")
+        if self.height_invert and self.height is None and self.material is None:
             raise ParameterError("--height-invert inverts a height map file: give one with --height FILE")
         self.light.check()
         get_technique(self.technique)
@@ -144,9 +162,9 @@ class Scene:
                 PARAMETERS[name].check(getattr(self, name))
         if self.shadows not in SHADOW_MODES:
             raise ParameterError(f"--shadows must be one of {', '.join(SHADOW_MODES)} (got {self.shadows!r})")
-        if self.height is None and self.pattern is None:
+        if self.height is None and self.pattern is None and self.material is None:
             raise ParameterError("give a height map (--height FILE) or a pattern (--pattern NAME)")
-        if self.height is None:
+        if self.height is None and self.material is None:
             patterns.check_pattern_name(self.pattern)
         for what, value in (("height map", self.height), ("albedo", self.albedo),
                             ("mesh", self.mesh if str(self.mesh).lower().endswith(".obj") else None)):
@@ -222,11 +240,14 @@ class _Sources:
     height: object
     size: tuple[int, int]
     height_array: np.ndarray
+    normal: object | None = None        # a material's own normal map (else derived from the height)
+    surface: object | None = None       # a material's roughness / AO / metallic, packed
+    surface_maps: tuple[str, ...] = ()  # which of those it has
 
     @property
     def bytes(self) -> int:
         """GPU and host bytes held."""
-        return textures_bytes([self.albedo, self.height]) + self.height_array.nbytes
+        return textures_bytes([self.albedo, self.height, self.normal, self.surface]) + self.height_array.nbytes
 
 
 @dataclass
@@ -237,6 +258,7 @@ class _Material:
     size: tuple[int, int]
     params_buffer: object
     bind_group: object
+    surface_maps: tuple[str, ...] = ()   # what the surface map holds (MaterialParams.surface_maps)
 
     @property
     def bytes(self) -> int:
@@ -278,6 +300,7 @@ class Renderer:
         self._shared_maps: LruCache[_SharedMaps] = LruCache(
             SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed]))
         self._surface_maps: SurfaceMaps | None = None
+        self._ggx: GgxPrefilter | None = None
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
             TARGET_BUDGET, lambda t: memory.target_bytes(t.width, t.height, bool(t.aux)))
@@ -363,32 +386,67 @@ class Renderer:
         return self._meshes[key]
 
     def _sources(self, scene: Scene) -> _Sources:
-        """Albedo and height textures of the scene's images or pattern (uploaded once)."""
-        height_key = (
-            ("file", str(Path(scene.height).resolve())) if scene.height else ("pattern", scene.pattern,
-                                                                              scene.pattern_size)
-        )
+        """Albedo and height textures (and a material's other maps) of the scene's images, material
+        or pattern (uploaded once)."""
+        if scene.material:
+            height_key = ("material", str(Path(scene.material).resolve()), scene.normal_convention)
+        elif scene.height:
+            height_key = ("file", str(Path(scene.height).resolve()))
+        else:
+            height_key = ("pattern", scene.pattern, scene.pattern_size)
         key = (height_key, scene.height_invert, scene.albedo)
         if key not in self._source_cache:
-            max_size = self.gpu.device.limits["max-texture-dimension-2d"]
-            if scene.height:
-                size = images.image_size(scene.height)
-                if size is not None:
-                    memory.check_height_map(scene.height, *size)
-                height, albedo = images.load_height(scene.height, max_size=max_size), None
-                if scene.height_invert:
-                    height = 1.0 - height
-            else:
-                pattern = patterns.make_pattern(scene.pattern, scene.pattern_size)
-                height, albedo = pattern.height, pattern.albedo
-            if scene.albedo:
-                albedo = images.load_albedo(scene.albedo, max_size=max_size)
-            if albedo is None:
-                albedo = np.full((*height.shape, 4), 200, np.uint8)  # a neutral light grey
-                albedo[..., 3] = 255
-            self._source_cache[key] = _Sources(key, upload_albedo(self.gpu, albedo), upload_height(self.gpu, height),
-                                               (height.shape[1], height.shape[0]), height)
+            self._source_cache[key] = self._load_sources(key, scene)
         return self._source_cache[key]
+
+    def _load_sources(self, key: tuple, scene: Scene) -> _Sources:
+        """The textures of a material set in this renderer's conventions (H = 1 high, normals with
+        green down, roughness / AO / metallic linear), or of a height file or pattern."""
+        max_size = self.gpu.device.limits["max-texture-dimension-2d"]
+        material = scene.material_set()
+        height_file = material.height if material else scene.height
+        albedo_file = material.albedo if material else scene.albedo
+        if height_file:
+            size = images.image_size(height_file)
+            if size is not None:
+                memory.check_height_map(str(height_file), *size)
+            height, albedo = images.load_height(height_file, max_size=max_size), None
+            if (material.invert if material else scene.height_invert):
+                height = 1.0 - height
+        else:
+            pattern = patterns.make_pattern(scene.pattern, scene.pattern_size)
+            height, albedo = pattern.height, pattern.albedo
+        if albedo_file:
+            albedo = images.load_albedo(albedo_file, max_size=max_size)
+        if albedo is None:
+            albedo = np.full((*height.shape, 4), 200, np.uint8)  # a neutral light grey
+            albedo[..., 3] = 255
+        sources = _Sources(key, upload_albedo(self.gpu, albedo), upload_height(self.gpu, height),
+                           (height.shape[1], height.shape[0]), height)
+        if material and material.normal:
+            sources.normal = upload_normal_map(self.gpu, images.load_normal_map(
+                material.normal, material.normal_convention, max_size=max_size))
+        if material:
+            sources.surface_maps = tuple(kind for kind in SURFACE_FLAGS if getattr(material, kind) is not None)
+            sources.surface = self._surface_texture(material, sources.surface_maps, max_size)
+        return sources
+
+    def _surface_texture(self, material: MaterialSet, kinds: tuple[str, ...], max_size: int) -> object | None:
+        """A material's roughness, AO and metallic maps packed into r, g, b (None if it has none)."""
+        if not kinds:
+            return None
+        channels = {kind: images.load_channel(getattr(material, kind), f"{kind} map", max_size=max_size)
+                    for kind in kinds}
+        shapes = {kind: c.shape for kind, c in channels.items()}
+        if len(set(shapes.values())) > 1:
+            listed = ", ".join(f"{kind} {w}x{h}" for kind, (h, w) in shapes.items())
+            raise ImageError(f"material '{material.source}': the roughness, AO and metallic maps must be the "
+                             f"same size ({listed}): resize them to one size")
+        packed = np.zeros((*next(iter(shapes.values())), 4), np.float32)
+        packed[..., 1] = packed[..., 3] = 1.0   # open (no occlusion) where there is no AO map
+        for kind, channel in channels.items():
+            packed[..., list(SURFACE_FLAGS).index(kind)] = channel
+        return upload_linear(self.gpu, packed, "surface (roughness, ao, metallic)")
 
     def _material(self, scene: Scene, technique: Technique) -> _Material:
         """The bind group of the scene's maps; derived maps are rebuilt only when depth or tiling change.
@@ -406,14 +464,15 @@ class Renderer:
             if self._surface_maps is None:
                 self._surface_maps = SurfaceMaps(self.gpu)
             normal, offset = self._surface_maps.run(sources.height, scale, wrap=repeat)
-            maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=normal, offset=offset,
+            maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=sources.normal or normal,
+                                offset=offset, surface=sources.surface,
                                 environment=self._environment(scene.envmap),
                                 environment_planar=self._environment_planar(scene.envmap, scene.env.param))
             params_buffer = self.gpu.device.create_buffer(
                 size=MATERIAL_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST, label="Material"
             )
             group = self._material_group(maps, params_buffer, repeat)
-            self._materials[key] = _Material(maps, sources.size, params_buffer, group)
+            self._materials[key] = _Material(maps, sources.size, params_buffer, group, sources.surface_maps)
         material = self._materials[key]
         needs = set(technique.maps)
         changed = False
@@ -456,7 +515,7 @@ class Renderer:
 
     def set_environment(self, name: str, faces: np.ndarray) -> None:
         """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""
-        self._environments[name] = upload_cube(self.gpu, faces)
+        self._environments[name] = self._prefilter().run(faces)
         self._environment_faces_cache[name] = faces
         self._planar = {k: v for k, v in self._planar.items() if k[0] != name}
         for key in [k for k in self._materials.keys() if k[3] == name]:
@@ -484,8 +543,13 @@ class Renderer:
         if spec is None:
             return None
         if spec not in self._environments:
-            self._environments[spec] = upload_cube(self.gpu, self._environment_faces(spec))
+            self._environments[spec] = self._prefilter().run(self._environment_faces(spec))
         return self._environments[spec]
+
+    def _prefilter(self) -> GgxPrefilter:
+        if self._ggx is None:
+            self._ggx = GgxPrefilter(self.gpu)
+        return self._ggx
 
     def _environment_planar(self, spec: str | None, param: str) -> object | None:
         """The sphere or cylinder map of ``--envmap`` for ``--env-param`` (None for cube)."""
@@ -515,6 +579,7 @@ class Renderer:
             {"binding": 9, "resource": view(maps.maxmip, "r32")},
             {"binding": 10, "resource": view(maps.relaxed, "rg32")},
             {"binding": 11, "resource": view(maps.environment_planar, "rgba16")},
+            {"binding": 12, "resource": view(maps.surface, "rgba")},
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 
@@ -528,10 +593,11 @@ class Renderer:
 
     # -- drawing -----------------------------------------------------------------------------
 
-    def material_params(self, scene: Scene, size: tuple[int, int], maxmip: object | None = None) -> MaterialParams:
-        """The Material block values for ``scene`` on a height map of ``size`` texels."""
+    def material_params(self, scene: Scene, material: _Material) -> MaterialParams:
+        """The Material block values for ``scene`` drawn with ``material``'s maps."""
+        maxmip = material.maps.maxmip
         return MaterialParams(
-            height_size=size,
+            height_size=material.size,
             depth_scale=float(scene.value("depth_scale")),
             tiling=float(scene.value("tiling")),
             min_steps=int(scene.value("min_steps")),
@@ -542,6 +608,7 @@ class Renderer:
             clamp=scene.clamps_to_tile,
             repeat=scene.repeats,
             maxmip_levels=maxmip.mip_level_count if maxmip is not None else 1,
+            surface_maps=material.surface_maps,
         )
 
     def encode(self, scene: Scene, clear: bool = True, aux: bool = False) -> tuple[OffscreenTarget, object]:
@@ -565,7 +632,7 @@ class Renderer:
         queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light, scene.env,
                                                              has_env=scene.envmap is not None))
         queue.write_buffer(self._object_buffer, 0, pack_object(scene.model))
-        params = self.material_params(scene, material.size, material.maps.maxmip)
+        params = self.material_params(scene, material)
         queue.write_buffer(material.params_buffer, 0, params.pack())
 
         encoder = self.gpu.device.create_command_encoder()

@@ -96,3 +96,17 @@ def upload_height(gpu: Gpu, height: np.ndarray, label: str = "height") -> object
     dtype = np.float32 if fmt == "r32float" else np.float16
     levels = [level.astype(dtype) for level in mip_chain(height.astype(np.float64))]
     return upload_levels(gpu, levels, fmt, label)
+
+
+def upload_linear(gpu: Gpu, rgba: np.ndarray, label: str) -> object:
+    """Linear data (H, W, 4) float in [0, 1] (roughness, occlusion, ...) as ``rgba8unorm`` with
+    box-filtered mips: averaged as stored, not as light."""
+    levels = [np.round(np.clip(level, 0.0, 1.0) * 255.0).astype(np.uint8)
+              for level in mip_chain(rgba.astype(np.float64))]
+    return upload_levels(gpu, levels, "rgba8unorm", label)
+
+
+def upload_normal_map(gpu: Gpu, rgba: np.ndarray, label: str = "normal map (material)") -> object:
+    """A supplied normal map (H, W, 4) float, rgb = n * 0.5 + 0.5, as ``rgba16float``, one level: the
+    shaders read normals at level 0, as they read the derived normal map."""
+    return upload_levels(gpu, [rgba.astype(np.float16)], "rgba16float", label)

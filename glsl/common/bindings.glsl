@@ -14,7 +14,7 @@ layout(std140, set = 0, binding = 0) uniform Frame {
     vec4 viewport;           // width, height, 1/width, 1/height in pixels
     mat4 environmentInverse; // inverse of the cube map's model matrix (course: inverse(modelCubeMapMatrix))
     vec4 environment;        // x: mode (0 none, 1 reflect, 2 refract, 3 fresnel, 4 dispersion),
-                             // y: reflectivity, z: roughness (mip level),
+                             // y: reflectivity, z: GGX roughness of the lookups (0..1),
                              // w: 0 no environment, 1 cube map, 2 sphere map, 3 cylinder map
                              //    (also the pipeline constant RELIEF_ENV_PARAM)
     vec4 refraction;         // rgb: indices of refraction per channel (dispersion), a: the index
@@ -64,6 +64,9 @@ layout(set = 1, binding = 9) uniform texture2D maxMipMap;
 layout(set = 1, binding = 10) uniform texture2D relaxedConeMap;
 // Group 1, binding 11: the environment as a sphere or cylinder map (--env-param).
 layout(set = 1, binding = 11) uniform texture2D environmentPlanar;
+// Group 1, binding 12: the surface map of a material set: roughness, ambient occlusion and
+// metallic in r, g, b (linear), each valid where its MATERIAL_FLAG_ bit is set.
+layout(set = 1, binding = 12) uniform texture2D surfaceMap;
 
 // Group 2, binding 0: the object's transforms.
 layout(std140, set = 2, binding = 0) uniform Object {
@@ -73,11 +76,15 @@ layout(std140, set = 2, binding = 0) uniform Object {
 
 #define MATERIAL_FLAG_CLAMP 1
 #define MATERIAL_FLAG_REPEAT 2
+#define MATERIAL_FLAG_ROUGHNESS 4
+#define MATERIAL_FLAG_AO 8
+#define MATERIAL_FLAG_METALLIC 16
 
 // Combined samplers do not exist in WebGPU: build them at the point of use.
 #define ALBEDO sampler2D(albedoMap, materialSampler)
 #define HEIGHT sampler2D(heightMap, materialSampler)
 #define NORMALS sampler2D(normalMap, materialSampler)
+#define SURFACE sampler2D(surfaceMap, materialSampler)
 #define OFFSETS sampler2D(offsetMap, materialSampler)
 #define RELAXED_CONES sampler2D(relaxedConeMap, materialSampler)
 #define ENVIRONMENT samplerCube(environmentMap, materialSampler)

@@ -1,0 +1,209 @@
+"""Texture sets as asset libraries ship them: which file is which map.
+
+``--material DIR`` reads the file names of a downloaded set (Poly Haven's
+``brick_wall_001_nor_gl_1k.png``, ambientCG's ``Bricks076_1K-PNG_NormalGL.png``,
+LearnOpenGL's ``bricks2_disp.jpg``) and decides each file's map by the last word of its
+name; ``--material FILE.toml`` names the files outright. Whatever cannot be decided
+from the names (two candidates for one map, a normal map of unknown convention) stops with
+a message that says what to add, rather than being guessed.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+from .errors import ImageError, ParameterError
+
+MAP_KINDS = ("albedo", "height", "normal", "roughness", "ao", "metallic")
+NORMAL_CONVENTIONS = ("gl", "dx")
+IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".bmp", ".tga", ".exr"}
+
+# The last word (or two) of a file name and the map it names. "depth" names a depth map
+# (white = deep); "disp"/"displacement"/"height" name heights (white = high), as asset
+# libraries export them.
+_KIND_WORDS: dict[tuple[str, ...], str] = {
+    **{(w,): "albedo" for w in ("albedo", "basecolor", "diffuse", "diff", "col", "color", "colour")},
+    ("base", "color"): "albedo",
+    ("base", "colour"): "albedo",
+    **{(w,): "height" for w in ("height", "disp", "displacement", "depth")},
+    **{(w,): "normal" for w in ("normal", "nor", "nrm", "normals")},
+    **{(w,): "roughness" for w in ("roughness", "rough")},
+    **{(w,): "ao" for w in ("ao", "occlusion", "ambientocclusion")},
+    ("ambient", "occlusion"): "ao",
+    **{(w,): "metallic" for w in ("metallic", "metalness", "metal")},
+}
+_CONVENTION_WORDS = {"gl": "gl", "ogl": "gl", "opengl": "gl", "dx": "dx", "directx": "dx"}
+# Words that say nothing about the map: resolutions and file-format tags (ambientCG's "1K-PNG").
+_NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|png|jpg|jpeg|exr|tif|tiff)$")
+_TOML_KEYS = {*MAP_KINDS, "invert", "normal_convention"}
+
+
+def name_words(stem: str) -> list[str]:
+    """The lower-case words of a file name: split at separators and camelCase, noise dropped."""
+    parts = re.split(r"[_\-.\s]+", stem)
+    words = []
+    for part in parts:
+        words += re.findall(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+|\d+[A-Za-z]*", part)
+    return [w.lower() for w in words if not _NOISE.match(w.lower())]
+
+
+def classify(path: Path) -> tuple[str, str | None] | None:
+    """(map kind, normal convention or None) that ``path``'s name ends in, or None."""
+    words = name_words(path.stem)
+    convention = None
+    if words and words[-1] in _CONVENTION_WORDS:
+        convention = _CONVENTION_WORDS[words[-1]]
+        words = words[:-1]
+        if not words or _KIND_WORDS.get((words[-1],)) != "normal":
+            return None  # "_gl" after anything but a normal map's word
+    for length in (2, 1):
+        kind = _KIND_WORDS.get(tuple(words[-length:])) if len(words) >= length else None
+        if kind:
+            return kind, convention
+    return None
+
+
+@dataclass(frozen=True)
+class MaterialSet:
+    """The files of one material, each None where the set has no such map."""
+
+    source: Path
+    height: Path
+    albedo: Path | None = None
+    normal: Path | None = None
+    roughness: Path | None = None
+    ao: Path | None = None
+    metallic: Path | None = None
+    invert: bool = False                     # the height file is a depth map (white = deep)
+    normal_convention: str | None = None     # "gl" (green up) or "dx" (green down); set with normal
+    notes: tuple[str, ...] = field(default=(), compare=False)  # how each decision was made
+
+    def describe(self) -> str:
+        """Which file became which map, one line each: what ``--material`` prints."""
+        lines = [f"material {self.source}:"]
+        for kind in MAP_KINDS:
+            path = getattr(self, kind)
+            if path is None:
+                continue
+            how = ""
+            if kind == "height":
+                how = " (depth map, inverted: H = 1 - value)" if self.invert else " (white = high)"
+            elif kind == "normal":
+                green = "up" if self.normal_convention == "gl" else "down"
+                how = f" ({self.normal_convention.upper()} convention, green {green})"
+            elif kind == "albedo":
+                how = " (sRGB)"
+            else:
+                how = " (linear)"
+            lines.append(f"  {kind:<9} {path.name}{how}")
+        lines += [f"  {note}" for note in self.notes]
+        return "\n".join(lines)
+
+
+def find_material(spec: str | Path, invert: bool = False, normal_convention: str | None = None) -> MaterialSet:
+    """The material of a texture-set folder or a ``.toml`` that names its files.
+
+    ``invert`` (``--height-invert``) marks the height file as a depth map; ``normal_convention``
+    (``--normal-convention``) says the normal map's convention where its name does not, and wins
+    where it does. Raises ParameterError or ImageError naming the folder or file and what to do.
+    """
+    if normal_convention is not None and normal_convention not in NORMAL_CONVENTIONS:
+        raise ParameterError(f"--normal-convention must be gl or dx (got {normal_convention!r})")
+    path = Path(spec)
+    if path.is_dir():
+        return _from_folder(path, invert, normal_convention)
+    if path.suffix.lower() == ".toml" and path.is_file():
+        return _from_toml(path, invert, normal_convention)
+    if not path.exists():
+        raise ImageError(f"material '{path}' does not exist: give a texture-set folder or a material .toml")
+    raise ParameterError(f"material '{path}' is neither a folder nor a .toml file: give the folder of the "
+                         "texture set, or a .toml naming its maps (docs/materials.md)")
+
+
+def _from_folder(folder: Path, invert: bool, convention: str | None) -> MaterialSet:
+    found: dict[str, list[tuple[Path, str | None]]] = {}
+    ignored = []
+    for path in sorted(folder.iterdir()):
+        if not path.is_file() or path.suffix.lower() not in IMAGE_SUFFIXES:
+            continue
+        kind = classify(path)
+        if kind is None:
+            ignored.append(path.name)
+        else:
+            found.setdefault(kind[0], []).append((path, kind[1]))
+    notes = []
+    chosen: dict[str, Path] = {}
+    normal_convention = None
+    for kind, candidates in found.items():
+        if kind == "normal":
+            conventions = {c for _, c in candidates}
+            if len(candidates) > 1 and len(conventions) == len(candidates) and None not in conventions:
+                # The same normals in both conventions (Poly Haven, ambientCG): the one asked for, else GL.
+                want = convention or "gl"
+                candidates = [(p, c) for p, c in candidates if c == want]
+                notes.append(f"(both conventions present: took the {want.upper()} one)")
+        if len(candidates) > 1:
+            names = ", ".join(p.name for p, _ in candidates)
+            raise ParameterError(f"material '{folder}': {len(candidates)} files could be the {kind} map ({names}): "
+                                 "keep one, or name the files in a material .toml (docs/materials.md)")
+        chosen[kind], named_convention = candidates[0]
+        if kind == "normal":
+            normal_convention = convention or named_convention
+            if convention and named_convention and convention != named_convention:
+                notes.append(f"(--normal-convention {convention} overrides the name's {named_convention})")
+    if ignored:
+        notes.append(f"ignored: {', '.join(ignored)} (no map kind in the name)")
+    if "height" not in chosen:
+        raise ImageError(f"material '{folder}' has no height map (a file named *_height, *_disp, *_displacement "
+                         "or *_depth): the relief techniques need one")
+    depth_named = name_words(chosen["height"].stem)[-1] == "depth"
+    if depth_named and not invert:
+        notes.append("(the height file is named *_depth: read as a depth map, white = deep)")
+    return _checked(MaterialSet(folder, invert=invert or depth_named, normal_convention=normal_convention,
+                                notes=tuple(notes), **chosen))
+
+
+def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"material file '{path}' is not valid TOML: {exc}") from None
+    unknown = sorted(set(data) - _TOML_KEYS)
+    if unknown:
+        raise ParameterError(f"material file '{path}': unknown key {unknown[0]!r}; the keys are "
+                             f"{', '.join(sorted(_TOML_KEYS))}")
+    maps: dict[str, Path] = {}
+    for kind in MAP_KINDS:
+        if kind in data:
+            if not isinstance(data[kind], str):
+                raise ParameterError(f"material file '{path}': {kind} must be a file name (got {data[kind]!r})")
+            maps[kind] = (path.parent / data[kind]).resolve()
+    if "height" not in maps:
+        raise ParameterError(f"material file '{path}' names no height map: add height = \"FILE\"")
+    toml_invert = data.get("invert", False)
+    if not isinstance(toml_invert, bool):
+        raise ParameterError(f"material file '{path}': invert must be true or false (got {toml_invert!r})")
+    named = data.get("normal_convention")
+    if named is not None and named not in NORMAL_CONVENTIONS:
+        raise ParameterError(f"material file '{path}': normal_convention must be \"gl\" or \"dx\" (got {named!r})")
+    normal_convention = convention or named
+    if "normal" in maps and normal_convention is None:
+        classified = classify(maps["normal"])
+        normal_convention = classified[1] if classified else None
+    return _checked(MaterialSet(path, invert=invert or toml_invert,
+                                normal_convention=normal_convention if "normal" in maps else None, **maps))
+
+
+def _checked(material: MaterialSet) -> MaterialSet:
+    for f in fields(material):
+        value = getattr(material, f.name)
+        if f.name in MAP_KINDS and value is not None and not value.is_file():
+            raise ImageError(f"material '{material.source}': {f.name} map '{value}' does not exist: check the path")
+    if material.normal is not None and material.normal_convention is None:
+        raise ParameterError(f"material '{material.source}': the normal map '{material.normal.name}' does not say "
+                             "its convention (no _gl or _dx in its name): pass --normal-convention gl (OpenGL, "
+                             "Blender: green up) or dx (DirectX, Unreal: green down)")
+    return material

@@ -1,0 +1,322 @@
+"""Texture sets as asset libraries name them (issue 15): which file becomes which map, depth maps,
+both normal-map conventions, roughness / AO / metallic, and the GGX-prefiltered environment.
+
+The sets are written by the tests: 64² maps of a smooth field of bumps, named like downloads."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+from conftest import image_difference, small_camera
+
+from relief_wgpu.environment import (
+    GgxPrefilter,
+    face_directions,
+    irradiance_reference,
+    prefilter_reference,
+    procedural_cube,
+    roughness_levels,
+)
+from relief_wgpu.errors import ImageError, ParameterError
+from relief_wgpu.gpu import read_texture
+from relief_wgpu.material import Light
+from relief_wgpu.material_set import classify, find_material
+from relief_wgpu.renderer import Scene
+
+SIZE = 64
+DEPTH = 0.08
+CAMERA = small_camera(eye=(0.0, 0.75, 0.75))
+
+
+def bumps(size: int = SIZE) -> np.ndarray:
+    """H in [0.1, 0.9]: smooth bumps, two per side, so every normal direction occurs."""
+    c = (np.arange(size) + 0.5) / size
+    u, v = np.meshgrid(c, c)   # u along columns, v down the rows (row 0 is v = 0)
+    return 0.5 + 0.2 * np.sin(2 * np.pi * 2 * u) + 0.2 * np.sin(2 * np.pi * 2 * v + 0.7)
+
+
+def gl_normals(height: np.ndarray, scale: float) -> np.ndarray:
+    """What a baker writes for an OpenGL (green up) normal map: n = (-dH/dx, -dH/dy, 1) with y up
+    the picture, i.e. against the rows; slopes in uv units times the depth scale. Central
+    differences with wrap-around, as the map tiles."""
+    rows, cols = height.shape
+    dh_dx = (np.roll(height, -1, 1) - np.roll(height, 1, 1)) * 0.5 * cols
+    dh_down = (np.roll(height, -1, 0) - np.roll(height, 1, 0)) * 0.5 * rows
+    n = np.stack([-scale * dh_dx, scale * dh_down, np.ones_like(height)], -1)   # dH/dy_up = -dH/d(down)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def png16(path: Path, values: np.ndarray) -> Path:
+    """A 16-bit PNG, grey or RGB (Pillow cannot write 16-bit colour: imagecodecs does)."""
+    import imagecodecs
+
+    path.write_bytes(imagecodecs.png_encode(np.round(np.clip(values, 0, 1) * 65535).astype(np.uint16)))
+    return path
+
+
+def write_set(folder: Path, names: dict[str, str], *, height: np.ndarray | None = None,
+              convention: str = "gl", constants: dict[str, float] | None = None) -> Path:
+    """A texture set in ``folder``: {kind: file name}; the maps are the bumps field and its normals."""
+    folder.mkdir(parents=True, exist_ok=True)
+    h = bumps() if height is None else height
+    constants = constants or {}
+    for kind, name in names.items():
+        path = folder / name
+        if kind == "albedo":
+            albedo = np.zeros((SIZE, SIZE, 3), np.uint8)
+            albedo[..., 0], albedo[..., 1], albedo[..., 2] = 180, 140, 90
+            iio.imwrite(path, albedo)
+        elif kind == "height":
+            png16(path, h)
+        elif kind == "depth":
+            png16(path, 1.0 - h)
+        elif kind == "normal":
+            encoded = gl_normals(h, DEPTH) * 0.5 + 0.5
+            if convention == "dx":
+                encoded[..., 1] = 1.0 - encoded[..., 1]
+            png16(path, encoded)
+        else:
+            png16(path, np.full((SIZE, SIZE), constants.get(kind, 0.5)))
+    return folder
+
+
+POLY_HAVEN = {"albedo": "brick_wall_001_diff_1k.png", "height": "brick_wall_001_disp_1k.png",
+              "normal": "brick_wall_001_nor_gl_1k.png", "roughness": "brick_wall_001_rough_1k.png",
+              "ao": "brick_wall_001_ao_1k.png"}
+AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PNG_Displacement.png",
+              "normal": "Bricks076_1K-PNG_NormalDX.png", "roughness": "Bricks076_1K-PNG_Roughness.png",
+              "ao": "Bricks076_1K-PNG_AmbientOcclusion.png", "metallic": "Bricks076_1K-PNG_Metalness.png"}
+
+
+# -- which file is which map ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("name", "expected"), [
+    ("brick_wall_001_nor_gl_1k.png", ("normal", "gl")),
+    ("brick_wall_001_nor_dx_1k.exr", ("normal", "dx")),
+    ("Bricks076_1K-PNG_NormalGL.png", ("normal", "gl")),
+    ("Bricks076_1K-PNG_Color.png", ("albedo", None)),
+    ("rock_BaseColor.png", ("albedo", None)),
+    ("rock_base_color.jpg", ("albedo", None)),
+    ("bricks2_disp.jpg", ("height", None)),
+    ("toy_box_depth.png", ("height", None)),
+    ("wood_Roughness.jpg", ("roughness", None)),
+    ("Bricks076_1K-PNG_AmbientOcclusion.png", ("ao", None)),
+    ("plate_occlusion_2k.png", ("ao", None)),
+    ("plate_Metalness.png", ("metallic", None)),
+    ("toy_box_normal.png", ("normal", None)),
+    ("brick_wall_001_arm_1k.png", None),     # packed AO/rough/metal: not read
+    ("notes_gl.png", None),                  # a convention word after something that is no normal map
+    ("bricks2.jpg", None),
+])
+def test_file_names_decide_the_map(name, expected):
+    assert classify(Path(name)) == expected
+
+
+@pytest.mark.parametrize("names", [POLY_HAVEN, AMBIENT_CG], ids=["polyhaven", "ambientcg"])
+def test_a_downloaded_set_is_found_whole(tmp_path, names):
+    convention = "dx" if "NormalDX" in names["normal"] else "gl"
+    folder = write_set(tmp_path / "set", names, convention=convention)
+    (folder / "preview.jpg").write_bytes(b"")   # asset libraries ship previews: ignored, and said so
+    found = find_material(folder)
+    for kind, name in names.items():
+        assert getattr(found, kind).name == name
+    assert found.normal_convention == convention and not found.invert
+    text = found.describe()
+    assert all(name in text for name in names.values()) and "ignored: preview.jpg" in text
+
+
+def test_both_conventions_present_takes_the_one_asked_for(tmp_path):
+    folder = write_set(tmp_path / "set", {"height": "a_disp.png", "normal": "a_nor_gl.png"})
+    write_set(folder, {"normal": "a_nor_dx.png"}, convention="dx")
+    assert find_material(folder).normal.name == "a_nor_gl.png"
+    dx = find_material(folder, normal_convention="dx")
+    assert dx.normal.name == "a_nor_dx.png" and dx.normal_convention == "dx"
+
+
+def test_two_candidates_for_one_map_stop_with_both_named(tmp_path):
+    folder = write_set(tmp_path / "set", {"height": "a_disp_1k.png", "albedo": "a_diff_1k.png"})
+    write_set(folder, {"albedo": "a_diff_2k.png"})
+    with pytest.raises(ParameterError, match=r"2 files could be the albedo map \(a_diff_1k.png, a_diff_2k.png\)"):
+        find_material(folder)
+
+
+def test_a_normal_map_of_unknown_convention_is_not_guessed(tmp_path):
+    folder = write_set(tmp_path / "set", {"height": "toy_box_disp.png", "normal": "toy_box_normal.png"})
+    with pytest.raises(ParameterError, match="--normal-convention gl"):
+        find_material(folder)
+    assert find_material(folder, normal_convention="dx").normal_convention == "dx"
+
+
+def test_a_set_without_height_and_a_missing_folder_say_so(tmp_path):
+    folder = write_set(tmp_path / "set", {"albedo": "a_col.png"})
+    with pytest.raises(ImageError, match="no height map"):
+        find_material(folder)
+    with pytest.raises(ImageError, match="does not exist"):
+        find_material(tmp_path / "nowhere")
+
+
+def test_a_toml_names_the_files(tmp_path):
+    write_set(tmp_path, {"depth": "weird name.png", "normal": "n.png", "albedo": "c.png"}, convention="dx")
+    toml = tmp_path / "stone.toml"
+    toml.write_text('height = "weird name.png"\ninvert = true\nnormal = "n.png"\nnormal_convention = "dx"\n'
+                    'albedo = "c.png"\n')
+    found = find_material(toml)
+    assert found.height.name == "weird name.png" and found.invert and found.normal_convention == "dx"
+    toml.write_text('height = "weird name.png"\nnormals = "n.png"\n')
+    with pytest.raises(ParameterError, match=r"unknown key 'normals'"):
+        find_material(toml)
+    toml.write_text('height = "missing.png"\n')
+    with pytest.raises(ImageError, match=r"missing\.png"):
+        find_material(toml)
+
+
+def test_material_excludes_height_and_albedo_and_convention_needs_a_material(tmp_path):
+    folder = write_set(tmp_path / "set", {"height": "a_disp.png"})
+    with pytest.raises(ParameterError, match="not both"):
+        Scene(material=str(folder), albedo=str(folder / "a_disp.png")).validated()
+    with pytest.raises(ParameterError, match="--normal-convention"):
+        Scene(normal_convention="gl").validated()
+
+
+# -- what the maps do in the image -------------------------------------------------------------
+
+
+def render(renderer, technique: str = "normal", **fields) -> np.ndarray:
+    scene = Scene(technique=technique, camera=CAMERA, **fields)
+    return renderer.render(scene).color
+
+
+def test_an_inverted_depth_map_renders_as_its_height_map(renderer, tmp_path):
+    heights = write_set(tmp_path / "h", {"height": "rock_height.png"})
+    depths = write_set(tmp_path / "d", {"depth": "rock_depth.png"})       # *_depth: inverted by its name
+    flagged = write_set(tmp_path / "f", {"depth": "rock_disp.png"})       # a depth map named *_disp
+    assert find_material(depths).invert and not find_material(flagged).invert
+    for technique in ("relief", "maxmip"):
+        expected = render(renderer, technique, material=str(heights))
+        assert image_difference(render(renderer, technique, material=str(depths)), expected) == (0.0, 0.0)
+        assert image_difference(render(renderer, technique, material=str(flagged), height_invert=True),
+                                expected) == (0.0, 0.0)
+        # The same file read as a height map is another surface: the flag matters.
+        assert image_difference(render(renderer, technique, material=str(flagged)), expected)[1] > 2.0
+
+
+def test_both_normal_conventions_shade_as_the_height_does(renderer, tmp_path):
+    derived = render(renderer, material=str(write_set(tmp_path / "h", {"height": "a_disp.png"})))
+    gl = render(renderer, material=str(write_set(tmp_path / "gl", {"height": "a_disp.png",
+                                                                    "normal": "a_nor_gl.png"})))
+    dx = render(renderer, material=str(write_set(tmp_path / "dx", {"height": "a_disp.png",
+                                                                    "normal": "a_nor_dx.png"}, convention="dx")))
+    wrong = render(renderer, material=str(tmp_path / "dx"), normal_convention="gl")
+    # A supplied map in either convention shades like the normals derived from the same heights
+    # (the maps differ only by float16 vs 16-bit quantisation)...
+    assert image_difference(gl, derived)[1] < 0.3
+    assert image_difference(dx, gl)[0] <= 1.0
+    # ... and the same map read in the other convention lights the bumps from the other side.
+    assert image_difference(wrong, gl)[1] > 3 * max(image_difference(gl, derived)[1], 0.3)
+
+
+def luminance(image: np.ndarray) -> np.ndarray:
+    return image[..., :3].astype(np.float64) @ [0.2126, 0.7152, 0.0722]
+
+
+def test_ambient_occlusion_darkens_only_where_the_light_does_not_reach(renderer, tmp_path):
+    open_set = str(write_set(tmp_path / "open", {"height": "a_disp.png", "ao": "a_ao.png"}, constants={"ao": 1.0}))
+    closed = str(write_set(tmp_path / "closed", {"height": "a_disp.png", "ao": "a_ao.png"}, constants={"ao": 0.0}))
+    plain = str(write_set(tmp_path / "plain", {"height": "a_disp.png"}))
+    assert image_difference(render(renderer, material=open_set), render(renderer, material=plain)) == (0.0, 0.0)
+    lit, dark = luminance(render(renderer, material=open_set)), luminance(render(renderer, material=closed))
+    surface = lit > 40
+    assert np.all(dark[surface] <= lit[surface] + 0.5) and np.mean(lit[surface] - dark[surface]) > 3.0
+
+
+def test_roughness_spreads_the_highlight_and_metal_tints_it(renderer, tmp_path):
+    mirror = Light(position=(0.0, 0.75, -0.75))   # the eye's mirror image: the highlight in mid-image
+
+    def lit(name: str, **constants: float) -> np.ndarray:
+        names = {"height": "a_disp.png", "albedo": "a_col.png"} | {kind: f"a_{kind}.png" for kind in constants}
+        folder = write_set(tmp_path / name, names, constants=constants, height=np.full((SIZE, SIZE), 0.5))
+        return render(renderer, "texture", material=str(folder), light=mirror)
+
+    smooth, rough = luminance(lit("smooth", roughness=0.2)), luminance(lit("rough", roughness=0.9))
+    assert smooth.max() > 250 > rough.max() + 50          # a sharp highlight; on the rough plane, none
+    assert np.sum(smooth > rough.max() + 10) < smooth.size / 20   # and a small one
+    metal, dielectric = lit("metal", roughness=0.5, metallic=1.0), lit("dielectric", roughness=0.5)
+    peak = np.unravel_index(np.argmax(luminance(metal)), metal.shape[:2])
+    r, g, b = metal[peak][:3].astype(int)
+    assert r > g + 10 > b + 20                             # the highlight takes the albedo's colour (180, 140, 90)
+    assert np.ptp(dielectric[peak][:3].astype(int)) < np.ptp(metal[peak][:3].astype(int))
+
+
+def test_the_cli_prints_which_file_became_which_map(tmp_path):
+    folder = write_set(tmp_path / "set", POLY_HAVEN)
+    out = tmp_path / "m.png"
+    proc = subprocess.run([sys.executable, "-m", "relief_wgpu", "render", "--material", str(folder), "--size", "64",
+                           "-o", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "normal    brick_wall_001_nor_gl_1k.png (GL convention, green up)" in proc.stderr
+    assert "height    brick_wall_001_disp_1k.png (white = high)" in proc.stderr
+    assert out.is_file()
+    proc = subprocess.run([sys.executable, "-m", "relief_wgpu", "render", "--normal-convention", "gl", "-o",
+                           str(tmp_path / "x.png")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "--material" in proc.stderr and not (tmp_path / "x.png").exists()
+
+
+# -- the environment's roughness levels ----------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def prefiltered(gpu):
+    faces = procedural_cube("sky", 32)
+    cube = GgxPrefilter(gpu).run(faces)
+    levels = [np.stack([read_texture(gpu.device, cube, 4, np.float16, mip_level=k, layer=f)[..., :3]
+                        for f in range(6)]).astype(np.float64) for k in range(cube.mip_level_count)]
+    return faces, levels
+
+
+def test_prefiltered_level_0_is_the_cube(prefiltered):
+    faces, levels = prefiltered
+    assert len(levels) == roughness_levels(32) == 3
+    assert np.array_equal(levels[0], faces.astype(np.float16).astype(np.float64))
+
+
+def test_prefiltered_levels_follow_the_ggx_lobe(prefiltered):
+    faces, levels = prefiltered
+    for k in range(1, len(levels)):
+        reference = prefilter_reference(faces, face_directions(32 >> k), k / (len(levels) - 1))
+        relative = np.abs(levels[k] - reference) / (reference + 1e-3)
+        assert relative.mean() < 0.03 and relative.max() < 0.15, (k, relative.mean(), relative.max())
+
+
+def test_roughness_1_is_close_to_the_cosine_weighted_irradiance(prefiltered):
+    faces, levels = prefiltered
+    irradiance = irradiance_reference(faces, face_directions(32 >> (len(levels) - 1)))
+    relative = np.abs(levels[-1] - irradiance) / (irradiance + 1e-3)
+    assert relative.mean() < 0.03 and relative.max() < 0.2
+    # and far from the sharp cube: the test would notice box mips or no filtering
+    sharp = faces[:, 2::4, 2::4]
+    assert np.mean(np.abs(sharp - irradiance) / (irradiance + 1e-3)) > 5 * relative.mean()
+
+
+def test_a_job_file_scene_takes_a_material(tmp_path, renderer):
+    from relief_wgpu.batch import load_job, run_job
+
+    folder = write_set(tmp_path / "set", AMBIENT_CG, convention="dx")
+    job_file = tmp_path / "job.toml"
+    job_file.write_text(f'techniques = ["relief"]\n[output]\ndir = "{tmp_path / "out"}"\nsize = 64\n'
+                        f'[[scene]]\nname = "bricks"\nmaterial = "{folder}"\n[views]\neyes = [[0.0, 0.75, 0.75]]\n')
+    job = load_job(job_file)
+    assert job.items[0].scene.material_set().normal.name == AMBIENT_CG["normal"]
+    run_job(job, renderer, quiet=True)
+    image = iio.imread(tmp_path / "out" / "bricks-relief-000.png")
+    direct = renderer.render(Scene(technique="relief", material=str(folder),
+                                   camera=small_camera(64, eye=(0.0, 0.75, 0.75)))).color
+    assert image_difference(image, direct) == (0.0, 0.0)
+    job_file.write_text(job_file.read_text().replace('material = ', 'normal_convention = "up"\nmaterial = '))
+    with pytest.raises(ParameterError, match="normal-convention must be gl or dx"):
+        load_job(job_file)
