@@ -477,12 +477,6 @@ class Renderer:
         needs = set(technique.maps)
         changed = False
         if {"cone", "maxmip", "distance"} & needs and material.maps.cone is None:
-            w, h = sources.size
-            if repeat and (w & (w - 1) or h & (h - 1) or w != h):
-                raise ParameterError(
-                    f"technique {technique.name!r} with --tiling needs a square power-of-two height map "
-                    f"(this one is {w}x{h}): resize it, or use --tiling 1"
-                )
             shared = self._shared(sources, repeat)
             if shared.cone is None:
                 shared.maxmip, shared.cone = self._map_cache.cones(sources.height_array, sources.height, wrap=repeat)

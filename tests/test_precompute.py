@@ -36,10 +36,12 @@ from relief_wgpu.precompute import ConeMaps, cone_map_reference, maxmip_referenc
 
 
 @pytest.mark.parametrize("pattern, size, wrap", [("bricks", 8, False), ("rivets", 32, True), ("steps", 24, False),
-                                                 ("noise", 20, True)])
+                                                 ("noise", 20, True), ("noise", (20, 12), True),
+                                                 ("bumps", (18, 30), True), ("rivets", (24, 40), False)])
 def test_maxmip_and_cone_map_match_their_references(gpu, pattern, size, wrap):
-    height = patterns.make_pattern(pattern, 64).height[:size, :size] if size < 64 else patterns.make_pattern(
-        pattern, size).height
+    """Square, non-square and non-power-of-two maps, tiled or not (rows x cols where a pair)."""
+    rows, cols = size if isinstance(size, tuple) else (size, size)
+    height = patterns.make_pattern(pattern, 64).height[:rows, :cols]
     maxmip, cones = ConeMaps(gpu).run(upload_height(gpu, height), wrap)
     for k, expected in enumerate(maxmip_reference(height, wrap)):
         level = read_texture(gpu.device, maxmip, 1, np.float32, mip_level=k)[..., 0]
@@ -50,7 +52,7 @@ def test_maxmip_and_cone_map_match_their_references(gpu, pattern, size, wrap):
     # Conservative: never wider than the exact cone, so a cone holds no surface point ...
     assert np.all(got[..., 0] <= exact[..., 0] * (1 + 1e-5) + 1e-7)
     # ... and not much narrower: exact within the 7-texel level-0 radius, close beyond it.
-    if size <= 8:
+    if max(rows, cols) <= 8:
         assert np.allclose(got[..., 0], exact[..., 0], rtol=1e-5)
     assert np.mean(got[..., 0] / np.maximum(exact[..., 0], 1e-9)) > 0.75
 
@@ -95,18 +97,19 @@ def test_cone_maps_are_cached_on_disk(gpu, tmp_path):
 
 
 @pytest.mark.parametrize("pattern, size, slices, wrap", [("rivets", 4, 8, False), ("rivets", 12, 8, False),
-                                                         ("bricks", 20, 4, True),
+                                                         ("bricks", 20, 4, True), ("bumps", (18, 30), 6, True),
                                                          ("bumps", 16, 6, False)])
 def test_distance_map_matches_its_reference(gpu, pattern, size, slices, wrap):
     from relief_wgpu.mapcache import read_volume
     from relief_wgpu.precompute import DistanceMaps, distance_map_reference
 
-    height = patterns.make_pattern(pattern, 64).height[:size, :size]
+    rows, cols = size if isinstance(size, tuple) else (size, size)
+    height = patterns.make_pattern(pattern, 64).height[:rows, :cols]
     maxmip, _ = ConeMaps(gpu).run(upload_height(gpu, height), wrap)
-    got = read_volume(gpu, DistanceMaps(gpu).run(maxmip, (size, size), 0.1, slices, wrap))
+    got = read_volume(gpu, DistanceMaps(gpu).run(maxmip, (cols, rows), 0.1, slices, wrap))
     exact = distance_map_reference(height, 0.1, slices, wrap)
     assert np.all(got <= exact + 1e-6)            # a lower bound: steps never overshoot
-    if size <= 4:
+    if max(rows, cols) <= 4:
         assert np.allclose(got, exact, atol=1e-6)  # exact within the 3-texel level-0 radius
     assert np.mean(got) >= 0.7 * np.mean(exact)
 

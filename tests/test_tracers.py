@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import imageio.v3 as iio
 import numpy as np
 import pytest
 
 from relief_wgpu import patterns, reference
 from relief_wgpu.accuracy import measure, view_camera
-from relief_wgpu.renderer import Scene
+from relief_wgpu.renderer import Scene, uv_error_texels
 
 SIZE = 128
 
@@ -52,12 +55,30 @@ def test_relaxed_cone_with_15_plus_8_steps_is_within_half_a_texel_at_60(renderer
     assert result.mean_texels <= 0.5 and result.mean_steps <= 15 + 8
 
 
-def test_tiled_tracers_refuse_non_power_of_two_maps(renderer):
-    from relief_wgpu.errors import ParameterError
+@pytest.fixture(scope="module")
+def odd_map(tmp_path_factory):
+    """A 96x72 height file: neither square nor a power of two, and not periodic (a crop), so the
+    seams of a tiled plane are real steps the tracers must find."""
+    path = tmp_path_factory.mktemp("odd") / "odd_height.png"
+    crop = patterns.make_pattern("noise", 256).height[40:112, 30:126]
+    iio.imwrite(path, np.round(crop * 65535).astype(np.uint16))
+    return str(path)
 
-    with pytest.raises(ParameterError, match="power-of-two height map"):
-        renderer.render(Scene(technique="maxmip", pattern="bricks", pattern_size=100, tiling=2.0,
-                              camera=view_camera(30.0, 32)))
+
+@pytest.mark.parametrize("name", ["maxmip", "cone", "sphere"])
+def test_tracers_tile_non_square_non_power_of_two_maps_exactly(renderer, odd_map, name):
+    """Each tiled tracer against relief_exact with 512 steps, whose patch walk is exact and whose
+    search is fine enough to step over nothing here: the same hits, to float rounding."""
+    camera = view_camera(70.0, 96)
+    scene = Scene(height=odd_map, pattern=None, tiling=2.5, depth_scale=0.1, camera=camera)
+    truth = renderer.render(replace(scene, technique="relief_exact", steps=512, min_steps=512), aux=("uv",)).aux["uv"]
+    uv = renderer.render(replace(scene, technique=name, iters=256), aux=("uv",)).aux["uv"]
+    error = uv_error_texels(uv, truth, 96 * 2.5)
+    hits = ~np.isnan(error)
+    assert hits.mean() > 0.3
+    assert np.mean(np.isinf(error[hits])) < 0.002
+    finite = error[np.isfinite(error)]
+    assert np.percentile(finite, 99) < 0.02 and np.median(finite) < 1e-3, (np.percentile(finite, 99), finite.max())
 
 
 @pytest.mark.parametrize("name", ["cone", "sphere", "maxmip"])

@@ -51,6 +51,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     }
     let top = textureLoad(maxmip, vec2<i32>(0), i32(params.levels) - 1).r;
+    let side = i32(textureDimensions(maxmip, 0).x);
     var ratio = params.max_ratio;
     for (var level = 0; level < i32(params.levels); level++) {
         let cell_size = 1 << u32(level);
@@ -72,11 +73,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 var cell = centre + vec2<i32>(dx, dy);
                 var lookup = cell;
                 if (params.wrap == 1u) {
-                    lookup = (cell % level_size + level_size) % level_size;
+                    lookup = repeating_cell(cell, level, size, side);
                 } else if (any(cell < vec2<i32>(0)) || any(cell >= level_size)) {
                     continue;
                 }
-                let m = textureLoad(maxmip, lookup, level).r;
+                let m = select(textureLoad(maxmip, lookup, level).r, top, lookup.x < 0);
                 if (m > apex) {
                     let lo = cell * cell_size;
                     let gap = gap_uv(p, lo, lo + cell_size - 1, texel);

@@ -21,6 +21,8 @@ struct Params {
     _pad: u32,
 }
 
+#include "common/tile.wgsl"
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var maxmip: texture_2d<f32>;
 @group(0) @binding(2) var distances: texture_storage_3d<r32float, write>;
@@ -30,13 +32,19 @@ struct Params {
 fn column_distance(p: vec2<i32>, bottom: f32, cell: vec2<i32>, level: i32, texel: vec2<f32>, best: f32) -> f32 {
     let level_size = vec2<i32>(textureDimensions(maxmip, level));
     var lookup = cell;
+    var lookup_level = level;
     if (params.wrap == 1u) {
-        lookup = (cell % level_size + level_size) % level_size;
+        lookup = repeating_cell(cell, level, vec2<i32>(textureDimensions(distances).xy),
+                                i32(textureDimensions(maxmip, 0).x));
+        if (lookup.x < 0) {   // bounded by the whole map's maximum
+            lookup = vec2<i32>(0);
+            lookup_level = i32(params.levels) - 1;
+        }
     } else if (any(cell < vec2<i32>(0)) || any(cell >= level_size)) {
         return best;
     }
     let cell_size = 1 << u32(level);
-    let top = 1.0 - textureLoad(maxmip, lookup, level).r;   // column top depth
+    let top = 1.0 - textureLoad(maxmip, lookup, lookup_level).r;   // column top depth
     let lo = cell * cell_size;
     let hi = lo + cell_size - 1;
     let gap_xy = vec2<f32>(max(max(lo - p - 1, p - hi - 1), vec2<i32>(0))) * texel;

@@ -13,6 +13,15 @@ float maxmipSearch(ReliefRay ray, int budget) {
     Hold hold = holdNowhere();
     for (int i = 0; i < budget && t < 1.0; i++) {
         vec2 x = heldPosition(r, t, hold);
+        if (mapsRepeat()) {
+            // Keep the ray over the tile itself, where the max-mip's cells line up with the
+            // tile's (a non-power-of-two map's cells line up nowhere else).
+            vec2 shift = floor(x / vec2(r.size)) * vec2(r.size);
+            r.x0 -= shift;
+            hold.lo -= shift;
+            hold.hi -= shift;
+            x -= shift;
+        }
         float cellSize = float(1 << level);
         vec2 lo = floor(x / cellSize) * cellSize;
         ivec2 cell = ivec2(lo) >> level;
