@@ -14,6 +14,10 @@ from pathlib import Path
 from .errors import ImageError, ParameterError
 
 HEIGHT_MAP_BYTES_PER_TEXEL = 150
+# A material's other maps, from their formats rather than measured: the decoded image and its
+# texture with mips (albedo, roughness, AO, metallic: 4 + 4 x 4/3 bytes; a normal map: float32
+# decoded, float16 texture, 16 + 8).
+MAP_BYTES_PER_TEXEL = {"albedo": 10, "normal": 24, "roughness": 10, "ao": 10, "metallic": 10}
 COLOR_BYTES, DEPTH_BYTES, AUX_BYTES = 4, 4, 2 * 16    # rgba8, depth32float, two rgba32float targets
 GIB = 1024**3
 
@@ -70,3 +74,16 @@ def check_height_map(path: str | os.PathLike[str], width: int, height: int) -> N
     if free is not None and need > free:
         raise ImageError(f"height map '{Path(path)}' is {width}x{height}: it and its maps need about {_gib(need)}, "
                          f"and {_gib(free)} is available: downscale it or free memory")
+
+
+def check_material(maps: dict[str, tuple[str | os.PathLike[str], tuple[int, int]]]) -> None:
+    """ImageError unless a material's maps ({kind: (file, (width, height))}, the height among them)
+    fit the memory available, with the figure of each."""
+    need = {kind: w * h * (HEIGHT_MAP_BYTES_PER_TEXEL if kind == "height" else MAP_BYTES_PER_TEXEL[kind])
+            for kind, (_, (w, h)) in maps.items()}
+    free = available_bytes()
+    if free is not None and sum(need.values()) > free:
+        listed = ", ".join(f"{kind} {Path(maps[kind][0]).name} {maps[kind][1][0]}x{maps[kind][1][1]} "
+                           f"({_gib(n)})" for kind, n in need.items())
+        raise ImageError(f"the material's maps need about {_gib(sum(need.values()))} ({listed}), and "
+                         f"{_gib(free)} is available: use a smaller resolution of the set or free memory")

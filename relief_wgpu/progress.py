@@ -35,3 +35,35 @@ class Progress:
         if self.done >= self.total:
             self.stream.write("\r" + " " * (width + 80) + "\r")   # clear the line for what follows
         self.stream.flush()
+
+
+class Building:
+    """A context for one long preparation step (maps of a large material): when it is still running
+    after ``after`` seconds, one line on stderr says what is being built, and on a terminal the
+    line is finished with the time it took. Short builds print nothing."""
+
+    def __init__(self, what: str, after: float = 1.0, stream: TextIO | None = None) -> None:
+        self.what, self.after = what, after
+        self.stream = stream or sys.stderr
+        self.shown = False
+
+    def __enter__(self) -> Building:
+        import threading
+
+        self.start = time.perf_counter()
+        self.timer = threading.Timer(self.after, self._show)
+        self.timer.daemon = True
+        self.timer.start()
+        return self
+
+    def _show(self) -> None:
+        self.shown = True
+        self.stream.write(f"building {self.what} ...")
+        self.stream.write("" if self.stream.isatty() else "\n")
+        self.stream.flush()
+
+    def __exit__(self, *exc: object) -> None:
+        self.timer.cancel()
+        if self.shown and self.stream.isatty():
+            self.stream.write(f" {time.perf_counter() - self.start:.1f} s\n")
+            self.stream.flush()

@@ -48,8 +48,9 @@ from .material import (
     pack_object,
     placeholder_textures,
 )
-from .material_set import MaterialSet, find_material
+from .material_set import MAP_KINDS, MaterialSet, find_material
 from .precompute import SurfaceMaps
+from .progress import Building
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
 from .textures import srgb_to_linear, upload_albedo, upload_height, upload_linear, upload_normal_map
 
@@ -396,7 +397,8 @@ class Renderer:
             height_key = ("pattern", scene.pattern, scene.pattern_size)
         key = (height_key, scene.height_invert, scene.albedo)
         if key not in self._source_cache:
-            self._source_cache[key] = self._load_sources(key, scene)
+            with Building(f"the maps of {scene.material or scene.height or scene.pattern}"):
+                self._source_cache[key] = self._load_sources(key, scene)
         return self._source_cache[key]
 
     def _load_sources(self, key: tuple, scene: Scene) -> _Sources:
@@ -406,10 +408,13 @@ class Renderer:
         material = scene.material_set()
         height_file = material.height if material else scene.height
         albedo_file = material.albedo if material else scene.albedo
+        if material:
+            sizes = {kind: (getattr(material, kind), images.image_size(getattr(material, kind)))
+                     for kind in MAP_KINDS if getattr(material, kind) is not None}
+            memory.check_material({kind: entry for kind, entry in sizes.items() if entry[1] is not None})
+        elif height_file and (size := images.image_size(height_file)) is not None:
+            memory.check_height_map(str(height_file), *size)
         if height_file:
-            size = images.image_size(height_file)
-            if size is not None:
-                memory.check_height_map(str(height_file), *size)
             height, albedo = images.load_height(height_file, max_size=max_size), None
             if (material.invert if material else scene.height_invert):
                 height = 1.0 - height
@@ -479,19 +484,23 @@ class Renderer:
         if {"cone", "maxmip", "distance"} & needs and material.maps.cone is None:
             shared = self._shared(sources, repeat)
             if shared.cone is None:
-                shared.maxmip, shared.cone = self._map_cache.cones(sources.height_array, sources.height, wrap=repeat)
+                with Building(f"the cone and max-mip maps ({sources.size[0]}x{sources.size[1]})"):
+                    shared.maxmip, shared.cone = self._map_cache.cones(sources.height_array, sources.height,
+                                                                       wrap=repeat)
                 self._shared_maps.trim()
             material.maps.maxmip, material.maps.cone = shared.maxmip, shared.cone
             changed = True
         slices = int(scene.value("slices"))
         if "distance" in needs and (material.maps.distance is None or material.maps.distance.size[2] != slices):
-            material.maps.distance = self._map_cache.distance(sources.height_array, material.maps.maxmip, scale,
-                                                              slices, wrap=repeat)
+            with Building(f"the distance map ({sources.size[0]}x{sources.size[1]}x{slices})"):
+                material.maps.distance = self._map_cache.distance(sources.height_array, material.maps.maxmip,
+                                                                  scale, slices, wrap=repeat)
             changed = True
         if "relaxed" in needs and material.maps.relaxed is None:
             shared = self._shared(sources, repeat)
             if shared.relaxed is None:
-                shared.relaxed = self._map_cache.relaxed(sources.height_array, sources.height, wrap=repeat)
+                with Building(f"the relaxed cone map ({sources.size[0]}x{sources.size[1]})"):
+                    shared.relaxed = self._map_cache.relaxed(sources.height_array, sources.height, wrap=repeat)
                 self._shared_maps.trim()
             material.maps.relaxed = shared.relaxed
             changed = True

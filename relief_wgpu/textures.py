@@ -1,13 +1,17 @@
-"""Upload of images to GPU textures, with mipmaps built on the CPU.
+"""Upload of images to GPU textures, with mipmaps built on the GPU (``wgsl/downsample.wgsl``).
 
 Albedo is ``rgba8unorm-srgb`` and its mips are averaged in linear light (averaging
 sRGB bytes darkens edges). Height fields are ``r32float`` when the device can
 filter it (``float32-filterable``), else ``r16float``; their mips are plain box
 averages of H. Mip levels of a non-power-of-two image halve with floor, as
 WebGPU expects, each texel averaging the source texels it covers.
+:func:`mip_chain` is the numpy reference of the GPU's levels (and builds the small
+environment maps' levels on the CPU).
 """
 
 from __future__ import annotations
+
+import weakref
 
 import numpy as np
 
@@ -69,6 +73,62 @@ def upload_levels(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str, dept
     return texture
 
 
+def mip_count(width: int, height: int) -> int:
+    """Levels of a full mip chain down to 1x1 (sizes halve with floor)."""
+    return max(width, height).bit_length()
+
+
+_DOWNSAMPLE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()   # device -> {format: pipeline}
+
+
+def _downsample_pipeline(gpu: Gpu, fmt: str) -> object:
+    from .shaders import create_wgsl_module
+
+    pipelines = _DOWNSAMPLE.setdefault(gpu.device, {})
+    if fmt not in pipelines:
+        module = create_wgsl_module(gpu.device, "downsample.wgsl")
+        pipelines[fmt] = gpu.device.create_render_pipeline(
+            layout="auto", label=f"downsample {fmt}",
+            vertex={"module": module, "entry_point": "vs"},
+            fragment={"module": module, "entry_point": "fs", "targets": [{"format": fmt}]},
+            primitive={"topology": "triangle-list"},
+        )
+    return pipelines[fmt]
+
+
+def upload_mipmapped(gpu: Gpu, image: np.ndarray, fmt: str, label: str) -> object:
+    """A 2-D texture of ``image`` (H, W[, C], in ``fmt``'s texel layout) whose mip levels the GPU
+    averages from it, one render pass per level (as :func:`mip_chain` does on the CPU)."""
+    import wgpu
+
+    h, w = image.shape[:2]
+    levels = mip_count(w, h)
+    texture = gpu.device.create_texture(
+        size=(w, h, 1), format=fmt, mip_level_count=levels, label=label,
+        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC
+        | wgpu.TextureUsage.RENDER_ATTACHMENT,
+    )
+    data = np.ascontiguousarray(image)
+    gpu.device.queue.write_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)}, data,
+                                   {"offset": 0, "bytes_per_row": data.nbytes // h, "rows_per_image": h}, (w, h, 1))
+    pipeline = _downsample_pipeline(gpu, fmt)
+    encoder = gpu.device.create_command_encoder()
+    for level in range(1, levels):
+        source = texture.create_view(base_mip_level=level - 1, mip_level_count=1)
+        group = gpu.device.create_bind_group(layout=pipeline.get_bind_group_layout(0),
+                                             entries=[{"binding": 0, "resource": source}])
+        rpass = encoder.begin_render_pass(color_attachments=[{
+            "view": texture.create_view(base_mip_level=level, mip_level_count=1),
+            "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0),
+        }])
+        rpass.set_pipeline(pipeline)
+        rpass.set_bind_group(0, group)
+        rpass.draw(3)
+        rpass.end()
+    gpu.device.queue.submit([encoder.finish()])
+    return texture
+
+
 def rgba16(rgb: np.ndarray) -> np.ndarray:
     """Linear RGB (..., 3) as opaque rgba16float texels."""
     return np.concatenate([rgb, np.ones((*rgb.shape[:-1], 1))], -1).astype(np.float16)
@@ -76,13 +136,7 @@ def rgba16(rgb: np.ndarray) -> np.ndarray:
 
 def upload_albedo(gpu: Gpu, rgba: np.ndarray, label: str = "albedo") -> object:
     """An sRGB RGBA uint8 image (H, W, 4) as an ``rgba8unorm-srgb`` texture with mipmaps."""
-    linear = srgb_to_linear(rgba[..., :3].astype(np.float64) / 255.0)
-    alpha = rgba[..., 3:].astype(np.float64) / 255.0
-    levels = []
-    for rgb, a in zip(mip_chain(linear), mip_chain(alpha), strict=True):
-        encoded = np.concatenate([linear_to_srgb(rgb), a], axis=-1)
-        levels.append(np.round(encoded * 255.0).astype(np.uint8))
-    return upload_levels(gpu, levels, "rgba8unorm-srgb", label)
+    return upload_mipmapped(gpu, rgba, "rgba8unorm-srgb", label)
 
 
 def height_format(gpu: Gpu) -> str:
@@ -93,17 +147,13 @@ def height_format(gpu: Gpu) -> str:
 def upload_height(gpu: Gpu, height: np.ndarray, label: str = "height") -> object:
     """A height field (H, W) float in [0, 1] as a filterable float texture with box-filtered mips."""
     fmt = height_format(gpu)
-    dtype = np.float32 if fmt == "r32float" else np.float16
-    levels = [level.astype(dtype) for level in mip_chain(height.astype(np.float64))]
-    return upload_levels(gpu, levels, fmt, label)
+    return upload_mipmapped(gpu, height.astype(np.float32 if fmt == "r32float" else np.float16), fmt, label)
 
 
 def upload_linear(gpu: Gpu, rgba: np.ndarray, label: str) -> object:
     """Linear data (H, W, 4) float in [0, 1] (roughness, occlusion, ...) as ``rgba8unorm`` with
     box-filtered mips: averaged as stored, not as light."""
-    levels = [np.round(np.clip(level, 0.0, 1.0) * 255.0).astype(np.uint8)
-              for level in mip_chain(rgba.astype(np.float64))]
-    return upload_levels(gpu, levels, "rgba8unorm", label)
+    return upload_mipmapped(gpu, np.round(np.clip(rgba, 0.0, 1.0) * 255.0).astype(np.uint8), "rgba8unorm", label)
 
 
 def upload_normal_map(gpu: Gpu, rgba: np.ndarray, label: str = "normal map (material)") -> object:

@@ -320,3 +320,32 @@ def test_a_job_file_scene_takes_a_material(tmp_path, renderer):
     job_file.write_text(job_file.read_text().replace('material = ', 'normal_convention = "up"\nmaterial = '))
     with pytest.raises(ParameterError, match="normal-convention must be gl or dx"):
         load_job(job_file)
+
+
+def test_a_material_too_large_for_the_memory_is_refused_naming_each_map(tmp_path, monkeypatch, renderer):
+    from relief_wgpu import memory
+
+    folder = write_set(tmp_path / "set", POLY_HAVEN)
+    monkeypatch.setattr(memory, "available_bytes", lambda: 2**19)   # half a megabyte free
+    with pytest.raises(ImageError, match=r"material's maps need about 1 MB \(albedo brick_wall_001_diff_1k.png "
+                                         r"64x64 \(0 MB\), height brick_wall_001_disp_1k.png 64x64 \(1 MB\)"):
+        renderer.render(Scene(material=str(folder), camera=small_camera(8)))
+
+
+@pytest.mark.parametrize("shape", [(64, 64), (37, 90), (1, 5)])
+def test_gpu_mip_levels_equal_the_numpy_box_filter(gpu, shape):
+    from relief_wgpu.textures import mip_chain, srgb_to_linear, linear_to_srgb, upload_albedo, upload_height
+
+    rng = np.random.default_rng(7)
+    height = rng.random(shape).astype(np.float32)
+    albedo = rng.integers(0, 256, (*shape, 4), dtype=np.uint8)
+    heights, colours = upload_height(gpu, height), upload_albedo(gpu, albedo)
+    linear = srgb_to_linear(albedo[..., :3] / 255.0)
+    for level, (expected_h, expected_rgb) in enumerate(zip(mip_chain(height.astype(np.float64)), mip_chain(linear),
+                                                           strict=True)):
+        got_h = read_texture(gpu.device, heights, 1, np.float32, mip_level=level)[..., 0]
+        assert np.allclose(got_h, expected_h, atol=1e-6), level
+        got_rgb = read_texture(gpu.device, colours, 4, np.uint8, mip_level=level)[..., :3].astype(int)
+        expected = np.round(linear_to_srgb(expected_rgb) * 255).astype(int)
+        assert np.abs(got_rgb - expected).max() <= 1, level   # averaged in linear light, rounded once
+    assert heights.mip_level_count == len(mip_chain(height))

@@ -47,8 +47,9 @@ float schlick(float cosine, float ior) {
     return f0 + (1.0 - f0) * pow(1.0 - clamp(cosine, 0.0, 1.0), 5.0);
 }
 
-// The shaded colour with the environment applied; `I` runs from the eye to the surface.
-vec3 applyEnvironment(vec3 shaded, vec3 I, vec3 N, SurfaceSample s) {
+// The shaded colour with the environment applied; `I` runs from the eye to the surface. A metal
+// (a material's metallic map) mirrors the environment in its own colour, whatever --reflectivity.
+vec3 applyEnvironment(vec3 shaded, vec3 I, vec3 N, vec3 albedo, SurfaceSample s) {
 #if RELIEF_ENV_PARAM == 0
     return shaded;
 #else
@@ -59,9 +60,9 @@ vec3 applyEnvironment(vec3 shaded, vec3 I, vec3 N, SurfaceSample s) {
     // A bumped normal near the silhouette can face away from the eye; reflect() and refract()
     // assume it faces the incoming ray.
     N = faceforward(N, I, N);
-    vec3 reflected = environmentColor(reflect(I, N), s) * s.occlusion;
+    vec3 reflected = environmentColor(reflect(I, N), s) * s.occlusion * mix(vec3(1.0), albedo, s.metallic);
     if (mode == 1) {
-        return mix(shaded, reflected, frame.environment.y);
+        return mix(shaded, reflected, mix(frame.environment.y, 1.0, s.metallic));
     }
     float eta = 1.0 / frame.refraction.a;
     vec3 refracted = environmentColor(refract(I, N, eta), s);

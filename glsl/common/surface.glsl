@@ -25,8 +25,9 @@ vec3 albedoAt(vec2 meshUv) {
 void finishSurface(TangentFrame f, vec2 meshUv, vec3 hitWorld, vec3 tangentNormal, float visibility, float steps) {
     vec3 bumpNormal = toWorld(f, tangentNormal);
     SurfaceSample s = surfaceAt(meshUv * material.tiling, albedoLod);
-    vec3 color = shade(albedoAt(meshUv), bumpNormal, frame.lightPosition.xyz - hitWorld,
-                       frame.eyeWorld.xyz - hitWorld, visibility, s);
-    color = applyEnvironment(color, normalize(hitWorld - frame.eyeWorld.xyz), bumpNormal, s);
+    vec3 albedo = albedoAt(meshUv);
+    vec3 color = shade(albedo, bumpNormal, frame.lightPosition.xyz - hitWorld, frame.eyeWorld.xyz - hitWorld,
+                       visibility, s);
+    color = applyEnvironment(color, normalize(hitWorld - frame.eyeWorld.xyz), bumpNormal, albedo, s);
     writeSurface(color, meshUv, hitWorld, bumpNormal, steps);
 }
