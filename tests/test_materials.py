@@ -334,7 +334,7 @@ def test_a_material_too_large_for_the_memory_is_refused_naming_each_map(tmp_path
 
 @pytest.mark.parametrize("shape", [(64, 64), (37, 90), (1, 5)])
 def test_gpu_mip_levels_equal_the_numpy_box_filter(gpu, shape):
-    from relief_wgpu.textures import mip_chain, srgb_to_linear, linear_to_srgb, upload_albedo, upload_height
+    from relief_wgpu.textures import linear_to_srgb, mip_chain, srgb_to_linear, upload_albedo, upload_height
 
     rng = np.random.default_rng(7)
     height = rng.random(shape).astype(np.float32)
