@@ -4,10 +4,9 @@
 The panel reads the registry: the technique list, and for the current technique a slider per
 registered parameter over its registered range; then mesh, pattern, shadows, the light and the
 field of view; a second technique for the split view; an environment map (sky, faces, a folder,
-an image) and its mode; a
-height map file to load; the step heat map, error view and HUD toggles; a graph of the last frame
-times. Every change goes
-through the viewer, so it is checked as a key press is. Without imgui-bundle the viewer works
+an image) and its mode; a height map file or material set to load; the step heat map, error view
+and HUD toggles; a graph of the last frame times. Every change goes through the viewer, so it is
+checked as a key press is. Without imgui-bundle the viewer works
 with keys and the HUD alone (``available()`` says which).
 """
 
@@ -62,6 +61,7 @@ class Panel:
         self.busy_frames = 3
         self.drawn_at = 0.0
         self.height_file = viewer.scene.height or ""
+        self.material = viewer.scene.material or ""
         self.envmap = viewer.scene.envmap or "sky"
         viewer.canvas.add_event_handler(self._on_input, "pointer_move", "pointer_down", "pointer_up", "wheel",
                                         "key_down", "key_up", "char")
@@ -150,7 +150,12 @@ class Panel:
                 v.apply(env=replace(v.scene.env, mode=ENV_MODES[index]))
         changed, self.height_file = imgui.input_text("height file", self.height_file)
         if imgui.button("load height"):
-            v.apply(height=self.height_file or None, pattern=None if self.height_file else "bricks")
+            v.apply(height=self.height_file or None, pattern=None if self.height_file else "bricks", material=None,
+                    normal_convention=None)
+        changed, self.material = imgui.input_text("material", self.material)
+        if imgui.button("load material"):
+            v.apply(material=self.material or None, height=None, albedo=None,
+                    pattern=None if self.material else "bricks")
         changed, _ = imgui.checkbox("step heat map (k)", v.heat_mode)
         if changed:
             v.on_key("k")
