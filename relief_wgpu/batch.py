@@ -8,6 +8,10 @@ An item is complete when all its files are: its npz is written before its PNG, e
 so ``--resume`` (which skips items whose files all exist) repairs an interrupted run; stale
 temporary files are removed when a run starts. A failing item is reported at the end and makes
 the exit status 1 without stopping the others.
+
+``--shard I/N`` renders one of N deterministic, disjoint parts of the job (any scheduler can fan
+out with it); ``--assemble`` writes the turntables from the PNGs on disk once every part is done.
+``relief_wgpu.ray_batch`` runs the same items on Ray actors.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ import math
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -248,8 +252,62 @@ class Report:
         return self.written / self.seconds if self.seconds > 0 else 0.0
 
 
-def _write(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
-    # the PNG last: an item whose PNG exists is complete
+def parse_shard(text: str) -> tuple[int, int]:
+    """``"I/N"`` as (I, N), 0 <= I < N (ParameterError otherwise)."""
+    try:
+        index, count = (int(part) for part in text.split("/"))
+    except ValueError:
+        raise ParameterError(f"--shard must be I/N, e.g. 0/4 (got {text!r})") from None
+    if not 0 <= index < count:
+        raise ParameterError(f"--shard {text}: I must be between 0 and N - 1 = {count - 1}")
+    return index, count
+
+
+def item_groups(job: Job) -> list[list[Item]]:
+    """The job's items in the units a split keeps together, in job order: one turntable (a scene x
+    technique, all its views) each when the job file asks for turntables, else one item each. It
+    depends on the job file alone, so every shard of every run splits alike."""
+    if not (job.gif or job.mp4):
+        return [[item] for item in job.items]
+    groups: dict[tuple[str, str], list[Item]] = {}
+    for item in job.items:
+        groups.setdefault((item.scene_name, item.technique), []).append(item)
+    return list(groups.values())
+
+
+def shard(job: Job, index: int, count: int) -> Job:
+    """Part ``index`` of ``count`` of ``job``: every count-th group (item_groups) from the index-th.
+    The parts are disjoint, together the whole job, and the same on every run of the same file."""
+    groups = item_groups(job)[index::count]
+    return replace(job, items=[item for group in groups for item in group])
+
+
+def turntables(job: Job, report: Report) -> None:
+    """The job's turntables (GIF and/or MP4 per scene x technique) from the PNGs on disk; a turntable
+    with a frame missing is a failure that names the frame."""
+    kinds = [kind for kind, wanted in (("gif", job.gif), ("mp4", job.mp4)) if wanted]
+    groups: dict[tuple[str, str], list[Item]] = {}
+    for item in job.items:
+        groups.setdefault((item.scene_name, item.technique), []).append(item)
+    import imageio.v3 as iio
+
+    for (scene_name, technique), items in groups.items():
+        missing = [item.path.name for item in items if not item.path.is_file()]
+        for kind in kinds:
+            path = job.out_dir / f"{scene_name}-{technique}.{kind}"
+            if missing:
+                report.failures.append((str(path), f"{len(missing)} frame(s) missing ({', '.join(missing[:3])}"
+                                                   f"{', ...' if len(missing) > 3 else ''}): render them first"))
+                continue
+            try:
+                save_turntable(path, [iio.imread(item.path) for item in items])
+            except ReliefError as exc:
+                report.failures.append((str(path), str(exc)))
+
+
+def write_item(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
+    """Write an item's files, each atomically: the npz of its aux buffers, then its PNG (so an item
+    whose PNG exists is complete)."""
     item.path.parent.mkdir(parents=True, exist_ok=True)
     if arrays:
         images.save_npz(item.path.with_suffix(".npz"), **arrays)
@@ -265,7 +323,6 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
     report = Report()
     prepare_output(job)
     progress = Progress(len(job.items), "img", enabled=False if quiet else None)
-    frames: dict[tuple[str, str], list[np.ndarray]] = {}
     pending: list[tuple[Item, Future]] = []
     start = time.perf_counter()
 
@@ -288,28 +345,20 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
                 report.failures.append((str(item.path), str(exc)))
                 progress.step(f"FAILED {item.path.name}")
                 continue
-            if job.gif or job.mp4:
-                frames.setdefault((item.scene_name, item.technique), []).append(result.color)
             if not encode:
                 report.written += 1
             elif overlap:
-                pending.append((item, pool.submit(_write, item, result.color, result.aux)))
+                pending.append((item, pool.submit(write_item, item, result.color, result.aux)))
                 while pending and pending[0][1].done():
                     done_item, future = pending.pop(0)
                     attempt(done_item, future.result)
             else:
-                attempt(item, partial(_write, item, result.color, result.aux))
+                attempt(item, partial(write_item, item, result.color, result.aux))
             progress.step(item.path.name)
         for item, future in pending:
             attempt(item, future.result)
-    kinds = [kind for kind, wanted in (("gif", job.gif), ("mp4", job.mp4)) if wanted and encode]
-    for (scene_name, technique), stills in frames.items():
-        for kind in kinds:
-            path = job.out_dir / f"{scene_name}-{technique}.{kind}"
-            try:
-                save_turntable(path, stills)
-            except ReliefError as exc:
-                report.failures.append((str(path), str(exc)))
+    if encode:
+        turntables(job, report)
     report.seconds = time.perf_counter() - start
     return report
 

@@ -485,21 +485,44 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
-    """Render a job file; exit 1 when any item failed."""
-    from .batch import load_job, prepare_output, run_job
+    """Render a job file (or one shard of it, or on Ray); exit 1 when any item failed."""
+    from .batch import Report, load_job, parse_shard, prepare_output, run_job, shard, turntables
     from .renderer import Renderer
 
     job = load_job(args.job)
+    if args.shard and (args.gif or args.mp4) and not (job.gif or job.mp4):
+        raise ParameterError("--gif/--mp4 with --shard: ask for turntables in the job file ([output] gif = true) "
+                             "so every shard keeps a turntable's views together, or render the shards and then "
+                             "run --assemble")
     job.gif = job.gif or args.gif
     job.mp4 = job.mp4 or args.mp4
-    prepare_output(job)   # a folder that cannot be made fails now, before the device starts
-    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
-    report = run_job(job, renderer, resume=args.resume, quiet=args.quiet, overlap=not args.no_overlap,
-                     encode=not args.render_only)
-    mode = "render only" if args.render_only else ("encode in series" if args.no_overlap else "encode overlapped")
-    done = "rendered" if args.render_only else "written"
-    print(f"{report.written} {done}, {report.skipped} skipped, {len(report.failures)} failed in "
-          f"{report.seconds:.1f} s: {report.rate:.1f} images/s ({mode})")
+    if args.assemble:
+        if not (job.gif or job.mp4):
+            raise ParameterError("--assemble writes turntables: the job file asks for none; add --gif or --mp4")
+        report = Report()
+        turntables(job, report)
+        print(f"assembled the turntables of {args.job} from {job.out_dir}: {len(report.failures)} failed")
+    else:
+        if args.shard:
+            job = shard(job, *parse_shard(args.shard))
+        prepare_output(job)   # a folder that cannot be made fails now, before the device starts
+        if args.ray is not None:
+            from .ray_batch import run_ray_job
+
+            report = run_ray_job(job, address=args.ray, actors=args.actors, resume=args.resume, quiet=args.quiet)
+            mode = f"Ray, {report.actors} actors"
+        else:
+            renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
+            report = run_job(job, renderer, resume=args.resume, quiet=args.quiet, overlap=not args.no_overlap,
+                             encode=not args.render_only)
+            mode = ("render only" if args.render_only else
+                    ("encode in series" if args.no_overlap else "encode overlapped"))
+        done = "rendered" if args.render_only else "written"
+        part = f" (shard {args.shard}: {len(job.items)} items)" if args.shard else ""
+        print(f"{report.written} {done}, {report.skipped} skipped, {len(report.failures)} failed in "
+              f"{report.seconds:.1f} s: {report.rate:.1f} images/s ({mode}){part}")
+        for node, count in sorted(getattr(report, "nodes", {}).items()):
+            print(f"  {count} rendered on {node}")
     for path, problem in report.failures:
         print(f"FAILED {path}: {problem}", file=sys.stderr)
     return 1 if report.failures else 0
@@ -601,6 +624,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--render-only", action="store_true", help="render and read back, write nothing (to compare)")
     p.add_argument("--gif", action="store_true", help="also a turntable GIF per scene x technique (the job's views)")
     p.add_argument("--mp4", action="store_true", help="also a turntable MP4 (needs imageio-ffmpeg: the [mp4] extra)")
+    p.add_argument("--shard", metavar="I/N", help="render part I of N (0 <= I < N): disjoint, the same on every run; "
+                                                  "for Slurm arrays, Kubernetes jobs")
+    p.add_argument("--assemble", action="store_true", help="render nothing: write the turntables from the PNGs on "
+                                                           "disk (after every shard is done)")
+    p.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
+                   help="render on Ray actors (the [ray] extra): a local cluster, or ADDRESS ('auto': the running one)")
+    p.add_argument("--actors", type=_count, help="Ray actors (default: one per GPU of the cluster, else 2)")
     _add_device_options(p)
     p.set_defaults(func=cmd_batch)
 

@@ -1,0 +1,191 @@
+"""``relief-wgpu batch JOB.toml --ray [ADDRESS]``: the job's items rendered by Ray actors (the
+``[ray]`` extra, https://docs.ray.io).
+
+A Renderer holds a device, which cannot be pickled, so each actor makes its own and keeps it for
+the whole job; items (plain Scenes and paths) travel to the actors in chunks. The actors write
+the outputs themselves, by the batch rules (npz before PNG, each atomic; ``--resume`` skips
+complete items), so on a cluster of several machines the output folder must be one every node
+sees (a shared file system). One GPU per actor where the cluster has GPUs, CPU actors otherwise.
+
+What goes wrong is handled by the driver: an item whose render fails is tried once more on
+another actor, then reported; an actor that dies (a killed process, a lost node) is dropped and
+the items of its chunk go to the others; Ctrl-C cancels what is in flight, kills the actors and
+removes the temporary files they left. The turntables are assembled from the PNGs at the end.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter, deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from . import images
+from .batch import Item, Job, Report, item_done, turntables, write_item
+from .errors import ParameterError, ReliefError
+from .progress import Progress
+
+MAX_CHUNK = 64   # items per request at most; a round trip costs about 15 ms here (docs/batch.md)
+CHUNKS_PER_ACTOR = 4   # enough chunks to balance the actors and to lose little with one
+
+
+@dataclass
+class RayReport(Report):
+    """A batch report, plus the actors used and how many items each node rendered."""
+
+    actors: int = 0
+    nodes: Counter = field(default_factory=Counter)
+
+
+def _ray():
+    try:
+        import ray
+    except ImportError:
+        raise ParameterError("--ray needs Ray: pip install 'relief-wgpu[ray]'") from None
+    return ray
+
+
+def _actor_class(ray: object) -> type:
+    from .renderer import Renderer
+
+    class RenderActor:
+        """One Renderer on one device, rendering and writing the items it is sent."""
+
+        def __init__(self, adapter: str | None, compiler: str | None) -> None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self.renderer = Renderer(adapter=adapter, compiler=compiler)
+            self.writers = ThreadPoolExecutor(max_workers=2)   # PNGs encode while the next item renders
+            context = ray.get_runtime_context()
+            self.node = f"{ray.util.get_node_ip_address()} (node {context.get_node_id()[:8]})"
+
+        def render(self, chunk: list[tuple[int, Item]], aux: tuple[str, ...]) -> tuple[str, list[tuple[int, str]]]:
+            """Render and write each item: (this node, [(index, problem or "")])."""
+            done, writing = [], []
+            for index, item in chunk:
+                try:
+                    result = self.renderer.render(item.scene, aux)
+                    writing.append((index, self.writers.submit(write_item, item, result.color, result.aux)))
+                except ReliefError as exc:
+                    done.append((index, str(exc)))
+            for index, future in writing:
+                try:
+                    future.result()
+                    done.append((index, ""))
+                except ReliefError as exc:
+                    done.append((index, str(exc)))
+            return self.node, done
+
+    return ray.remote(max_restarts=0, max_task_retries=0)(RenderActor)
+
+
+def run_ray_job(job: Job, address: str | None = None, actors: int | None = None, resume: bool = False,
+                quiet: bool = False, chunk: int | None = None, adapter: str | None = None, compiler: str | None = None,
+                on_chunk: Callable[[list[object]], None] | None = None) -> RayReport:
+    """Render ``job`` on Ray actors. ``address``: None or "" for a local cluster, else as ``ray.init``
+    takes it ("auto": the running cluster). ``actors``: default one per GPU of the cluster, else 2.
+    ``chunk``: items per request, by default the job split into CHUNKS_PER_ACTOR chunks per actor
+    (at most MAX_CHUNK items each). ``on_chunk(busy)`` is called after each finished chunk with the
+    actors that still have one in flight (tests use it to kill one)."""
+    ray = _ray()
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
+                 configure_logging=False)
+    report = RayReport()
+    start = time.perf_counter()
+    progress = Progress(len(job.items), "img", enabled=False if quiet else None)
+    pool: list[object] = []
+    in_flight: dict[object, tuple[object, list[tuple[int, Item]]]] = {}
+    try:
+        resources = ray.cluster_resources()
+        gpus = int(resources.get("GPU", 0))
+        count = actors or gpus or 2
+        share = {"num_gpus": 1} if gpus else {"num_cpus": min(1.0, resources.get("CPU", 1) / count)}
+        actor_class = _actor_class(ray)
+        pool = [actor_class.options(**share).remote(adapter, compiler) for _ in range(count)]
+        report.actors = count
+
+        todo: list[tuple[int, Item]] = []
+        for index, item in enumerate(job.items):
+            if resume and item_done(item, job.aux):
+                report.skipped += 1
+                progress.step(f"skip {item.path.name}")
+            else:
+                todo.append((index, item))
+        chunk = chunk or max(1, min(MAX_CHUNK, -(-len(todo) // (count * CHUNKS_PER_ACTOR))))
+        queue = deque(todo[k:k + chunk] for k in range(0, len(todo), chunk))
+        tried: dict[int, object] = {}   # item index -> the actor its first attempt failed on
+        idle = deque(pool)
+        while queue or in_flight:
+            _dispatch(queue, idle, in_flight, tried, job.aux)
+            if not in_flight:
+                break   # work left but no actor alive: reported below
+            ready, _ = ray.wait(list(in_flight), num_returns=1)
+            actor, sent = in_flight.pop(ready[0])
+            try:
+                node, results = ray.get(ready[0])
+            except ray.exceptions.RayActorError:
+                pool.remove(actor)            # dead: its chunk goes to the others
+                queue.appendleft(sent)
+                continue
+            idle.append(actor)
+            for index, problem in results:
+                item = job.items[index]
+                if not problem:
+                    report.written += 1
+                    report.nodes[node] += 1
+                    progress.step(item.path.name)
+                elif index not in tried and len(pool) > 1:
+                    tried[index] = actor      # once more, elsewhere
+                    queue.append([(index, item)])
+                else:
+                    report.failures.append((str(item.path), f"{problem} (on {node})"))
+                    progress.step(f"FAILED {item.path.name}")
+            if on_chunk:
+                on_chunk([a for a, _ in in_flight.values()])
+        for sent in queue:
+            for _, item in sent:
+                report.failures.append((str(item.path), "every Ray actor died before rendering it"))
+    except KeyboardInterrupt:
+        _kill(ray, pool, wait=True)   # an actor's task is cancelled by killing the actor
+        for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()}:
+            images.remove_stale_temporaries(folder)
+        raise
+    finally:
+        _kill(ray, pool)
+        if started:
+            ray.shutdown()
+    if job.gif or job.mp4:
+        turntables(job, report)
+    report.seconds = time.perf_counter() - start
+    return report
+
+
+def _dispatch(queue: deque, idle: deque, in_flight: dict, tried: dict[int, object], aux: tuple[str, ...]) -> None:
+    """Send chunks to idle actors; a retried item goes to an actor other than the one it failed on."""
+    while queue and idle:
+        sent = queue.popleft()
+        failed_on = tried.get(sent[0][0]) if len(sent) == 1 else None
+        actor = next((a for a in idle if a is not failed_on), idle[0])
+        idle.remove(actor)
+        in_flight[actor.render.remote(sent, aux)] = (actor, sent)
+
+
+def _kill(ray: object, actors: list[object], wait: bool = False) -> None:
+    """Kill the actors; with ``wait``, until each is gone (so none is left writing a file)."""
+    for actor in actors:
+        try:
+            ray.kill(actor)
+        except Exception:  # already gone: nothing to stop
+            pass
+    deadline = time.monotonic() + 30
+    for actor in actors if wait else ():
+        while time.monotonic() < deadline:
+            try:
+                ray.get(actor.render.remote([], ()), timeout=1)
+                time.sleep(0.05)   # still answering: the kill has not landed yet
+            except ray.exceptions.RayActorError:
+                break
+            except ray.exceptions.GetTimeoutError:
+                continue

@@ -1,0 +1,169 @@
+"""Batch beyond one machine (issue 16): --shard splits and Ray actors, on a local Ray cluster."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from relief_wgpu.batch import item_groups, load_job, parse_shard, run_job, shard
+from relief_wgpu.errors import ParameterError
+
+JOB = """
+techniques = ["normal", "relief", "parallax"]
+[output]
+dir = "{out}"
+size = 32
+aux = ["uv"]
+{extra}
+[[scene]]
+name = "bricks"
+pattern = "bricks"
+[[scene]]
+name = "noise"
+pattern = "noise"
+depth_scale = 0.05
+[views]
+orbit = {{ count = 4, radius = 1.3, height = 0.9 }}
+"""   # 2 scenes x 3 techniques x 4 views = 24 items
+
+
+def job_file(tmp_path: Path, out: Path, extra: str = "") -> Path:
+    path = tmp_path / f"job-{out.name}.toml"
+    path.write_text(JOB.format(out=out, extra=extra))
+    return path
+
+
+def files(folder: Path) -> dict[str, bytes]:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("extra", ["", "gif = true"], ids=["items", "turntables"])
+def test_shards_are_disjoint_stable_and_whole(tmp_path, extra):
+    job = load_job(job_file(tmp_path, tmp_path / "out", extra))
+    parts = [shard(job, i, 3) for i in range(3)]
+    paths = [{item.path for item in part.items} for part in parts]
+    assert sum(len(p) for p in paths) == len(job.items) == 24
+    assert set.union(*paths) == {item.path for item in job.items}
+    assert all(not (a & b) for k, a in enumerate(paths) for b in paths[k + 1:])
+    again = [shard(load_job(job_file(tmp_path, tmp_path / "out", extra)), i, 3) for i in range(3)]
+    assert [[i.path for i in p.items] for p in again] == [[i.path for i in p.items] for p in parts]
+    if extra:   # a turntable's views stay in one shard
+        for group in item_groups(job):
+            assert sum(group[0].path in p for p in paths) == 1 and any(set(i.path for i in group) <= p
+                                                                        for p in paths)
+
+
+def test_bad_shards_are_refused():
+    for text in ("3/3", "-1/2", "1", "a/b"):
+        with pytest.raises(ParameterError, match="--shard"):
+            parse_shard(text)
+
+
+def test_shards_then_assemble_equal_one_run(tmp_path, renderer, capsys):
+    from relief_wgpu.cli import main
+
+    whole, parts = tmp_path / "whole", tmp_path / "parts"
+    assert main(["batch", str(job_file(tmp_path, whole, "gif = true")), "--quiet"]) == 0
+    parted = job_file(tmp_path, parts)
+    for i in range(3):
+        assert main(["batch", str(parted), "--shard", f"{i}/3", "--quiet"]) == 0
+    assert main(["batch", str(parted), "--assemble", "--gif"]) == 0
+    assert files(parts) == files(whole)
+    assert main(["batch", str(parted), "--shard", "0/3", "--gif"]) == 2
+    assert "--assemble" in capsys.readouterr().err
+
+
+ray = pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+    yield
+    ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def local_run(tmp_path_factory, renderer):
+    tmp = tmp_path_factory.mktemp("local")
+    job = load_job(job_file(tmp, tmp / "out"))
+    report = run_job(job, renderer, quiet=True)
+    assert report.written == 24 and not report.failures
+    return files(tmp / "out")
+
+
+def test_ray_actors_write_what_the_local_run_writes(cluster, tmp_path, local_run):
+    from relief_wgpu.ray_batch import run_ray_job
+
+    out = tmp_path / "out"
+    report = run_ray_job(load_job(job_file(tmp_path, out)), actors=2, quiet=True)
+    assert (report.written, report.failures, report.actors) == (24, [], 2)
+    assert sum(report.nodes.values()) == 24 and all("node" in n for n in report.nodes)
+    assert files(out) == local_run           # byte for byte: every PNG and npz
+    again = run_ray_job(load_job(job_file(tmp_path, out)), actors=2, resume=True, quiet=True)
+    assert (again.written, again.skipped) == (0, 24)
+
+
+def test_a_killed_actors_items_are_finished_by_the_others(cluster, tmp_path, local_run):
+    from relief_wgpu.ray_batch import run_ray_job
+
+    killed = []
+
+    def kill_one(busy):
+        if busy and not killed:
+            ray.kill(busy[0])
+            killed.append(busy[0])
+
+    out = tmp_path / "out"
+    report = run_ray_job(load_job(job_file(tmp_path, out)), actors=3, chunk=2, quiet=True, on_chunk=kill_one)
+    assert killed and report.written == 24 and not report.failures
+    assert files(out) == local_run
+    assert not list(out.rglob("*.tmp*"))
+
+
+def test_an_item_that_fails_everywhere_is_reported_once(cluster, tmp_path):
+    from relief_wgpu.ray_batch import run_ray_job
+
+    broken = tmp_path / "broken.png"
+    broken.write_bytes(b"not a png")
+    out = tmp_path / "out"
+    text = JOB.format(out=out, extra="").replace('name = "noise"\npattern = "noise"',
+                                                 f'name = "noise"\nheight = "{broken}"')
+    (tmp_path / "job.toml").write_text(text)
+    report = run_ray_job(load_job(tmp_path / "job.toml"), actors=2, quiet=True)
+    assert report.written == 12 and len(report.failures) == 12
+    assert all("broken.png" in problem and "(on " in problem for _, problem in report.failures)
+
+
+def test_the_cli_renders_on_ray_and_names_the_nodes(cluster, tmp_path, capsys, local_run):
+    from relief_wgpu.cli import main
+
+    out = tmp_path / "out"
+    assert main(["batch", str(job_file(tmp_path, out)), "--ray", "--actors", "2", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "24 written" in printed and "(Ray, 2 actors)" in printed and "24 rendered on" in printed
+    assert files(out) == local_run
+
+
+def test_ctrl_c_cancels_a_ray_job_cleanly(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "out"
+    big = JOB.replace("count = 4", "count = 40").replace("size = 32", "size = 96")   # 240 items
+    (tmp_path / "job.toml").write_text(big.format(out=out, extra=""))
+    proc = subprocess.Popen([sys.executable, "-m", "relief_wgpu", "batch", str(tmp_path / "job.toml"), "--ray",
+                             "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len(list(out.glob("*.png"))) < 4 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    written = len([p for p in out.glob("*.png") if not p.name.startswith(".")])
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert 0 < written < 240
+    assert not [p.name for p in out.glob(".*")]                    # no temporary file left
+    assert all(p.with_suffix(".npz").is_file() for p in out.glob("*.png"))
