@@ -24,7 +24,7 @@ system-deps:
 $(STAMP): pyproject.toml tools/system-deps.sh
 	@tools/system-deps.sh
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test,gui]'
+	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test,gui,ray]'
 	touch $(STAMP)
 
 clean:
