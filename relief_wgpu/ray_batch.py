@@ -15,6 +15,7 @@ removes the temporary files they left. The turntables are assembled from the PNG
 
 from __future__ import annotations
 
+import os
 import time
 from collections import Counter, deque
 from collections.abc import Callable
@@ -58,6 +59,11 @@ def _actor_class(ray: object) -> type:
             self.writers = ThreadPoolExecutor(max_workers=2)   # PNGs encode while the next item renders
             context = ray.get_runtime_context()
             self.node = f"{ray.util.get_node_ip_address()} (node {context.get_node_id()[:8]})"
+            self.where = (context.get_node_id(), os.getpid())
+
+        def process(self) -> tuple[str, int]:
+            """(node id, process id) of this actor."""
+            return self.where
 
         def render(self, chunk: list[tuple[int, Item]], aux: tuple[str, ...]) -> tuple[str, list[tuple[int, str]]]:
             """Render and write each item: (this node, [(index, problem or "")])."""
@@ -96,6 +102,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     start = time.perf_counter()
     progress = Progress(len(job.items), "img", enabled=False if quiet else None)
     pool: list[object] = []
+    processes: list[tuple[str, int]] = []
     in_flight: dict[object, tuple[object, list[tuple[int, Item]]]] = {}
     try:
         resources = ray.cluster_resources()
@@ -104,6 +111,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         share = {"num_gpus": 1} if gpus else {"num_cpus": min(1.0, resources.get("CPU", 1) / count)}
         actor_class = _actor_class(ray)
         pool = [actor_class.options(**share).remote(adapter, compiler) for _ in range(count)]
+        processes = ray.get([actor.process.remote() for actor in pool])
         report.actors = count
 
         todo: list[tuple[int, Item]] = []
@@ -148,7 +156,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
             for _, item in sent:
                 report.failures.append((str(item.path), "every Ray actor died before rendering it"))
     except KeyboardInterrupt:
-        _kill(ray, pool, wait=True)   # an actor's task is cancelled by killing the actor
+        _kill(ray, pool, processes)   # an actor's task is cancelled by killing the actor
         for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()}:
             images.remove_stale_temporaries(folder)
         raise
@@ -172,20 +180,25 @@ def _dispatch(queue: deque, idle: deque, in_flight: dict, tried: dict[int, objec
         in_flight[actor.render.remote(sent, aux)] = (actor, sent)
 
 
-def _kill(ray: object, actors: list[object], wait: bool = False) -> None:
-    """Kill the actors; with ``wait``, until each is gone (so none is left writing a file)."""
+def _kill(ray: object, actors: list[object], processes: list[tuple[str, int]] = (), grace: float = 2.0) -> None:
+    """Kill the actors. Given their ``processes``, also wait until they have exited, so that none is
+    still writing a file: those on this node by their process ids, the others for ``grace`` seconds
+    (Ray reports an actor dead before its process has gone)."""
     for actor in actors:
         try:
             ray.kill(actor)
         except Exception:  # already gone: nothing to stop
             pass
+    if not processes:
+        return
+    here = ray.get_runtime_context().get_node_id()
     deadline = time.monotonic() + 30
-    for actor in actors if wait else ():
-        while time.monotonic() < deadline:
+    for node, pid in processes:
+        while node == here and time.monotonic() < deadline:
             try:
-                ray.get(actor.render.remote([], ()), timeout=1)
-                time.sleep(0.05)   # still answering: the kill has not landed yet
-            except ray.exceptions.RayActorError:
+                os.kill(pid, 0)
+            except ProcessLookupError:
                 break
-            except ray.exceptions.GetTimeoutError:
-                continue
+            time.sleep(0.05)
+    if any(node != here for node, _ in processes):
+        time.sleep(grace)
