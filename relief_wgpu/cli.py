@@ -528,6 +528,20 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 1 if report.failures else 0
 
 
+def cmd_web(args: argparse.Namespace) -> int:
+    """Write the browser page of a scene."""
+    from .techniques import REGISTRY
+    from .web_export import export_web
+
+    names = args.technique.split(",") if args.technique else [t.name for t in REGISTRY]
+    args.technique = names[0]
+    scene = scene_from_args(args)
+    out = export_web(args.output, scene, names)
+    print(f"{out}/index.html: {len(names)} techniques; serve the folder (python -m http.server -d {out}) and "
+          "open it in a browser with WebGPU")
+    return 0
+
+
 class _Help(argparse.RawDescriptionHelpFormatter):
     """Help with each option's default where it has one (not None or False)."""
 
@@ -578,6 +592,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--aux", help="also write NAME.npz with these float32 arrays: uv,depth,normal,steps,error (uv error "
                         "in texels against the exact tracer: NaN where both miss, inf where one hits)")
     p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("web", help="a self-contained web page of the scene (the browser's WebGPU), every technique")
+    add_scene_options(p)
+    p.set_defaults(technique=None)
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="the folder to write the page into")
+    p.set_defaults(func=cmd_web)
 
     keys = "\n".join(f"  {k:<8} {v}" for k, v in KEYS.items())
     p = sub.add_parser("view", help="an interactive window (glfw); h lists the keys", epilog=f"keys:\n{keys}")

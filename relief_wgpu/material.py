@@ -26,7 +26,22 @@ FRAME_BYTES = 2 * 64 + 4 * 16 + 64 + 2 * 16
 MATERIAL_BYTES = 2 * 16 + 12 * 4
 OBJECT_BYTES = 2 * 64
 
-# std140 layout of the Material block, field for field.
+# std140 layouts of the three uniform blocks of glsl/common/bindings.glsl, field for field (matrices
+# column-major); pack_frame, MaterialParams.pack, pack_object and the web page all pack by them.
+FRAME_DTYPE = np.dtype(
+    [
+        ("viewMatrix", "<f4", 16),
+        ("projectionMatrix", "<f4", 16),
+        ("eyeWorld", "<f4", 4),
+        ("lightPosition", "<f4", 4),
+        ("lightColor", "<f4", 4),
+        ("viewport", "<f4", 4),
+        ("environmentInverse", "<f4", 16),
+        ("environment", "<f4", 4),
+        ("refraction", "<f4", 4),
+    ]
+)
+OBJECT_DTYPE = np.dtype([("modelMatrix", "<f4", 16), ("normalMatrix", "<f4", 16)])
 MATERIAL_DTYPE = np.dtype(
     [
         ("heightSize", "<f4", 4),
@@ -43,7 +58,22 @@ MATERIAL_DTYPE = np.dtype(
         ("pad", "<i4", 3),
     ]
 )
-assert MATERIAL_DTYPE.itemsize == MATERIAL_BYTES
+assert (FRAME_DTYPE.itemsize, MATERIAL_DTYPE.itemsize, OBJECT_DTYPE.itemsize) == (FRAME_BYTES, MATERIAL_BYTES,
+                                                                                  OBJECT_BYTES)
+# The scene parameters the Material block holds as they are: parameter -> field.
+MATERIAL_FIELDS = {"depth_scale": "depthScale", "tiling": "tiling", "min_steps": "minSteps", "steps": "maxSteps",
+                   "refine": "refineSteps", "iters": "iterations"}
+
+
+def block_layout(dtype: np.dtype) -> list[dict]:
+    """A uniform block's fields as the web page packs them: name, byte offset, f32/i32, count."""
+    layout = []
+    for name in dtype.names:
+        kind, offset = dtype.fields[name][:2]
+        base = kind.base if kind.subdtype else kind
+        layout.append({"name": name, "offset": offset, "type": "i32" if base.kind == "i" else "f32",
+                       "count": int(np.prod(kind.shape)) if kind.shape else 1})
+    return layout
 
 FLAG_CLAMP = 1  # MATERIAL_FLAG_CLAMP: discard hits that leave the tile
 FLAG_REPEAT = 2  # MATERIAL_FLAG_REPEAT: the maps repeat (tiled material)
@@ -79,34 +109,28 @@ class Light:
 def pack_frame(camera: Camera, light: Light, env: EnvironmentParams | None = None, has_env: bool = False) -> bytes:
     """The Frame block (std140) for ``camera``, ``light`` and the environment parameters."""
     env = env or EnvironmentParams()
-    vec4s = np.array(
-        [
-            [*camera.eye, 1.0],
-            [*light.position, 1.0],
-            [*light.color, light.ambient],
-            [camera.width, camera.height, 1.0 / camera.width, 1.0 / camera.height],
-        ],
-        np.float32,
-    )
+    block = np.zeros((), FRAME_DTYPE)
+    block["viewMatrix"] = gpu_matrix(camera.view).reshape(-1)
+    block["projectionMatrix"] = gpu_matrix(camera.projection).reshape(-1)
+    block["eyeWorld"] = (*camera.eye, 1.0)
+    block["lightPosition"] = (*light.position, 1.0)
+    block["lightColor"] = (*light.color, light.ambient)
+    block["viewport"] = (camera.width, camera.height, 1.0 / camera.width, 1.0 / camera.height)
+    block["environmentInverse"] = gpu_matrix(np.linalg.inv(rotation(env.rotate))).reshape(-1)
     mode = ENV_MODES.index(env.mode) if has_env else 0
-    env_vec4s = np.array(
-        [
-            [mode, env.reflectivity, env.roughness, 1 + ENV_PARAMS.index(env.param) if has_env else 0.0],
-            [env.ior - env.dispersion, env.ior, env.ior + env.dispersion, env.ior],
-        ],
-        np.float32,
-    )
-    return (
-        gpu_matrix(camera.view).tobytes() + gpu_matrix(camera.projection).tobytes() + vec4s.tobytes()
-        + gpu_matrix(np.linalg.inv(rotation(env.rotate))).tobytes() + env_vec4s.tobytes()
-    )
+    block["environment"] = (mode, env.reflectivity, env.roughness, 1 + ENV_PARAMS.index(env.param) if has_env else 0)
+    block["refraction"] = (env.ior - env.dispersion, env.ior, env.ior + env.dispersion, env.ior)
+    return block.tobytes()
 
 
 def pack_object(model: np.ndarray) -> bytes:
     """The Object block (std140) for a model matrix."""
     normal = np.eye(4)
     normal[:3, :3] = np.linalg.inv(model[:3, :3]).T
-    return gpu_matrix(model).tobytes() + gpu_matrix(normal).tobytes()
+    block = np.zeros((), OBJECT_DTYPE)
+    block["modelMatrix"] = gpu_matrix(model).reshape(-1)
+    block["normalMatrix"] = gpu_matrix(normal).reshape(-1)
+    return block.tobytes()
 
 
 @dataclass(frozen=True)
@@ -147,43 +171,55 @@ class MaterialParams:
         return block.tobytes()
 
 
+# The bind groups of glsl/common/bindings.glsl, binding by binding: (name, kind, sample type, view
+# dimension), kind "uniform", "sampler" or "texture". Sampled maps are filterable
+# (height_format() picks r16float where r32float cannot be filtered); the tracers' exact maps are
+# read with texelFetch only. The renderer's layouts and the web page's (relief-wgpu web) are made
+# from this one list.
+BIND_GROUPS: tuple[tuple[str, tuple[tuple[str, str, str, str], ...]], ...] = (
+    ("Frame", (("frame", "uniform", "", ""),)),
+    ("Material", (
+        ("material", "uniform", "", ""),
+        ("materialSampler", "sampler", "", ""),
+        ("albedoMap", "texture", "float", "2d"),
+        ("heightMap", "texture", "float", "2d"),
+        ("normalMap", "texture", "float", "2d"),
+        ("offsetMap", "texture", "float", "2d"),
+        ("coneMap", "texture", "unfilterable-float", "2d"),
+        ("distanceMap", "texture", "unfilterable-float", "3d"),
+        ("environmentMap", "texture", "float", "cube"),
+        ("maxMipMap", "texture", "unfilterable-float", "2d"),
+        ("relaxedConeMap", "texture", "float", "2d"),
+        ("environmentPlanar", "texture", "float", "2d"),
+        ("surfaceMap", "texture", "float", "2d"),
+    )),
+    ("Object", (("object", "uniform", "", ""),)),
+)
+
+
+def layout_entries(group: int) -> list[dict]:
+    """The bind-group layout entries of group ``group`` (visible to the vertex and fragment stages)."""
+    entries = []
+    for binding, (_, kind, sample, dimension) in enumerate(BIND_GROUPS[group][1]):
+        entry: dict = {"binding": binding, "visibility": 1 | 2}   # VERTEX | FRAGMENT
+        if kind == "uniform":
+            entry["buffer"] = {"type": "uniform"}
+        elif kind == "sampler":
+            entry["sampler"] = {"type": "filtering"}
+        else:
+            entry["texture"] = {"sample_type": sample, "view_dimension": dimension}
+        entries.append(entry)
+    return entries
+
+
 class Layouts:
     """The three bind-group layouts and the pipeline layout, made once per device."""
 
     def __init__(self, gpu: Gpu) -> None:
-        import wgpu
-
         device = gpu.device
-        stages = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
-        def ubo(binding: int) -> dict:
-            return {"binding": binding, "visibility": stages, "buffer": {"type": wgpu.BufferBindingType.uniform}}
-
-        # Sampled maps are filterable (height_format() picks r16float where r32float cannot be
-        # filtered); the tracers' exact maps are read with texelFetch only.
-        def tex(binding: int, dim: str = "2d", sample: str = "float") -> dict:
-            texture = {"sample_type": sample, "view_dimension": dim}
-            return {"binding": binding, "visibility": stages, "texture": texture}
-
-        self.frame = device.create_bind_group_layout(label="Frame", entries=[ubo(0)])
-        self.material = device.create_bind_group_layout(
-            label="Material",
-            entries=[
-                ubo(0),                                   # Material parameter block
-                {"binding": 1, "visibility": stages, "sampler": {"type": "filtering"}},  # materialSampler
-                tex(2),                                   # albedoMap
-                tex(3),                                   # heightMap
-                tex(4),                                   # normalMap
-                tex(5),                                   # offsetMap
-                tex(6, sample="unfilterable-float"),      # coneMap
-                tex(7, "3d", "unfilterable-float"),       # distanceMap
-                tex(8, "cube"),                           # environmentMap
-                tex(9, sample="unfilterable-float"),      # maxMipMap
-                tex(10),                                  # relaxedConeMap
-                tex(11),                                  # environmentPlanar
-                tex(12),                                  # surfaceMap
-            ],
-        )
-        self.object = device.create_bind_group_layout(label="Object", entries=[ubo(0)])
+        self.frame, self.material, self.object = (
+            device.create_bind_group_layout(label=name, entries=layout_entries(k))
+            for k, (name, _) in enumerate(BIND_GROUPS))
         self.pipeline = device.create_pipeline_layout(bind_group_layouts=[self.frame, self.material, self.object])
 
 

@@ -269,6 +269,19 @@ class _Material:
 
 
 @dataclass
+class DrawInputs:
+    """What one draw of a scene uses: the pipeline's technique and environment constant, the mesh,
+    the material (maps and bind group) and the Material block's values."""
+
+    technique: Technique
+    env_param: int
+    mesh: str
+    subdiv: int
+    material: _Material
+    params: MaterialParams
+
+
+@dataclass
 class _SharedMaps:
     """A height field's maps that every depth scale shares."""
 
@@ -606,13 +619,23 @@ class Renderer:
             min_steps=int(scene.value("min_steps")),
             max_steps=int(scene.value("steps")),
             refine_steps=int(scene.value("refine")),
-            iterations=int(scene.value("iters")),
+            iterations=int(scene.value("iters")),   # the fields of material.MATERIAL_FIELDS
             shadows=scene.shadows,
             clamp=scene.clamps_to_tile,
             repeat=scene.repeats,
             maxmip_levels=maxmip.mip_level_count if maxmip is not None else 1,
             surface_maps=material.surface_maps,
         )
+
+    def draw_inputs(self, scene: Scene) -> DrawInputs:
+        """What a draw of ``scene`` uses (its maps built on the way): the one place encode() and
+        the web export (relief_wgpu/web_export.py) learn it from."""
+        technique = get_technique(scene.technique)
+        mesh = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
+        material = self._material(scene, technique)
+        subdiv = (scene.subdiv or footprint_subdiv(scene, material.size[0])) if mesh == "grid" else 0
+        env_param = ENV_PARAMS.index(scene.env.param) + 1 if scene.envmap is not None else 0
+        return DrawInputs(technique, env_param, mesh, int(subdiv), material, self.material_params(scene, material))
 
     def encode(self, scene: Scene, clear: bool = True, aux: bool = False) -> tuple[OffscreenTarget, object]:
         """Write the uniforms and record the draw of ``scene``; returns (target, command buffer).
@@ -622,21 +645,17 @@ class Renderer:
         written to the queue at once. ``aux`` adds the two aux attachments.
         """
         scene = scene.validated()
-        technique = get_technique(scene.technique)
-        env_param = ENV_PARAMS.index(scene.env.param) + 1 if scene.envmap is not None else 0
-        pipeline = self.pipeline(technique, aux, env_param)
-        mesh_name = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
-        material = self._material(scene, technique)
-        subdiv = (scene.subdiv or footprint_subdiv(scene, material.size[0])) if mesh_name == "grid" else 0
-        gpu_mesh = self._mesh(mesh_name, int(subdiv))
+        draw = self.draw_inputs(scene)
+        pipeline = self.pipeline(draw.technique, aux, draw.env_param)
+        material = draw.material
+        gpu_mesh = self._mesh(draw.mesh, draw.subdiv)
         camera = scene.camera
         target = self.target(camera.width, camera.height, aux)
         queue = self.gpu.device.queue
         queue.write_buffer(self._frame_buffer, 0, pack_frame(camera, scene.light, scene.env,
                                                              has_env=scene.envmap is not None))
         queue.write_buffer(self._object_buffer, 0, pack_object(scene.model))
-        params = self.material_params(scene, material)
-        queue.write_buffer(material.params_buffer, 0, params.pack())
+        queue.write_buffer(material.params_buffer, 0, draw.params.pack())
 
         encoder = self.gpu.device.create_command_encoder()
         rpass = encoder.begin_render_pass(

@@ -1,0 +1,340 @@
+// The page of `relief-wgpu web`: draws the scene the manifest describes with the browser's WebGPU,
+// as relief_wgpu/renderer.py draws it. Everything scene-specific (bind-group layouts, uniform
+// block layouts and their values, maps, shaders, techniques and their parameters, the camera)
+// comes from manifest.json, which Python writes; this file only knows how to read it.
+// Drag to orbit, wheel to zoom. window.relief is the page's interface for tests.
+
+const status = document.getElementById("status");
+const say = (text) => { status.textContent = text; };
+window.relief = { ready: false, errors: [] };
+const fail = (error) => { window.relief.errors.push(String(error?.message ?? error)); say(window.relief.errors.join("\n")); };
+window.addEventListener("error", (event) => fail(event.error ?? event.message));
+window.addEventListener("unhandledrejection", (event) => fail(event.reason));
+const manifest = await (await fetch("manifest.json")).json();
+
+async function fetchBytes(file) {
+    const response = await fetch(file);
+    if (!response.ok) throw new Error(`${file}: ${response.status} ${response.statusText}`);
+    return new Uint8Array(await response.arrayBuffer());
+}
+
+// --- camera: relief_wgpu/camera.py look_at and perspective (row-major), sent column-major ------
+const sub3 = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const unit = (a) => { const n = Math.hypot(...a); return a.map((x) => x / n); };
+
+function lookAt(eye, target, up) {
+    const forward = unit(sub3(target, eye));
+    const right = unit(cross(forward, up));
+    const trueUp = cross(right, forward);
+    const back = forward.map((x) => -x);
+    return [[...right, -dot(right, eye)], [...trueUp, -dot(trueUp, eye)], [...back, -dot(back, eye)], [0, 0, 0, 1]];
+}
+
+function perspective(fov, aspect, near, far) {
+    const f = 1 / Math.tan((fov * Math.PI) / 360);
+    return [[f / aspect, 0, 0, 0], [0, f, 0, 0], [0, 0, far / (near - far), (near * far) / (near - far)], [0, 0, -1, 0]];
+}
+
+const columnMajor = (m) => [0, 1, 2, 3].flatMap((c) => [0, 1, 2, 3].map((r) => m[r][c]));
+
+// --- uniform blocks packed by the layouts Python generated (material.block_layout) -------------
+function blockSize(layout) {
+    return Math.max(...layout.map((f) => f.offset + 4 * f.count));
+}
+
+function pack(layout, values) {
+    const buffer = new ArrayBuffer(blockSize(layout));
+    const view = new DataView(buffer);
+    for (const field of layout) {
+        const value = [values[field.name]].flat();
+        for (let k = 0; k < field.count; k++) {
+            const at = field.offset + 4 * k;
+            if (field.type === "i32") view.setInt32(at, value[k] ?? 0, true);
+            else view.setFloat32(at, value[k] ?? 0, true);
+        }
+    }
+    return buffer;
+}
+
+// --- device, maps, layouts ---------------------------------------------------------------------
+if (!navigator.gpu) throw new Error("this browser has no WebGPU (navigator.gpu is missing)");
+const adapter = await navigator.gpu.requestAdapter();
+if (!adapter) throw new Error("no WebGPU adapter (Chromium needs --enable-unsafe-webgpu on some systems)");
+const requiredFeatures = ["float32-filterable"].filter((f) => adapter.features.has(f));
+const device = await adapter.requestDevice({ requiredFeatures });
+device.addEventListener("uncapturederror", (event) => fail(event.error.message));
+
+// Python's snake_case descriptors (wgpu-py's) as WebGPU's camelCase ones.
+const camelCase = (value) => Array.isArray(value) ? value.map(camelCase)
+    : value && typeof value === "object" ? Object.fromEntries(Object.entries(value).map(([key, v]) => [
+        key.replace(/_(.)/g, (_, c) => c.toUpperCase()), camelCase(v)]))
+    : value;
+
+const GPU_TEXTURE = GPUTextureUsage.TEXTURE_BINDING | GPUTextureUsage.COPY_DST;
+
+async function makeTexture(entry) {
+    if (entry.placeholder) {
+        const layers = entry.dimension === "cube" ? 6 : 1;
+        const texture = device.createTexture({ size: [1, 1, layers], format: entry.format, usage: GPU_TEXTURE,
+                                               dimension: entry.dimension === "3d" ? "3d" : "2d" });
+        return texture.createView({ dimension: entry.dimension });
+    }
+    const [width, height, depth] = entry.size;
+    const volume = entry.dimension === "3d";
+    const texture = device.createTexture({ size: [width, height, depth], format: entry.format, usage: GPU_TEXTURE,
+                                           dimension: volume ? "3d" : "2d", mipLevelCount: entry.mipLevelCount });
+    const data = await fetchBytes(entry.file);
+    let offset = 0;
+    for (let level = 0; level < entry.mipLevelCount; level++) {
+        const w = Math.max(width >> level, 1), h = Math.max(height >> level, 1), d = volume ? depth : 1;
+        for (let layer = 0; layer < (volume ? 1 : entry.layers); layer++) {
+            const bytes = w * h * d * entry.bytesPerTexel;
+            device.queue.writeTexture({ texture, mipLevel: level, origin: [0, 0, layer] },
+                                      data.subarray(offset, offset + bytes),
+                                      { bytesPerRow: w * entry.bytesPerTexel, rowsPerImage: h }, [w, h, d]);
+            offset += bytes;
+        }
+    }
+    return texture.createView({ dimension: entry.dimension });
+}
+
+const layouts = manifest.bindGroups.map((group) => device.createBindGroupLayout({
+    label: group.name, entries: group.entries.map(camelCase) }));
+const pipelineLayout = device.createPipelineLayout({ bindGroupLayouts: layouts });
+const uniform = (layout, label) => device.createBuffer({ label, size: blockSize(layout),
+                                                           usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
+const frameBuffer = uniform(manifest.blocks.Frame, "Frame");
+const materialBuffer = uniform(manifest.blocks.Material, "Material");
+const objectBuffer = uniform(manifest.blocks.Object, "Object");
+device.queue.writeBuffer(objectBuffer, 0, pack(manifest.blocks.Object, manifest.object));
+
+const mode = manifest.sampler.repeat ? "repeat" : "clamp-to-edge";
+const sampler = device.createSampler({ addressModeU: mode, addressModeV: mode, addressModeW: "clamp-to-edge",
+                                       magFilter: "linear", minFilter: "linear", mipmapFilter: "linear" });
+const materialNames = manifest.bindGroups[1].names;
+const views = {};
+for (const name of materialNames.filter((n) => manifest.textures[n])) views[name] = await makeTexture(manifest.textures[name]);
+const groups = [
+    device.createBindGroup({ layout: layouts[0], entries: [{ binding: 0, resource: { buffer: frameBuffer } }] }),
+    device.createBindGroup({ layout: layouts[1], entries: materialNames.map((name, binding) => ({ binding,
+        resource: name === "material" ? { buffer: materialBuffer } : name === "materialSampler" ? sampler : views[name] })) }),
+    device.createBindGroup({ layout: layouts[2], entries: [{ binding: 0, resource: { buffer: objectBuffer } }] }),
+];
+
+const meshes = {};
+for (const [key, mesh] of Object.entries(manifest.meshes)) {
+    const upload = async (file, usage) => {
+        const data = await fetchBytes(file);
+        const buffer = device.createBuffer({ size: data.byteLength, usage: usage | GPUBufferUsage.COPY_DST });
+        device.queue.writeBuffer(buffer, 0, data);
+        return buffer;
+    };
+    meshes[key] = { vertices: await upload(mesh.vertices, GPUBufferUsage.VERTEX),
+                    indices: await upload(mesh.indices, GPUBufferUsage.INDEX), count: mesh.indexCount };
+}
+
+// --- pipelines, made on first use -----------------------------------------------------------------
+const modules = {};
+async function shaderModule(file) {
+    if (!modules[file]) {
+        const module = device.createShaderModule({ label: file, code: await (await fetch(file)).text() });
+        const info = await module.getCompilationInfo();
+        const errors = info.messages.filter((m) => m.type === "error");
+        if (errors.length) throw new Error(`${file}: ${errors.map((m) => `${m.lineNum}:${m.linePos} ${m.message}`).join("; ")}`);
+        modules[file] = module;
+    }
+    return modules[file];
+}
+
+const pipelines = {};
+async function pipeline(key, vertexFile, fragmentFile, withMesh) {
+    if (!pipelines[key]) {
+        device.pushErrorScope("validation");
+        const created = device.createRenderPipeline({
+            label: key, layout: pipelineLayout,
+            vertex: { module: await shaderModule(vertexFile), entryPoint: "main",
+                      buffers: withMesh ? [camelCase(manifest.vertexLayout)] : [] },
+            primitive: withMesh ? manifest.primitive : { topology: "triangle-list" },
+            depthStencil: { format: manifest.depthFormat, depthWriteEnabled: withMesh,
+                            depthCompare: withMesh ? "less" : "always" },
+            fragment: { module: await shaderModule(fragmentFile), entryPoint: "main",
+                        targets: [{ format: manifest.colorFormat }] },
+        });
+        const error = await device.popErrorScope();
+        if (error) throw new Error(`pipeline ${key}: ${error.message}`);
+        pipelines[key] = created;
+    }
+    return pipelines[key];
+}
+
+// --- the scene ----------------------------------------------------------------------------------------
+const techniques = Object.fromEntries(manifest.techniques.map((t) => [t.name, t]));
+const camera = { ...manifest.camera, moved: false, yaw: 0, pitch: 0, radius: 1 };
+{
+    const offset = sub3(camera.eye, camera.target);
+    camera.radius = Math.hypot(...offset);
+    camera.yaw = Math.atan2(offset[0], offset[2]);
+    camera.pitch = Math.asin(offset[1] / camera.radius);
+}
+
+function eye() {
+    if (!camera.moved) return camera.eye;
+    const c = Math.cos(camera.pitch);
+    return [camera.target[0] + camera.radius * c * Math.sin(camera.yaw), camera.target[1] + camera.radius * Math.sin(camera.pitch),
+            camera.target[2] + camera.radius * c * Math.cos(camera.yaw)];
+}
+
+function writeUniforms(technique) {
+    const { width, height } = camera;
+    const e = eye();
+    const frame = { ...manifest.frame,
+        viewMatrix: columnMajor(lookAt(e, camera.target, camera.up)),
+        projectionMatrix: columnMajor(perspective(camera.fov, width / height, camera.near, camera.far)),
+        eyeWorld: [...e, 1], viewport: [width, height, 1 / width, 1 / height] };
+    device.queue.writeBuffer(frameBuffer, 0, pack(manifest.blocks.Frame, frame));
+    device.queue.writeBuffer(materialBuffer, 0, pack(manifest.blocks.Material, technique.material));
+}
+
+// The pipelines of technique `name` (and the skybox's), made on first use.
+async function prepare(name) {
+    const technique = techniques[name];
+    return [await pipeline(name, technique.vertex, technique.fragment, true),
+            manifest.skybox && await pipeline("<skybox>", manifest.skybox.vertex, manifest.skybox.fragment, false)];
+}
+
+let depthTexture = null;
+// One frame of technique `name` into `colorView`, as Renderer.encode records it. Synchronous: a
+// canvas texture must be drawn before the task that got it ends.
+function encode(name, [draw, sky], colorView) {
+    const technique = techniques[name];
+    if (!depthTexture) depthTexture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
+                                                             usage: GPUTextureUsage.RENDER_ATTACHMENT });
+    writeUniforms(technique);
+    const [r, g, b, a] = manifest.background;
+    const encoder = device.createCommandEncoder();
+    const pass = encoder.beginRenderPass({
+        colorAttachments: [{ view: colorView, clearValue: { r, g, b, a }, loadOp: "clear", storeOp: "store" }],
+        depthStencilAttachment: { view: depthTexture.createView(), depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" },
+    });
+    groups.forEach((group, k) => pass.setBindGroup(k, group));
+    if (sky) { pass.setPipeline(sky); pass.draw(3); }
+    const mesh = meshes[technique.mesh];
+    pass.setPipeline(draw);
+    pass.setVertexBuffer(0, mesh.vertices);
+    pass.setIndexBuffer(mesh.indices, "uint32");
+    pass.drawIndexed(mesh.count);
+    pass.end();
+    return encoder;
+}
+
+const canvas = document.getElementById("canvas");
+canvas.width = camera.width;
+canvas.height = camera.height;
+const context = canvas.getContext("webgpu");
+context.configure({ device, format: "rgba8unorm", viewFormats: [manifest.colorFormat], alphaMode: "opaque" });
+
+async function draw() {
+    const name = current;
+    const pipelines = await prepare(name);
+    const view = context.getCurrentTexture().createView({ format: manifest.colorFormat });
+    device.queue.submit([encode(name, pipelines, view).finish()]);
+}
+
+// An offscreen frame read back as RGBA bytes (row 0 at the top), as `relief-wgpu render` writes it.
+async function readPixels(name) {
+    const { width, height } = camera;
+    const target = device.createTexture({ size: [width, height], format: manifest.colorFormat,
+                                          usage: GPUTextureUsage.RENDER_ATTACHMENT | GPUTextureUsage.COPY_SRC });
+    const encoder = encode(name, await prepare(name), target.createView());
+    const stride = Math.ceil((width * 4) / 256) * 256;
+    const buffer = device.createBuffer({ size: stride * height, usage: GPUBufferUsage.COPY_DST | GPUBufferUsage.MAP_READ });
+    encoder.copyTextureToBuffer({ texture: target }, { buffer, bytesPerRow: stride }, [width, height]);
+    device.queue.submit([encoder.finish()]);
+    await buffer.mapAsync(GPUMapMode.READ);
+    const padded = new Uint8Array(buffer.getMappedRange());
+    const pixels = new Uint8Array(width * height * 4);
+    for (let row = 0; row < height; row++) pixels.set(padded.subarray(row * stride, row * stride + width * 4), row * width * 4);
+    buffer.unmap();
+    let text = "";
+    for (let k = 0; k < pixels.length; k += 0x8000) text += String.fromCharCode(...pixels.subarray(k, k + 0x8000));
+    return btoa(text);
+}
+
+// Median milliseconds per frame of `frames` offscreen frames, each waited for.
+async function time(name, frames = 11) {
+    const target = device.createTexture({ size: [camera.width, camera.height], format: manifest.colorFormat,
+                                          usage: GPUTextureUsage.RENDER_ATTACHMENT });
+    const times = [];
+    const pipelines = await prepare(name);
+    for (let k = 0; k < frames + 2; k++) {
+        const start = performance.now();
+        device.queue.submit([encode(name, pipelines, target.createView()).finish()]);
+        await device.queue.onSubmittedWorkDone();
+        if (k >= 2) times.push(performance.now() - start);
+    }
+    times.sort((a, b) => a - b);
+    return times[Math.floor(times.length / 2)];
+}
+
+// --- controls --------------------------------------------------------------------------------------
+let current = manifest.techniques[0].name;
+const select = document.getElementById("technique");
+for (const t of manifest.techniques) select.add(new Option(t.name, t.name));
+select.addEventListener("change", () => show(select.value));
+
+function show(name) {
+    current = name;
+    select.value = name;
+    const technique = techniques[name];
+    document.getElementById("about").textContent = `${technique.description} (${technique.paper})`;
+    const box = document.getElementById("parameters");
+    box.replaceChildren();
+    for (const p of technique.parameters) {
+        const label = document.createElement("label");
+        const field = manifest.materialFields[p.name];
+        if (!p.live) {
+            label.className = "fixed";
+            label.textContent = `${p.name} = ${p.value} (fixed at export: it shapes the precomputed maps)`;
+        } else {
+            const input = Object.assign(document.createElement("input"), { type: "range", min: p.low,
+                max: Math.min(p.high, 256), step: p.integer ? 1 : "any", value: p.value });
+            const text = document.createElement("span");
+            text.textContent = `${p.name} = ${p.value}`;
+            input.addEventListener("input", () => {
+                technique.material[field] = [Number(input.value)];
+                text.textContent = `${p.name} = ${input.value}`;
+                requestAnimationFrame(draw);
+            });
+            label.append(text, input);
+        }
+        box.append(label);
+    }
+    requestAnimationFrame(draw);
+}
+
+let dragging = null;
+canvas.addEventListener("pointerdown", (e) => { dragging = [e.clientX, e.clientY]; canvas.setPointerCapture(e.pointerId); });
+canvas.addEventListener("pointerup", () => { dragging = null; });
+canvas.addEventListener("pointermove", (e) => {
+    if (!dragging) return;
+    camera.moved = true;
+    camera.yaw -= (e.clientX - dragging[0]) * 0.01;
+    camera.pitch = Math.min(1.5, Math.max(0.05, camera.pitch + (e.clientY - dragging[1]) * 0.01));
+    dragging = [e.clientX, e.clientY];
+    requestAnimationFrame(draw);
+});
+canvas.addEventListener("wheel", (e) => {
+    e.preventDefault();
+    camera.moved = true;
+    camera.radius = Math.min(10, Math.max(0.2, camera.radius * Math.exp(e.deltaY * 0.001)));
+    requestAnimationFrame(draw);
+}, { passive: false });
+
+const info = adapter.info ?? {};
+Object.assign(window.relief, { manifest, show, readPixels, time,
+                               adapter: { vendor: info.vendor, architecture: info.architecture, device: info.device } });
+show(current);
+say(`${manifest.techniques.length} techniques on ${info.vendor ?? "?"} ${info.architecture ?? ""}`);
+window.relief.ready = true;

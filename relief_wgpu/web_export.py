@@ -1,0 +1,228 @@
+"""``relief-wgpu web -o DIR``: a self-contained folder that renders the same scene in a browser's
+WebGPU, with nothing installed.
+
+What goes in the folder, all of it made by the renderer's own code paths:
+
+* the WGSL of each technique's two stages: the GLSL of ``glsl/`` expanded by the renderer's
+  preprocessor with the defines its pipelines get, translated by naga's GLSL front end and WGSL
+  back end (the naga the renderer's default compiler is, as WebAssembly: ``naga-wasm``, run by
+  Node.js at export time only);
+* every map the techniques read, as the renderer built it (albedo and height with their GPU mips,
+  normal, offset, max-mip, cone, distance and relaxed cone maps, the GGX-prefiltered cube), read
+  back from the device into raw little-endian files;
+* the mesh, and ``manifest.json``: the bind-group layouts (``material.BIND_GROUPS``), the three
+  uniform blocks' layouts (``material.block_layout``) with the values Python packs, the registry's
+  techniques and parameters, the camera, the pipeline state;
+* ``index.html`` and one JavaScript module (``relief_wgpu/web/relief.js``) that read the manifest.
+
+The page needs no bundler and no package: a plain static server (``python -m http.server``) is
+enough. Only the parameters the Material block holds as they are change live in the page (steps,
+refinement, iterations); depth scale, tiling, grid and slices shape the precomputed maps, so
+they are fixed at export (export again to change them).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from . import shaders
+from . import mesh as meshes
+from .errors import ParameterError, ShaderError
+from .gpu import read_texture
+from .mapcache import read_volume
+from .material import (
+    BIND_GROUPS,
+    FRAME_DTYPE,
+    MATERIAL_DTYPE,
+    MATERIAL_FIELDS,
+    OBJECT_DTYPE,
+    block_layout,
+    layout_entries,
+    pack_frame,
+    pack_object,
+)
+from .renderer import BACKGROUND, Renderer, Scene, aux_defines
+from .techniques import PARAMETERS, REGISTRY, get_technique
+
+NAGA_WASM = "naga-wasm@30.1.0"   # naga 30, the GLSL front end wgpu-native 29's is one release behind
+PAGE_FILES = ("index.html", "relief.js")
+# Texel layouts of the formats the renderer's maps use: (channels, numpy type).
+TEXEL = {
+    "rgba8unorm-srgb": (4, np.uint8), "rgba8unorm": (4, np.uint8), "r32float": (1, np.float32),
+    "r16float": (1, np.float16), "rgba16float": (4, np.float16), "rgba32float": (4, np.float32),
+    "rg32float": (2, np.float32),
+}
+LIVE_PARAMETERS = ("steps", "min_steps", "refine", "iters")   # held by the Material block as they are
+
+
+def web_tools_dir() -> Path:
+    """Where the export's Node.js tools live: ``$RELIEF_WGPU_WEB_TOOLS``, else ``web/`` in the venv."""
+    return Path(os.environ.get("RELIEF_WGPU_WEB_TOOLS") or Path(sys.prefix) / "web")
+
+
+def naga_entry() -> Path:
+    """naga-wasm's Node entry point; ParameterError saying how to install it when it is missing."""
+    entry = web_tools_dir() / "node_modules" / "naga-wasm" / "dist" / "node.js"
+    if shutil.which("node") is None or not entry.is_file():
+        raise ParameterError(f"relief-wgpu web translates the shaders with Node.js and {NAGA_WASM}: install Node.js "
+                             f"(apt-get install nodejs npm), then `npm install --prefix {web_tools_dir()} {NAGA_WASM}` "
+                             "(make setup does both)")
+    return entry
+
+
+def translate(sources: list[shaders.Source]) -> dict[str, str]:
+    """WGSL of each expanded GLSL source, by name (ShaderError naming the file on failure)."""
+    request = [{"name": s.name, "stage": {"vert": "vertex", "frag": "fragment"}[s.stage], "source": s.text}
+               for s in sources]
+    script = Path(__file__).parent / "web" / "translate.mjs"
+    proc = subprocess.run(["node", str(script), str(naga_entry())], input=json.dumps(request), capture_output=True,
+                          text=True, timeout=300)
+    if proc.returncode != 0:
+        raise ShaderError(f"the shader translator failed: {proc.stderr.strip()[-2000:]}")
+    out = {}
+    for result in json.loads(proc.stdout):
+        if "error" in result:
+            raise ShaderError(f"{result['name']}: naga could not translate it to WGSL: {result['error']}")
+        out[result["name"]] = result["wgsl"]
+    return out
+
+
+def _texture_levels(renderer: Renderer, texture: object) -> tuple[list[np.ndarray], int]:
+    """Every level (and layer) of a renderer texture as arrays, and its layer count."""
+    fmt = texture.format
+    channels, dtype = TEXEL[fmt]
+    if texture.dimension == "3d":
+        return [read_volume(renderer.gpu, texture)], 1
+    layers = texture.size[2]
+    levels = []
+    for level in range(texture.mip_level_count):
+        levels += [read_texture(renderer.gpu.device, texture, channels, dtype, mip_level=level, layer=layer)
+                   for layer in range(layers)]
+    return levels, layers
+
+
+def _write_texture(out: Path, name: str, renderer: Renderer, texture: object, dimension: str) -> dict:
+    levels, layers = _texture_levels(renderer, texture)
+    data = b"".join(np.ascontiguousarray(level).tobytes() for level in levels)
+    (out / "maps" / f"{name}.bin").write_bytes(data)
+    w, h, d = texture.size
+    return {"file": f"maps/{name}.bin", "format": texture.format, "dimension": dimension, "size": [w, h, d],
+            "mipLevelCount": texture.mip_level_count, "layers": layers, "bytesPerTexel":
+            TEXEL[texture.format][0] * np.dtype(TEXEL[texture.format][1]).itemsize}
+
+
+def _values(dtype: np.dtype, packed: bytes) -> dict[str, list[float]]:
+    block = np.frombuffer(packed, dtype)[0]
+    return {name: np.atleast_1d(block[name]).tolist() for name in dtype.names}
+
+
+def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = None,
+               renderer: Renderer | None = None) -> Path:
+    """Write the page of ``scene`` for ``techniques`` (default: the whole registry) into ``out``."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"-o {out}: is a file; give a folder for the page")
+    names = techniques or [t.name for t in REGISTRY]
+    for name in names:
+        get_technique(name)
+    renderer = renderer or Renderer()
+    scenes = {name: replace(scene, technique=name).validated() for name in names}
+    draws = {name: renderer.draw_inputs(s) for name, s in scenes.items()}   # builds every map
+    (out / "maps").mkdir(parents=True, exist_ok=True)
+    (out / "shaders").mkdir(exist_ok=True)
+
+    # Shaders: the renderer's sources with its pipelines' defines (colour only: no aux targets).
+    sources, files = [], {}
+    for name, draw in draws.items():
+        technique = draw.technique
+        defines = {**aux_defines(False), "RELIEF_ENV_PARAM": draw.env_param}
+        for stage, path in (("vertex", technique.vertex), ("fragment", technique.fragment)):
+            source = shaders.preprocess(path, defines if stage == "fragment" else None)
+            sources.append(replace(source, name=f"{name}.{stage}"))
+            files[(name, stage)] = f"shaders/{name}.{stage}.wgsl"
+    skybox = scene.envmap is not None and scene.env.skybox
+    if skybox:
+        for stage, path in (("vertex", "skybox.vert"), ("fragment", "skybox.frag")):
+            sources.append(replace(shaders.preprocess(path, aux_defines(False)), name=f"skybox.{stage}"))
+            files[("skybox", stage)] = f"shaders/skybox.{stage}.wgsl"
+    wgsl = translate(sources)
+    for (name, stage), file in files.items():
+        (out / file).write_text(wgsl[f"{name}.{stage}"])
+
+    # Maps: the one material every technique of the scene shares, all its maps built by now.
+    material = draws[names[-1]].material
+    maps = material.maps
+    bindings = {"albedoMap": (maps.albedo, "2d"), "heightMap": (maps.height, "2d"), "normalMap": (maps.normal, "2d"),
+                "offsetMap": (maps.offset, "2d"), "coneMap": (maps.cone, "2d"), "distanceMap": (maps.distance, "3d"),
+                "environmentMap": (maps.environment, "cube"), "maxMipMap": (maps.maxmip, "2d"),
+                "relaxedConeMap": (maps.relaxed, "2d"), "environmentPlanar": (maps.environment_planar, "2d"),
+                "surfaceMap": (maps.surface, "2d")}
+    textures = {}
+    for binding, (texture, dimension) in bindings.items():
+        if texture is None:
+            placeholder = {"coneMap": "rgba32float", "distanceMap": "r32float", "maxMipMap": "r32float",
+                           "relaxedConeMap": "rg32float", "environmentMap": "rgba16float",
+                           "environmentPlanar": "rgba16float"}
+            textures[binding] = {"placeholder": True, "format": placeholder.get(binding, "rgba8unorm"),
+                                 "dimension": dimension}
+        else:
+            textures[binding] = _write_texture(out, binding, renderer, texture, dimension)
+
+    # Meshes, one per (mesh, grid) the techniques draw.
+    mesh_files = {}
+    for name, draw in draws.items():
+        key = f"{Path(draw.mesh).stem}-{draw.subdiv}"
+        if key not in mesh_files:
+            mesh = meshes.make_mesh(draw.mesh, draw.subdiv)
+            vertices = np.ascontiguousarray(mesh.interleaved, np.float32)
+            indices = np.ascontiguousarray(mesh.indices, np.uint32).reshape(-1)
+            (out / "maps" / f"mesh-{key}.vertices.bin").write_bytes(vertices.tobytes())
+            (out / "maps" / f"mesh-{key}.indices.bin").write_bytes(indices.tobytes())
+            mesh_files[key] = {"vertices": f"maps/mesh-{key}.vertices.bin", "indices": f"maps/mesh-{key}.indices.bin",
+                               "indexCount": int(indices.size)}
+
+    camera = scene.camera
+    manifest = {
+        "generator": "relief-wgpu web",
+        "camera": {"eye": list(camera.eye), "target": list(camera.target), "up": list(camera.up), "fov": camera.fov,
+                   "near": camera.near, "far": camera.far, "width": camera.width, "height": camera.height},
+        "background": list(BACKGROUND),
+        "colorFormat": "rgba8unorm-srgb",
+        "depthFormat": "depth32float",
+        "primitive": {"topology": "triangle-list", "frontFace": "ccw", "cullMode": "back"},
+        "vertexLayout": meshes.vertex_buffer_layout(),
+        "bindGroups": [{"name": group, "entries": layout_entries(k),
+                        "names": [entry[0] for entry in BIND_GROUPS[k][1]]} for k, (group, _) in enumerate(BIND_GROUPS)],
+        "blocks": {"Frame": block_layout(FRAME_DTYPE), "Material": block_layout(MATERIAL_DTYPE),
+                   "Object": block_layout(OBJECT_DTYPE)},
+        "frame": _values(FRAME_DTYPE, pack_frame(camera, scene.light, scene.env, has_env=scene.envmap is not None)),
+        "object": _values(OBJECT_DTYPE, pack_object(scene.model)),
+        "sampler": {"repeat": scene.repeats},
+        "textures": textures,
+        "meshes": mesh_files,
+        "skybox": {"vertex": files[("skybox", "vertex")], "fragment": files[("skybox", "fragment")]} if skybox else None,
+        "materialFields": MATERIAL_FIELDS,
+        "techniques": [
+            {"name": name, "description": draw.technique.description, "paper": draw.technique.paper,
+             "vertex": files[(name, "vertex")], "fragment": files[(name, "fragment")],
+             "mesh": f"{Path(draw.mesh).stem}-{draw.subdiv}",
+             "material": _values(MATERIAL_DTYPE, draw.params.pack()),
+             "parameters": [{"name": p, "value": scenes[name].value(p), "low": PARAMETERS[p].low,
+                             "high": PARAMETERS[p].high, "integer": PARAMETERS[p].integer,
+                             "help": PARAMETERS[p].help, "live": p in LIVE_PARAMETERS}
+                            for p in draw.technique.parameters]}
+            for name, draw in draws.items()
+        ],
+    }
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
+    for page_file in PAGE_FILES:
+        shutil.copy(Path(__file__).parent / "web" / page_file, out / page_file)
+    return out
