@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.relief-installed
+# naga as WebAssembly: `relief-wgpu web` translates the shaders to WGSL with it (relief_wgpu/web_export.py).
+NAGA_WASM := naga-wasm@30.1.0
 
 .PHONY: demo test setup system-deps lint clean
 
@@ -25,6 +27,7 @@ $(STAMP): pyproject.toml tools/system-deps.sh
 	@tools/system-deps.sh
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test,gui,ray]'
+	npm install --silent --no-fund --no-audit --prefix $(VENV)/web $(NAGA_WASM)
 	touch $(STAMP)
 
 clean:

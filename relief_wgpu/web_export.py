@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import shaders
 from . import mesh as meshes
+from . import shaders
 from .errors import ParameterError, ShaderError
 from .gpu import read_texture
 from .mapcache import read_volume
@@ -178,7 +178,7 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
 
     # Meshes, one per (mesh, grid) the techniques draw.
     mesh_files = {}
-    for name, draw in draws.items():
+    for draw in draws.values():
         key = f"{Path(draw.mesh).stem}-{draw.subdiv}"
         if key not in mesh_files:
             mesh = meshes.make_mesh(draw.mesh, draw.subdiv)
@@ -199,8 +199,8 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
         "depthFormat": "depth32float",
         "primitive": {"topology": "triangle-list", "frontFace": "ccw", "cullMode": "back"},
         "vertexLayout": meshes.vertex_buffer_layout(),
-        "bindGroups": [{"name": group, "entries": layout_entries(k),
-                        "names": [entry[0] for entry in BIND_GROUPS[k][1]]} for k, (group, _) in enumerate(BIND_GROUPS)],
+        "bindGroups": [{"name": group, "entries": layout_entries(k), "names": [entry[0] for entry in bindings]}
+                       for k, (group, bindings) in enumerate(BIND_GROUPS)],
         "blocks": {"Frame": block_layout(FRAME_DTYPE), "Material": block_layout(MATERIAL_DTYPE),
                    "Object": block_layout(OBJECT_DTYPE)},
         "frame": _values(FRAME_DTYPE, pack_frame(camera, scene.light, scene.env, has_env=scene.envmap is not None)),
@@ -208,7 +208,8 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
         "sampler": {"repeat": scene.repeats},
         "textures": textures,
         "meshes": mesh_files,
-        "skybox": {"vertex": files[("skybox", "vertex")], "fragment": files[("skybox", "fragment")]} if skybox else None,
+        "skybox": ({"vertex": files[("skybox", "vertex")], "fragment": files[("skybox", "fragment")]}
+                   if skybox else None),
         "materialFields": MATERIAL_FIELDS,
         "techniques": [
             {"name": name, "description": draw.technique.description, "paper": draw.technique.paper,

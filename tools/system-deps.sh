@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Installs the Debian packages relief-wgpu needs, when they are missing:
-# lavapipe (mesa-vulkan-drivers + libvulkan1), glslangValidator, Xvfb for the viewer tests.
+# lavapipe (mesa-vulkan-drivers + libvulkan1), glslangValidator, Xvfb for the viewer tests,
+# Chromium for the web page's tests, and Node.js (with npm) for `relief-wgpu web`'s shader
+# translator where the machine has no node of its own.
 # As root it runs apt-get; otherwise it prints the exact command and fails.
 set -euo pipefail
-packages=(mesa-vulkan-drivers libvulkan1 glslang-tools xvfb)
+packages=(mesa-vulkan-drivers libvulkan1 glslang-tools xvfb chromium)
+command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,96 @@
+"""`relief-wgpu web` (issue 17): the exported page in headless Chromium (SwiftShader) against
+`relief-wgpu render` of the same scene, technique by technique."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import small_camera
+
+from relief_wgpu.errors import ParameterError
+from relief_wgpu.renderer import Scene
+from relief_wgpu.techniques import REGISTRY
+from relief_wgpu.web_check import chromium
+from relief_wgpu.web_export import NAGA_WASM, export_web, naga_entry
+
+# Measured over every technique at 128² (docs/web.md): mean 0.08-0.35 levels, 99th percentile of
+# the per-pixel maximum at most 8. Rasterisation rules differ at a few silhouette pixels (max up to
+# ~100 there), so the bound is on the mean and the 99th percentile.
+MEAN_TOLERANCE = 0.6
+P99_TOLERANCE = 12
+
+
+def test_the_makefile_installs_the_translator_the_exporter_names():
+    makefile = (Path(__file__).parents[1] / "Makefile").read_text()
+    assert re.search(r"^NAGA_WASM := (\S+)$", makefile, re.M).group(1) == NAGA_WASM
+
+
+def test_a_missing_translator_says_how_to_install_it(monkeypatch, tmp_path):
+    monkeypatch.setenv("RELIEF_WGPU_WEB_TOOLS", str(tmp_path))
+    with pytest.raises(ParameterError, match="npm install --prefix"):
+        naga_entry()
+
+
+def _have_translator() -> bool:
+    try:
+        naga_entry()
+        return True
+    except ParameterError:
+        return False
+
+
+if chromium() is None or not _have_translator():
+    pytest.skip("no Chromium or no naga-wasm: make test installs both", allow_module_level=True)
+pytest.importorskip("playwright", reason="playwright is in the [test] extra (make test installs it)")
+
+from relief_wgpu.web_check import open_page, page_image  # noqa: E402
+
+CAMERA = small_camera(128)
+
+
+@pytest.fixture(scope="module")
+def page(renderer, tmp_path_factory):
+    folder = export_web(tmp_path_factory.mktemp("web"), Scene(camera=CAMERA), renderer=renderer)
+    with open_page(folder) as opened:
+        yield opened
+
+
+def difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    d = np.abs(a[..., :3].astype(int) - b[..., :3].astype(int))
+    return float(d.mean()), float(np.percentile(d.max(-1), 99))
+
+
+@pytest.mark.parametrize("name", [t.name for t in REGISTRY])
+def test_every_technique_in_the_page_is_the_render(page, renderer, name):
+    web = page_image(page, name)
+    ours = renderer.render(Scene(technique=name, camera=CAMERA)).color
+    mean, p99 = difference(web, ours)
+    assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (name, mean, p99)
+    assert web[..., :3].std() > 10      # a picture, not a cleared frame
+
+
+def test_a_live_parameter_repacks_the_material_block(page, renderer):
+    """The steps slider writes the Material block through the layout Python generated: a coarse
+    linear search in the page is the render's coarse linear search."""
+    page.evaluate("""() => { const t = window.relief.manifest.techniques.find(t => t.name === 'linear');
+                             t.material.maxSteps = [4]; t.material.minSteps = [4]; }""")
+    coarse = page_image(page, "linear")
+    page.evaluate("""() => { const t = window.relief.manifest.techniques.find(t => t.name === 'linear');
+                             t.material.maxSteps = [32]; t.material.minSteps = [8]; }""")
+    ours = renderer.render(Scene(technique="linear", steps=4, min_steps=4, camera=CAMERA)).color
+    default = renderer.render(Scene(technique="linear", camera=CAMERA)).color
+    assert difference(coarse, ours)[0] <= MEAN_TOLERANCE
+    assert difference(coarse, default)[0] > 4 * MEAN_TOLERANCE
+
+
+def test_the_manifest_carries_the_renderers_layouts(page):
+    from relief_wgpu.material import BIND_GROUPS, MATERIAL_DTYPE, block_layout
+
+    manifest = page.evaluate("window.relief.manifest")
+    assert [g["names"] for g in manifest["bindGroups"]] == [[b[0] for b in g[1]] for g in BIND_GROUPS]
+    assert manifest["blocks"]["Material"] == json.loads(json.dumps(block_layout(MATERIAL_DTYPE)))
+    assert [t["name"] for t in manifest["techniques"]] == [t.name for t in REGISTRY]
