@@ -89,6 +89,19 @@ class _Bound:
 
 
 @dataclass
+class ProgramDraw:
+    """What one draw of a program binds: each stage's packed uniform block, the two bind groups'
+    layout entries and resources, the pipeline, and (binding, texture, view dimension) per sampler."""
+
+    blocks: dict[str, np.ndarray]
+    entries: tuple[list[dict], list[dict]]
+    resources: tuple[list[dict], list[dict]]
+    layouts: list[object]
+    pipeline: object
+    textures: list[tuple[int, object, str]]
+
+
+@dataclass
 class ProgramRunner:
     """Compiles and draws translated programs on one device, keeping modules, textures and meshes."""
 
@@ -201,6 +214,37 @@ class ProgramRunner:
                light: tuple[float, float, float] = COURSE_LIGHT, time: float = 0.0, frame: int = 0,
                mouse: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> RenderResult:
         """Draw ``translation`` once and read the sRGB colour back."""
+        draw = self.prepare(translation, camera, options, uniforms, textures, light, time, frame, mouse)
+        device = self.gpu.device
+        groups = [device.create_bind_group(layout=draw.layouts[0], entries=draw.resources[0]),
+                  device.create_bind_group(layout=draw.layouts[1], entries=draw.resources[1])]
+        color, depth = self._target(camera.width, camera.height, options.target_format)
+        encoder = device.create_command_encoder()
+        rpass = encoder.begin_render_pass(
+            color_attachments=[{"view": color.create_view(), "clear_value": BACKGROUND, "load_op": "clear",
+                                "store_op": "store"}],
+            depth_stencil_attachment={"view": depth.create_view(), "depth_clear_value": 1.0,
+                                      "depth_load_op": "clear", "depth_store_op": "store"},
+        )
+        rpass.set_pipeline(draw.pipeline)
+        rpass.set_bind_group(0, groups[0])
+        rpass.set_bind_group(1, groups[1])
+        if translation.interface.fullscreen:
+            rpass.draw(3)
+        else:
+            mesh = self.mesh(options.mesh)
+            rpass.set_vertex_buffer(0, mesh.vertex_buffer)
+            rpass.set_index_buffer(mesh.index_buffer, "uint32")
+            rpass.draw_indexed(mesh.index_count)
+        rpass.end()
+        device.queue.submit([encoder.finish()])
+        return RenderResult(color=read_texture(device, color, 4, np.uint8), aux={})
+
+    def prepare(self, translation: Translation, camera: Camera, options: ProgramOptions,
+                uniforms: Mapping[str, object] | None = None, textures: Mapping[str, TextureSpec] | None = None,
+                light: tuple[float, float, float] = COURSE_LIGHT, time: float = 0.0, frame: int = 0,
+                mouse: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> ProgramDraw:
+        """Everything one draw of ``translation`` binds (render() draws it; the web export writes it)."""
         import wgpu
 
         interface = translation.interface
@@ -224,7 +268,7 @@ class ProgramRunner:
                 resources0.append({"binding": binding, "resource": {"buffer": buffer, "offset": 0,
                                                                     "size": blocks[stage].size}})
         sampler = self._sampler(options.wrap)
-        entries1, resources1 = [], []
+        entries1, resources1, views = [], [], []
         for texture in interface.textures:
             binding = interface.texture_binding(texture.name)
             dimension = {"rect": "2d"}.get(texture.kind, texture.kind)
@@ -236,30 +280,9 @@ class ProgramRunner:
             resources1.append({"binding": binding,
                                "resource": bound[texture.name].texture.create_view(dimension=dimension)})
             resources1.append({"binding": binding + 1, "resource": sampler})
+            views.append((binding, bound[texture.name].texture, dimension))
         layouts, pipeline = self._pipeline(translation, options, entries0, entries1)
-        groups = [device.create_bind_group(layout=layouts[0], entries=resources0),
-                  device.create_bind_group(layout=layouts[1], entries=resources1)]
-        color, depth = self._target(camera.width, camera.height, options.target_format)
-        encoder = device.create_command_encoder()
-        rpass = encoder.begin_render_pass(
-            color_attachments=[{"view": color.create_view(), "clear_value": BACKGROUND, "load_op": "clear",
-                                "store_op": "store"}],
-            depth_stencil_attachment={"view": depth.create_view(), "depth_clear_value": 1.0,
-                                      "depth_load_op": "clear", "depth_store_op": "store"},
-        )
-        rpass.set_pipeline(pipeline)
-        rpass.set_bind_group(0, groups[0])
-        rpass.set_bind_group(1, groups[1])
-        if interface.fullscreen:
-            rpass.draw(3)
-        else:
-            mesh = self.mesh(options.mesh)
-            rpass.set_vertex_buffer(0, mesh.vertex_buffer)
-            rpass.set_index_buffer(mesh.index_buffer, "uint32")
-            rpass.draw_indexed(mesh.index_count)
-        rpass.end()
-        device.queue.submit([encoder.finish()])
-        return RenderResult(color=read_texture(device, color, 4, np.uint8), aux={})
+        return ProgramDraw(blocks, (entries0, entries1), (resources0, resources1), layouts, pipeline, views)
 
     def _pipeline(self, translation: Translation, options: ProgramOptions, entries0: list[dict],
                   entries1: list[dict]) -> tuple[list[object], object]:

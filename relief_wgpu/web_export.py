@@ -35,8 +35,9 @@ import numpy as np
 
 from . import mesh as meshes
 from . import shaders
+from .camera import Camera
 from .errors import ParameterError, ShaderError
-from .gpu import read_texture
+from .gpu import Gpu, read_texture
 from .mapcache import read_volume
 from .material import (
     BIND_GROUPS,
@@ -49,6 +50,7 @@ from .material import (
     pack_frame,
     pack_object,
 )
+from .program import ProgramOptions
 from .renderer import BACKGROUND, Renderer, Scene, aux_defines
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
@@ -95,22 +97,24 @@ def translate(sources: list[shaders.Source]) -> dict[str, str]:
     return out
 
 
-def _texture_levels(renderer: Renderer, texture: object) -> tuple[list[np.ndarray], int]:
-    """Every level (and layer) of a renderer texture as arrays, and its layer count."""
+def _texture_levels(gpu: Gpu, texture: object) -> tuple[list[np.ndarray], int]:
+    """Every level (and layer) of a texture as arrays, and its layer count."""
     fmt = texture.format
+    if fmt not in TEXEL:
+        raise ParameterError(f"relief-wgpu web cannot export a {fmt} texture ({texture.label or 'unnamed'})")
     channels, dtype = TEXEL[fmt]
     if texture.dimension == "3d":
-        return [read_volume(renderer.gpu, texture)], 1
+        return [read_volume(gpu, texture)], 1
     layers = texture.size[2]
     levels = []
     for level in range(texture.mip_level_count):
-        levels += [read_texture(renderer.gpu.device, texture, channels, dtype, mip_level=level, layer=layer)
+        levels += [read_texture(gpu.device, texture, channels, dtype, mip_level=level, layer=layer)
                    for layer in range(layers)]
     return levels, layers
 
 
-def _write_texture(out: Path, name: str, renderer: Renderer, texture: object, dimension: str) -> dict:
-    levels, layers = _texture_levels(renderer, texture)
+def _write_texture(out: Path, name: str, gpu: Gpu, texture: object, dimension: str) -> dict:
+    levels, layers = _texture_levels(gpu, texture)
     data = b"".join(np.ascontiguousarray(level).tobytes() for level in levels)
     (out / "maps" / f"{name}.bin").write_bytes(data)
     w, h, d = texture.size
@@ -119,14 +123,60 @@ def _write_texture(out: Path, name: str, renderer: Renderer, texture: object, di
             TEXEL[texture.format][0] * np.dtype(TEXEL[texture.format][1]).itemsize}
 
 
+def _program(out: Path, gpu: Gpu, vertex: str | None, fragment: str, camera: Camera, options: ProgramOptions,
+             textures: dict[str, str]) -> tuple[dict, list[shaders.Source]]:
+    """The manifest entry of a GLSL program run through the course dialect (``relief-wgpu glsl``),
+    drawn as ProgramRunner draws it, and its two translated sources to turn into WGSL."""
+    from .glsl_dialect import translate as dialect
+    from .program import as_stage, runner_for
+
+    translation = dialect(as_stage(vertex), as_stage(fragment))
+    draw = runner_for(gpu).prepare(translation, camera, options, textures=textures)
+    blocks = {}
+    for stage, binding in (("vert", 0), ("frag", 1)):
+        if stage in draw.blocks:
+            (out / "maps" / f"program-block-{binding}.bin").write_bytes(draw.blocks[stage].tobytes())
+            blocks[binding] = f"maps/program-block-{binding}.bin"
+    entry = {
+        "name": f"program: {Path(fragment).stem}",
+        "vertex": "shaders/program.vertex.wgsl", "fragment": "shaders/program.fragment.wgsl",
+        "fullscreen": translation.interface.fullscreen,
+        "mesh": None if translation.interface.fullscreen else _mesh_files(out, options.mesh, 0),
+        "vertexLayout": meshes.vertex_buffer_layout(translation.interface.attributes),
+        "bindGroups": [[{k: (int(v) if k == "visibility" else v) for k, v in e.items()} for e in entries]
+                       for entries in draw.entries],
+        "blocks": blocks,
+        "textures": [{"binding": binding, **_write_texture(out, f"program-{binding}", gpu, texture, dimension)}
+                     for binding, texture, dimension in draw.textures],
+        "wrap": "repeat" if options.wrap == "repeat" else "clamp-to-edge",
+        "cullMode": options.cull, "depthTest": options.depth_test, "colorFormat": options.target_format,
+    }
+    return entry, [replace(translation.vertex, name="program.vertex"),
+                   replace(translation.fragment, name="program.fragment")]
+
+
+def _mesh_files(out: Path, spec: str, subdiv: int) -> dict:
+    key = f"{Path(spec).stem}-{subdiv}"
+    mesh = meshes.make_mesh(spec, subdiv)
+    vertices = np.ascontiguousarray(mesh.interleaved, np.float32)
+    indices = np.ascontiguousarray(mesh.indices, np.uint32).reshape(-1)
+    (out / "maps" / f"mesh-{key}.vertices.bin").write_bytes(vertices.tobytes())
+    (out / "maps" / f"mesh-{key}.indices.bin").write_bytes(indices.tobytes())
+    return {"key": key, "vertices": f"maps/mesh-{key}.vertices.bin", "indices": f"maps/mesh-{key}.indices.bin",
+            "indexCount": int(indices.size)}
+
+
 def _values(dtype: np.dtype, packed: bytes) -> dict[str, list[float]]:
     block = np.frombuffer(packed, dtype)[0]
     return {name: np.atleast_1d(block[name]).tolist() for name in dtype.names}
 
 
 def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = None,
-               renderer: Renderer | None = None) -> Path:
-    """Write the page of ``scene`` for ``techniques`` (default: the whole registry) into ``out``."""
+               renderer: Renderer | None = None, program: tuple[str | None, str] | None = None,
+               program_options: ProgramOptions | None = None, program_textures: dict[str, str] | None = None) -> Path:
+    """Write the page of ``scene`` for ``techniques`` (default: the whole registry) into ``out``;
+    with ``program`` (vertex file or None, fragment file), also that GLSL program, run through
+    the course dialect as ``relief-wgpu glsl`` runs it with ``program_options``."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ParameterError(f"-o {out}: is a file; give a folder for the page")
@@ -153,6 +203,13 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
         for stage, path in (("vertex", "skybox.vert"), ("fragment", "skybox.frag")):
             sources.append(replace(shaders.preprocess(path, aux_defines(False)), name=f"skybox.{stage}"))
             files[("skybox", stage)] = f"shaders/skybox.{stage}.wgsl"
+    program_entry = None
+    if program:
+        program_entry, program_sources = _program(out, renderer.gpu, program[0], program[1], scene.camera,
+                                                  program_options or ProgramOptions(), program_textures or {})
+        sources += program_sources
+        for stage in ("vertex", "fragment"):
+            files[("program", stage)] = program_entry[stage]
     wgsl = translate(sources)
     for (name, stage), file in files.items():
         (out / file).write_text(wgsl[f"{name}.{stage}"])
@@ -174,20 +231,14 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
             textures[binding] = {"placeholder": True, "format": placeholder.get(binding, "rgba8unorm"),
                                  "dimension": dimension}
         else:
-            textures[binding] = _write_texture(out, binding, renderer, texture, dimension)
+            textures[binding] = _write_texture(out, binding, renderer.gpu, texture, dimension)
 
     # Meshes, one per (mesh, grid) the techniques draw.
     mesh_files = {}
     for draw in draws.values():
         key = f"{Path(draw.mesh).stem}-{draw.subdiv}"
         if key not in mesh_files:
-            mesh = meshes.make_mesh(draw.mesh, draw.subdiv)
-            vertices = np.ascontiguousarray(mesh.interleaved, np.float32)
-            indices = np.ascontiguousarray(mesh.indices, np.uint32).reshape(-1)
-            (out / "maps" / f"mesh-{key}.vertices.bin").write_bytes(vertices.tobytes())
-            (out / "maps" / f"mesh-{key}.indices.bin").write_bytes(indices.tobytes())
-            mesh_files[key] = {"vertices": f"maps/mesh-{key}.vertices.bin", "indices": f"maps/mesh-{key}.indices.bin",
-                               "indexCount": int(indices.size)}
+            mesh_files[key] = _mesh_files(out, draw.mesh, draw.subdiv)
 
     camera = scene.camera
     manifest = {
@@ -211,6 +262,7 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
         "skybox": ({"vertex": files[("skybox", "vertex")], "fragment": files[("skybox", "fragment")]}
                    if skybox else None),
         "materialFields": MATERIAL_FIELDS,
+        "program": program_entry,
         "techniques": [
             {"name": name, "description": draw.technique.description, "paper": draw.technique.paper,
              "vertex": files[(name, "vertex")], "fragment": files[(name, "fragment")],

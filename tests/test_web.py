@@ -94,3 +94,22 @@ def test_the_manifest_carries_the_renderers_layouts(page):
     assert [g["names"] for g in manifest["bindGroups"]] == [[b[0] for b in g[1]] for g in BIND_GROUPS]
     assert manifest["blocks"]["Material"] == json.loads(json.dumps(block_layout(MATERIAL_DTYPE)))
     assert [t["name"] for t in manifest["techniques"]] == [t.name for t in REGISTRY]
+
+
+@pytest.mark.parametrize("program", [("glsl/course/bump.vert", "glsl/course/bump.frag"),
+                                     (None, "tests/glsl_corpus/shadertoy_uv.frag"),
+                                     ("tests/glsl_corpus/phong_sphere.vert", "tests/glsl_corpus/phong_sphere.frag")],
+                         ids=["course-bump", "shadertoy", "phong-sphere"])
+def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, tmp_path, program):
+    from relief_wgpu.program import run_program
+
+    root = Path(__file__).parents[1]
+    vertex, fragment = (str(root / p) if p else None for p in program)
+    folder = export_web(tmp_path, Scene(camera=CAMERA), ["texture"], renderer=renderer, program=(vertex, fragment))
+    with open_page(folder) as opened:
+        name = opened.evaluate("window.relief.manifest.program.name")
+        web = page_image(opened, name)
+    ours = run_program(vertex, fragment, camera=CAMERA).color
+    mean, p99 = difference(web, ours)
+    assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (mean, p99)
+    assert web[..., :3].std() > 5

@@ -169,6 +169,72 @@ async function pipeline(key, vertexFile, fragmentFile, withMesh) {
     return pipelines[key];
 }
 
+// --- a GLSL program run through the course dialect (relief-wgpu web --program) ------------------------
+const program = manifest.program && await (async (entry) => {
+    const layouts = entry.bindGroups.map((entries) => device.createBindGroupLayout({ entries: entries.map(camelCase) }));
+    const sampler = device.createSampler({ addressModeU: entry.wrap, addressModeV: entry.wrap, addressModeW: entry.wrap,
+                                           magFilter: "linear", minFilter: "linear", mipmapFilter: "linear" });
+    const blocks = [];
+    for (const [binding, file] of Object.entries(entry.blocks)) {
+        const data = await fetchBytes(file);
+        const buffer = device.createBuffer({ size: data.byteLength, usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
+        device.queue.writeBuffer(buffer, 0, data);
+        blocks.push({ binding: Number(binding), resource: { buffer } });
+    }
+    const textures = [];
+    for (const t of entry.textures) {
+        textures.push({ binding: t.binding, resource: await makeTexture(t) }, { binding: t.binding + 1, resource: sampler });
+    }
+    const pipelineLayout = device.createPipelineLayout({ bindGroupLayouts: layouts });
+    device.pushErrorScope("validation");
+    const pipeline = device.createRenderPipeline({
+        label: entry.name, layout: pipelineLayout,
+        vertex: { module: await shaderModule(entry.vertex), entryPoint: "main",
+                  buffers: entry.fullscreen ? [] : [camelCase(entry.vertexLayout)] },
+        primitive: { topology: "triangle-list", cullMode: entry.cullMode, frontFace: "ccw" },
+        depthStencil: { format: manifest.depthFormat, depthWriteEnabled: entry.depthTest,
+                        depthCompare: entry.depthTest ? "less" : "always" },
+        fragment: { module: await shaderModule(entry.fragment), entryPoint: "main", targets: [{ format: entry.colorFormat }] },
+    });
+    const error = await device.popErrorScope();
+    if (error) throw new Error(`${entry.name}: ${error.message}`);
+    let mesh = null;
+    if (!entry.fullscreen) {
+        const upload = async (file, usage) => {
+            const data = await fetchBytes(file);
+            const buffer = device.createBuffer({ size: data.byteLength, usage: usage | GPUBufferUsage.COPY_DST });
+            device.queue.writeBuffer(buffer, 0, data);
+            return buffer;
+        };
+        mesh = { vertices: await upload(entry.mesh.vertices, GPUBufferUsage.VERTEX),
+                 indices: await upload(entry.mesh.indices, GPUBufferUsage.INDEX), count: entry.mesh.indexCount };
+    }
+    return { ...entry, pipeline, mesh, groups: [device.createBindGroup({ layout: layouts[0], entries: blocks }),
+                                               device.createBindGroup({ layout: layouts[1], entries: textures })] };
+})(manifest.program);
+
+// The program's frame: its uniforms are the ones Python packed at export (the export camera).
+function encodeProgram(colorView) {
+    if (!depthTexture) depthTexture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
+                                                             usage: GPUTextureUsage.RENDER_ATTACHMENT });
+    const [r, g, b, a] = manifest.background;
+    const encoder = device.createCommandEncoder();
+    const pass = encoder.beginRenderPass({
+        colorAttachments: [{ view: colorView, clearValue: { r, g, b, a }, loadOp: "clear", storeOp: "store" }],
+        depthStencilAttachment: { view: depthTexture.createView(), depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" },
+    });
+    pass.setPipeline(program.pipeline);
+    program.groups.forEach((group, k) => pass.setBindGroup(k, group));
+    if (program.fullscreen) pass.draw(3);
+    else {
+        pass.setVertexBuffer(0, program.mesh.vertices);
+        pass.setIndexBuffer(program.mesh.indices, "uint32");
+        pass.drawIndexed(program.mesh.count);
+    }
+    pass.end();
+    return encoder;
+}
+
 // --- the scene ----------------------------------------------------------------------------------------
 const techniques = Object.fromEntries(manifest.techniques.map((t) => [t.name, t]));
 const camera = { ...manifest.camera, moved: false, yaw: 0, pitch: 0, radius: 1 };
@@ -235,19 +301,28 @@ canvas.height = camera.height;
 const context = canvas.getContext("webgpu");
 context.configure({ device, format: "rgba8unorm", viewFormats: [manifest.colorFormat], alphaMode: "opaque" });
 
+const isProgram = (name) => program && name === program.name;
+const formatOf = (name) => isProgram(name) ? program.colorFormat : manifest.colorFormat;
+
+// The frame of `name` (a technique, or the program) into a view of the colour format it draws in.
+async function frame(name) {
+    if (isProgram(name)) return (view) => encodeProgram(view);
+    const pipelines = await prepare(name);
+    return (view) => encode(name, pipelines, view);
+}
+
 async function draw() {
     const name = current;
-    const pipelines = await prepare(name);
-    const view = context.getCurrentTexture().createView({ format: manifest.colorFormat });
-    device.queue.submit([encode(name, pipelines, view).finish()]);
+    const record = await frame(name);
+    device.queue.submit([record(context.getCurrentTexture().createView({ format: formatOf(name) })).finish()]);
 }
 
 // An offscreen frame read back as RGBA bytes (row 0 at the top), as `relief-wgpu render` writes it.
 async function readPixels(name) {
     const { width, height } = camera;
-    const target = device.createTexture({ size: [width, height], format: manifest.colorFormat,
+    const target = device.createTexture({ size: [width, height], format: formatOf(name),
                                           usage: GPUTextureUsage.RENDER_ATTACHMENT | GPUTextureUsage.COPY_SRC });
-    const encoder = encode(name, await prepare(name), target.createView());
+    const encoder = (await frame(name))(target.createView());
     const stride = Math.ceil((width * 4) / 256) * 256;
     const buffer = device.createBuffer({ size: stride * height, usage: GPUBufferUsage.COPY_DST | GPUBufferUsage.MAP_READ });
     encoder.copyTextureToBuffer({ texture: target }, { buffer, bytesPerRow: stride }, [width, height]);
@@ -264,13 +339,13 @@ async function readPixels(name) {
 
 // Median milliseconds per frame of `frames` offscreen frames, each waited for.
 async function time(name, frames = 11) {
-    const target = device.createTexture({ size: [camera.width, camera.height], format: manifest.colorFormat,
+    const target = device.createTexture({ size: [camera.width, camera.height], format: formatOf(name),
                                           usage: GPUTextureUsage.RENDER_ATTACHMENT });
     const times = [];
-    const pipelines = await prepare(name);
+    const record = await frame(name);
     for (let k = 0; k < frames + 2; k++) {
         const start = performance.now();
-        device.queue.submit([encode(name, pipelines, target.createView()).finish()]);
+        device.queue.submit([record(target.createView()).finish()]);
         await device.queue.onSubmittedWorkDone();
         if (k >= 2) times.push(performance.now() - start);
     }
@@ -279,14 +354,22 @@ async function time(name, frames = 11) {
 }
 
 // --- controls --------------------------------------------------------------------------------------
-let current = manifest.techniques[0].name;
+let current = program ? program.name : manifest.techniques[0].name;
 const select = document.getElementById("technique");
+if (program) select.add(new Option(program.name, program.name));
 for (const t of manifest.techniques) select.add(new Option(t.name, t.name));
 select.addEventListener("change", () => show(select.value));
 
 function show(name) {
     current = name;
     select.value = name;
+    if (isProgram(name)) {
+        document.getElementById("about").textContent = "your GLSL program, through the course dialect (relief-wgpu glsl); "
+            + "its uniforms are those of the exported camera";
+        document.getElementById("parameters").replaceChildren();
+        requestAnimationFrame(draw);
+        return;
+    }
     const technique = techniques[name];
     document.getElementById("about").textContent = `${technique.description} (${technique.paper})`;
     const box = document.getElementById("parameters");
