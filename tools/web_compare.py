@@ -13,6 +13,8 @@ import numpy as np
 
 from relief_wgpu import Camera, Renderer, Scene
 from relief_wgpu.bench import scene_ms
+from relief_wgpu.program import run_program
+from relief_wgpu.shaders import glsl_root
 from relief_wgpu.techniques import REGISTRY
 from relief_wgpu.web_check import open_page, page_image, page_ms
 from relief_wgpu.web_export import export_web
@@ -44,6 +46,17 @@ def main() -> None:
                 render_time = scene_ms(renderer, scene, args.frames)
                 print(f"| `{technique.name}` | {d.mean():.3f} | {d.max()} | {np.percentile(d.max(-1), 99):.0f} | "
                       f"{page_time:.1f} | {render_time:.1f} |")
+        for slide in ("basic", "bump", "reflect", "skybox"):   # the course's programs, as `relief-wgpu course` draws them
+            vertex, fragment = (str(glsl_root() / "course" / f"{slide}.{stage}") for stage in ("vert", "frag"))
+            export_web(tmp, Scene(camera=camera), ["texture"], renderer=renderer, program=(vertex, fragment))
+            with open_page(tmp) as page:
+                name = page.evaluate("window.relief.manifest.program.name")
+                web = page_image(page, name)[..., :3].astype(int)
+                page_time = page_ms(page, name, args.frames)
+            ours = run_program(vertex, fragment, camera=camera).color[..., :3].astype(int)
+            d = np.abs(web - ours)
+            print(f"| course `{slide}` (program) | {d.mean():.3f} | {d.max()} | {np.percentile(d.max(-1), 99):.0f} | "
+                  f"{page_time:.1f} | - |")
 
 
 if __name__ == "__main__":
