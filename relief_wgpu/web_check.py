@@ -36,31 +36,49 @@ class _Quiet(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+class Browser:
+    """Chromium and a static server for the folder ``root``: pages of the exports below it."""
+
+    def __init__(self, browser: object, port: int, timeout_s: float) -> None:
+        self.browser, self.port, self.timeout_s = browser, port, timeout_s
+
+    def open(self, folder: str = "") -> object:
+        """The page exported to ``root/folder``, loaded and ready (its maps uploaded). RuntimeError
+        with the page's own messages when it reports errors instead."""
+        page = self.browser.new_page()
+        page.goto(f"http://127.0.0.1:{self.port}/{folder.strip('/') + '/' if folder else ''}index.html")
+        page.wait_for_function("window.relief && (window.relief.ready || window.relief.errors.length > 0)",
+                               timeout=self.timeout_s * 1000)
+        errors = page.evaluate("window.relief.errors")
+        if errors:
+            raise RuntimeError("the page reported: " + "; ".join(errors))
+        return page
+
+
 @contextlib.contextmanager
-def open_page(folder: str | Path, timeout_s: float = 120.0) -> Iterator[object]:
-    """The exported page in ``folder``, loaded and ready (its maps uploaded): a Playwright page.
-    RuntimeError with the page's own messages when it reports errors instead."""
+def browser(root: str | Path, timeout_s: float = 120.0) -> Iterator[Browser]:
+    """Headless Chromium (one per process: Playwright's sync API runs one event loop) serving ``root``."""
     from playwright.sync_api import sync_playwright
 
-    handler = functools.partial(_Quiet, directory=str(folder))
+    handler = functools.partial(_Quiet, directory=str(root))
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
         with sync_playwright() as playwright:
-            browser = playwright.chromium.launch(executable_path=chromium(), headless=True, args=CHROMIUM_FLAGS)
+            chrome = playwright.chromium.launch(executable_path=chromium(), headless=True, args=CHROMIUM_FLAGS)
             try:
-                page = browser.new_page()
-                page.goto(f"http://127.0.0.1:{server.server_port}/index.html")
-                page.wait_for_function("window.relief && (window.relief.ready || window.relief.errors.length > 0)",
-                                       timeout=timeout_s * 1000)
-                errors = page.evaluate("window.relief.errors")
-                if errors:
-                    raise RuntimeError("the page reported: " + "; ".join(errors))
-                yield page
+                yield Browser(chrome, server.server_port, timeout_s)
             finally:
-                browser.close()
+                chrome.close()
     finally:
         server.shutdown()
+
+
+@contextlib.contextmanager
+def open_page(folder: str | Path, timeout_s: float = 120.0) -> Iterator[object]:
+    """The page exported to ``folder``, in its own browser (see :meth:`Browser.open`)."""
+    with browser(folder, timeout_s) as chrome:
+        yield chrome.open()
 
 
 def page_image(page: object, technique: str) -> np.ndarray:

@@ -47,16 +47,26 @@ if chromium() is None or not _have_translator():
     pytest.skip("no Chromium or no naga-wasm: make test installs both", allow_module_level=True)
 pytest.importorskip("playwright", reason="playwright is in the [test] extra (make test installs it)")
 
-from relief_wgpu.web_check import open_page, page_image  # noqa: E402
+from relief_wgpu.web_check import browser, page_image  # noqa: E402
 
 CAMERA = small_camera(128)
 
 
 @pytest.fixture(scope="module")
-def page(renderer, tmp_path_factory):
-    folder = export_web(tmp_path_factory.mktemp("web"), Scene(camera=CAMERA), renderer=renderer)
-    with open_page(folder) as opened:
+def root(tmp_path_factory):
+    return tmp_path_factory.mktemp("web")
+
+
+@pytest.fixture(scope="module")
+def chrome(root):
+    with browser(root) as opened:   # one browser for the module: Playwright's sync API allows one
         yield opened
+
+
+@pytest.fixture(scope="module")
+def page(renderer, root, chrome):
+    export_web(root / "scene", Scene(camera=CAMERA), renderer=renderer)
+    return chrome.open("scene")
 
 
 def difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
@@ -100,15 +110,16 @@ def test_the_manifest_carries_the_renderers_layouts(page):
                                      (None, "tests/glsl_corpus/shadertoy_uv.frag"),
                                      ("tests/glsl_corpus/phong_sphere.vert", "tests/glsl_corpus/phong_sphere.frag")],
                          ids=["course-bump", "shadertoy", "phong-sphere"])
-def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, tmp_path, program):
+def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, root, chrome, program):
     from relief_wgpu.program import run_program
 
-    root = Path(__file__).parents[1]
-    vertex, fragment = (str(root / p) if p else None for p in program)
-    folder = export_web(tmp_path, Scene(camera=CAMERA), ["texture"], renderer=renderer, program=(vertex, fragment))
-    with open_page(folder) as opened:
-        name = opened.evaluate("window.relief.manifest.program.name")
-        web = page_image(opened, name)
+    checkout = Path(__file__).parents[1]
+    vertex, fragment = (str(checkout / p) if p else None for p in program)
+    folder = f"program-{Path(fragment).stem}"
+    export_web(root / folder, Scene(camera=CAMERA), ["texture"], renderer=renderer, program=(vertex, fragment))
+    opened = chrome.open(folder)
+    name = opened.evaluate("window.relief.manifest.program.name")
+    web = page_image(opened, name)
     ours = run_program(vertex, fragment, camera=CAMERA).color
     mean, p99 = difference(web, ours)
     assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (mean, p99)

@@ -46,7 +46,7 @@ def main() -> None:
                 render_time = scene_ms(renderer, scene, args.frames)
                 print(f"| `{technique.name}` | {d.mean():.3f} | {d.max()} | {np.percentile(d.max(-1), 99):.0f} | "
                       f"{page_time:.1f} | {render_time:.1f} |")
-        for slide in ("basic", "bump", "reflect", "skybox"):   # the course's programs, as `relief-wgpu course` draws them
+        for slide in ("basic", "bump", "reflect", "skybox"):   # the course programs, as `relief-wgpu course` has them
             vertex, fragment = (str(glsl_root() / "course" / f"{slide}.{stage}") for stage in ("vert", "frag"))
             export_web(tmp, Scene(camera=camera), ["texture"], renderer=renderer, program=(vertex, fragment))
             with open_page(tmp) as page:

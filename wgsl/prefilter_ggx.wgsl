@@ -21,16 +21,7 @@ struct Params {
 
 const PI: f32 = 3.14159265358979;
 
-fn face_direction(face: u32, s: f32, t: f32) -> vec3<f32> {
-    switch face {
-        case 0u: { return vec3<f32>(1.0, -t, -s); }
-        case 1u: { return vec3<f32>(-1.0, -t, s); }
-        case 2u: { return vec3<f32>(s, 1.0, t); }
-        case 3u: { return vec3<f32>(s, -1.0, -t); }
-        case 4u: { return vec3<f32>(s, -t, 1.0); }
-        default: { return vec3<f32>(-s, -t, -1.0); }
-    }
-}
+#include "common/cube.wgsl"
 
 fn radical_inverse(i: u32) -> f32 {
     return f32(reverseBits(i)) * 2.3283064365386963e-10;

@@ -74,6 +74,16 @@ const camelCase = (value) => Array.isArray(value) ? value.map(camelCase)
 
 const GPU_TEXTURE = GPUTextureUsage.TEXTURE_BINDING | GPUTextureUsage.COPY_DST;
 
+async function upload(file, usage) {
+    const data = await fetchBytes(file);
+    const buffer = device.createBuffer({ size: data.byteLength, usage: usage | GPUBufferUsage.COPY_DST });
+    device.queue.writeBuffer(buffer, 0, data);
+    return buffer;
+}
+
+const meshBuffers = async (mesh) => ({ vertices: await upload(mesh.vertices, GPUBufferUsage.VERTEX),
+                                        indices: await upload(mesh.indices, GPUBufferUsage.INDEX), count: mesh.indexCount });
+
 async function makeTexture(entry) {
     if (entry.placeholder) {
         const layers = entry.dimension === "cube" ? 6 : 1;
@@ -124,16 +134,7 @@ const groups = [
 ];
 
 const meshes = {};
-for (const [key, mesh] of Object.entries(manifest.meshes)) {
-    const upload = async (file, usage) => {
-        const data = await fetchBytes(file);
-        const buffer = device.createBuffer({ size: data.byteLength, usage: usage | GPUBufferUsage.COPY_DST });
-        device.queue.writeBuffer(buffer, 0, data);
-        return buffer;
-    };
-    meshes[key] = { vertices: await upload(mesh.vertices, GPUBufferUsage.VERTEX),
-                    indices: await upload(mesh.indices, GPUBufferUsage.INDEX), count: mesh.indexCount };
-}
+for (const [key, mesh] of Object.entries(manifest.meshes)) meshes[key] = await meshBuffers(mesh);
 
 // --- pipelines, made on first use -----------------------------------------------------------------
 const modules = {};
@@ -176,10 +177,7 @@ const program = manifest.program && await (async (entry) => {
                                            magFilter: "linear", minFilter: "linear", mipmapFilter: "linear" });
     const blocks = [];
     for (const [binding, file] of Object.entries(entry.blocks)) {
-        const data = await fetchBytes(file);
-        const buffer = device.createBuffer({ size: data.byteLength, usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
-        device.queue.writeBuffer(buffer, 0, data);
-        blocks.push({ binding: Number(binding), resource: { buffer } });
+        blocks.push({ binding: Number(binding), resource: { buffer: await upload(file, GPUBufferUsage.UNIFORM) } });
     }
     const textures = [];
     for (const t of entry.textures) {
@@ -198,17 +196,7 @@ const program = manifest.program && await (async (entry) => {
     });
     const error = await device.popErrorScope();
     if (error) throw new Error(`${entry.name}: ${error.message}`);
-    let mesh = null;
-    if (!entry.fullscreen) {
-        const upload = async (file, usage) => {
-            const data = await fetchBytes(file);
-            const buffer = device.createBuffer({ size: data.byteLength, usage: usage | GPUBufferUsage.COPY_DST });
-            device.queue.writeBuffer(buffer, 0, data);
-            return buffer;
-        };
-        mesh = { vertices: await upload(entry.mesh.vertices, GPUBufferUsage.VERTEX),
-                 indices: await upload(entry.mesh.indices, GPUBufferUsage.INDEX), count: entry.mesh.indexCount };
-    }
+    const mesh = entry.fullscreen ? null : await meshBuffers(entry.mesh);
     return { ...entry, pipeline, mesh, groups: [device.createBindGroup({ layout: layouts[0], entries: blocks }),
                                                device.createBindGroup({ layout: layouts[1], entries: textures })] };
 })(manifest.program);
