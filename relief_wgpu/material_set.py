@@ -157,8 +157,10 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
     if ignored:
         notes.append(f"ignored: {', '.join(ignored)} (no map kind in the name)")
     if "height" not in chosen:
+        inner = sorted(p.parent for p in folder.glob("*/*") if p.suffix.lower() in IMAGE_SUFFIXES)
+        hint = f"; subfolders are not searched: its images are in '{inner[0]}'" if inner else ""
         raise ImageError(f"material '{folder}' has no height map (a file named *_height, *_disp, *_displacement "
-                         "or *_depth): the relief techniques need one")
+                         f"or *_depth): the relief techniques need one{hint}")
     depth_named = name_words(chosen["height"].stem)[-1] == "depth"
     if depth_named and not invert:
         notes.append("(the height file is named *_depth: read as a depth map, white = deep)")

@@ -159,6 +159,9 @@ def test_a_set_without_height_and_a_missing_folder_say_so(tmp_path):
         find_material(folder)
     with pytest.raises(ImageError, match="does not exist"):
         find_material(tmp_path / "nowhere")
+    unzipped = write_set(tmp_path / "download" / "textures", {"height": "a_disp.png"}).parent   # as zips unpack
+    with pytest.raises(ImageError, match=r"subfolders are not searched: its images are in '.*textures'"):
+        find_material(unzipped)
 
 
 def test_a_toml_names_the_files(tmp_path):
