@@ -490,6 +490,12 @@ def cmd_batch(args: argparse.Namespace) -> int:
     from .renderer import Renderer
 
     job = load_job(args.job)
+    if args.ray is not None and (args.render_only or args.no_overlap):
+        raise ParameterError("--render-only and --no-overlap measure the local run: drop them with --ray")
+    if args.actors and args.ray is None:
+        raise ParameterError("--actors counts Ray actors: add --ray")
+    if args.assemble and (args.shard or args.ray is not None or args.resume):
+        raise ParameterError("--assemble renders nothing: give it alone, after every shard has run")
     if args.shard and (args.gif or args.mp4) and not (job.gif or job.mp4):
         raise ParameterError("--gif/--mp4 with --shard: ask for turntables in the job file ([output] gif = true) "
                              "so every shard keeps a turntable's views together, or render the shards and then "

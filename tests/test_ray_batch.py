@@ -74,6 +74,26 @@ def test_shards_then_assemble_equal_one_run(tmp_path, renderer, capsys):
     assert "--assemble" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("extra, message", [(["--ray", "--render-only"], "drop them with --ray"),
+                                            (["--actors", "2"], "add --ray"),
+                                            (["--assemble", "--shard", "0/2"], "give it alone")])
+def test_batch_options_that_do_not_go_together_are_refused(tmp_path, capsys, extra, message):
+    from relief_wgpu.cli import main
+
+    assert main(["batch", str(job_file(tmp_path, tmp_path / "out", "gif = true")), *extra]) == 2
+    assert message in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
+def test_ray_without_the_extra_says_how_to_get_it(tmp_path, monkeypatch):
+    import sys
+
+    from relief_wgpu.ray_batch import run_ray_job
+
+    monkeypatch.setitem(sys.modules, "ray", None)   # as if not installed
+    with pytest.raises(ParameterError, match=r"pip install 'relief-wgpu\[ray\]'"):
+        run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")))
+
+
 ray = pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
 
 
