@@ -8,7 +8,9 @@
 float maxmipSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
     int top = material.maxMipLevels - 1;
-    int level = top;
+    // Coarser cells than twice the ray's whole travel would only be descended through: start there.
+    float travel = max(abs(r.dx.x), abs(r.dx.y));
+    int level = clamp(int(ceil(log2(max(travel, 1.0)))) + 1, 0, top);
     float t = 0.0;
     Hold hold = holdNowhere();
     for (int i = 0; i < budget && t < 1.0; i++) {
