@@ -280,6 +280,14 @@ class DrawInputs:
     material: _Material
     params: MaterialParams
 
+    @property
+    def constants(self) -> dict[str, int]:
+        """The pipeline's compile-time constants: the environment's parameterisation (0: none) and
+        whether the material has roughness/AO/metallic maps. An untaken branch costs on lavapipe
+        (a uniform test for the surface map alone took 10 % of a texture-mapped frame), so what
+        the scene does not use is compiled out."""
+        return {"RELIEF_ENV_PARAM": self.env_param, "RELIEF_SURFACE_MAPS": int(bool(self.material.surface_maps))}
+
 
 @dataclass
 class _SharedMaps:
@@ -334,15 +342,15 @@ class Renderer:
 
     # -- pipelines ---------------------------------------------------------------------------
 
-    def pipeline(self, technique: Technique, aux: bool = True, env_param: int = 0,
+    def pipeline(self, technique: Technique, aux: bool = True, constants: dict[str, int] | None = None,
                  compiler: str | None = None) -> object:
         """The render pipeline of ``technique`` (built on first use): with or without aux outputs,
-        and with the environment code for parameterisation ``env_param`` (0: none)."""
+        and with the compile-time ``constants`` of DrawInputs.constants (default: none in use)."""
         compiler = compiler or self.compiler
-        key = (technique.name, compiler, aux, env_param)
+        constants = constants or {}
+        key = (technique.name, compiler, aux, tuple(sorted(constants.items())))
         if key not in self._pipelines:
-            self._pipelines[key] = self._build_pipeline(technique, compiler, {**aux_defines(aux),
-                                                                              "RELIEF_ENV_PARAM": env_param}, aux)
+            self._pipelines[key] = self._build_pipeline(technique, compiler, {**aux_defines(aux), **constants}, aux)
         return self._pipelines[key]
 
     def skybox_pipeline(self, aux: bool, compiler: str | None = None) -> object:
@@ -646,7 +654,7 @@ class Renderer:
         """
         scene = scene.validated()
         draw = self.draw_inputs(scene)
-        pipeline = self.pipeline(draw.technique, aux, draw.env_param)
+        pipeline = self.pipeline(draw.technique, aux, draw.constants)
         material = draw.material
         gpu_mesh = self._mesh(draw.mesh, draw.subdiv)
         camera = scene.camera

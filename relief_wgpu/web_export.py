@@ -193,7 +193,7 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
     sources, files = [], {}
     for name, draw in draws.items():
         technique = draw.technique
-        defines = {**aux_defines(False), "RELIEF_ENV_PARAM": draw.env_param}
+        defines = {**aux_defines(False), **draw.constants}
         for stage, path in (("vertex", technique.vertex), ("fragment", technique.fragment)):
             source = shaders.preprocess(path, defines if stage == "fragment" else None)
             sources.append(replace(source, name=f"{name}.{stage}"))

@@ -9,15 +9,21 @@ struct SurfaceSample {
     float metallic;    // 0 dielectric, 1 metal
 };
 
+// RELIEF_SURFACE_MAPS is a pipeline constant: 1 when the material has any of those maps (the
+// flags say which), else 0 and the lookup is compiled out.
+#ifndef RELIEF_SURFACE_MAPS
+#define RELIEF_SURFACE_MAPS 0
+#endif
+
 SurfaceSample surfaceAt(vec2 uv, float lod) {
     SurfaceSample s = SurfaceSample(-1.0, 1.0, 0.0);
+#if RELIEF_SURFACE_MAPS
     int flags = material.flags;
-    if ((flags & (MATERIAL_FLAG_ROUGHNESS | MATERIAL_FLAG_AO | MATERIAL_FLAG_METALLIC)) != 0) {
-        vec3 maps = textureLod(SURFACE, uv, lod).rgb;
-        if ((flags & MATERIAL_FLAG_ROUGHNESS) != 0) s.roughness = maps.r;
-        if ((flags & MATERIAL_FLAG_AO) != 0) s.occlusion = maps.g;
-        if ((flags & MATERIAL_FLAG_METALLIC) != 0) s.metallic = maps.b;
-    }
+    vec3 maps = textureLod(SURFACE, uv, lod).rgb;
+    if ((flags & MATERIAL_FLAG_ROUGHNESS) != 0) s.roughness = maps.r;
+    if ((flags & MATERIAL_FLAG_AO) != 0) s.occlusion = maps.g;
+    if ((flags & MATERIAL_FLAG_METALLIC) != 0) s.metallic = maps.b;
+#endif
     return s;
 }
 
