@@ -170,6 +170,13 @@ REGISTRY: tuple[Technique, ...] = (
         family="search", maps=("albedo", "height", "normal"), parameters=SEARCH,
     ),
     Technique(
+        "linear_safe", "linear_safe.frag",
+        "linear steps bounded by the max-mip, an exact patch walk where one may meet the surface: exact",
+        "Tevs, Ihrke, Seidel 2008, Maximum mipmaps; Policarpo, Oliveira, Comba 2005 (the linear march)",
+        family="search", maps=("albedo", "height", "normal", "maxmip"), parameters=SEARCH,
+        defaults={"steps": 8, "min_steps": 4},   # speed only: exact at any count (docs/results.md)
+    ),
+    Technique(
         "sphere", "sphere.frag", "sphere tracing through a conservative 3-D distance map",
         "Donnelly 2005, Per-pixel displacement mapping with distance functions (GPU Gems 2, ch. 8)",
         family="search", maps=("albedo", "height", "normal", "distance"),

@@ -15,9 +15,10 @@ from relief_wgpu.renderer import Scene, uv_error_texels
 SIZE = 128
 
 
-@pytest.mark.parametrize("angle", [30.0, 60.0])
-def test_maxmip_is_exact(renderer, angle):
-    result = measure(renderer, "maxmip", "bricks", angle, size=SIZE)
+@pytest.mark.parametrize("angle", [30.0, 60.0, 80.0])
+@pytest.mark.parametrize("name", ["maxmip", "linear_safe"])
+def test_exact_tracers_are_exact(renderer, name, angle):
+    result = measure(renderer, name, "bricks", angle, size=SIZE)
     assert result.mean_texels <= 0.05 and result.p95_texels <= 0.01
     assert result.disagree < 0.002
 
@@ -65,7 +66,7 @@ def odd_map(tmp_path_factory):
     return str(path)
 
 
-@pytest.mark.parametrize("name", ["maxmip", "cone", "sphere"])
+@pytest.mark.parametrize("name", ["maxmip", "cone", "sphere", "linear_safe"])
 def test_tracers_tile_non_square_non_power_of_two_maps_exactly(renderer, odd_map, name):
     """Each tiled tracer against relief_exact with 512 steps, whose patch walk is exact and whose
     search is fine enough to step over nothing here: the same hits, to float rounding."""
@@ -81,7 +82,7 @@ def test_tracers_tile_non_square_non_power_of_two_maps_exactly(renderer, odd_map
     assert np.percentile(finite, 99) < 0.02 and np.median(finite) < 1e-3, (np.percentile(finite, 99), finite.max())
 
 
-@pytest.mark.parametrize("name", ["cone", "sphere", "maxmip"])
+@pytest.mark.parametrize("name", ["cone", "sphere", "maxmip", "linear_safe"])
 def test_safe_tracers_never_overshoot(renderer, name):
     camera = view_camera(60.0, SIZE)
     result = renderer.render(Scene(technique=name, pattern="rivets", camera=camera), aux=("depth",))

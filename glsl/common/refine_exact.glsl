@@ -10,17 +10,14 @@
 // Patches are the cells between texel centres: patch p spans texel coordinates [p + 0.5, p + 1.5).
 const int MAX_BRACKET_PATCHES = 64;
 
-float exactRefine(ReliefRay ray, Bracket b) {
-    if (b.below <= b.above) {
-        return b.below;  // the ray starts on the surface
-    }
-    TexelRay r = texelRay(ray);
+// The first crossing of the bilinear surface between ta and tb (or -1), patch by patch.
+float walkPatches(TexelRay r, float ta, float tb) {
     TexelRay lattice = TexelRay(r.x0 - 0.5, r.dx, r.size);  // patch p is lattice cell [p, p + 1)
-    float t = b.above;
+    float t = ta;
     Hold hold = holdNowhere();
-    for (int i = 0; i < MAX_BRACKET_PATCHES && t < b.below; i++) {
+    for (int i = 0; i < MAX_BRACKET_PATCHES && t < tb; i++) {
         vec2 lo = floor(heldPosition(lattice, t, hold));
-        float tExit = min(cellExit(lattice, lo, 1.0), b.below);
+        float tExit = min(cellExit(lattice, lo, 1.0), tb);
         float hit = intersectPatch(r, ivec2(lo), t, tExit);
         if (hit >= 0.0) {
             return hit;
@@ -28,7 +25,15 @@ float exactRefine(ReliefRay ray, Bracket b) {
         t = tExit;
         hold = holdIn(nextCell(lattice, lo, 1.0), 1.0);
     }
+    return -1.0;
+}
+
+float exactRefine(ReliefRay ray, Bracket b) {
+    if (b.below <= b.above) {
+        return b.below;  // the ray starts on the surface
+    }
+    float hit = walkPatches(texelRay(ray), b.above, b.below);
     // No patch crossing found (float rounding between the filtered search samples and the
     // patches, or a bracket longer than the walk): the search's own answer.
-    return b.below;
+    return hit >= 0.0 ? hit : b.below;
 }
