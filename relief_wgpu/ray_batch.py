@@ -16,6 +16,7 @@ removes the temporary files they left. The turntables are assembled from the PNG
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections import Counter, deque
 from collections.abc import Callable
@@ -110,9 +111,19 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         count = actors or gpus or 2
         share = {"num_gpus": 1} if gpus else {"num_cpus": min(1.0, resources.get("CPU", 1) / count)}
         actor_class = _actor_class(ray)
-        pool = [actor_class.options(**share).remote(adapter, compiler) for _ in range(count)]
-        processes = ray.get([actor.process.remote() for actor in pool])
-        report.actors = count
+        started_actors = [actor_class.options(**share).remote(adapter, compiler) for _ in range(count)]
+        reasons = []
+        for actor in started_actors:   # an actor whose node has no device is dropped, and said so
+            try:
+                processes.append(ray.get(actor.process.remote()))
+                pool.append(actor)
+            except ray.exceptions.RayActorError as exc:
+                reasons.append(str(exc).strip().splitlines()[-1])
+        if not pool:
+            raise ReliefError(f"no Ray actor could make a Renderer: {reasons[0]}")
+        for reason in reasons:
+            print(f"relief-wgpu batch: a Ray actor could not start ({reason}); going on without it", file=sys.stderr)
+        report.actors = len(pool)
 
         todo: list[tuple[int, Item]] = []
         for index, item in enumerate(job.items):

@@ -28,6 +28,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -176,10 +177,31 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
                program_options: ProgramOptions | None = None, program_textures: dict[str, str] | None = None) -> Path:
     """Write the page of ``scene`` for ``techniques`` (default: the whole registry) into ``out``;
     with ``program`` (vertex file or None, fragment file), also that GLSL program, run through
-    the course dialect as ``relief-wgpu glsl`` runs it with ``program_options``."""
+    the course dialect as ``relief-wgpu glsl`` runs it with ``program_options``. The folder is
+    built beside ``out`` and moved into place whole (replacing an earlier export), so a failure
+    leaves no half-written page."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ParameterError(f"-o {out}: is a file; give a folder for the page")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        building = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    except OSError as exc:
+        raise ParameterError(f"-o {out}: cannot create a folder there ({exc.strerror or exc})") from None
+    try:
+        _export(building, scene, techniques, renderer, program, program_options, program_textures)
+        if out.exists():
+            shutil.rmtree(out)
+        building.rename(out)
+    except BaseException:
+        shutil.rmtree(building, ignore_errors=True)
+        raise
+    return out
+
+
+def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Renderer | None,
+            program: tuple[str | None, str] | None, program_options: ProgramOptions | None,
+            program_textures: dict[str, str] | None) -> None:
     names = techniques or [t.name for t in REGISTRY]
     for name in names:
         get_technique(name)
@@ -216,6 +238,9 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
 
     # Maps: the one material every technique of the scene shares, all its maps built by now.
     material = draws[names[-1]].material
+    if any(renderer.draw_inputs(s).material is not material for s in scenes.values()):
+        raise ParameterError("the maps of these techniques do not fit the renderer's material cache together: "
+                             "export fewer techniques (-t) at a time")
     maps = material.maps
     bindings = {"albedoMap": (maps.albedo, "2d"), "heightMap": (maps.height, "2d"), "normalMap": (maps.normal, "2d"),
                 "offsetMap": (maps.offset, "2d"), "coneMap": (maps.cone, "2d"), "distanceMap": (maps.distance, "3d"),
@@ -278,4 +303,3 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
     for page_file in PAGE_FILES:
         shutil.copy(Path(__file__).parent / "web" / page_file, out / page_file)
-    return out

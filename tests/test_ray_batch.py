@@ -187,3 +187,11 @@ def test_ctrl_c_cancels_a_ray_job_cleanly(tmp_path):
     assert 0 < written < 240
     assert not [p.name for p in out.glob(".*")]                    # no temporary file left
     assert all(p.with_suffix(".npz").is_file() for p in out.glob("*.png"))
+
+
+def test_actors_that_cannot_make_a_renderer_stop_the_job_with_the_reason(cluster, tmp_path):
+    from relief_wgpu.errors import ReliefError
+    from relief_wgpu.ray_batch import run_ray_job
+
+    with pytest.raises(ReliefError, match=r"no Ray actor could make a Renderer: .*no-such-gpu"):
+        run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), actors=2, adapter="no-such-gpu", quiet=True)

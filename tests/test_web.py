@@ -124,3 +124,15 @@ def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, r
     mean, p99 = difference(web, ours)
     assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (mean, p99)
     assert web[..., :3].std() > 5
+
+
+def test_a_failed_export_leaves_no_half_written_page(renderer, tmp_path, monkeypatch):
+    from relief_wgpu import web_export
+
+    def broken(sources):
+        raise web_export.ShaderError("naga could not translate it (test)")
+
+    monkeypatch.setattr(web_export, "translate", broken)
+    with pytest.raises(web_export.ShaderError):
+        export_web(tmp_path / "page", Scene(camera=CAMERA), ["texture"], renderer=renderer)
+    assert list(tmp_path.iterdir()) == []
