@@ -32,7 +32,7 @@ from .errors import ParameterError, ReliefError
 from .material import Light
 from .progress import Progress
 from .renderer import Renderer, Scene, check_aux
-from .techniques import REGISTRY, get_technique
+from .techniques import PARAMETERS, REGISTRY, get_technique
 
 NUMBER, WHOLE, TEXT, FLAG, TABLE, LIST = "a number", "a whole number", "a string", "true or false", "a table", \
     "a list"
@@ -190,6 +190,11 @@ def load_job(path: str | Path) -> Job:
         if name in names:
             raise _fail(source, f"scene[{index}].name", f"{name!r} is also scene[{names[name]}]'s name")
         names[name] = str(index)
+        for key in table:
+            users = [t.name for t in REGISTRY if key in t.parameters]
+            if key in PARAMETERS and not set(users) & set(techniques):
+                raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it (it is a parameter of "
+                                                             f"{', '.join(users)}): remove it or add one of those")
         fields = {k: v for k, v in table.items() if k not in ("name", "fov", "light")}
         if "light" in table:
             fields["light"] = Light(position=_vec3(table["light"], source, f"scene[{index}].light"))

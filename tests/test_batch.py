@@ -138,6 +138,8 @@ BAD_JOBS = [
          r"\[scene\[0\]\] height map 'missing\.png' does not exist"),
         (BASE.replace('name = "s"', 'name = "s"\nsteps = 1.5'), r"\[scene\[0\]\.steps\] must be a whole number"),
         (BASE + '[[scene]]\nname = "s"\n', r"\[scene\[1\]\.name\] 's' is also scene\[0\]'s name"),
+        ('techniques = ["relief"]\n' + BASE.replace('name = "s"', 'name = "s"\nsubdiv = 64'),
+         r"\[scene\[0\]\.subdiv\] no technique of this job uses it \(it is a parameter of displacement\)"),
 ]
 
 
