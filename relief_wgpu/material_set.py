@@ -5,15 +5,18 @@
 LearnOpenGL's ``bricks2_disp.jpg``) and decides each file's map by the last word of its
 name; ``--material FILE.toml`` names the files outright. Whatever cannot be decided
 from the names (two candidates for one map, a normal map of unknown convention) stops with
-a message that says what to add, rather than being guessed.
+a message that says what to add, rather than being guessed. A name that ends in several map
+words (glTF's ``metallicRoughness``, Poly Haven's ``_arm``) is a packed map, which is not read.
 """
 
 from __future__ import annotations
 
 import re
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from .errors import ImageError, ParameterError
 
@@ -36,6 +39,8 @@ _KIND_WORDS: dict[tuple[str, ...], str] = {
     **{(w,): "metallic" for w in ("metallic", "metalness", "metal")},
 }
 _CONVENTION_WORDS = {"gl": "gl", "ogl": "gl", "opengl": "gl", "dx": "dx", "directx": "dx"}
+_PACKED_WORDS = {"arm", "orm", "rma", "mra"}   # AO / roughness / metal in one image's channels
+PACKED = "packed"   # classify()'s kind for a file that holds several maps
 # Words that say nothing about the map: resolutions and file-format tags (ambientCG's "1K-PNG").
 _NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|png|jpg|jpeg|exr|tif|tiff)$")
 _TOML_KEYS = {*MAP_KINDS, "invert", "normal_convention"}
@@ -50,20 +55,34 @@ def name_words(stem: str) -> list[str]:
     return [w.lower() for w in words if not _NOISE.match(w.lower())]
 
 
+def _kind_at_end(words: list[str]) -> tuple[str, int] | None:
+    """(map kind, how many words name it) of the words' end, or None."""
+    for length in (2, 1):
+        kind = _KIND_WORDS.get(tuple(words[-length:])) if len(words) >= length else None
+        if kind:
+            return kind, length
+    return None
+
+
 def classify(path: Path) -> tuple[str, str | None] | None:
-    """(map kind, normal convention or None) that ``path``'s name ends in, or None."""
+    """(map kind, normal convention or None) that ``path``'s name ends in, (PACKED, None) for a
+    packed map, or None."""
     words = name_words(path.stem)
+    if words and words[-1] in _PACKED_WORDS:
+        return PACKED, None
     convention = None
     if words and words[-1] in _CONVENTION_WORDS:
         convention = _CONVENTION_WORDS[words[-1]]
         words = words[:-1]
         if not words or _KIND_WORDS.get((words[-1],)) != "normal":
             return None  # "_gl" after anything but a normal map's word
-    for length in (2, 1):
-        kind = _KIND_WORDS.get(tuple(words[-length:])) if len(words) >= length else None
-        if kind:
-            return kind, convention
-    return None
+    last = _kind_at_end(words)
+    if last is None:
+        return None
+    before = _kind_at_end(words[:-last[1]])
+    if before is not None and before[0] != last[0]:
+        return PACKED, None   # "occlusionRoughnessMetallic", "metal_roughness": one map per channel
+    return last[0], convention
 
 
 @dataclass(frozen=True)
@@ -71,7 +90,7 @@ class MaterialSet:
     """The files of one material, each None where the set has no such map."""
 
     source: Path
-    height: Path
+    height: Path | None = None               # None: a flat surface (a set with no displacement map)
     albedo: Path | None = None
     normal: Path | None = None
     roughness: Path | None = None
@@ -84,6 +103,8 @@ class MaterialSet:
     def describe(self) -> str:
         """Which file became which map, one line each: what ``--material`` prints."""
         lines = [f"material {self.source}:"]
+        if self.height is None:
+            lines.append("  height    none: a flat surface (the relief techniques show no more than normal mapping)")
         for kind in MAP_KINDS:
             path = getattr(self, kind)
             if path is None:
@@ -125,16 +146,23 @@ def find_material(spec: str | Path, invert: bool = False, normal_convention: str
 
 def _from_folder(folder: Path, invert: bool, convention: str | None) -> MaterialSet:
     found: dict[str, list[tuple[Path, str | None]]] = {}
-    ignored = []
+    unnamed, packed = [], []
     for path in sorted(folder.iterdir()):
         if not path.is_file() or path.suffix.lower() not in IMAGE_SUFFIXES:
             continue
         kind = classify(path)
         if kind is None:
-            ignored.append(path.name)
+            unnamed.append(path)
+        elif kind[0] == PACKED:
+            packed.append(path.name)
         else:
             found.setdefault(kind[0], []).append((path, kind[1]))
     notes = []
+    bare = _bare_albedo(found, unnamed) if "albedo" not in found else None
+    if bare is not None:
+        found["albedo"] = [(bare, None)]
+        unnamed.remove(bare)
+        notes.append(f"(the albedo is {bare.name}: the set's name alone, the others' without their map word)")
     chosen: dict[str, Path] = {}
     normal_convention = None
     for kind, candidates in found.items():
@@ -154,18 +182,40 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
             normal_convention = convention or named_convention
             if convention and named_convention and convention != named_convention:
                 notes.append(f"(--normal-convention {convention} overrides the name's {named_convention})")
-    if ignored:
-        notes.append(f"ignored: {', '.join(ignored)} (no map kind in the name)")
-    if "height" not in chosen:
+    if unnamed:
+        notes.append(f"ignored: {', '.join(p.name for p in unnamed)} (no map kind in the name)")
+    if packed:
+        notes.append(f"ignored: {', '.join(packed)} (several maps packed in one image: name the single maps in a "
+                     "material .toml)")
+    if not chosen:
         inner = sorted(p.parent for p in folder.glob("*/*") if p.suffix.lower() in IMAGE_SUFFIXES)
         hint = f"; subfolders are not searched: its images are in '{inner[0]}'" if inner else ""
-        raise ImageError(f"material '{folder}' has no height map (a file named *_height, *_disp, *_displacement "
-                         f"or *_depth): the relief techniques need one{hint}")
-    depth_named = name_words(chosen["height"].stem)[-1] == "depth"
+        raise ImageError(f"material '{folder}' has no map named as asset libraries name them (*_height, *_disp, "
+                         f"*_normal, *_albedo, ...: docs/materials.md){hint}")
+    depth_named = "height" in chosen and name_words(chosen["height"].stem)[-1] == "depth"
     if depth_named and not invert:
         notes.append("(the height file is named *_depth: read as a depth map, white = deep)")
     return _checked(MaterialSet(folder, invert=invert or depth_named, normal_convention=normal_convention,
                                 notes=tuple(notes), **chosen))
+
+
+def _base_words(path: Path) -> tuple[str, ...]:
+    """A classified file's name without its map word(s) and convention: what its set is called."""
+    words = name_words(path.stem)
+    if words and words[-1] in _CONVENTION_WORDS:
+        words = words[:-1]
+    kind = _kind_at_end(words)
+    return tuple(words[:-kind[1]] if kind else words)
+
+
+def _bare_albedo(found: dict[str, list[tuple[Path, str | None]]], unnamed: list[Path]) -> Path | None:
+    """The one unnamed image whose name is the set's own (LearnOpenGL's ``bricks2.jpg`` beside
+    ``bricks2_disp.jpg`` and ``bricks2_normal.jpg``): what the others are named after, or None."""
+    bases = {_base_words(path) for candidates in found.values() for path, _ in candidates}
+    if len(bases) != 1 or not next(iter(bases)):
+        return None
+    matches = [p for p in unnamed if tuple(name_words(p.stem)) in bases]
+    return matches[0] if len(matches) == 1 else None
 
 
 def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
@@ -183,8 +233,8 @@ def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
             if not isinstance(data[kind], str):
                 raise ParameterError(f"material file '{path}': {kind} must be a file name (got {data[kind]!r})")
             maps[kind] = (path.parent / data[kind]).resolve()
-    if "height" not in maps:
-        raise ParameterError(f"material file '{path}' names no height map: add height = \"FILE\"")
+    if not maps:
+        raise ParameterError(f"material file '{path}' names no map: add height = \"FILE\" (and albedo, normal, ...)")
     toml_invert = data.get("invert", False)
     if not isinstance(toml_invert, bool):
         raise ParameterError(f"material file '{path}': invert must be true or false (got {toml_invert!r})")
@@ -200,12 +250,39 @@ def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
 
 
 def _checked(material: MaterialSet) -> MaterialSet:
-    for f in fields(material):
-        value = getattr(material, f.name)
-        if f.name in MAP_KINDS and value is not None and not value.is_file():
-            raise ImageError(f"material '{material.source}': {f.name} map '{value}' does not exist: check the path")
+    for kind in MAP_KINDS:
+        path = getattr(material, kind)
+        if path is not None and not path.is_file():
+            raise ImageError(f"material '{material.source}': {kind} map '{path}' does not exist: check the path")
     if material.normal is not None and material.normal_convention is None:
         raise ParameterError(f"material '{material.source}': the normal map '{material.normal.name}' does not say "
                              "its convention (no _gl or _dx in its name): pass --normal-convention gl (OpenGL, "
                              "Blender: green up) or dx (DirectX, Unreal: green down)")
     return material
+
+
+def check_normal_convention(material: MaterialSet, height: np.ndarray, normal: np.ndarray) -> None:
+    """ParameterError when the normal map, read in its stated convention, tilts against the slopes
+    of the height map (as H, after any inversion): the convention is the other one. ``normal`` is
+    as images.load_normal_map returns it, in this renderer's frame (green down the picture).
+
+    Both are compared on a common grid of at most 256² samples; the test only speaks where the
+    height has slopes and the two agree or disagree clearly (|correlation| > 0.5)."""
+    step = max(1, max(height.shape) // 256)
+    rows, cols = normal.shape[0] // step * step, normal.shape[1] // step * step
+    if rows < 4 or cols < 4:
+        return
+    green = normal[:rows:step, :cols:step, 1]
+    picks = (np.linspace(0, height.shape[0] - 1, green.shape[0]).astype(int)[:, None],
+             np.linspace(0, height.shape[1] - 1, green.shape[1]).astype(int)[None, :])
+    slope = np.gradient(height.astype(np.float64), axis=0)[picks]   # dH per row, down the picture
+    if slope.std() < 1e-6 or green.std() < 1e-3:
+        return
+    agreement = float(np.corrcoef(green.ravel(), slope.ravel())[0, 1])   # a right map: about -1
+    if agreement > 0.5:
+        stated, other = material.normal_convention, {"gl": "dx", "dx": "gl"}[material.normal_convention]
+        raise ParameterError(
+            f"material '{material.source}': the normal map '{material.normal.name}' read as "
+            f"{stated.upper()} tilts against the height map's slopes (correlation {-agreement:+.2f}): it is stored "
+            f"{other.upper()}; pass --normal-convention {other} (LearnOpenGL's maps are stored DX: its OpenGL code "
+            "shows the images upside down)")

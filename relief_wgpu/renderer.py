@@ -48,7 +48,7 @@ from .material import (
     pack_object,
     placeholder_textures,
 )
-from .material_set import MAP_KINDS, MaterialSet, find_material
+from .material_set import MAP_KINDS, MaterialSet, check_normal_convention, find_material
 from .precompute import SurfaceMaps
 from .progress import Building
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
@@ -150,7 +150,8 @@ class Scene:
             if self.height is not None or self.albedo is not None:
                 raise ParameterError("--material brings its own height and albedo maps: give --material, or "
                                      "--height/--albedo, not both")
-            self.material_set()  # the files must be there and their roles decided
+            if self.material_set().height is None and self.height_invert:   # the files must be there and decided
+                raise ParameterError(f"--height-invert: the material '{self.material}' has no height map to invert")
         elif self.normal_convention is not None:
             raise ParameterError("--normal-convention says how a material's normal map is stored: give the "
                                  "material with --material DIR or FILE.toml")
@@ -439,6 +440,9 @@ class Renderer:
             height, albedo = images.load_height(height_file, max_size=max_size), None
             if (material.invert if material else scene.height_invert):
                 height = 1.0 - height
+        elif material:   # a set with no displacement map: flat, H = 1, at its maps' size
+            w, h = next((size for _, size in sizes.values() if size is not None), (DEFAULT_PATTERN_SIZE,) * 2)
+            height, albedo = np.ones((h, w), np.float32), None
         else:
             pattern = patterns.make_pattern(scene.pattern, scene.pattern_size)
             height, albedo = pattern.height, pattern.albedo
@@ -450,8 +454,10 @@ class Renderer:
         sources = _Sources(key, upload_albedo(self.gpu, albedo), upload_height(self.gpu, height),
                            (height.shape[1], height.shape[0]), height)
         if material and material.normal:
-            sources.normal = upload_normal_map(self.gpu, images.load_normal_map(
-                material.normal, material.normal_convention, max_size=max_size))
+            normal = images.load_normal_map(material.normal, material.normal_convention, max_size=max_size)
+            if material.height is not None:
+                check_normal_convention(material, height, normal)
+            sources.normal = upload_normal_map(self.gpu, normal)
         if material:
             sources.surface_maps = tuple(kind for kind in SURFACE_FLAGS if getattr(material, kind) is not None)
             sources.surface = self._surface_texture(material, sources.surface_maps, max_size)

@@ -110,7 +110,11 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("plate_occlusion_2k.png", ("ao", None)),
     ("plate_Metalness.png", ("metallic", None)),
     ("toy_box_normal.png", ("normal", None)),
-    ("brick_wall_001_arm_1k.png", None),     # packed AO/rough/metal: not read
+    ("brick_wall_001_arm_1k.png", ("packed", None)),          # AO/rough/metal in one image: not read
+    ("BoomBox_occlusionRoughnessMetallic.png", ("packed", None)),   # glTF sample models
+    ("Helmet_metallicRoughness.png", ("packed", None)),
+    ("BoomBox_baseColor.png", ("albedo", None)),
+    ("metal_plate_diff_2k.jpg", ("albedo", None)),              # a map word inside the name is the set's
     ("notes_gl.png", None),                  # a convention word after something that is no normal map
     ("bricks2.jpg", None),
 ])
@@ -153,9 +157,36 @@ def test_a_normal_map_of_unknown_convention_is_not_guessed(tmp_path):
     assert find_material(folder, normal_convention="dx").normal_convention == "dx"
 
 
-def test_a_set_without_height_and_a_missing_folder_say_so(tmp_path):
-    folder = write_set(tmp_path / "set", {"albedo": "a_col.png"})
-    with pytest.raises(ImageError, match="no height map"):
+def test_learnopengl_names_a_set_by_its_bare_name_and_its_normals_stored_dx(renderer, tmp_path):
+    """LearnOpenGL's parallax set: bricks2.jpg, bricks2_disp.jpg (a depth map), bricks2_normal.jpg."""
+    h = bumps()
+    folder = write_set(tmp_path / "bricks2", {"albedo": "bricks2.png", "depth": "bricks2_disp.png",
+                                              "normal": "bricks2_normal.png"}, convention="dx")
+    found = find_material(folder, invert=True, normal_convention="dx")
+    assert found.albedo.name == "bricks2.png" and "the set's name alone" in found.describe()
+    with pytest.raises(ParameterError, match="it is stored DX; pass --normal-convention dx"):
+        render(renderer, material=str(folder), height_invert=True, normal_convention="gl")
+    heights = write_set(tmp_path / "h", {"height": "bricks2_height.png", "albedo": "bricks2_col.png"}, height=h)
+    assert image_difference(render(renderer, material=str(folder), height_invert=True, normal_convention="dx"),
+                            render(renderer, material=str(heights)))[1] < 0.3
+
+
+def test_a_set_without_a_height_map_is_flat_and_says_so(renderer, tmp_path):
+    level = np.ones((SIZE, SIZE))   # the normals of write_set come from this height: the same in both sets
+    names = {"albedo": "albedo.png", "normal": "normal.png", "roughness": "roughness.png"}   # LearnOpenGL's PBR sets
+    flat = write_set(tmp_path / "pbr", names, height=level)
+    found = find_material(flat, normal_convention="gl")
+    assert found.height is None and "height    none: a flat surface" in found.describe()
+    with_height = write_set(tmp_path / "h", {**names, "height": "height.png"}, height=level)
+    assert image_difference(render(renderer, material=str(flat), normal_convention="gl"),
+                            render(renderer, material=str(with_height), normal_convention="gl")) == (0.0, 0.0)
+    with pytest.raises(ParameterError, match="--height-invert"):
+        Scene(material=str(flat), normal_convention="gl", height_invert=True).validated()
+
+
+def test_a_set_without_maps_and_a_missing_folder_say_so(tmp_path):
+    folder = write_set(tmp_path / "set", {"albedo": "preview.png"})
+    with pytest.raises(ImageError, match="no map named as asset libraries name them"):
         find_material(folder)
     with pytest.raises(ImageError, match="does not exist"):
         find_material(tmp_path / "nowhere")
@@ -215,13 +246,15 @@ def test_both_normal_conventions_shade_as_the_height_does(renderer, tmp_path):
                                                                     "normal": "a_nor_gl.png"})))
     dx = render(renderer, material=str(write_set(tmp_path / "dx", {"height": "a_disp.png",
                                                                     "normal": "a_nor_dx.png"}, convention="dx")))
-    wrong = render(renderer, material=str(tmp_path / "dx"), normal_convention="gl")
     # A supplied map in either convention shades like the normals derived from the same heights
     # (the maps differ only by float16 vs 16-bit quantisation)...
     assert image_difference(gl, derived)[1] < 0.3
     assert image_difference(dx, gl)[0] <= 1.0
-    # ... and the same map read in the other convention lights the bumps from the other side.
-    assert image_difference(wrong, gl)[1] > 3 * max(image_difference(gl, derived)[1], 0.3)
+    # ... and the same map read in the other convention tilts against the height map's slopes:
+    # that stops, saying which convention the file is stored in.
+    with pytest.raises(ParameterError, match=r"read as GL tilts against the height map's slopes \(correlation "
+                                             r"-1\.00\): it is stored DX; pass --normal-convention dx"):
+        render(renderer, material=str(tmp_path / "dx"), normal_convention="gl")
 
 
 def luminance(image: np.ndarray) -> np.ndarray:
