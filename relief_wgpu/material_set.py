@@ -11,6 +11,7 @@ words (glTF's ``metallicRoughness``, Poly Haven's ``_arm``) is a packed map, whi
 
 from __future__ import annotations
 
+import functools
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -134,6 +135,16 @@ def find_material(spec: str | Path, invert: bool = False, normal_convention: str
     if normal_convention is not None and normal_convention not in NORMAL_CONVENTIONS:
         raise ParameterError(f"--normal-convention must be gl or dx (got {normal_convention!r})")
     path = Path(spec)
+    try:
+        stamp = path.stat().st_mtime_ns   # a folder's changes when files come, go or are renamed
+    except OSError:
+        stamp = None
+    return _find(path, stamp, invert, normal_convention)
+
+
+# Scenes are validated on every frame (Renderer.encode): the folder is read again only when it changes.
+@functools.lru_cache(maxsize=64)
+def _find(path: Path, stamp: int | None, invert: bool, normal_convention: str | None) -> MaterialSet:
     if path.is_dir():
         return _from_folder(path, invert, normal_convention)
     if path.suffix.lower() == ".toml" and path.is_file():
