@@ -130,9 +130,14 @@ class ProgramRunner:
         colour images are decoded from sRGB when ``srgb``."""
         if isinstance(spec, np.ndarray):
             return self._upload_array(name, kind, spec, srgb)
-        key = (kind, "" if spec is None else os.fspath(spec), srgb)
-        if spec is None and kind in ("2d", "rect"):
-            key = (kind, f"pattern:{DEFAULT_PATTERN}:{'height' if name == 'heightMap' else 'albedo'}", srgb)
+        text = "" if spec is None else os.fspath(spec)
+        if not text and kind in ("2d", "rect"):
+            text = f"pattern:{DEFAULT_PATTERN}"
+        if text.startswith("pattern:") and text.count(":") == 1:
+            # A pattern's channel, unless given, follows the sampler: heightMap reads heights. It is
+            # part of the key, since the same pattern spec gives different textures by sampler.
+            text += ":height" if name == "heightMap" else ":albedo"
+        key = (kind, text, srgb)
         if key not in self._textures:
             self._textures[key] = self._load(name, kind, key[1], srgb)
         return self._textures[key]
@@ -152,7 +157,6 @@ class ProgramRunner:
         mode, _, rest = spec.partition(":")
         if mode == "pattern":
             pattern_name, _, channel = rest.partition(":")
-            channel = channel or ("height" if name == "heightMap" else "albedo")
             if channel not in ("albedo", "height"):
                 raise ParameterError(f"--texture {name}={spec}: the channel must be albedo or height")
             pattern = patterns.make_pattern(pattern_name, PATTERN_TEXELS)

@@ -35,3 +35,15 @@ def test_slide_programs_render_the_same_on_both_compilers(gpu, program):
     covered = np.abs(naga[..., :3].astype(int) - background).max(axis=-1) > 8
     assert covered.mean() > 0.2, "the program drew (almost) nothing"
     compare_golden(f"course-{program.name}", naga)
+
+
+def test_one_pattern_spec_gives_each_sampler_its_own_channel(gpu):
+    """`pattern:bricks` is heights for heightMap and colours elsewhere, whichever asks first: the
+    texture cache keeps them apart (it once handed heightMap the albedo cached for another sampler)."""
+    from relief_wgpu.program import ProgramRunner
+
+    runner = ProgramRunner(gpu)
+    colour = runner.texture("planeSurface", "2d", "pattern:bricks", srgb=True)
+    height = runner.texture("heightMap", "2d", "pattern:bricks", srgb=True)
+    assert colour.texture.format.startswith("rgba8") and height.texture.format in ("r32float", "r16float")
+    assert runner.texture("heightMap", "2d", "pattern:bricks:height", srgb=True) is height
