@@ -67,7 +67,9 @@ class Panel:
                                         "key_down", "key_up", "char")
 
     def _on_input(self, event: dict) -> None:
+        # ImGui sees input only in a frame it draws; the viewer's canvas draws on demand.
         self.busy_frames = 3
+        self.viewer.canvas.request_draw()
 
     def wants_pointer(self) -> bool:
         """Whether the pointer is over the panel (so drags there do not orbit the camera)."""
@@ -125,11 +127,10 @@ class Panel:
         changed, index = imgui.combo("shadows", SHADOW_MODES.index(v.scene.shadows), list(SHADOW_MODES))
         if changed:
             v.apply(shadows=SHADOW_MODES[index])
-        angle = math.degrees(math.atan2(v.light[2], v.light[0]))
-        changed, angle = imgui.slider_float("light angle", angle, -180.0, 180.0, "%.0f deg")
+        old = math.degrees(math.atan2(v.light[2], v.light[0]))
+        changed, angle = imgui.slider_float("light angle", old, -180.0, 180.0, "%.0f deg")
         if changed:
-            radius = math.hypot(v.light[0], v.light[2])
-            v.light[0], v.light[2] = radius * math.cos(math.radians(angle)), radius * math.sin(math.radians(angle))
+            v.turn_light(math.radians(angle - old))
         changed, fov = imgui.slider_float("fov", float(v.scene.camera.fov), 10.0, 120.0, "%.0f deg")
         if changed:
             v.apply(camera=replace(v.scene.camera, fov=fov))

@@ -44,7 +44,13 @@ def pointer(kind, x, y):
 for _ in range(3):
     canvas.force_draw()
 rects = dict(viewer.panel.rects)
+requested = []   # the window draws on demand: input over the panel must ask for a frame
+canvas.request_draw = lambda function=None: requested.append(function)
 x0, y0, x1, y1 = rects["error view"]
+canvas.submit_event({"event_type": "pointer_move", "x": (x0 + x1) / 2, "y": (y0 + y1) / 2, "button": 0,
+                     "buttons": (), "modifiers": (), "ntouches": 0, "touches": {}, "time_stamp": 0})
+canvas._events.flush()
+hover_requests = len(requested)
 for kind in ("pointer_move", "pointer_down", "pointer_up"):
     pointer(kind, (x0 + x1) / 2, (y0 + y1) / 2)
 error_mode = viewer.error_mode
@@ -58,7 +64,7 @@ for kind, x in (("pointer_down", x0 + 5), ("pointer_move", x0 + 60), ("pointer_u
 import sys
 from relief_wgpu import images
 images.save_png(sys.argv[1], viewer.panel.image())   # the panel as the window blends it
-print(json.dumps({"rects": sorted(rects), "error_mode": error_mode, "steps": steps,
+print(json.dumps({"rects": sorted(rects), "error_mode": error_mode, "steps": steps, "hover": hover_requests,
                   "orbited": viewer.orbit.yaw != yaw, "frames": viewer.frames}))
 canvas.close()
 """
@@ -71,6 +77,7 @@ def test_the_panel_drives_the_viewer(display, tmp_path):
     assert proc.returncode == 0, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert {"technique", "steps", "error view"} <= set(result["rects"])
+    assert result["hover"] >= 1                   # a hover over the panel asks for a frame to draw it in
     assert result["error_mode"]                   # the checkbox turned the error view on
     assert result["steps"] > 500                  # the slider runs over the registry's range (1..1024)
     assert not result["orbited"]                  # a drag over the panel does not orbit the camera
