@@ -8,18 +8,15 @@ Bracket relaxedConeSearch(ReliefRay ray, int steps) {
     float travel = length(ray.delta * material.tiling);  // uv per unit t
     float t = 0.0;
     float previous = 0.0;
-    float gap = 0.0;
-    float previousGap = 0.0;
     for (int i = 0; i < steps; i++) {
         reliefFetches += 1;
         vec2 cone = textureLod(RELAXED_CONES, rayUv(ray, t) * material.tiling, 0.0).rg;  // H, ratio
-        gap = (1.0 - cone.x) - t;  // depth below the ray: -rayGap
+        float gap = (1.0 - cone.x) - t;  // depth below the ray: -rayGap
         if (gap <= 0.0) {
             break;
         }
         previous = t;
-        previousGap = gap;
         t = min(t + cone.y * gap / (cone.y + travel), 1.0);
     }
-    return Bracket(previous, t, -previousGap, -gap);
+    return Bracket(previous, t, 0.0, 0.0);  // binaryRefine needs no gaps
 }
