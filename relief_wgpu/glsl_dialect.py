@@ -73,12 +73,6 @@ def read_program_file(path: Path) -> tuple[list[tuple[str, int, str]], str]:
 
     if not path.is_file():
         raise ShaderError(f"{path}: no such shader file: check the path")
-    try:
-        path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ShaderError(f"{path}: not a GLSL program (not UTF-8 text)") from exc
-    except OSError as exc:
-        raise ShaderError(f"{path}: cannot read it ({exc.strerror or exc})") from exc
     lines, origins, _ = expand_includes(path, path.parent.resolve())
 
     def shown(name: str) -> str:  # as the user named it, so messages point at the file they gave

@@ -129,6 +129,9 @@ def expand_includes(path: Path, root: Path) -> tuple[list[str], list[tuple[str, 
             return
         try:
             text = file.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            named = "" if where == display(file) else f" {display(file)!r}"
+            raise ShaderError(f"{where}:{named} not a GLSL program (not UTF-8 text)") from exc
         except OSError as exc:
             raise ShaderError(f"{where}: cannot read {display(file)!r}: {exc.strerror or exc}") from exc
         done.add(file)

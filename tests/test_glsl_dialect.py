@@ -179,6 +179,7 @@ def run_cli(*args: str) -> tuple[int, str]:
 @pytest.mark.parametrize(("files", "options", "expected"), [
     (["missing.frag"], [], "missing.frag: no such shader file"),
     (["binary.frag"], [], "binary.frag: not a GLSL program"),
+    (["includes_binary.frag"], [], "includes_binary.frag:1: 'binary.frag' not a GLSL program"),
     (["ok.frag"], ["--uniform", "tint=1,2"], "needs 3 numbers"),
     (["ok.frag"], ["--uniform", "tint"], "give NAME=VALUE"),
     (["ok.frag"], ["--uniform", "tint=1,2,3", "--texture", "albedo=gone.png"], "'gone.png' does not exist"),
@@ -191,6 +192,7 @@ def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, monkeypatch, files, 
                                "void main() { gl_FragColor = vec4(tint, 1.0) * texture2D(albedo, vec2(0.5)); }")
     write(tmp_path, "other.frag", "void main() {}")
     (tmp_path / "binary.frag").write_bytes(b"\x89PNG\r\n\x1a\n\xff\xfe")
+    write(tmp_path, "includes_binary.frag", '#include "binary.frag"\nvoid main() {}')
     status, output = run_cli(*files, *options, "-o", "out.png", "--size", "16")
     assert status == 2 and expected in output and "Traceback" not in output, output
     assert not (tmp_path / "out.png").exists()
