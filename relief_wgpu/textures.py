@@ -49,16 +49,18 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
 
 
 def upload_levels(gpu: Gpu, levels: list[np.ndarray], fmt: str, label: str, depth: int = 1,
-                  dimension: str = "2d") -> object:
+                  dimension: str = "2d", mip_level_count: int | None = None, usage: int = 0) -> object:
     """A texture from its mip levels: each (H, W[, C]), or with ``depth`` > 1 (D, H, W[, C]) for the
-    layers of an array/cube texture or the slices of a 3-D one. Copy-source too, for readback."""
+    layers of an array/cube texture or the slices of a 3-D one. Copy-source too, for readback.
+    ``mip_level_count`` (default: as many as given) leaves room for levels made on the GPU, and
+    ``usage`` adds to the texture's usages."""
     import wgpu
 
     first = levels[0]
     h, w = first.shape[1:3] if depth > 1 else first.shape[:2]
     texture = gpu.device.create_texture(
-        size=(w, h, depth), format=fmt, dimension=dimension, mip_level_count=len(levels),
-        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC,
+        size=(w, h, depth), format=fmt, dimension=dimension, mip_level_count=mip_level_count or len(levels),
+        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC | usage,
         label=label,
     )
     for level, data in enumerate(levels):
@@ -103,14 +105,8 @@ def upload_mipmapped(gpu: Gpu, image: np.ndarray, fmt: str, label: str) -> objec
 
     h, w = image.shape[:2]
     levels = mip_count(w, h)
-    texture = gpu.device.create_texture(
-        size=(w, h, 1), format=fmt, mip_level_count=levels, label=label,
-        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST | wgpu.TextureUsage.COPY_SRC
-        | wgpu.TextureUsage.RENDER_ATTACHMENT,
-    )
-    data = np.ascontiguousarray(image)
-    gpu.device.queue.write_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)}, data,
-                                   {"offset": 0, "bytes_per_row": data.nbytes // h, "rows_per_image": h}, (w, h, 1))
+    texture = upload_levels(gpu, [image], fmt, label, mip_level_count=levels,
+                            usage=wgpu.TextureUsage.RENDER_ATTACHMENT)
     pipeline = _downsample_pipeline(gpu, fmt)
     encoder = gpu.device.create_command_encoder()
     for level in range(1, levels):

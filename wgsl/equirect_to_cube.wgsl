@@ -22,8 +22,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= n || id.y >= n) {
         return;
     }
-    let st = (vec2<f32>(id.xy) + 0.5) / f32(n) * 2.0 - 1.0;
-    let d = normalize(face_direction(id.z, st.x, st.y));
+    let d = texel_direction(id, n);
     let size = vec2<i32>(textureDimensions(source, 0));
     let u = 0.5 + atan2(d.x, -d.z) / (2.0 * PI);
     let v = acos(clamp(d.y, -1.0, 1.0)) / PI;

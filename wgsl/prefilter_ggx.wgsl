@@ -33,8 +33,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= n || id.y >= n) {
         return;
     }
-    let st = (vec2<f32>(id.xy) + 0.5) / f32(n) * 2.0 - 1.0;
-    let N = normalize(face_direction(id.z, st.x, st.y));
+    let N = texel_direction(id, n);
     // An orthonormal frame about N.
     let up = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 0.0, 1.0), abs(N.z) < 0.999);
     let T = normalize(cross(up, N));

@@ -11,3 +11,9 @@ fn face_direction(face: u32, s: f32, t: f32) -> vec3<f32> {
         default: { return vec3<f32>(-s, -t, -1.0); }
     }
 }
+
+// The unit direction through the centre of texel id.xy of face id.z of an n x n face.
+fn texel_direction(id: vec3<u32>, n: u32) -> vec3<f32> {
+    let st = (vec2<f32>(id.xy) + 0.5) / f32(n) * 2.0 - 1.0;
+    return normalize(face_direction(id.z, st.x, st.y));
+}
