@@ -18,7 +18,8 @@ import numpy as np
 from . import images, patterns, reference
 from .bench import scene_ms
 from .camera import Camera
-from .renderer import Renderer, Scene
+from .error_view import error_stats
+from .renderer import Renderer, Scene, uv_error_texels
 from .techniques import REGISTRY, get_technique
 
 VIEW_ANGLES = (30.0, 60.0, 80.0)
@@ -53,14 +54,6 @@ class Accuracy:
         return asdict(self)
 
 
-def uv_errors(uv: np.ndarray, truth: np.ndarray, texels: int) -> tuple[np.ndarray, float]:
-    """(per-pixel uv error in texels where both hit, fraction of pixels where hit/miss disagree)."""
-    hit, true_hit = ~np.isnan(uv[..., 0]), ~np.isnan(truth[..., 0])
-    both = hit & true_hit
-    error = np.linalg.norm(uv[both] - truth[both], axis=-1) * texels
-    return error, float(np.mean(hit != true_hit))
-
-
 def measure(
     renderer: Renderer,
     technique: str,
@@ -82,15 +75,15 @@ def measure(
     result = renderer.render(scene, aux=("uv", "steps"))
     field = images.load_height(height) if height else patterns.make_pattern(pattern, PATTERN_SIZE).height
     truth = _reference(height or pattern, field, depth_scale, camera)
-    error, disagree = uv_errors(result.aux["uv"], truth, field.shape[1])
+    mean, p95, disagree = error_stats(uv_error_texels(result.aux["uv"], truth, field.shape[1]))
     fetches = result.aux["steps"]
     return Accuracy(
         technique=technique,
         pattern=pattern,
         angle=angle,
         steps=int(scene.value("steps")) if "steps" in get_technique(technique).parameters else 0,
-        mean_texels=float(error.mean()) if error.size else math.nan,
-        p95_texels=float(np.percentile(error, 95)) if error.size else math.nan,
+        mean_texels=mean,
+        p95_texels=p95,
         disagree=disagree,
         mean_steps=float(np.nanmean(fetches)) if np.any(~np.isnan(fetches)) else math.nan,
         ms=scene_ms(renderer, scene, repeats=5) if time_it else None,
