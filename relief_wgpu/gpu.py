@@ -303,14 +303,6 @@ class OffscreenTarget:
             buffer.unmap()
         return pixels.view(dtype).reshape(self.height, self.width, channels)
 
-    def read_color(self) -> np.ndarray:
-        """The colour attachment as (H, W, 4) uint8, sRGB-encoded."""
-        return read_texture(self.device, self.color, 4, np.uint8)
-
     def read_depth(self) -> np.ndarray:
         """The depth attachment (window-space z in [0, 1]) as (H, W) float32."""
         return read_texture(self.device, self.depth, 1, np.float32, aspect="depth-only")[..., 0]
-
-    def read_aux(self, index: int) -> np.ndarray:
-        """Aux attachment ``index`` as (H, W, 4) float32."""
-        return read_texture(self.device, self.aux[index], 4, np.float32)

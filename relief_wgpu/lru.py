@@ -63,10 +63,6 @@ class LruCache(Generic[V]):
         """Drop ``key``'s entry if there is one."""
         self._entries.pop(key, None)
 
-    def values(self) -> list[V]:
-        """The entries, least recently used first."""
-        return list(self._entries.values())
-
     @property
     def bytes(self) -> int:
         """The entries' total size (sizes can grow after insertion: maps built on demand)."""

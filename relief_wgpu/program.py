@@ -26,7 +26,7 @@ from . import environment, images, patterns, shaders
 from . import mesh as meshes
 from .camera import Camera
 from .errors import ImageError, ParameterError, ShaderError
-from .glsl_dialect import Interface, Translation, translate
+from .glsl_dialect import Translation, translate
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
 from .renderer import GpuMesh, RenderResult
 from .textures import linear_to_srgb, mip_chain, upload_albedo, upload_height, upload_levels
@@ -382,11 +382,3 @@ def run_program(vertex: ProgramSource | None, fragment: ProgramSource, *, unifor
     runner = runner_for(gpu or get_gpu())
     return runner.render(translation, camera or Camera(), options, uniforms, textures, light=light, time=time)
 
-
-def interface_summary(interface: Interface) -> list[str]:
-    """One line per input the program reads (for ``--verbose`` and the docs)."""
-    lines = [f"sampler {t.name} ({t.kind}) at {t.where}" for t in interface.textures]
-    for stage in ("vert", "frag"):
-        lines += [f"uniform {u.field.type} {u.field.name} ({stage}) at {u.where}"
-                  for u in interface.uniforms[stage] if not u.implicit]
-    return lines

@@ -151,7 +151,3 @@ def well_known_value(name: str, type_name: str, array: int | None, frame: Frame)
                          f"{type_name}{'[]' if array else ''}")
     return value(frame, type_name)
 
-
-def names() -> list[str]:
-    """Every well-known name, for the docs (the dialect's own are left out)."""
-    return [n for n in WELL_KNOWN if not n.startswith("relief_")] + ["<texture>Resolution", "iChannelResolution"]
