@@ -312,8 +312,7 @@ def turntables(job: Job, report: Report) -> None:
 
 def write_item(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
     """Write an item's files, each atomically: the npz of its aux buffers, then its PNG (so an item
-    whose PNG exists is complete)."""
-    item.path.parent.mkdir(parents=True, exist_ok=True)
+    whose PNG exists is complete). The writers make missing folders."""
     if arrays:
         images.save_npz(item.path.with_suffix(".npz"), **arrays)
     images.save_png(item.path, color)
