@@ -23,6 +23,15 @@ def test_exact_tracers_are_exact(renderer, name, angle):
     assert result.disagree < 0.002
 
 
+def test_linear_safe_is_exact_at_any_step_count_and_marches_by_it(renderer):
+    """Its accuracy equals max-mip's, so the loop is told apart by its fetches: they follow the step
+    count (max-mip's have none: an alias would give the same number twice), while the result stays
+    exact from 4 steps to 32. (Fewer steps are not fewer fetches: coarser bounds walk longer.)"""
+    runs = {steps: measure(renderer, "linear_safe", "bricks", 60.0, size=SIZE, steps=steps) for steps in (4, 32)}
+    assert abs(runs[32].mean_steps - runs[4].mean_steps) > 2, runs
+    assert all(r.mean_texels <= 0.05 and r.p95_texels <= 0.01 and r.disagree < 0.002 for r in runs.values()), runs
+
+
 @pytest.mark.parametrize("angle", [60.0, 80.0])
 def test_cone_never_overshoots(renderer, angle):
     """Each cone step is safe: the hit is never deeper along the ray than the reference's."""
@@ -80,6 +89,23 @@ def test_tracers_tile_non_square_non_power_of_two_maps_exactly(renderer, odd_map
     assert np.mean(np.isinf(error[hits])) < 0.002
     finite = error[np.isfinite(error)]
     assert np.percentile(finite, 99) < 0.02 and np.median(finite) < 1e-3, (np.percentile(finite, 99), finite.max())
+
+
+@pytest.mark.parametrize("name", ["maxmip", "cone", "sphere", "linear_safe"])
+def test_tiled_tracers_match_the_cpu_reference_on_a_tiled_copy(renderer, odd_map, name):
+    """The same tiling against the CPU ray caster, which shares no code with the tracers: tiling 2
+    of the 96x72 map is the map tiled 2 x 2 at tiling 1 (the reference samples across the inner
+    seams as the GPU's repeat does). Compared where the reference hits inside the tile."""
+    camera = view_camera(60.0, 96)
+    crop = iio.imread(odd_map).astype(np.float64) / 65535
+    truth = reference.trace(np.tile(crop, (2, 2)), 0.1, camera)
+    uv = renderer.render(Scene(technique=name, height=odd_map, pattern=None, tiling=2.0, depth_scale=0.1,
+                               camera=camera, iters=256), aux=("uv",)).aux["uv"]
+    inner = ~np.isnan(truth.uv[..., 0]) & np.all((truth.uv > 0.01) & (truth.uv < 0.99), axis=-1)
+    assert inner.mean() > 0.3
+    error = np.linalg.norm(uv[inner] - truth.uv[inner], axis=-1) * 2 * 96
+    assert np.mean(np.isnan(error)) == 0 and np.percentile(error, 99) < 0.05 and np.median(error) < 0.01, (
+        np.percentile(error, 99), np.median(error))
 
 
 @pytest.mark.parametrize("name", ["cone", "sphere", "maxmip", "linear_safe"])
