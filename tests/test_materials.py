@@ -323,6 +323,7 @@ def test_prefiltered_level_0_is_the_cube(prefiltered):
 
 def test_prefiltered_levels_follow_the_ggx_lobe(prefiltered):
     faces, levels = prefiltered
+    assert len(levels) == 3   # the loop below has levels to check
     for k in range(1, len(levels)):
         reference = prefilter_reference(faces, face_directions(32 >> k), k / (len(levels) - 1))
         relative = np.abs(levels[k] - reference) / (reference + 1e-3)

@@ -94,13 +94,12 @@ def test_ray_without_the_extra_says_how_to_get_it(tmp_path, monkeypatch):
         run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")))
 
 
-ray = pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
-
-
 @pytest.fixture(scope="module")
 def cluster():
+    """A local Ray cluster (the module's Ray-free tests above run without the extra)."""
+    ray = pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
-    yield
+    yield ray
     ray.shutdown()
 
 
@@ -132,7 +131,7 @@ def test_a_killed_actors_items_are_finished_by_the_others(cluster, tmp_path, loc
 
     def kill_one(busy):
         if busy and not killed:
-            ray.kill(busy[0])
+            cluster.kill(busy[0])
             killed.append(busy[0])
 
     out = tmp_path / "out"
@@ -167,6 +166,7 @@ def test_the_cli_renders_on_ray_and_names_the_nodes(cluster, tmp_path, capsys, l
 
 
 def test_ctrl_c_cancels_a_ray_job_cleanly(tmp_path):
+    pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
     import signal
     import subprocess
     import sys

@@ -153,3 +153,16 @@ def test_displacement_grid_follows_the_footprint_with_the_same_silhouette(render
     far = footprint_subdiv(Scene(technique="displacement", camera=Camera(eye=(0, 2.7, 3.3), width=size, height=size)),
                            256)
     assert far <= cells and footprint_subdiv(Scene(technique="displacement", camera=camera), 64) == 64
+
+
+def test_the_displacement_grid_grows_with_the_footprint():
+    """More pixels on screen, more cells (64 at 256², 128 at 512², 256 at 1024², capped by the
+    texels); farther away, fewer."""
+    from relief_wgpu.renderer import footprint_subdiv
+
+    def cells(size: int, eye: tuple[float, float, float] = (0.0, 0.9, 1.1), texels: int = 256) -> int:
+        return footprint_subdiv(Scene(technique="displacement", camera=Camera(eye=eye, width=size, height=size)),
+                                texels)
+
+    assert cells(256) < cells(512) < cells(1024) == 256
+    assert cells(1024, eye=(0.0, 2.7, 3.3)) < cells(1024) and cells(1024, texels=128) == 128

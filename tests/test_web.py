@@ -14,7 +14,7 @@ from conftest import small_camera
 from relief_wgpu.errors import ParameterError
 from relief_wgpu.renderer import Scene
 from relief_wgpu.techniques import REGISTRY
-from relief_wgpu.web_check import chromium
+from relief_wgpu.web_check import browser, chromium, page_image
 from relief_wgpu.web_export import NAGA_WASM, export_web, naga_entry
 
 # Measured over every technique at 128² (docs/web.md): mean 0.08-0.35 levels, 99th percentile of
@@ -43,12 +43,6 @@ def _have_translator() -> bool:
         return False
 
 
-if chromium() is None or not _have_translator():
-    pytest.skip("no Chromium or no naga-wasm: make test installs both", allow_module_level=True)
-pytest.importorskip("playwright", reason="playwright is in the [test] extra (make test installs it)")
-
-from relief_wgpu.web_check import browser, page_image  # noqa: E402
-
 CAMERA = small_camera(128)
 
 
@@ -59,6 +53,10 @@ def root(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def chrome(root):
+    """Headless Chromium on the module's exports (the tests that need no browser run without one)."""
+    if chromium() is None or not _have_translator():
+        pytest.skip("no Chromium or no naga-wasm: make test installs both")
+    pytest.importorskip("playwright", reason="playwright is in the [test] extra (make test installs it)")
     with browser(root) as opened:   # one browser for the module: Playwright's sync API allows one
         yield opened
 
