@@ -218,6 +218,15 @@ class ProgramRunner:
                light: tuple[float, float, float] = COURSE_LIGHT, time: float = 0.0, frame: int = 0,
                mouse: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> RenderResult:
         """Draw ``translation`` once and read the sRGB colour back."""
+        color = self.draw(translation, camera, options, uniforms, textures, light, time, frame, mouse)
+        return RenderResult(color=read_texture(self.gpu.device, color, 4, np.uint8), aux={})
+
+    def draw(self, translation: Translation, camera: Camera, options: ProgramOptions,
+             uniforms: Mapping[str, object] | None = None, textures: Mapping[str, TextureSpec] | None = None,
+             light: tuple[float, float, float] = COURSE_LIGHT, time: float = 0.0, frame: int = 0,
+             mouse: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> object:
+        """Draw ``translation`` once into the colour target of the camera's size, and return that
+        texture (kept until a draw of another size): a window shows it without reading it back."""
         draw = self.prepare(translation, camera, options, uniforms, textures, light, time, frame, mouse)
         device = self.gpu.device
         groups = [device.create_bind_group(layout=draw.layouts[0], entries=draw.resources[0]),
@@ -242,7 +251,7 @@ class ProgramRunner:
             rpass.draw_indexed(mesh.index_count)
         rpass.end()
         device.queue.submit([encoder.finish()])
-        return RenderResult(color=read_texture(device, color, 4, np.uint8), aux={})
+        return color
 
     def prepare(self, translation: Translation, camera: Camera, options: ProgramOptions,
                 uniforms: Mapping[str, object] | None = None, textures: Mapping[str, TextureSpec] | None = None,

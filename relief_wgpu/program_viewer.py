@@ -22,7 +22,7 @@ from .errors import ReliefError
 from .font import draw_text
 from .glsl_command import ProgramArgs
 from .glsl_dialect import Translation, translate
-from .gpu import get_gpu
+from .gpu import get_gpu, read_texture
 from .program import ProgramOptions, runner_for
 from .viewer import Blitter, ImageUpload, Orbit, Signals, open_window
 
@@ -93,7 +93,7 @@ class ProgramViewer:
         self.context.configure(device=device, format=self.format)
         self.blitter = Blitter(device, self.format)
         self.upload = ImageUpload(device)
-        self.last_image: np.ndarray | None = None
+        self.last_frame: object | None = None
 
     def _load(self) -> Translation:
         translation = translate(self.given.vertex, self.given.fragment, self.given.subroutines)
@@ -123,29 +123,31 @@ class ProgramViewer:
         """The orbit camera at the window's size."""
         return replace(self.camera, eye=self.orbit.eye(), target=tuple(self.orbit.target), width=width, height=height)
 
-    def _render(self, translation: Translation) -> np.ndarray:
+    def _render(self, translation: Translation) -> object:
         width, height = self.canvas.get_physical_size()
         camera = self.frame_camera(max(width, 1), max(height, 1))
-        return self.runner.render(translation, camera, self.options, self.given.uniforms, self.given.textures,
-                                  light=self.light, time=self.time_offset + time.perf_counter() - self.started,
-                                  frame=self.frames).color
+        return self.runner.draw(translation, camera, self.options, self.given.uniforms, self.given.textures,
+                                light=self.light, time=self.time_offset + time.perf_counter() - self.started,
+                                frame=self.frames)
 
     def draw(self) -> None:
-        """Poll the files when due, render the program, show it (with the error banner, if any)."""
+        """Poll the files when due, render the program, show it (with the error banner, if any).
+        The frame goes from the program's target to the window on the GPU; only a frame with the
+        error banner comes through the CPU, where the banner is drawn."""
         if time.perf_counter() - self.last_poll >= self.poll:
             self.last_poll = time.perf_counter()
             self.check_files()
-        image = self._render(self.translation)
-        if self.error:
-            image = banner(image, self.error)
-        self.last_image = image
-        self._show(image)
-        self.frames += 1
-
-    def _show(self, image: np.ndarray) -> None:
-        view = self.upload(image)
+        self.last_frame = self._render(self.translation)
+        view = self.upload(self.image()) if self.error else self.upload.copy(self.last_frame)
         self.gpu.device.queue.submit([self.blitter.encode(view, self.context.get_current_texture().create_view(),
                                                           self.options.compiler)])
+        self.frames += 1
+
+    def image(self) -> np.ndarray:
+        """The last frame as the window shows it, (H, W, 4) uint8, read back: with the error banner
+        when there is an error (what --screenshot saves)."""
+        image = read_texture(self.gpu.device, self.last_frame, 4, np.uint8)
+        return banner(image, self.error) if self.error else image
 
     def on_event(self, event: dict) -> None:
         """Drags orbit, the wheel zooms, Escape and q close the window."""
@@ -192,8 +194,8 @@ def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, ligh
     status = signals.status or 0
     if status:
         print(f"relief-wgpu glsl: {'interrupted' if status == 130 else 'terminated'}", file=sys.stderr)
-    if screenshot and viewer.last_image is not None:
-        images.save_png(screenshot, viewer.last_image)
+    if screenshot and viewer.last_frame is not None:
+        images.save_png(screenshot, viewer.image())
         print(f"screenshot: {screenshot}", flush=True)
     print(f"relief-wgpu glsl: {viewer.frames} frames", flush=True)
     return status

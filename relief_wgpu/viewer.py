@@ -233,17 +233,30 @@ class ImageUpload:
 
     def __call__(self, image: np.ndarray) -> object:
         """The texture view holding ``image`` (H, W, 4) uint8 sRGB."""
+        size = (image.shape[1], image.shape[0])
+        self._sized(size)
+        self.device.queue.write_texture({"texture": self.texture}, np.ascontiguousarray(image),
+                                        {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
+        return self.view
+
+    def copy(self, texture: object) -> object:
+        """The texture view holding a copy of ``texture`` (rgba8, its bytes taken as sRGB), copied on
+        the GPU: a frame drawn offscreen is shown without a trip through the CPU."""
+        size = tuple(texture.size[:2])
+        self._sized(size)
+        encoder = self.device.create_command_encoder()
+        encoder.copy_texture_to_texture({"texture": texture}, {"texture": self.texture}, (*size, 1))
+        self.device.queue.submit([encoder.finish()])
+        return self.view
+
+    def _sized(self, size: tuple[int, int]) -> None:
         import wgpu
 
-        size = (image.shape[1], image.shape[0])
         if size != self.size:
             self.texture = self.device.create_texture(size=(*size, 1), format=COLOR_FORMAT,
                                                       usage=wgpu.TextureUsage.TEXTURE_BINDING
                                                       | wgpu.TextureUsage.COPY_DST)
             self.view, self.size = self.texture.create_view(), size
-        self.device.queue.write_texture({"texture": self.texture}, np.ascontiguousarray(image),
-                                        {"bytes_per_row": size[0] * 4, "rows_per_image": size[1]}, (*size, 1))
-        return self.view
 
 
 class Hud:
