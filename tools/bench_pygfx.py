@@ -14,11 +14,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -56,29 +54,20 @@ print(json.dumps({"ms": statistics.median(times), "shape": list(image.shape), "m
 
 
 def tangent_normal_map(height: np.ndarray, depth_scale: float = 0.08) -> np.ndarray:
-    """An RGBA8 tangent-space normal map of ``height`` (central differences, the default depth)."""
-    scale = depth_scale * height.shape[0]
-    dx = (np.roll(height, -1, 1) - np.roll(height, 1, 1)) * 0.5 * scale
-    dy = (np.roll(height, -1, 0) - np.roll(height, 1, 0)) * 0.5 * scale
-    n = np.stack([-dx, -dy, np.ones_like(height)], -1)
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    rgb = np.round((n * 0.5 + 0.5) * 255).astype(np.uint8)
-    return np.concatenate([rgb, np.full((*height.shape, 1), 255, np.uint8)], -1)
+    """The renderer's own normal map of ``height`` (precompute.normal_map_reference), as RGBA8."""
+    from relief_wgpu.precompute import normal_map_reference
+
+    return np.round(normal_map_reference(height, depth_scale, wrap=True) * 255).astype(np.uint8)
 
 
 def ours(size: int, repeats: int) -> float:
     """Median ms/frame (render + readback) of relief-wgpu's normal-mapped sphere."""
     from relief_wgpu import Camera, Renderer, Scene
+    from relief_wgpu.bench import median_ms
 
     renderer = Renderer()
     scene = Scene(technique="normal", mesh="sphere", camera=Camera(eye=(0.0, 0.0, 3.0), width=size, height=size))
-    renderer.render(scene)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        renderer.render(scene)
-        times.append((time.perf_counter() - start) * 1000)
-    return statistics.median(times)
+    return median_ms(lambda: renderer.render(scene), renderer.gpu.device, repeats, warmup=1)
 
 
 def main() -> None:
