@@ -203,14 +203,7 @@ const program = manifest.program && await (async (entry) => {
 
 // The program's frame: its uniforms are the ones Python packed at export (the export camera).
 function encodeProgram(colorView) {
-    if (!depthTexture) depthTexture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
-                                                             usage: GPUTextureUsage.RENDER_ATTACHMENT });
-    const [r, g, b, a] = manifest.background;
-    const encoder = device.createCommandEncoder();
-    const pass = encoder.beginRenderPass({
-        colorAttachments: [{ view: colorView, clearValue: { r, g, b, a }, loadOp: "clear", storeOp: "store" }],
-        depthStencilAttachment: { view: depthTexture.createView(), depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" },
-    });
+    const [encoder, pass] = beginFrame(colorView);
     pass.setPipeline(program.pipeline);
     program.groups.forEach((group, k) => pass.setBindGroup(k, group));
     if (program.fullscreen) pass.draw(3);
@@ -259,19 +252,25 @@ async function prepare(name) {
 }
 
 let depthTexture = null;
-// One frame of technique `name` into `colorView`, as Renderer.encode records it. Synchronous: a
-// canvas texture must be drawn before the task that got it ends.
-function encode(name, [draw, sky], colorView) {
-    const technique = techniques[name];
+// An encoder and its render pass into `colorView`, cleared to the background and the far plane.
+function beginFrame(colorView) {
     if (!depthTexture) depthTexture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
                                                              usage: GPUTextureUsage.RENDER_ATTACHMENT });
-    writeUniforms(technique);
     const [r, g, b, a] = manifest.background;
     const encoder = device.createCommandEncoder();
     const pass = encoder.beginRenderPass({
         colorAttachments: [{ view: colorView, clearValue: { r, g, b, a }, loadOp: "clear", storeOp: "store" }],
         depthStencilAttachment: { view: depthTexture.createView(), depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" },
     });
+    return [encoder, pass];
+}
+
+// One frame of technique `name` into `colorView`, as Renderer.encode records it. Synchronous: a
+// canvas texture must be drawn before the task that got it ends.
+function encode(name, [draw, sky], colorView) {
+    const technique = techniques[name];
+    writeUniforms(technique);
+    const [encoder, pass] = beginFrame(colorView);
     groups.forEach((group, k) => pass.setBindGroup(k, group));
     if (sky) { pass.setPipeline(sky); pass.draw(3); }
     const mesh = meshes[technique.mesh];
