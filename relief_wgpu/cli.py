@@ -542,15 +542,13 @@ def cmd_web(args: argparse.Namespace) -> int:
     names = args.technique.split(",") if args.technique else [t.name for t in REGISTRY]
     args.technique = names[0]
     scene = scene_from_args(args)
-    program = None
+    program, options = None, None
     if args.program:
-        if len(args.program) > 2:
-            raise ParameterError("--program takes VERT FRAG, or FRAG alone (a full-screen program)")
-        program = (args.program[0], args.program[1]) if len(args.program) == 2 else (None, args.program[0])
-        for path in filter(None, program):
-            if not Path(path).is_file():
-                raise ParameterError(f"--program: '{path}' does not exist: check the path")
-    out = export_web(args.output, scene, names, program=program)
+        from .glsl_command import program_args, program_options
+
+        args.files = args.program
+        program, options = program_args(args), program_options(args, "naga")
+    out = export_web(args.output, scene, names, program=program, program_options=options, program_time=args.time)
     print(f"{out}/index.html: {len(names)} techniques; serve the folder (python -m http.server -d {out}) and "
           "open it in a browser with WebGPU")
     return 0
@@ -613,7 +611,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="the folder to write the page into")
     p.add_argument("--program", nargs="+", metavar="VERT FRAG",
                    help="also your GLSL program (a vertex and a fragment file, or a fragment file alone), run through "
-                        "the course dialect as `relief-wgpu glsl` runs it")
+                        "the course dialect as `relief-wgpu glsl` runs it, with the options below")
+    from .glsl_command import add_program_options
+
+    add_program_options(p)
     p.set_defaults(func=cmd_web)
 
     keys = "\n".join(f"  {k:<8} {v}" for k, v in KEYS.items())

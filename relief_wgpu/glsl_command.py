@@ -16,7 +16,6 @@ from .errors import ParameterError, ShaderError
 def add_parser(sub: argparse._SubParsersAction, vector: object, size: object) -> None:
     """Register ``glsl`` and its options."""
     from .camera import Camera
-    from .program import CULL_MODES, WRAP_MODES
     from .well_known import COURSE_LIGHT
 
     cam = Camera()
@@ -32,6 +31,21 @@ def add_parser(sub: argparse._SubParsersAction, vector: object, size: object) ->
     p.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
     p.add_argument("--size", type=size, default=(cam.width, cam.height), help="image size WxH or N")
     p.add_argument("--light", type=vector, default=COURSE_LIGHT, help="lightPosition / u_light x,y,z")
+    add_program_options(p)
+    p.add_argument("--compiler", default=None, choices=("naga", "glslang", "both"),
+                   help="GLSL compiler; both renders with each and fails if the images differ")
+    p.add_argument("--adapter", help="use the adapter whose name contains this")
+    p.add_argument("--frames", type=int, help="with --view: draw this many frames, then exit")
+    p.add_argument("--screenshot", help="with --view: write the last frame to this PNG")
+    p.add_argument("--poll", type=float, default=0.25, help="with --view: seconds between checks for saved files")
+    p.set_defaults(func=cmd_glsl)
+
+
+def add_program_options(p: argparse.ArgumentParser) -> None:
+    """What a program is drawn with besides the camera, mesh and light: ``glsl``'s options, and
+    ``web --program``'s (program_args and program_options read them)."""
+    from .program import CULL_MODES, WRAP_MODES
+
     p.add_argument("--cull", default="none", choices=CULL_MODES, help="face culling (default none, as in GL)")
     p.add_argument("--no-depth", action="store_true", help="no depth test")
     p.add_argument("--srgb", action="store_true",
@@ -49,13 +63,6 @@ def add_parser(sub: argparse._SubParsersAction, vector: object, size: object) ->
     p.add_argument("--subroutine", action="append", default=[], metavar="NAME=FUNCTION",
                    help="the function a subroutine uniform calls (default: the first declared)")
     p.add_argument("--time", type=float, default=0.0, help="seconds: u_time / iTime")
-    p.add_argument("--compiler", default=None, choices=("naga", "glslang", "both"),
-                   help="GLSL compiler; both renders with each and fails if the images differ")
-    p.add_argument("--adapter", help="use the adapter whose name contains this")
-    p.add_argument("--frames", type=int, help="with --view: draw this many frames, then exit")
-    p.add_argument("--screenshot", help="with --view: write the last frame to this PNG")
-    p.add_argument("--poll", type=float, default=0.25, help="with --view: seconds between checks for saved files")
-    p.set_defaults(func=cmd_glsl)
 
 
 @dataclass
@@ -113,13 +120,21 @@ def program_args(args: argparse.Namespace) -> ProgramArgs:
     return ProgramArgs(vertex, fragment, uniforms, textures, _pairs(args.subroutine, "--subroutine"))
 
 
+def program_options(args: argparse.Namespace, compiler: str) -> object:
+    """The ProgramOptions of ``args`` (add_program_options's) drawn with ``compiler``."""
+    from .program import ProgramOptions
+
+    return ProgramOptions(mesh=args.mesh, cull=args.cull, depth_test=not args.no_depth, wrap=args.wrap,
+                          compiler=compiler, srgb=args.srgb)
+
+
 def cmd_glsl(args: argparse.Namespace) -> int:
     """Render a user's program to a PNG (``-o``) or a window (``--view``)."""
     from . import images
     from .camera import Camera
     from .glsl_dialect import translate
     from .gpu import get_gpu
-    from .program import ProgramOptions, runner_for
+    from .program import runner_for
     from .shaders import default_compiler
 
     if not args.output and not args.view:
@@ -138,17 +153,13 @@ def cmd_glsl(args: argparse.Namespace) -> int:
     if args.view:
         from .program_viewer import run_viewer
 
-        options = ProgramOptions(mesh=args.mesh, cull=args.cull, depth_test=not args.no_depth, wrap=args.wrap,
-                                 compiler=compilers[0], srgb=args.srgb)
-        return run_viewer(given, camera, options, light=args.light, time=args.time, adapter=args.adapter,
-                          frames=args.frames, screenshot=args.screenshot, poll=args.poll)
+        return run_viewer(given, camera, program_options(args, compilers[0]), light=args.light, time=args.time,
+                          adapter=args.adapter, frames=args.frames, screenshot=args.screenshot, poll=args.poll)
     runner = runner_for(get_gpu(args.adapter))
     results = {}
     for compiler in compilers:
-        options = ProgramOptions(mesh=args.mesh, cull=args.cull, depth_test=not args.no_depth, wrap=args.wrap,
-                                 compiler=compiler, srgb=args.srgb)
-        results[compiler] = runner.render(translation, camera, options, given.uniforms, given.textures,
-                                          light=args.light, time=args.time).color
+        results[compiler] = runner.render(translation, camera, program_options(args, compiler), given.uniforms,
+                                          given.textures, light=args.light, time=args.time).color
     if len(results) == 2:
         worst = int(np.abs(results["naga"].astype(int) - results["glslang"].astype(int)).max())
         if worst:

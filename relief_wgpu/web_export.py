@@ -38,8 +38,8 @@ from . import mesh as meshes
 from . import shaders
 from .camera import Camera
 from .errors import ParameterError, ShaderError
+from .glsl_command import ProgramArgs
 from .gpu import Gpu, read_texture
-from .mapcache import read_volume
 from .material import (
     BIND_GROUPS,
     FRAME_DTYPE,
@@ -104,8 +104,13 @@ def _texture_levels(gpu: Gpu, texture: object) -> tuple[list[np.ndarray], int]:
     if fmt not in TEXEL:
         raise ParameterError(f"relief-wgpu web cannot export a {fmt} texture ({texture.label or 'unnamed'})")
     channels, dtype = TEXEL[fmt]
-    if texture.dimension == "3d":
-        return [read_volume(gpu, texture)], 1
+    if texture.dimension == "3d":   # one level: the distance map, a program's sampler3D volume
+        w, h, d = texture.size
+        bytes_per_texel = channels * np.dtype(dtype).itemsize
+        data = gpu.device.queue.read_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+                                             {"offset": 0, "bytes_per_row": w * bytes_per_texel, "rows_per_image": h},
+                                             (w, h, d))
+        return [np.frombuffer(data, dtype)], 1
     layers = texture.size[2]
     levels = []
     for level in range(texture.mip_level_count):
@@ -124,22 +129,23 @@ def _write_texture(out: Path, name: str, gpu: Gpu, texture: object, dimension: s
             TEXEL[texture.format][0] * np.dtype(TEXEL[texture.format][1]).itemsize}
 
 
-def _program(out: Path, gpu: Gpu, vertex: str | None, fragment: str, camera: Camera, options: ProgramOptions,
-             textures: dict[str, str]) -> tuple[dict, list[shaders.Source]]:
-    """The manifest entry of a GLSL program run through the course dialect (``relief-wgpu glsl``),
-    drawn as ProgramRunner draws it, and its two translated sources to turn into WGSL."""
+def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera, options: ProgramOptions,
+             time: float) -> tuple[dict, list[shaders.Source]]:
+    """The manifest entry of a GLSL program run through the course dialect as ``relief-wgpu glsl``
+    runs it (its uniforms, textures and subroutines; the course light), and its two translated
+    sources to turn into WGSL."""
     from .glsl_dialect import translate as dialect
-    from .program import as_stage, runner_for
+    from .program import runner_for
 
-    translation = dialect(as_stage(vertex), as_stage(fragment))
-    draw = runner_for(gpu).prepare(translation, camera, options, textures=textures)
+    translation = dialect(program.vertex, program.fragment, program.subroutines)
+    draw = runner_for(gpu).prepare(translation, camera, options, program.uniforms, program.textures, time=time)
     blocks = {}
     for stage, binding in (("vert", 0), ("frag", 1)):
         if stage in draw.blocks:
             (out / "maps" / f"program-block-{binding}.bin").write_bytes(draw.blocks[stage].tobytes())
             blocks[binding] = f"maps/program-block-{binding}.bin"
     entry = {
-        "name": f"program: {Path(fragment).stem}",
+        "name": f"program: {program.fragment.stem}",
         "vertex": "shaders/program.vertex.wgsl", "fragment": "shaders/program.fragment.wgsl",
         "fullscreen": translation.interface.fullscreen,
         "mesh": None if translation.interface.fullscreen else _mesh_files(out, options.mesh, 0),
@@ -173,11 +179,11 @@ def _values(dtype: np.dtype, packed: bytes) -> dict[str, list[float]]:
 
 
 def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = None,
-               renderer: Renderer | None = None, program: tuple[str | None, str] | None = None,
-               program_options: ProgramOptions | None = None, program_textures: dict[str, str] | None = None) -> Path:
+               renderer: Renderer | None = None, program: ProgramArgs | None = None,
+               program_options: ProgramOptions | None = None, program_time: float = 0.0) -> Path:
     """Write the page of ``scene`` for ``techniques`` (default: the whole registry) into ``out``;
-    with ``program`` (vertex file or None, fragment file), also that GLSL program, run through
-    the course dialect as ``relief-wgpu glsl`` runs it with ``program_options``. The folder is
+    with ``program`` (its files, uniforms, textures: glsl_command.program_args), also that GLSL
+    program, run through the course dialect as ``relief-wgpu glsl`` runs it. The folder is
     built beside ``out`` and moved into place whole (replacing an earlier export), so a failure
     leaves no half-written page."""
     out = Path(out)
@@ -189,7 +195,7 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
     except OSError as exc:
         raise ParameterError(f"-o {out}: cannot create a folder there ({exc.strerror or exc})") from None
     try:
-        _export(building, scene, techniques, renderer, program, program_options, program_textures)
+        _export(building, scene, techniques, renderer, program, program_options, program_time)
         if out.exists():
             shutil.rmtree(out)
         building.rename(out)
@@ -200,8 +206,7 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
 
 
 def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Renderer | None,
-            program: tuple[str | None, str] | None, program_options: ProgramOptions | None,
-            program_textures: dict[str, str] | None) -> None:
+            program: ProgramArgs | None, program_options: ProgramOptions | None, program_time: float) -> None:
     names = techniques or [t.name for t in REGISTRY]
     for name in names:
         get_technique(name)
@@ -227,8 +232,8 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
             files[("skybox", stage)] = f"shaders/skybox.{stage}.wgsl"
     program_entry = None
     if program:
-        program_entry, program_sources = _program(out, renderer.gpu, program[0], program[1], scene.camera,
-                                                  program_options or ProgramOptions(), program_textures or {})
+        program_entry, program_sources = _program(out, renderer.gpu, program, scene.camera,
+                                                  program_options or ProgramOptions(), program_time)
         sources += program_sources
         for stage in ("vertex", "fragment"):
             files[("program", stage)] = program_entry[stage]

@@ -7,6 +7,7 @@ import json
 import re
 from pathlib import Path
 
+import imageio.v3 as iio
 import numpy as np
 import pytest
 from conftest import small_camera
@@ -106,19 +107,32 @@ def test_the_manifest_carries_the_renderers_layouts(page):
 
 @pytest.mark.parametrize("program", [("glsl/course/bump.vert", "glsl/course/bump.frag"),
                                      (None, "tests/glsl_corpus/shadertoy_uv.frag"),
-                                     ("tests/glsl_corpus/phong_sphere.vert", "tests/glsl_corpus/phong_sphere.frag")],
-                         ids=["course-bump", "shadertoy", "phong-sphere"])
-def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, root, chrome, program):
+                                     ("tests/glsl_corpus/phong_sphere.vert", "tests/glsl_corpus/phong_sphere.frag"),
+                                     (None, "tests/glsl_corpus/sampler3d.frag"),
+                                     (None, "tests/glsl_corpus/sampler1d.frag")],
+                         ids=["course-bump", "shadertoy", "phong-sphere", "sampler3d-and-a-uniform", "sampler1d"])
+def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, root, chrome, program, tmp_path):
+    """Through the same options as `relief-wgpu glsl`: its own textures (a .npy volume, a one-row
+    image) and uniforms go into the page."""
+    from relief_wgpu.glsl_command import ProgramArgs
     from relief_wgpu.program import run_program
 
     checkout = Path(__file__).parents[1]
-    vertex, fragment = (str(checkout / p) if p else None for p in program)
-    folder = f"program-{Path(fragment).stem}"
-    export_web(root / folder, Scene(camera=CAMERA), ["texture"], renderer=renderer, program=(vertex, fragment))
+    vertex, fragment = (checkout / p if p else None for p in program)
+    rng = np.random.default_rng(3)
+    np.save(tmp_path / "volume.npy", rng.random((4, 16, 16, 3)).astype(np.float32))
+    ramp = np.full((1, 64, 4), 255, np.uint8)
+    ramp[0, :, 0] = np.arange(64) * 4
+    iio.imwrite(tmp_path / "ramp.png", ramp)
+    textures = {"volume": str(tmp_path / "volume.npy"), "ramp": str(tmp_path / "ramp.png")}
+    uniforms = {"slice": 0.6} if fragment.stem == "sampler3d" else {}
+    given = ProgramArgs(vertex, fragment, uniforms, {k: v for k, v in textures.items() if k in fragment.read_text()})
+    folder = f"program-{fragment.stem}"
+    export_web(root / folder, Scene(camera=CAMERA), ["texture"], renderer=renderer, program=given)
     opened = chrome.open(folder)
     name = opened.evaluate("window.relief.manifest.program.name")
     web = page_image(opened, name)
-    ours = run_program(vertex, fragment, camera=CAMERA).color
+    ours = run_program(vertex, fragment, uniforms=given.uniforms, textures=given.textures, camera=CAMERA).color
     mean, p99 = difference(web, ours)
     assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (mean, p99)
     assert web[..., :3].std() > 5

@@ -13,6 +13,7 @@ import numpy as np
 
 from relief_wgpu import Camera, Renderer, Scene
 from relief_wgpu.bench import scene_ms
+from relief_wgpu.glsl_command import ProgramArgs
 from relief_wgpu.program import run_program
 from relief_wgpu.shaders import glsl_root
 from relief_wgpu.techniques import REGISTRY
@@ -47,8 +48,9 @@ def main() -> None:
                 print(f"| `{technique.name}` | {d.mean():.3f} | {d.max()} | {np.percentile(d.max(-1), 99):.0f} | "
                       f"{page_time:.1f} | {render_time:.1f} |")
         for slide in ("basic", "bump", "reflect", "skybox"):   # the course programs, as `relief-wgpu course` has them
-            vertex, fragment = (str(glsl_root() / "course" / f"{slide}.{stage}") for stage in ("vert", "frag"))
-            export_web(tmp, Scene(camera=camera), ["texture"], renderer=renderer, program=(vertex, fragment))
+            vertex, fragment = (glsl_root() / "course" / f"{slide}.{stage}" for stage in ("vert", "frag"))
+            export_web(tmp, Scene(camera=camera), ["texture"], renderer=renderer,
+                       program=ProgramArgs(vertex, fragment))
             with open_page(tmp) as page:
                 name = page.evaluate("window.relief.manifest.program.name")
                 web = page_image(page, name)[..., :3].astype(int)

@@ -84,17 +84,20 @@ async function upload(file, usage) {
 const meshBuffers = async (mesh) => ({ vertices: await upload(mesh.vertices, GPUBufferUsage.VERTEX),
                                         indices: await upload(mesh.indices, GPUBufferUsage.INDEX), count: mesh.indexCount });
 
+// The texture dimension under a manifest entry's view dimension (a cube is six 2-D layers).
+const textureDimension = (entry) => ({ "1d": "1d", "3d": "3d" })[entry.dimension] ?? "2d";
+
 async function makeTexture(entry) {
     if (entry.placeholder) {
         const layers = entry.dimension === "cube" ? 6 : 1;
         const texture = device.createTexture({ size: [1, 1, layers], format: entry.format, usage: GPU_TEXTURE,
-                                               dimension: entry.dimension === "3d" ? "3d" : "2d" });
+                                               dimension: textureDimension(entry) });
         return texture.createView({ dimension: entry.dimension });
     }
     const [width, height, depth] = entry.size;
     const volume = entry.dimension === "3d";
     const texture = device.createTexture({ size: [width, height, depth], format: entry.format, usage: GPU_TEXTURE,
-                                           dimension: volume ? "3d" : "2d", mipLevelCount: entry.mipLevelCount });
+                                           dimension: textureDimension(entry), mipLevelCount: entry.mipLevelCount });
     const data = await fetchBytes(entry.file);
     let offset = 0;
     for (let level = 0; level < entry.mipLevelCount; level++) {
