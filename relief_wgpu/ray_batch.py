@@ -95,13 +95,22 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     (at most MAX_CHUNK items each). ``on_chunk(busy)`` is called after each finished chunk with the
     actors that still have one in flight (tests use it to kill one)."""
     ray = _ray()
+    report = RayReport()
+    start = time.perf_counter()
+    progress = Progress(len(job.items), "img", enabled=False if quiet else None)
+    todo: list[tuple[int, Item]] = []
+    for index, item in enumerate(job.items):
+        if resume and item_done(item, job.aux):
+            report.skipped += 1
+            progress.step(f"skip {item.path.name}")
+        else:
+            todo.append((index, item))
+    if not todo:   # nothing to render: no cluster, no actors
+        return _finish(job, report, start)
     started = not ray.is_initialized()
     if started:
         ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
                  configure_logging=False)
-    report = RayReport()
-    start = time.perf_counter()
-    progress = Progress(len(job.items), "img", enabled=False if quiet else None)
     pool: list[object] = []
     processes: list[tuple[str, int]] = []
     in_flight: dict[object, tuple[object, list[tuple[int, Item]]]] = {}
@@ -124,14 +133,6 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         for reason in reasons:
             print(f"relief-wgpu batch: a Ray actor could not start ({reason}); going on without it", file=sys.stderr)
         report.actors = len(pool)
-
-        todo: list[tuple[int, Item]] = []
-        for index, item in enumerate(job.items):
-            if resume and item_done(item, job.aux):
-                report.skipped += 1
-                progress.step(f"skip {item.path.name}")
-            else:
-                todo.append((index, item))
         chunk = chunk or max(1, min(MAX_CHUNK, -(-len(todo) // (count * CHUNKS_PER_ACTOR))))
         queue = deque(todo[k:k + chunk] for k in range(0, len(todo), chunk))
         tried: dict[int, object] = {}   # item index -> the actor its first attempt failed on
@@ -175,6 +176,11 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         _kill(ray, pool)
         if started:
             ray.shutdown()
+    return _finish(job, report, start)
+
+
+def _finish(job: Job, report: RayReport, start: float) -> RayReport:
+    """The report of a run begun at ``start``, after the job's turntables (from the PNGs)."""
     if job.gif or job.mp4:
         turntables(job, report)
     report.seconds = time.perf_counter() - start
