@@ -515,7 +515,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         if args.ray is not None:
             from .ray_batch import run_ray_job
 
-            report = run_ray_job(job, address=args.ray, actors=args.actors, resume=args.resume, quiet=args.quiet)
+            report = run_ray_job(job, address=args.ray, actors=args.actors, resume=args.resume, quiet=args.quiet,
+                                 adapter=args.adapter, compiler=args.compiler)
             mode = f"Ray, {report.actors} actors"
         else:
             renderer = Renderer(adapter=args.adapter, compiler=args.compiler)

@@ -189,6 +189,14 @@ def test_ctrl_c_cancels_a_ray_job_cleanly(tmp_path):
     assert all(p.with_suffix(".npz").is_file() for p in out.glob("*.png"))
 
 
+def test_the_cli_hands_the_adapter_to_the_actors(cluster, tmp_path, capsys):
+    from relief_wgpu.cli import main
+
+    assert main(["batch", str(job_file(tmp_path, tmp_path / "out")), "--ray", "--adapter", "no-such-gpu",
+                 "--quiet"]) == 2
+    assert "no Ray actor could make a Renderer" in capsys.readouterr().err
+
+
 def test_actors_that_cannot_make_a_renderer_stop_the_job_with_the_reason(cluster, tmp_path):
     from relief_wgpu.errors import ReliefError
     from relief_wgpu.ray_batch import run_ray_job
