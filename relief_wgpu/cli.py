@@ -549,7 +549,11 @@ def cmd_web(args: argparse.Namespace) -> int:
 
         args.files = args.program
         program, options = program_args(args), program_options(args, "naga")
-    out = export_web(args.output, scene, names, program=program, program_options=options, program_time=args.time)
+    from .renderer import Renderer
+
+    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)   # the maps are built on that device
+    out = export_web(args.output, scene, names, renderer=renderer, program=program, program_options=options,
+                     program_time=args.time)
     print(f"{out}/index.html: {len(names)} techniques; serve the folder (python -m http.server -d {out}) and "
           "open it in a browser with WebGPU")
     return 0
