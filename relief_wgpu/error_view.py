@@ -18,13 +18,17 @@ LOG_LOW, LOG_HIGH = -3.0, 1.0
 BOTH_MISS, DISAGREE = (28, 30, 36), (230, 40, 230)
 
 
+def ramp_at(position: np.ndarray, stops: np.ndarray = STOPS) -> np.ndarray:
+    """RGB uint8 at ``position`` in [0, 1] along the colour ``stops``, linearly between them."""
+    x = np.clip(position, 0.0, 1.0) * (len(stops) - 1)
+    low = np.minimum(x.astype(int), len(stops) - 2)
+    f = (x - low)[..., None]
+    return np.round(stops[low] * (1 - f) + stops[low + 1] * f).astype(np.uint8)
+
+
 def ramp(error: np.ndarray) -> np.ndarray:
     """RGB uint8 of finite errors (texels) on the logarithmic ramp."""
-    position = (np.log10(np.maximum(error, 10 ** LOG_LOW)) - LOG_LOW) / (LOG_HIGH - LOG_LOW)
-    x = np.clip(position, 0.0, 1.0) * (len(STOPS) - 1)
-    low = np.minimum(x.astype(int), len(STOPS) - 2)
-    f = (x - low)[..., None]
-    return np.round(STOPS[low] * (1 - f) + STOPS[low + 1] * f).astype(np.uint8)
+    return ramp_at((np.log10(np.maximum(error, 10 ** LOG_LOW)) - LOG_LOW) / (LOG_HIGH - LOG_LOW))
 
 
 def error_image(error: np.ndarray) -> np.ndarray:
@@ -46,8 +50,7 @@ def _legend(image: np.ndarray) -> None:
     bar_h, top = 6, height - GLYPH_H - 14
     image[top - 3:, :, :3] = (image[top - 3:, :, :3] * 0.3).astype(np.uint8)
     span = width - 8
-    values = 10 ** (LOG_LOW + (np.arange(span) / max(span - 1, 1)) * (LOG_HIGH - LOG_LOW))
-    image[top:top + bar_h, 4:4 + span, :3] = ramp(values)[None]
+    image[top:top + bar_h, 4:4 + span, :3] = ramp_at(np.arange(span) / max(span - 1, 1))[None]
     for k, label in enumerate(("0.001", "0.01", "0.1", "1", "10 texel")):
         x = 4 + int(k / 4 * (span - 1))
         x = min(x, width - 6 * len(label) - 2)
@@ -62,8 +65,7 @@ def heat_image(steps: np.ndarray) -> np.ndarray:
     image[..., 3] = 255
     hit = np.isfinite(steps)
     top = float(np.percentile(steps[hit], 99)) if hit.any() else 1.0
-    fraction = np.minimum(steps[hit] / max(top, 1.0), 1.0)
-    image[hit, :3] = ramp(10 ** (LOG_LOW + (LOG_HIGH - LOG_LOW) * fraction))
+    image[hit, :3] = ramp_at(steps[hit] / max(top, 1.0))
     image[~hit, :3] = BOTH_MISS
     if image.shape[0] >= 12 and image.shape[1] >= 90:
         draw_text(image, f"0 - {top:.0f}+ fetches", 4, image.shape[0] - GLYPH_H - 3, (235, 235, 235, 255))

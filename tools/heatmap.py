@@ -15,6 +15,7 @@ import numpy as np
 
 from relief_wgpu import images
 from relief_wgpu.camera import Camera
+from relief_wgpu.error_view import ramp_at
 from relief_wgpu.renderer import Renderer, Scene
 
 RAMP = np.array([[0, 0, 0], [90, 20, 120], [200, 60, 60], [250, 170, 40], [255, 255, 255]], float)
@@ -22,12 +23,9 @@ RAMP = np.array([[0, 0, 0], [90, 20, 120], [200, 60, 60], [250, 170, 40], [255, 
 
 def colour(steps: np.ndarray, top: float) -> np.ndarray:
     """Map fetch counts to RGB with RAMP; NaN (no hit) becomes the background colour."""
-    x = np.clip(np.nan_to_num(steps, nan=0.0) / max(top, 1.0), 0.0, 1.0) * (len(RAMP) - 1)
-    i = np.minimum(x.astype(int), len(RAMP) - 2)
-    f = (x - i)[..., None]
-    rgb = RAMP[i] * (1 - f) + RAMP[i + 1] * f
+    rgb = ramp_at(np.nan_to_num(steps, nan=0.0) / max(top, 1.0), RAMP)
     rgb[np.isnan(steps)] = (10, 14, 30)
-    return rgb.astype(np.uint8)
+    return rgb
 
 
 def main() -> None:
