@@ -168,7 +168,6 @@ class SplitBlitter:
 
         self.device = device
         self.format = surface_format
-        self.sampler = device.create_sampler(mag_filter="linear", min_filter="linear")
         self.uniform = device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self._pipelines: dict[str, tuple[object, object]] = {}
         self._group: tuple[tuple[object, object], object] | None = None
@@ -206,7 +205,7 @@ class SplitBlitter:
         views = (self.left_view, right_view)
         if self._group is None or self._group[0][0] is not views[0] or self._group[0][1] is not views[1]:
             group = self.device.create_bind_group(layout=layout, entries=[
-                {"binding": 0, "resource": views[0]}, {"binding": 1, "resource": self.sampler},
+                {"binding": 0, "resource": views[0]}, {"binding": 1, "resource": blitter.sampler},
                 {"binding": 2, "resource": views[1]},
                 {"binding": 3, "resource": {"buffer": self.uniform, "offset": 0, "size": 16}}])
             self._group = (views, group)
