@@ -63,8 +63,10 @@ class Panel:
         self.height_file = viewer.scene.height or ""
         self.material = viewer.scene.material or ""
         self.envmap = viewer.scene.envmap or "sky"
+        # Before ImguiRenderer's own handlers (order -99), which stop the events ImGui captures: the
+        # panel must see those too, to draw the frames in which ImGui takes them.
         viewer.canvas.add_event_handler(self._on_input, "pointer_move", "pointer_down", "pointer_up", "wheel",
-                                        "key_down", "key_up", "char")
+                                        "key_down", "key_up", "char", order=-100)
 
     def _on_input(self, event: dict) -> None:
         # ImGui sees input only in a frame it draws; the viewer's canvas draws on demand.

@@ -29,6 +29,12 @@ from relief_wgpu.viewer import Viewer, open_window
 canvas, _ = open_window(480, 320, continuous=False)
 viewer = Viewer(Scene(technique="relief", camera=Camera(width=480, height=320)), Renderer(), canvas)
 viewer.panel = Panel(viewer)
+panel_frames = [0]   # ImGui frames the panel drew before the events, then for each: ImGui takes input only in one
+draw_panel = viewer.panel._draw
+def counted(*args):
+    panel_frames[-1] += 1
+    return draw_panel(*args)
+viewer.panel._draw = counted
 canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
 canvas.request_draw(viewer.draw)
 
@@ -38,6 +44,7 @@ def pointer(kind, x, y):
     canvas.submit_event({"event_type": kind, "x": x, "y": y, "button": 1, "buttons": () if kind == "pointer_up"
                          else (1,), "modifiers": (), "ntouches": 0, "touches": {}, "time_stamp": 0})
     canvas._events.flush()   # delivered now, not mixed with the (idle) Xvfb cursor's events
+    panel_frames.append(0)
     canvas.force_draw()
 
 
@@ -65,6 +72,7 @@ import sys
 from relief_wgpu import images
 images.save_png(sys.argv[1], viewer.panel.image())   # the panel as the window blends it
 print(json.dumps({"rects": sorted(rects), "error_mode": error_mode, "steps": steps, "hover": hover_requests,
+                  "panel_frames": panel_frames,
                   "orbited": viewer.orbit.yaw != yaw, "frames": viewer.frames}))
 canvas.close()
 """
@@ -78,6 +86,9 @@ def test_the_panel_drives_the_viewer(display, tmp_path):
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     assert {"technique", "steps", "error view"} <= set(result["rects"])
     assert result["hover"] >= 1                   # a hover over the panel asks for a frame to draw it in
+    # every event over the panel gets an ImGui frame, those ImGui captures too (it stops them before
+    # the panel's handler unless that runs first: clicks were then lost, now and then)
+    assert min(result["panel_frames"][1:]) >= 1, result["panel_frames"]
     assert result["error_mode"]                   # the checkbox turned the error view on
     assert result["steps"] > 500                  # the slider runs over the registry's range (1..1024)
     assert not result["orbited"]                  # a drag over the panel does not orbit the camera
