@@ -192,6 +192,7 @@ BIND_GROUPS: tuple[tuple[str, tuple[tuple[str, str, str, str], ...]], ...] = (
         ("relaxedConeMap", "texture", "float", "2d"),
         ("environmentPlanar", "texture", "float", "2d"),
         ("surfaceMap", "texture", "float", "2d"),
+        ("patchMap", "texture", "unfilterable-float", "2d"),
     )),
     ("Object", (("object", "uniform", "", ""),)),
 )
@@ -238,6 +239,7 @@ class MaterialMaps:
     environment: object | None = None
     environment_planar: object | None = None
     surface: object | None = None   # roughness, ambient occlusion, metallic (r, g, b)
+    patches: object | None = None   # the four heights of each bilinear patch (rgba)
 
 
 def placeholder_textures(gpu: Gpu) -> dict[str, object]:

@@ -167,6 +167,35 @@ class ConeMaps:
         return maxmip, cones
 
 
+# -- patch map ---------------------------------------------------------------------------------
+
+def patch_corners_reference(height: np.ndarray, wrap: bool) -> np.ndarray:
+    """numpy reference of patch_corners.wgsl: (H + 1, W + 1, 4), texel q the corners of patch q - 1."""
+    padded = np.pad(height.astype(np.float32), 1, mode="wrap" if wrap else "edge")
+    return np.stack([padded[:-1, :-1], padded[:-1, 1:], padded[1:, :-1], padded[1:, 1:]], axis=-1)
+
+
+class PatchMaps:
+    """The patch_corners.wgsl kernel of one device."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        self.gpu = gpu
+        self.kernel = ComputeKernel(gpu, "patch_corners.wgsl", [
+            ("uniform",), ("texture", "unfilterable-float", "2d"), ("storage", "rgba32float", "2d"),
+        ])
+
+    def run(self, height_texture: object, wrap: bool) -> object:
+        """The (W + 1) x (H + 1) rgba32float patch map of ``height_texture``."""
+        width, rows = height_texture.size[:2]
+        patches = storage_texture(self.gpu, (width + 1, rows + 1, 1), "rgba32float", "patch map")
+        self.kernel.run([
+            uniform_words(self.gpu, [int(wrap), 0, 0, 0]),
+            height_texture.create_view(base_mip_level=0, mip_level_count=1),
+            patches.create_view(),
+        ], workgroups((width + 1, rows + 1), (WORKGROUP, WORKGROUP)))
+        return patches
+
+
 # -- distance map ------------------------------------------------------------------------------
 
 def distance_map_reference(height: np.ndarray, scale: float, slices: int, wrap: bool) -> np.ndarray:

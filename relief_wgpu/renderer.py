@@ -49,7 +49,7 @@ from .material import (
     placeholder_textures,
 )
 from .material_set import MAP_KINDS, MaterialSet, check_normal_convention, find_material
-from .precompute import SurfaceMaps
+from .precompute import PatchMaps, SurfaceMaps
 from .progress import Building
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
 from .textures import srgb_to_linear, upload_albedo, upload_height, upload_linear, upload_normal_map
@@ -297,6 +297,7 @@ class _SharedMaps:
     maxmip: object | None = None
     cone: object | None = None
     relaxed: object | None = None
+    patches: object | None = None
 
 
 class Renderer:
@@ -321,8 +322,9 @@ class Renderer:
         self._planar: dict[tuple[str, str], object] = {}
         self._materials: LruCache[_Material] = LruCache(MATERIAL_BUDGET, lambda m: m.bytes)
         self._shared_maps: LruCache[_SharedMaps] = LruCache(
-            SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed]))
+            SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed, m.patches]))
         self._surface_maps: SurfaceMaps | None = None
+        self._patch_maps: PatchMaps | None = None
         self._ggx: GgxPrefilter | None = None
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
@@ -531,13 +533,23 @@ class Renderer:
                 self._shared_maps.trim()
             material.maps.relaxed = shared.relaxed
             changed = True
+        if "patches" in needs and material.maps.patches is None:
+            shared = self._shared(sources, repeat)
+            if shared.patches is None:
+                if self._patch_maps is None:
+                    self._patch_maps = PatchMaps(self.gpu)
+                shared.patches = self._patch_maps.run(sources.height, wrap=repeat)
+                self._shared_maps.trim()
+            material.maps.patches = shared.patches
+            changed = True
         if changed:
             material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
             self._materials.trim()   # the maps just built count now
         return material
 
     def _shared(self, sources: _Sources, repeat: bool) -> _SharedMaps:
-        """The maps of a height field that do not depend on the depth scale (cone, max-mip, relaxed)."""
+        """The maps of a height field that do not depend on the depth scale (cone, max-mip, relaxed,
+        patches)."""
         key = (sources.key, repeat)
         if key not in self._shared_maps:
             self._shared_maps[key] = _SharedMaps()
@@ -610,6 +622,7 @@ class Renderer:
             {"binding": 10, "resource": view(maps.relaxed, "rg32")},
             {"binding": 11, "resource": view(maps.environment_planar, "rgba16")},
             {"binding": 12, "resource": view(maps.surface, "rgba")},
+            {"binding": 13, "resource": view(maps.patches, "rgba32")},
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 

@@ -167,25 +167,26 @@ REGISTRY: tuple[Technique, ...] = (
     Technique(
         "relief_exact", "relief_exact.frag", "linear search, then the exact ray x bilinear-patch hit in its bracket",
         "Policarpo, Oliveira, Comba 2005 (linear search); Tevs, Ihrke, Seidel 2008 (exact patch intersection)",
-        family="search", maps=("albedo", "height", "normal"), parameters=SEARCH,
+        family="search", maps=("albedo", "height", "normal", "patches"), parameters=SEARCH,
     ),
     Technique(
         "linear_safe", "linear_safe.frag",
         "linear steps bounded by the max-mip, an exact patch walk where one may meet the surface: exact",
         "Tevs, Ihrke, Seidel 2008, Maximum mipmaps; Policarpo, Oliveira, Comba 2005 (the linear march)",
-        family="search", maps=("albedo", "height", "normal", "maxmip"), parameters=SEARCH,
+        family="search", maps=("albedo", "height", "normal", "maxmip", "patches"), parameters=SEARCH,
         defaults={"steps": 8, "min_steps": 4},   # speed only: exact at any count (docs/results.md)
     ),
     Technique(
         "sphere", "sphere.frag", "sphere tracing through a conservative 3-D distance map",
         "Donnelly 2005, Per-pixel displacement mapping with distance functions (GPU Gems 2, ch. 8)",
-        family="search", maps=("albedo", "height", "normal", "distance"),
+        family="search", maps=("albedo", "height", "normal", "distance", "patches"),
         parameters=("depth_scale", "tiling", "iters", "slices"), defaults={"iters": 64},
     ),
     Technique(
         "cone", "cone.frag", "cone stepping on a conservative cone map, robust under bilinear filtering",
         "Dummer 2006, Cone step mapping; Bán, Valasek, Bálint, Vad 2024, Robust cone step mapping",
-        family="search", maps=("albedo", "height", "normal", "cone"), parameters=("depth_scale", "tiling", "iters"),
+        family="search", maps=("albedo", "height", "normal", "cone", "patches"),
+        parameters=("depth_scale", "tiling", "iters"),
         defaults={"iters": 64},
     ),
     Technique(
@@ -197,7 +198,8 @@ REGISTRY: tuple[Technique, ...] = (
     Technique(
         "maxmip", "maxmip.frag", "hierarchical max-mip tracing, exact ray x bilinear-patch hit",
         "Tevs, Ihrke, Seidel 2008, Maximum mipmaps; Oh, Ki, Lee 2006, Pyramidal displacement mapping",
-        family="search", maps=("albedo", "height", "normal", "maxmip"), parameters=("depth_scale", "tiling", "iters"),
+        family="search", maps=("albedo", "height", "normal", "maxmip", "patches"),
+        parameters=("depth_scale", "tiling", "iters"),
         defaults={"iters": 256},
     ),
     Technique(

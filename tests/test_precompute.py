@@ -7,7 +7,7 @@ import pytest
 
 from relief_wgpu import patterns
 from relief_wgpu.gpu import read_texture
-from relief_wgpu.precompute import SurfaceMaps, normal_map_reference, offset_map_reference
+from relief_wgpu.precompute import SurfaceMaps, normal_map_reference, offset_map_reference, patch_corners_reference
 from relief_wgpu.textures import upload_height
 
 
@@ -155,3 +155,29 @@ def test_distance_and_relaxed_maps_come_back_from_disk_unchanged(gpu, tmp_path):
     assert second.built == 0
     second.distance(height, maxmip, 0.1, 8, wrap=False)          # another depth scale: a new map
     assert second.built == 1
+
+
+@pytest.mark.parametrize("pattern, size, wrap", [("bricks", 16, False), ("noise", (20, 12), True),
+                                                 ("rivets", (9, 14), False), ("steps", 32, True)])
+def test_patch_map_matches_its_reference(gpu, pattern, size, wrap):
+    """Each texel holds one bilinear patch's four corner heights, exactly the height texture's values."""
+    from relief_wgpu.precompute import PatchMaps
+
+    rows, cols = size if isinstance(size, tuple) else (size, size)
+    texture = upload_height(gpu, patterns.make_pattern(pattern, 64).height[:rows, :cols].copy())
+    uploaded = read_texture(gpu.device, texture, 1, np.float32)[..., 0]
+    got = read_texture(gpu.device, PatchMaps(gpu).run(texture, wrap), 4, np.float32)
+    assert got.shape == (rows + 1, cols + 1, 4)
+    assert np.array_equal(got, patch_corners_reference(uploaded, wrap))
+
+
+def test_patch_corners_reference_indexing():
+    # Texel q holds the patch whose lower-left texel centre is q - 1: (H[p], H[p + x], H[p + y], H[p + xy]).
+    height = np.arange(6, dtype=np.float32).reshape(2, 3)    # rows y, columns x
+    clamped = patch_corners_reference(height, wrap=False)
+    wrapped = patch_corners_reference(height, wrap=True)
+    assert clamped[1, 1].tolist() == [0, 1, 3, 4]
+    assert clamped[0, 0].tolist() == [0, 0, 0, 0]            # p = (-1, -1): all clamp to H[0, 0]
+    assert clamped[2, 3].tolist() == [5, 5, 5, 5]            # p = (2, 1): past the far edge
+    assert wrapped[0, 0].tolist() == [5, 3, 2, 0]            # p = (-1, -1) wraps to (2, 1)
+    assert wrapped[2, 3].tolist() == [5, 3, 2, 0]            # p = (2, 1): its neighbours wrap to 0

@@ -67,6 +67,9 @@ layout(set = 1, binding = 11) uniform texture2D environmentPlanar;
 // Group 1, binding 12: the surface map of a material set: roughness, ambient occlusion and
 // metallic in r, g, b (linear), each valid where its MATERIAL_FLAG_ bit is set.
 layout(set = 1, binding = 12) uniform texture2D surfaceMap;
+// Group 1, binding 13: the patch map, the four heights of each bilinear patch (texel p + 1: the
+// patch with lower-left texel centre p, wgsl/patch_corners.wgsl); read with texelFetch only.
+layout(set = 1, binding = 13) uniform texture2D patchMap;
 
 // Group 2, binding 0: the object's transforms.
 layout(std140, set = 2, binding = 0) uniform Object {

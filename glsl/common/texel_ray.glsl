@@ -87,18 +87,20 @@ vec2 heldPosition(TexelRay r, float t, Hold hold) {
     return clamp(r.x0 + t * r.dx, hold.lo, hold.hi);
 }
 
-float heightTexel(ivec2 p, ivec2 size) {
+// The heights at the four texel centres of the patch with lower-left texel centre p, (p, p + x,
+// p + y, p + xy), in one fetch of the patch map. Any p of a repeating map wraps into the tile;
+// a clamped map's patches past its edge repeat the edge's, so p clamps to [-1, size - 1].
+vec4 patchCorners(ivec2 p, ivec2 size) {
     reliefFetches += 1;
-    return texelFetch(heightMap, tileTexel(p, size), 0).r;
+    ivec2 q = mapsRepeat() ? wrapTexel(p, size) : min(max(p, ivec2(-1)), size - ivec2(1));
+    return texelFetch(patchMap, q + ivec2(1), 0);
 }
 
 // First t in [ta, tb] where the ray meets the bilinear patch with lower-left texel centre `p`
 // (or -1): along the ray H is quadratic in t, so the crossing t = 1 - H(t) is a quadratic root.
 float intersectPatch(TexelRay r, ivec2 p, float ta, float tb) {
-    float h00 = heightTexel(p, r.size);
-    float h10 = heightTexel(p + ivec2(1, 0), r.size);
-    float h01 = heightTexel(p + ivec2(0, 1), r.size);
-    float h11 = heightTexel(p + ivec2(1, 1), r.size);
+    vec4 h = patchCorners(p, r.size);
+    float h00 = h.x, h10 = h.y, h01 = h.z, h11 = h.w;
     // Fractional position inside the patch at ta, and its rate; s = t - ta keeps float32 exact.
     vec2 f = r.x0 + ta * r.dx - 0.5 - vec2(p);
     vec2 df = r.dx;
