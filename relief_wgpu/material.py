@@ -193,6 +193,7 @@ BIND_GROUPS: tuple[tuple[str, tuple[tuple[str, str, str, str], ...]], ...] = (
         ("environmentPlanar", "texture", "float", "2d"),
         ("surfaceMap", "texture", "float", "2d"),
         ("patchMap", "texture", "unfilterable-float", "2d"),
+        ("windowMaxMap", "texture", "unfilterable-float", "2d"),
     )),
     ("Object", (("object", "uniform", "", ""),)),
 )
@@ -240,6 +241,7 @@ class MaterialMaps:
     environment_planar: object | None = None
     surface: object | None = None   # roughness, ambient occlusion, metallic (r, g, b)
     patches: object | None = None   # the four heights of each bilinear patch (rgba)
+    window: object | None = None    # the window max-mip (rgba: one max per direction), max-mip levels
 
 
 def placeholder_textures(gpu: Gpu) -> dict[str, object]:

@@ -167,6 +167,62 @@ class ConeMaps:
         return maxmip, cones
 
 
+# -- window max-mip ----------------------------------------------------------------------------
+
+def _window_cells(m: np.ndarray, k: int, shape: tuple[int, int], wrap: bool, dx: int, dy: int) -> np.ndarray:
+    """Level-``k`` max-mip ``m`` at every cell + (dx, dy), addressed as window_max.wgsl's cell_max does."""
+    rows, cols = shape
+    n = m.shape[0]
+    y, x = np.mgrid[0:n, 0:n]
+    x, y = x + dx, y + dy
+    if not wrap:
+        return m[np.clip(y, 0, (rows - 1) >> k), np.clip(x, 0, (cols - 1) >> k)]
+    if k == 0:
+        return m[y % rows, x % cols]
+    if rows == cols == n << k:   # a power-of-two square: its cells wrap
+        return m[y % n, x % n]
+    off = (x < 0) | (y < 0) | ((x << k) >= cols) | ((y << k) >= rows)
+    return np.where(off, np.inf, m[np.clip(y, 0, n - 1), np.clip(x, 0, n - 1)])
+
+
+def window_max_reference(height: np.ndarray, wrap: bool) -> list[np.ndarray]:
+    """numpy reference of window_max.wgsl, all levels: (side_k, side_k, 4), the max over each cell
+    and its neighbours toward (+x +y, -x +y, +x -y, -x -y)."""
+    levels = maxmip_reference(height, wrap)
+    top = levels[-1][0, 0]
+    out = []
+    for k, m in enumerate(levels):
+        quadrants = [np.max([_window_cells(m, k, height.shape, wrap, ex, ey) for ex, ey in
+                             ((0, 0), (sx, 0), (0, sy), (sx, sy))], axis=0)
+                     for sx, sy in ((1, 1), (-1, 1), (1, -1), (-1, -1))]
+        out.append(np.minimum(np.stack(quadrants, axis=-1), top))   # off a tile: the whole map's maximum
+    return out
+
+
+class WindowMaxMaps:
+    """The window_max.wgsl kernel of one device (it reads a max-mip made by :class:`ConeMaps`)."""
+
+    def __init__(self, gpu: Gpu) -> None:
+        self.gpu = gpu
+        self.kernel = ComputeKernel(gpu, "window_max.wgsl", [
+            ("uniform",), ("texture", "unfilterable-float", "2d"), ("storage", "rgba32float", "2d"),
+        ])
+
+    def run(self, maxmip: object, size: tuple[int, int], wrap: bool) -> object:
+        """The rgba32float window max-mip, the max-mip's size and levels, of a ``size`` (W, H) map."""
+        side, levels = maxmip.size[0], maxmip.mip_level_count
+        window = storage_texture(self.gpu, (side, side, 1), "rgba32float", "window max-mip", mip_levels=levels)
+        encoder = self.gpu.device.create_command_encoder()
+        for k in range(levels):
+            self.kernel.dispatch(encoder, [
+                uniform_words(self.gpu, [int(wrap), k, size[0], size[1]]),
+                maxmip.create_view(),
+                window.create_view(base_mip_level=k, mip_level_count=1),
+            ], workgroups((side >> k, side >> k), (WORKGROUP, WORKGROUP)))
+        self.gpu.device.queue.submit([encoder.finish()])
+        return window
+
+
 # -- patch map ---------------------------------------------------------------------------------
 
 def patch_corners_reference(height: np.ndarray, wrap: bool) -> np.ndarray:

@@ -49,7 +49,7 @@ from .material import (
     placeholder_textures,
 )
 from .material_set import MAP_KINDS, MaterialSet, check_normal_convention, find_material
-from .precompute import PatchMaps, SurfaceMaps
+from .precompute import PatchMaps, SurfaceMaps, WindowMaxMaps
 from .progress import Building
 from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, Technique, get_technique
 from .textures import srgb_to_linear, upload_albedo, upload_height, upload_linear, upload_normal_map
@@ -298,6 +298,7 @@ class _SharedMaps:
     cone: object | None = None
     relaxed: object | None = None
     patches: object | None = None
+    window: object | None = None
 
 
 class Renderer:
@@ -322,9 +323,10 @@ class Renderer:
         self._planar: dict[tuple[str, str], object] = {}
         self._materials: LruCache[_Material] = LruCache(MATERIAL_BUDGET, lambda m: m.bytes)
         self._shared_maps: LruCache[_SharedMaps] = LruCache(
-            SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed, m.patches]))
+            SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed, m.patches, m.window]))
         self._surface_maps: SurfaceMaps | None = None
         self._patch_maps: PatchMaps | None = None
+        self._window_maps: WindowMaxMaps | None = None
         self._ggx: GgxPrefilter | None = None
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
@@ -510,7 +512,7 @@ class Renderer:
         material = self._materials[key]
         needs = set(technique.maps)
         changed = False
-        if {"cone", "maxmip", "distance"} & needs and material.maps.cone is None:
+        if {"cone", "maxmip", "distance", "window"} & needs and material.maps.cone is None:
             shared = self._shared(sources, repeat)
             if shared.cone is None:
                 with Building(f"the cone and max-mip maps ({sources.size[0]}x{sources.size[1]})"):
@@ -533,6 +535,15 @@ class Renderer:
                 self._shared_maps.trim()
             material.maps.relaxed = shared.relaxed
             changed = True
+        if "window" in needs and material.maps.window is None:
+            shared = self._shared(sources, repeat)
+            if shared.window is None:
+                if self._window_maps is None:
+                    self._window_maps = WindowMaxMaps(self.gpu)
+                shared.window = self._window_maps.run(material.maps.maxmip, sources.size, wrap=repeat)
+                self._shared_maps.trim()
+            material.maps.window = shared.window
+            changed = True
         if "patches" in needs and material.maps.patches is None:
             shared = self._shared(sources, repeat)
             if shared.patches is None:
@@ -549,7 +560,7 @@ class Renderer:
 
     def _shared(self, sources: _Sources, repeat: bool) -> _SharedMaps:
         """The maps of a height field that do not depend on the depth scale (cone, max-mip, relaxed,
-        patches)."""
+        patches, window max-mip)."""
         key = (sources.key, repeat)
         if key not in self._shared_maps:
             self._shared_maps[key] = _SharedMaps()
@@ -623,6 +634,7 @@ class Renderer:
             {"binding": 11, "resource": view(maps.environment_planar, "rgba16")},
             {"binding": 12, "resource": view(maps.surface, "rgba")},
             {"binding": 13, "resource": view(maps.patches, "rgba32")},
+            {"binding": 14, "resource": view(maps.window, "rgba32")},
         ]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 

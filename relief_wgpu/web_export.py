@@ -251,13 +251,15 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
                 "offsetMap": (maps.offset, "2d"), "coneMap": (maps.cone, "2d"), "distanceMap": (maps.distance, "3d"),
                 "environmentMap": (maps.environment, "cube"), "maxMipMap": (maps.maxmip, "2d"),
                 "relaxedConeMap": (maps.relaxed, "2d"), "environmentPlanar": (maps.environment_planar, "2d"),
-                "surfaceMap": (maps.surface, "2d"), "patchMap": (maps.patches, "2d")}
+                "surfaceMap": (maps.surface, "2d"), "patchMap": (maps.patches, "2d"),
+                "windowMaxMap": (maps.window, "2d")}
     textures = {}
     for binding, (texture, dimension) in bindings.items():
         if texture is None:
             placeholder = {"coneMap": "rgba32float", "distanceMap": "r32float", "maxMipMap": "r32float",
-                           "relaxedConeMap": "rg32float", "environmentMap": "rgba16float", "patchMap": "rgba32float",
-                           "environmentPlanar": "rgba16float"}
+                           "relaxedConeMap": "rg32float", "environmentMap": "rgba16float",
+                           "environmentPlanar": "rgba16float", "patchMap": "rgba32float",
+                           "windowMaxMap": "rgba32float"}
             textures[binding] = {"placeholder": True, "format": placeholder.get(binding, "rgba8unorm"),
                                  "dimension": dimension}
         else:

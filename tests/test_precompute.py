@@ -181,3 +181,28 @@ def test_patch_corners_reference_indexing():
     assert clamped[2, 3].tolist() == [5, 5, 5, 5]            # p = (2, 1): past the far edge
     assert wrapped[0, 0].tolist() == [5, 3, 2, 0]            # p = (-1, -1) wraps to (2, 1)
     assert wrapped[2, 3].tolist() == [5, 3, 2, 0]            # p = (2, 1): its neighbours wrap to 0
+
+
+@pytest.mark.parametrize("pattern, size, wrap", [("bricks", 16, False), ("noise", 32, True), ("noise", (20, 12), True),
+                                                 ("rivets", (9, 14), False), ("bumps", (18, 30), True)])
+def test_window_max_mip_matches_its_reference(gpu, pattern, size, wrap):
+    """Square, non-square and non-power-of-two maps, tiled or not."""
+    from relief_wgpu.precompute import ConeMaps, WindowMaxMaps, window_max_reference
+
+    rows, cols = size if isinstance(size, tuple) else (size, size)
+    height = patterns.make_pattern(pattern, 64).height[:rows, :cols].copy()
+    maxmip, _ = ConeMaps(gpu).run(upload_height(gpu, height), wrap)
+    window = WindowMaxMaps(gpu).run(maxmip, (cols, rows), wrap)
+    for k, expected in enumerate(window_max_reference(height, wrap)):
+        got = read_texture(gpu.device, window, 4, np.float32, mip_level=k)
+        assert np.allclose(got, expected, atol=1e-6), f"level {k}"
+
+
+def test_window_max_reference_bounds_the_cells_a_step_crosses():
+    # Each channel is the max of the 2 x 2 cells from c toward its quadrant (clamped at the edge).
+    from relief_wgpu.precompute import maxmip_reference, window_max_reference
+
+    height = patterns.make_pattern("noise", 64).height[:16, :16].copy()
+    m, w = maxmip_reference(height, wrap=False)[1], window_max_reference(height, wrap=False)[1]
+    assert w[3, 4, 0] == m[3:5, 4:6].max() and w[3, 4, 3] == m[2:4, 3:5].max()
+    assert w[0, 0, 3] == m[0, 0] and w[7, 7, 0] == m[7, 7]

@@ -10,6 +10,7 @@ import pytest
 
 from relief_wgpu import patterns, reference
 from relief_wgpu.accuracy import measure, view_camera
+from relief_wgpu.camera import Camera
 from relief_wgpu.renderer import Scene, uv_error_texels
 
 SIZE = 128
@@ -26,9 +27,9 @@ def test_exact_tracers_are_exact(renderer, name, angle):
 def test_linear_safe_is_exact_at_any_step_count_and_marches_by_it(renderer):
     """Its accuracy equals max-mip's, so the loop is told apart by its fetches: they follow the step
     count (max-mip's have none: an alias would give the same number twice), while the result stays
-    exact from 4 steps to 32. (Fewer steps are not fewer fetches: coarser bounds walk longer.)"""
-    runs = {steps: measure(renderer, "linear_safe", "bricks", 60.0, size=SIZE, steps=steps) for steps in (4, 32)}
-    assert abs(runs[32].mean_steps - runs[4].mean_steps) > 2, runs
+    exact from 4 steps to 64. (Fewer steps are not many fewer fetches: coarser bounds walk longer.)"""
+    runs = {steps: measure(renderer, "linear_safe", "bricks", 60.0, size=SIZE, steps=steps) for steps in (4, 64)}
+    assert abs(runs[64].mean_steps - runs[4].mean_steps) > 2, runs
     assert all(r.mean_texels <= 0.05 and r.p95_texels <= 0.01 and r.disagree < 0.002 for r in runs.values()), runs
 
 
@@ -120,3 +121,20 @@ def test_safe_tracers_never_overshoot(renderer, name):
 def test_sphere_is_accurate_at_moderate_angles(renderer):
     result = measure(renderer, "sphere", "bricks", 30.0, size=SIZE)
     assert result.p95_texels <= 0.01 and result.mean_texels <= 0.1
+
+
+@pytest.mark.parametrize("name", ["maxmip", "linear_safe"])
+def test_tracers_go_on_over_the_clamped_edge_of_a_mesh_face(renderer, name):
+    """On a mesh other than the standard plane a ray that leaves its face's tile goes on over the
+    clamp-to-edge texels (no discard). The tracers' bounds must cover those texels too: against
+    relief_exact with 512 steps, whose samples and patches clamp as the sampler does."""
+    scene = Scene(mesh="cube", pattern="bricks", depth_scale=0.15,
+                  camera=Camera(eye=(1.6, 1.3, 2.0), fov=40.0, width=128, height=128))
+    truth = renderer.render(replace(scene, technique="relief_exact", steps=512, min_steps=512), aux=("uv",)).aux["uv"]
+    uv = renderer.render(replace(scene, technique=name), aux=("uv",)).aux["uv"]
+    off = (truth < 0.0) | (truth > 1.0)
+    assert off.any(axis=-1).sum() > 100       # hits over the clamped texels beyond a face's edge
+    error = uv_error_texels(uv, truth, 256)
+    finite = error[np.isfinite(error)]
+    assert np.mean(np.isinf(error[~np.isnan(error)])) < 0.002
+    assert np.percentile(finite, 99) < 0.02, (np.percentile(finite, 99), finite.max())

@@ -31,10 +31,13 @@ float maxmipSearch(ReliefRay ray, int budget) {
             return OFF_TILE;
         }
         float tExit = cellExit(r, lo, cellSize);
-        // Cells wrap within the padded power-of-two square of this level.
+        // A repeating map's cells wrap within the padded power-of-two square of this level; a
+        // clamped one's past its edge hold the edge texels, which the last cell bounds.
         ivec2 side = ivec2((1 << top) >> level);
+        ivec2 last = (r.size - ivec2(1)) >> level;
         reliefFetches += 1;
-        float dMin = 1.0 - texelFetch(maxMipMap, wrapTexel(cell, side), level).r;
+        ivec2 lookup = mapsRepeat() ? wrapTexel(cell, side) : min(max(cell, ivec2(0)), last);
+        float dMin = 1.0 - texelFetch(maxMipMap, lookup, level).r;
         if (t < dMin) {
             if (dMin >= tExit) {
                 // Above the cell's maximum all the way through it: skip it, and look wider.
