@@ -13,8 +13,9 @@ from pathlib import Path
 
 from .errors import ImageError, ParameterError
 
-# The measured 147, and the patch map (rgba32float, added since) from its format.
-HEIGHT_MAP_BYTES_PER_TEXEL = 150 + 16
+# The measured 147, and the patch map and window max-mip (rgba32float, 16 and 16 x 4/3 bytes),
+# added since, from their formats.
+HEIGHT_MAP_BYTES_PER_TEXEL = 150 + 16 + 22
 # A material's other maps, from their formats rather than measured: the decoded image and its
 # texture with mips (albedo, roughness, AO, metallic: 4 + 4 x 4/3 bytes; a normal map: float32
 # decoded, float16 texture, 16 + 8).

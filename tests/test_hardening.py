@@ -182,7 +182,7 @@ def test_renders_and_height_maps_too_large_are_refused_with_the_figure(tmp_path,
     with pytest.raises(ParameterError, match=r"a 1000x1000 render with aux buffers needs about 107 MB, and 64 MB"):
         renderer.render(Scene(camera=Camera(width=1000, height=1000)), aux=("uv",))
     iio.imwrite(tmp_path / "h.png", np.zeros((1024, 1024), np.uint8))
-    with pytest.raises(ImageError, match=r"is 1024x1024: it and its maps need about 166 MB, and 64 MB"):
+    with pytest.raises(ImageError, match=r"is 1024x1024: it and its maps need about 188 MB, and 64 MB"):
         renderer.render(Scene(height=str(tmp_path / "h.png"), camera=Camera(width=8, height=8)))
 
 
