@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import os
+import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -444,7 +445,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         get_technique(name)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     camera = accuracy.view_camera(args.angle, args.size)
-    floor_ms = Floor(renderer).ms(args.size, args.size, args.repeats)
+    floor = Floor(renderer)
+    # The floor is timed again before each technique and its median taken: one early sample
+    # varied 1.3-2.6 ms between runs on a shared machine, moving every "x floor" with it.
+    floors = []
     rows = []
     progress = Progress(len(names), "techniques")
     source = {"height": args.height, "pattern": None} if args.height else {"pattern": args.pattern}
@@ -452,8 +456,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
         budget = {"steps": args.steps, "min_steps": args.steps} if args.steps else {}
         scene = Scene(technique=name, camera=camera, pattern_size=accuracy.PATTERN_SIZE, albedo=args.albedo,
                       **source, **budget).validated()
+        floors.append(floor.ms(args.size, args.size, args.repeats))
         ms = scene_ms(renderer, scene, args.repeats)
-        row = {"technique": name, "ms": ms, "x_floor": ms / floor_ms}
+        row = {"technique": name, "ms": ms}
         family = get_technique(name).family
         if family in ("parallax", "search"):
             measured = accuracy.measure(renderer, name, args.pattern, args.angle, size=args.size, steps=args.steps,
@@ -465,8 +470,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
                        mean_steps=0.0)
         rows.append(row)
         progress.step(name)
+    floor_ms = statistics.median(floors)
+    for row in rows:
+        row["x_floor"] = row["ms"] / floor_ms
     print(f"{renderer.gpu.name}; {args.size}x{args.size}, {args.height or args.pattern}, {args.angle:g} deg from the "
-          f"normal, median of {args.repeats} frames; floor (full-screen trivial shader) {floor_ms:.2f} ms")
+          f"normal, median of {args.repeats} frames; floor (full-screen trivial shader, median over the run) "
+          f"{floor_ms:.2f} ms")
     print(f"{'technique':<15}{'ms/frame':>9}{'x floor':>8}{'mean steps':>11}{'mean texel':>11}{'p95 texel':>10}"
           f"{'disagree':>9}")
     for r in rows:
