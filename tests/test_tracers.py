@@ -123,15 +123,16 @@ def test_sphere_is_accurate_at_moderate_angles(renderer):
     assert result.p95_texels <= 0.01 and result.mean_texels <= 0.1
 
 
-@pytest.mark.parametrize("name", ["maxmip", "linear_safe"])
+@pytest.mark.parametrize("name", ["maxmip", "linear_safe", "cone", "sphere"])
 def test_tracers_go_on_over_the_clamped_edge_of_a_mesh_face(renderer, name):
     """On a mesh other than the standard plane a ray that leaves its face's tile goes on over the
     clamp-to-edge texels (no discard). The tracers' bounds must cover those texels too: against
-    relief_exact with 512 steps, whose samples and patches clamp as the sampler does."""
+    relief_exact with 512 steps, whose samples and patches clamp as the sampler does. (Rays that
+    run far past an edge need more than cone's and sphere's default 64 iterations.)"""
     scene = Scene(mesh="cube", pattern="bricks", depth_scale=0.15,
                   camera=Camera(eye=(1.6, 1.3, 2.0), fov=40.0, width=128, height=128))
     truth = renderer.render(replace(scene, technique="relief_exact", steps=512, min_steps=512), aux=("uv",)).aux["uv"]
-    uv = renderer.render(replace(scene, technique=name), aux=("uv",)).aux["uv"]
+    uv = renderer.render(replace(scene, technique=name, iters=256), aux=("uv",)).aux["uv"]
     off = (truth < 0.0) | (truth > 1.0)
     assert off.any(axis=-1).sum() > 100       # hits over the clamped texels beyond a face's edge
     error = uv_error_texels(uv, truth, 256)
