@@ -139,3 +139,16 @@ def test_tracers_go_on_over_the_clamped_edge_of_a_mesh_face(renderer, name):
     finite = error[np.isfinite(error)]
     assert np.mean(np.isinf(error[~np.isnan(error)])) < 0.002
     assert np.percentile(finite, 99) < 0.02, (np.percentile(finite, 99), finite.max())
+
+
+def test_maxmip_agrees_with_linear_safe_everywhere(renderer):
+    """Two exact tracers that share only the patch test: the same hit in every pixel. (Max-mip's
+    hold on a grazing ray used to widen to a coarser cell when the ray reached its maximum, and
+    the rounded position fell back behind the wall just crossed: 2 pixels here 0.7 texel off.)"""
+    camera = view_camera(30.0, 192)
+    scene = Scene(pattern="noise", camera=camera)
+    safe = renderer.render(replace(scene, technique="linear_safe"), aux=("uv",)).aux["uv"]
+    maxmip = renderer.render(replace(scene, technique="maxmip"), aux=("uv",)).aux["uv"]
+    error = uv_error_texels(maxmip, safe, 256)
+    assert np.isfinite(error).mean() > 0.5 and not np.isinf(error).any()
+    assert np.nanmax(error) < 0.01, np.nanmax(error)

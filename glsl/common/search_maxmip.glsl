@@ -40,14 +40,23 @@ float maxmipSearch(ReliefRay ray, int budget) {
         float dMin = 1.0 - texelFetch(maxMipMap, lookup, level).r;
         if (t < dMin) {
             if (dMin >= tExit) {
-                // Above the cell's maximum all the way through it: skip it, and look wider.
-                hold = holdIn(nextCell(r, lo, cellSize), cellSize);
+                // Above the cell's maximum all the way through it: skip it. Look wider only when
+                // the next cell has another parent: going up into this cell's own parent, which
+                // the ray came down through or has reached the maximum of, would only come down
+                // again (a third fewer fetches).
+                vec2 next = nextCell(r, lo, cellSize);
+                hold = holdAhead(r, next, cellSize);
                 t = tExit;
-                level = min(level + 1, top);
+                if (any(notEqual(ivec2(next) >> (level + 1), cell >> 1))) {
+                    level = min(level + 1, top);
+                }
                 continue;
             }
-            t = dMin;  // the ray reaches the cell's maximum inside it
-            hold = holdIn(lo, cellSize);
+            // The ray reaches the cell's maximum inside it: held in the cell, and still ahead
+            // of the wall it last crossed (held in the cell alone, a grazing ray's position could
+            // round back behind that wall: 2 pixels of a 192² view were 0.7 texel off that way).
+            t = dMin;
+            hold = holdBoth(hold, holdIn(lo, cellSize));
         }
         if (level > 0) {
             level -= 1;

@@ -83,6 +83,23 @@ Hold holdIn(vec2 lo, float cellSize) {
     return Hold(lo, lo + cellSize - 1e-3);
 }
 
+// What of the cell at `lo` the ray may be in once it has stepped into it: its sides toward the
+// ray's travel open, as t only grows, so a later t may carry the ray on through them but never
+// back behind the wall it came in by.
+Hold holdAhead(TexelRay r, vec2 lo, float cellSize) {
+    Hold hold = holdIn(lo, cellSize);
+    if (r.dx.x > 0.0) hold.hi.x = 1e30;
+    if (r.dx.x < 0.0) hold.lo.x = -1e30;
+    if (r.dx.y > 0.0) hold.hi.y = 1e30;
+    if (r.dx.y < 0.0) hold.lo.y = -1e30;
+    return hold;
+}
+
+// Both holds at once.
+Hold holdBoth(Hold a, Hold b) {
+    return Hold(max(a.lo, b.lo), min(a.hi, b.hi));
+}
+
 vec2 heldPosition(TexelRay r, float t, Hold hold) {
     return clamp(r.x0 + t * r.dx, hold.lo, hold.hi);
 }
