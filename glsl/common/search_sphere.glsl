@@ -14,21 +14,35 @@ float sphereSearch(ReliefRay ray, int budget) {
     float texelUv = min(material.heightSize.z, material.heightSize.w);
     float t = 0.0;
     Hold hold = holdNowhere();
-    for (int i = 0; i < budget && t < 1.0; i++) {
-        vec2 lo = floor(heldPosition(r, t, hold));
-        ivec2 cell = ivec2(lo);
-        if (leftTile(cell, r.size)) {
-            return OFF_TILE;
+    int i = 0;
+    while (i < budget && t < 1.0) {
+        // Step to the next footprint where the free distance gives out; its exact test stays out
+        // of this loop (see search_maxmip.glsl).
+        vec2 lo = vec2(0.0);
+        float tExit = 0.0;
+        bool below = false;
+        for (; i < budget && t < 1.0; i++) {
+            lo = floor(heldPosition(r, t, hold));
+            ivec2 cell = ivec2(lo);
+            if (leftTile(cell, r.size)) {
+                return OFF_TILE;
+            }
+            reliefFetches += 1;
+            int slice = min(int(t * float(slices)), slices - 1);
+            float free = texelFetch(distanceMap, ivec3(tileTexel(cell, r.size), slice), 0).r;
+            if (free > 0.5 * texelUv) {
+                t += free / speed;
+                hold = holdNowhere();
+                continue;
+            }
+            tExit = max(cellExit(r, lo, 1.0), t);
+            below = true;
+            i++;
+            break;
         }
-        reliefFetches += 1;
-        int slice = min(int(t * float(slices)), slices - 1);
-        float free = texelFetch(distanceMap, ivec3(tileTexel(cell, r.size), slice), 0).r;
-        if (free > 0.5 * texelUv) {
-            t += free / speed;
-            hold = holdNowhere();
-            continue;
+        if (!below) {
+            break;
         }
-        float tExit = max(cellExit(r, lo, 1.0), t);
         if (exactFootprint(r, lo, t, tExit, hold)) {
             return t;
         }
