@@ -1,6 +1,7 @@
-// Max-mip (pyramidal) tracing: walk the max-mip from the top, skipping every cell whose
-// maximum the ray passes above, descending where it may hit, and ending in the exact ray x
-// bilinear-patch test at level 0. Exact: it returns the first hit of the bilinear surface.
+// Max-mip (pyramidal) tracing: walk the max-mip from the footprint the ray enters, skipping
+// every cell whose maximum the ray passes above (and going up a level where it skips into
+// another parent), descending where it may hit, and ending in the exact ray x bilinear-patch
+// test at level 0. Exact: it returns the first hit of the bilinear surface.
 // Oh, Ki, Lee, "Pyramidal displacement mapping", VRST 2006; Tevs, Ihrke, Seidel,
 // "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering", I3D 2008.
 #include "common/texel_ray.glsl"
@@ -8,9 +9,9 @@
 float maxmipSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
     int top = material.maxMipLevels - 1;
-    // Coarser cells than twice the ray's whole travel would only be descended through: start there.
-    float travel = max(abs(r.dx.x), abs(r.dx.y));
-    int level = clamp(int(ceil(log2(max(travel, 1.0)))) + 1, 0, top);
+    // From the top, or from the level of the ray's travel, a ray that hits near where it enters
+    // came down through every level first (on bricks at 60°, 12.6 fetches per pixel against 8.7).
+    int level = 0;
     float t = 0.0;
     Hold hold = holdNowhere();
     int i = 0;
