@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -69,6 +71,7 @@ REFERENCE_TECHNIQUE = "maxmip"
 # Linear-light background: a dark blue-grey that no shaded surface is likely to match.
 BACKGROUND = (0.02, 0.025, 0.035, 1.0)
 DEFAULT_PATTERN_SIZE = 256
+_Kernel = TypeVar("_Kernel")
 
 
 @dataclass(frozen=True)
@@ -324,9 +327,7 @@ class Renderer:
         self._materials: LruCache[_Material] = LruCache(MATERIAL_BUDGET, lambda m: m.bytes)
         self._shared_maps: LruCache[_SharedMaps] = LruCache(
             SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed, m.patches, m.window]))
-        self._surface_maps: SurfaceMaps | None = None
-        self._patch_maps: PatchMaps | None = None
-        self._window_maps: WindowMaxMaps | None = None
+        self._kernels: dict[type, object] = {}
         self._ggx: GgxPrefilter | None = None
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
@@ -497,9 +498,7 @@ class Renderer:
         repeat = scene.repeats
         key = (sources.key, scale, repeat, scene.envmap, scene.env.param)
         if key not in self._materials:
-            if self._surface_maps is None:
-                self._surface_maps = SurfaceMaps(self.gpu)
-            normal, offset = self._surface_maps.run(sources.height, scale, wrap=repeat)
+            normal, offset = self._kernel(SurfaceMaps).run(sources.height, scale, wrap=repeat)
             maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=sources.normal or normal,
                                 offset=offset, surface=sources.surface,
                                 environment=self._environment(scene.envmap),
@@ -528,35 +527,40 @@ class Renderer:
                                                                   scale, slices, wrap=repeat)
             changed = True
         if "relaxed" in needs and material.maps.relaxed is None:
-            shared = self._shared(sources, repeat)
-            if shared.relaxed is None:
+            def relaxed() -> object:
                 with Building(f"the relaxed cone map ({sources.size[0]}x{sources.size[1]})"):
-                    shared.relaxed = self._map_cache.relaxed(sources.height_array, sources.height, wrap=repeat)
-                self._shared_maps.trim()
-            material.maps.relaxed = shared.relaxed
+                    return self._map_cache.relaxed(sources.height_array, sources.height, wrap=repeat)
+
+            material.maps.relaxed = self._shared_map(sources, repeat, "relaxed", relaxed)
             changed = True
         if "window" in needs and material.maps.window is None:
-            shared = self._shared(sources, repeat)
-            if shared.window is None:
-                if self._window_maps is None:
-                    self._window_maps = WindowMaxMaps(self.gpu)
-                shared.window = self._window_maps.run(material.maps.maxmip, sources.size, wrap=repeat)
-                self._shared_maps.trim()
-            material.maps.window = shared.window
+            windows, maxmip = self._kernel(WindowMaxMaps), material.maps.maxmip
+            material.maps.window = self._shared_map(sources, repeat, "window",
+                                                    lambda: windows.run(maxmip, sources.size, wrap=repeat))
             changed = True
         if "patches" in needs and material.maps.patches is None:
-            shared = self._shared(sources, repeat)
-            if shared.patches is None:
-                if self._patch_maps is None:
-                    self._patch_maps = PatchMaps(self.gpu)
-                shared.patches = self._patch_maps.run(sources.height, wrap=repeat)
-                self._shared_maps.trim()
-            material.maps.patches = shared.patches
+            patches = self._kernel(PatchMaps)
+            material.maps.patches = self._shared_map(sources, repeat, "patches",
+                                                     lambda: patches.run(sources.height, wrap=repeat))
             changed = True
         if changed:
             material.bind_group = self._material_group(material.maps, material.params_buffer, repeat)
             self._materials.trim()   # the maps just built count now
         return material
+
+    def _kernel(self, kind: type[_Kernel]) -> _Kernel:
+        """This device's instance of the compute kernel class ``kind`` (made on first use)."""
+        if kind not in self._kernels:
+            self._kernels[kind] = kind(self.gpu)
+        return self._kernels[kind]  # type: ignore[return-value]
+
+    def _shared_map(self, sources: _Sources, repeat: bool, name: str, build: Callable[[], object]) -> object:
+        """The shared map ``name`` (a field of _SharedMaps) of the height field, built on first use."""
+        shared = self._shared(sources, repeat)
+        if getattr(shared, name) is None:
+            setattr(shared, name, build())
+            self._shared_maps.trim()
+        return getattr(shared, name)
 
     def _shared(self, sources: _Sources, repeat: bool) -> _SharedMaps:
         """The maps of a height field that do not depend on the depth scale (cone, max-mip, relaxed,

@@ -70,8 +70,9 @@ layout(set = 1, binding = 12) uniform texture2D surfaceMap;
 // Group 1, binding 13: the patch map, the four heights of each bilinear patch (texel p + 1: the
 // patch with lower-left texel centre p, wgsl/patch_corners.wgsl); read with texelFetch only.
 layout(set = 1, binding = 13) uniform texture2D patchMap;
-// Group 1, binding 14: the window max-mip, the max-mip's levels; per cell the maximum over it and
-// its neighbours toward +x+y, -x+y, +x-y, -x-y in r, g, b, a (wgsl/window_max.wgsl); texelFetch only.
+// Group 1, binding 14: the window max-mip, the max-mip's levels; per cell the maximum over it
+// and its neighbours toward +x+y, -x+y, +x-y, -x-y in r, g, b, a (wgsl/window_max.wgsl); read
+// with texelFetch only.
 layout(set = 1, binding = 14) uniform texture2D windowMaxMap;
 
 // Group 2, binding 0: the object's transforms.

@@ -4,8 +4,8 @@
 // every footprint it passes over; the window max-mip (wgsl/window_max.wgsl) keeps their maximum
 // per cell and direction, so one fetch bounds the step. Where the ray stays above it the step is
 // empty; only the other steps are walked patch by patch (refine_exact.glsl). Exact: nothing
-// between two samples is skipped. Tevs, Ihrke, Seidel 2008
-// (the max-mip and the ray x bilinear-patch test); Policarpo, Oliveira, Comba 2005 (the march).
+// between two samples is skipped. Tevs, Ihrke, Seidel 2008 (the max-mip and the ray x
+// bilinear-patch test); Policarpo, Oliveira, Comba 2005 (the march).
 #include "common/refine_exact.glsl"
 
 float safeSearch(ReliefRay ray, int steps) {
@@ -16,7 +16,7 @@ float safeSearch(ReliefRay ray, int steps) {
     int level = clamp(int(ceil(log2(max(reach, 1.0)))), 0, top);
     float cellSize = float(1 << level);
     ivec2 last = (r.size - ivec2(1)) >> level;   // a clamped map's last cell at this level
-    // The window max-mip's channel for the ray's direction: the cells toward it from the step's start.
+    // The window max-mip's channel for the ray's direction: cells toward it from a step's start.
     vec4 quadrant = r.dx.x >= 0.0 ? (r.dx.y >= 0.0 ? vec4(1, 0, 0, 0) : vec4(0, 0, 1, 0))
                                   : (r.dx.y >= 0.0 ? vec4(0, 1, 0, 0) : vec4(0, 0, 0, 1));
     float t = 0.0;
@@ -32,7 +32,8 @@ float safeSearch(ReliefRay ray, int steps) {
             a -= shift;
         }
         ivec2 cell = ivec2(floor(a / cellSize));
-        cell = mapsRepeat() ? wrapTexel(cell, ivec2((1 << top) >> level)) : min(max(cell, ivec2(0)), last);
+        ivec2 side = ivec2((1 << top) >> level);
+        cell = mapsRepeat() ? wrapTexel(cell, side) : min(max(cell, ivec2(0)), last);
         reliefFetches += 1;
         float highest = dot(texelFetch(windowMaxMap, cell, level), quadrant);
         float dMin = 1.0 - highest;
