@@ -226,13 +226,7 @@ def load_job(path: str | Path) -> Job:
 
 def prepare_output(job: Job) -> None:
     """Create the output folder and remove temporary files an interrupted run left in it."""
-    if job.out_dir.exists() and not job.out_dir.is_dir():
-        raise ParameterError(f"output folder '{job.out_dir}' is a file: choose another [output] dir")
-    try:
-        job.out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ParameterError(f"output folder '{job.out_dir}' cannot be created ({exc.strerror or exc}): "
-                             "choose another [output] dir") from None
+    images.make_folder(job.out_dir, "output folder", "choose another [output] dir", ParameterError)
     for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()} | {job.out_dir}:
         images.remove_stale_temporaries(folder)
 

@@ -70,14 +70,8 @@ def render_program(gpu: Gpu, program: CourseProgram, compiler: str = "naga") -> 
 def render_all(gpu: Gpu, folder: Path, compiler: str = "naga") -> list[Path]:
     """Render every program to ``folder/<slide>.png``; returns the paths."""
     from . import images
-    from .errors import ImageError
 
-    if folder.exists() and not folder.is_dir():
-        raise ImageError(f"course -o '{folder}' is a file: give a folder for the PNGs")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ImageError(f"cannot make the folder '{folder}' ({exc.strerror or exc}): choose another -o") from None
+    images.make_folder(folder, "course -o", "give a folder for the PNGs")
     paths = []
     for program in PROGRAMS:
         path = folder / f"{program.slide}.png"

@@ -262,6 +262,18 @@ def check_writable(path: PathLike) -> None:
         )
 
 
+def make_folder(folder: PathLike, what: str, remedy: str, error: type[ReliefError] = ImageError) -> None:
+    """Make the output folder ``folder`` (and its parents), or raise ``error``: "<what> '<folder>' is
+    a file" or "... cannot be created (<why>)", then ``remedy``."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise error(f"{what} '{folder}' is a file: {remedy}")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise error(f"{what} '{folder}' cannot be created ({exc.strerror or exc}): {remedy}") from None
+
+
 def _new_file_mode() -> int:
     """The permissions a plainly created file would get under the umask."""
     # mkstemp creates 0600 files; outputs should look like any other file the

@@ -38,7 +38,7 @@ BAD_COMMAND_LINES = [
     ("a dynamic cube map to a name without .png", ["dynamic", "-o", "x"], "must be a .png file"),
     ("a GLSL program that does not exist", ["glsl", "missing.frag", "-o", "x.png"], "no such shader file"),
     ("course -o an existing file", ["course", "-o", "afile"], "course -o 'afile' is a file"),
-    ("course -o below a file", ["course", "-o", "afile/sub"], "cannot make the folder 'afile/sub'"),
+    ("course -o below a file", ["course", "-o", "afile/sub"], "course -o 'afile/sub' cannot be created"),
     ("an environment that is not an image", ["render", "--envmap", "bad.hdr"], "cannot be read (Could not find"),
     ("an OBJ whose normals overflow", ["render", "--mesh", "huge.obj"], "huge.obj: normals must be finite"),
     ("a render below a file", ["render", "-o", "afile/x.png"], "'afile' is not a directory"),
