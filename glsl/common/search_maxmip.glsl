@@ -40,19 +40,14 @@ float maxmipSearch(ReliefRay ray, int budget) {
                 return OFF_TILE;
             }
             tExit = cellExit(r, lo, cellSize);
-            // A repeating map's cells wrap within the padded power-of-two square of this level; a
-            // clamped one's past its edge hold the edge texels, which the last cell bounds.
-            ivec2 side = ivec2((1 << top) >> level);
-            ivec2 last = (r.size - ivec2(1)) >> level;
             reliefFetches += 1;
-            ivec2 lookup = mapsRepeat() ? wrapTexel(cell, side) : min(max(cell, ivec2(0)), last);
-            float dMin = 1.0 - texelFetch(maxMipMap, lookup, level).r;
+            float dMin = 1.0 - texelFetch(maxMipMap, maxmipTexel(cell, level, r.size), level).r;
             if (t < dMin) {
                 if (dMin >= tExit) {
                     // Above the cell's maximum all the way through it: skip it. Look wider
                     // only when the next cell has another parent: going up into this cell's
                     // own parent, which the ray came down through or has reached the maximum
-                    // of, would only come down again (a third fewer fetches).
+                    // of, would only come down again.
                     vec2 next = nextCell(r, lo, cellSize);
                     hold = holdAhead(r, next, cellSize);
                     t = tExit;

@@ -15,7 +15,6 @@ float safeSearch(ReliefRay ray, int steps) {
     float reach = max(abs(r.dx.x), abs(r.dx.y)) * dt;   // texels one step travels, per axis at most
     int level = clamp(int(ceil(log2(max(reach, 1.0)))), 0, top);
     float cellSize = float(1 << level);
-    ivec2 last = (r.size - ivec2(1)) >> level;   // a clamped map's last cell at this level
     // The window max-mip's channel for the ray's direction: cells toward it from a step's start.
     vec4 quadrant = r.dx.x >= 0.0 ? (r.dx.y >= 0.0 ? vec4(1, 0, 0, 0) : vec4(0, 0, 1, 0))
                                   : (r.dx.y >= 0.0 ? vec4(0, 1, 0, 0) : vec4(0, 0, 0, 1));
@@ -31,9 +30,7 @@ float safeSearch(ReliefRay ray, int steps) {
             r.x0 -= shift;
             a -= shift;
         }
-        ivec2 cell = ivec2(floor(a / cellSize));
-        ivec2 side = ivec2((1 << top) >> level);
-        cell = mapsRepeat() ? wrapTexel(cell, side) : min(max(cell, ivec2(0)), last);
+        ivec2 cell = maxmipTexel(ivec2(floor(a / cellSize)), level, r.size);
         reliefFetches += 1;
         float highest = dot(texelFetch(windowMaxMap, cell, level), quadrant);
         float dMin = 1.0 - highest;

@@ -33,6 +33,17 @@ ivec2 tileTexel(ivec2 p, ivec2 size) {
     return min(max(p, ivec2(0)), size - ivec2(1));
 }
 
+// Where the max-mip (and the window max-mip) hold level-`level` cell `cell`: a repeating map's
+// cells wrap within the level's padded power-of-two square (the tracers keep the ray over the
+// tile, where the cells line up); a clamped map's past its edge hold the edge texels, which its
+// last cell bounds.
+ivec2 maxmipTexel(ivec2 cell, int level, ivec2 size) {
+    if (mapsRepeat()) {
+        return wrapTexel(cell, ivec2((1 << (material.maxMipLevels - 1)) >> level));
+    }
+    return min(max(cell, ivec2(0)), (size - ivec2(1)) >> level);
+}
+
 // What a tracer returns when the ray leaves a clamped tile: a depth past the slab's floor. The
 // ray goes on away from the tile, so finishRelief's tile test discards the fragment; the wall
 // itself would round to uv 0 or 1 and pass.
