@@ -328,7 +328,6 @@ class Renderer:
         self._shared_maps: LruCache[_SharedMaps] = LruCache(
             SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed, m.patches, m.window]))
         self._kernels: dict[type, object] = {}
-        self._ggx: GgxPrefilter | None = None
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
             TARGET_BUDGET, lambda t: memory.target_bytes(t.width, t.height, bool(t.aux)))
@@ -572,7 +571,7 @@ class Renderer:
 
     def set_environment(self, name: str, faces: np.ndarray) -> None:
         """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""
-        self._environments[name] = self._prefilter().run(faces)
+        self._environments[name] = self._kernel(GgxPrefilter).run(faces)
         self._environment_faces_cache[name] = faces
         self._planar = {k: v for k, v in self._planar.items() if k[0] != name}
         for key in [k for k in self._materials.keys() if k[3] == name]:
@@ -600,13 +599,8 @@ class Renderer:
         if spec is None:
             return None
         if spec not in self._environments:
-            self._environments[spec] = self._prefilter().run(self._environment_faces(spec))
+            self._environments[spec] = self._kernel(GgxPrefilter).run(self._environment_faces(spec))
         return self._environments[spec]
-
-    def _prefilter(self) -> GgxPrefilter:
-        if self._ggx is None:
-            self._ggx = GgxPrefilter(self.gpu)
-        return self._ggx
 
     def _environment_planar(self, spec: str | None, param: str) -> object | None:
         """The sphere or cylinder map of ``--envmap`` for ``--env-param`` (None for cube)."""
