@@ -152,3 +152,17 @@ def test_maxmip_agrees_with_linear_safe_everywhere(renderer):
     error = uv_error_texels(maxmip, safe, 256)
     assert np.isfinite(error).mean() > 0.5 and not np.isinf(error).any()
     assert np.nanmax(error) < 0.01, np.nanmax(error)
+
+
+def test_linear_safe_stays_exact_where_a_step_is_longer_than_its_patch_walk(renderer):
+    """A tiled plane at 75°: a ray crosses 570 texels of the repeated map, so its 8 steps are each
+    longer than the patch walk covers (MAX_BRACKET_PATCHES); the steps must be shorter there, or
+    the rest of a flagged step is skipped (260 of 5092 pixels were). Against max-mip, which has no
+    such step."""
+    scene = Scene(pattern="bricks", depth_scale=0.2, tiling=3.0, camera=view_camera(75.0, 128))
+    maxmip = renderer.render(replace(scene, technique="maxmip"), aux=("uv",)).aux["uv"]
+    safe = renderer.render(replace(scene, technique="linear_safe"), aux=("uv",)).aux["uv"]
+    error = uv_error_texels(safe, maxmip, 256 * 3)
+    finite = error[np.isfinite(error)]
+    assert finite.size > 2000 and np.isinf(error).sum() <= 2
+    assert np.percentile(finite, 99.5) < 0.01, (np.percentile(finite, 99.5), np.mean(finite > 0.01))

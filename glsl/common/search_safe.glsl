@@ -11,6 +11,11 @@
 float safeSearch(ReliefRay ray, int steps) {
     TexelRay r = texelRay(ray);
     int top = material.maxMipLevels - 1;
+    // A step must stay within what the patch walk covers (MAX_BRACKET_PATCHES patches: a step
+    // of n texels per axis crosses at most 2n + 1), or a flagged step would be walked only in
+    // part and the rest of it skipped. Only very long rays (grazing, deep relief) need more.
+    float travel = max(abs(r.dx.x), abs(r.dx.y));
+    steps = max(steps, int(ceil(travel / float(MAX_BRACKET_PATCHES / 2 - 1))));
     float dt = 1.0 / float(steps);
     float reach = max(abs(r.dx.x), abs(r.dx.y)) * dt;   // texels one step travels, per axis at most
     int level = clamp(int(ceil(log2(max(reach, 1.0)))), 0, top);
