@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
+import socket
 import tempfile
+import time
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -284,15 +287,47 @@ def _new_file_mode() -> int:
 
 
 TEMP_GLOB = ".*.tmp.*"   # the temporary files atomic_write makes
+# Who writes a temporary file, in its name: ".NAME.HOST-PID.XXXX.tmp.png".
+_TEMP_OWNER = re.compile(r"\.(?P<host>[A-Za-z0-9-]+)-(?P<pid>\d+)\.[^.]+\.tmp")
+# A temporary file of another machine's process counts as left over after this long: a write
+# takes seconds, and that process cannot be asked whether it is still running.
+FOREIGN_TEMPORARY_AGE_S = 3600.0
 
 
-def remove_stale_temporaries(folder: PathLike) -> int:
-    """Remove the temporary files an interrupted write left in ``folder``; returns how many."""
+def _host() -> str:
+    return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname().split(".")[0]) or "host"
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:   # someone else's process
+        return True
+    return True
+
+
+def _left_over(path: Path) -> bool:
+    """Whether temporary file ``path`` is no write in progress: its process (on this machine) has
+    ended, or it is another machine's and old. Shards of one job may share a folder."""
+    owner = _TEMP_OWNER.search(path.name)
+    if owner and owner["host"] == _host():
+        return int(owner["pid"]) == os.getpid() or not _running(int(owner["pid"]))
+    with contextlib.suppress(OSError):
+        return time.time() - path.stat().st_mtime > FOREIGN_TEMPORARY_AGE_S
+    return False
+
+
+def remove_stale_temporaries(folder: PathLike, every: bool = False) -> int:
+    """Remove the temporary files interrupted writes left in ``folder`` (with ``every``, all of
+    them, for a caller whose writers have all stopped); returns how many."""
     count = 0
     for stale in Path(folder).glob(TEMP_GLOB):
-        with contextlib.suppress(OSError):
-            stale.unlink()
-            count += 1
+        if every or _left_over(stale):
+            with contextlib.suppress(OSError):
+                stale.unlink()
+                count += 1
     return count
 
 
@@ -303,8 +338,10 @@ def atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> N
     p = Path(path)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
-        # ".NAME.XXXX.tmp.png": hidden, recognisable as a leftover (TEMP_GLOB), the format's suffix last
-        fd, tmp = tempfile.mkstemp(suffix=f".tmp{suffix}", prefix=f".{p.name}.", dir=p.parent)
+        # ".NAME.HOST-PID.XXXX.tmp.png": hidden, recognisable as a leftover (TEMP_GLOB) and whose it
+        # is (_TEMP_OWNER), the format's suffix last
+        fd, tmp = tempfile.mkstemp(suffix=f".tmp{suffix}", prefix=f".{p.name}.{_host()}-{os.getpid()}.",
+                                   dir=p.parent)
     except OSError as exc:
         raise ImageError(
             f"cannot write '{p}': cannot create a file in '{p.parent}' "

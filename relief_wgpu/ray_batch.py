@@ -170,7 +170,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     except KeyboardInterrupt:
         _kill(ray, pool, processes)   # an actor's task is cancelled by killing the actor
         for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()}:
-            images.remove_stale_temporaries(folder)
+            images.remove_stale_temporaries(folder, every=True)   # the actors have exited
         raise
     finally:
         _kill(ray, pool)

@@ -214,3 +214,28 @@ def test_a_killed_batch_leaves_no_half_item_and_resume_completes_it(tmp_path, si
     assert resumed.returncode == 0, resumed.stderr
     assert len(list(out.glob("*.png"))) == 40 and incomplete(out) == ([], [])
     assert f"{written} skipped" in resumed.stdout or f"{written - 1} skipped" in resumed.stdout
+
+
+def test_a_starting_shard_leaves_the_temporary_files_of_running_ones(tmp_path):
+    """Shards of one job share its folder (docs/batch.md: a Slurm array). One that starts removes
+    what interrupted runs left, not the files other shards are writing at that moment."""
+    from relief_wgpu import images
+    from relief_wgpu.batch import prepare_output
+
+    out = tmp_path / "out"
+    job = load_job(write_job(tmp_path, JOB.format(out=out)))
+    out.mkdir()
+    host = images._host()
+    running = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    ended = subprocess.Popen([sys.executable, "-c", "pass"])
+    ended.wait()
+    try:
+        writing = out / f".a.png.{host}-{running.pid}.k2j4h5g6.tmp.png"
+        left = out / f".b.png.{host}-{ended.pid}.k2j4h5g6.tmp.png"
+        elsewhere = out / ".c.png.othermachine-4242.k2j4h5g6.tmp.png"
+        for path in (writing, left, elsewhere):
+            path.write_bytes(b"partial")
+        prepare_output(job)
+        assert writing.exists() and elsewhere.exists() and not left.exists()
+    finally:
+        running.kill()
