@@ -198,7 +198,10 @@ def load_job(path: str | Path) -> Job:
         fields = {k: v for k, v in table.items() if k not in ("name", "fov", "light")}
         if "light" in table:
             fields["light"] = Light(position=_vec3(table["light"], source, f"scene[{index}].light"))
-        if "height" in fields or "material" in fields:
+        sources = [k for k in ("pattern", "height", "material") if k in fields]
+        if len(sources) > 1:
+            raise _fail(source, f"scene[{index}]", f"gives {' and '.join(sources)}: give one of them")
+        if sources and sources[0] != "pattern":
             fields["pattern"] = None
         for technique in techniques:
             for view, eye in enumerate(eyes):

@@ -137,6 +137,8 @@ BAD_JOBS = [
         (BASE.replace('name = "s"', 'name = "s"\nheight = "missing.png"'),
          r"\[scene\[0\]\] height map 'missing\.png' does not exist"),
         (BASE.replace('name = "s"', 'name = "s"\nsteps = 1.5'), r"\[scene\[0\]\.steps\] must be a whole number"),
+        (BASE.replace('name = "s"', 'name = "s"\npattern = "bricks"\nmaterial = "mat"'),
+         r"\[scene\[0\]\] gives pattern and material: give one of them"),
         (BASE + '[[scene]]\nname = "s"\n', r"\[scene\[1\]\.name\] 's' is also scene\[0\]'s name"),
         ('techniques = ["relief"]\n' + BASE.replace('name = "s"', 'name = "s"\nsubdiv = 64'),
          r"\[scene\[0\]\.subdiv\] no technique of this job uses it \(it is a parameter of displacement\)"),
