@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import images
 from .errors import ImageError, ParameterError
 
 MAP_KINDS = ("albedo", "height", "normal", "roughness", "ao", "metallic")
@@ -47,13 +48,18 @@ _NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|png|jpg|jpeg|exr|tif|tiff)$")
 _TOML_KEYS = {*MAP_KINDS, "invert", "normal_convention"}
 
 
-def name_words(stem: str) -> list[str]:
-    """The lower-case words of a file name: split at separators and camelCase, noise dropped."""
-    parts = re.split(r"[_\-.\s]+", stem)
+def _tokens(stem: str) -> list[str]:
+    """The lower-case words of a file name, split at separators and camelCase. Digits stay with
+    the letters before them: ambientCG's "Metal032" names a set, not a metallic map."""
     words = []
-    for part in parts:
-        words += re.findall(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+|\d+[A-Za-z]*", part)
-    return [w.lower() for w in words if not _NOISE.match(w.lower())]
+    for part in re.split(r"[_\-.\s]+", stem):
+        words += re.findall(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+\d*|\d+[A-Za-z]*", part)
+    return [w.lower() for w in words]
+
+
+def name_words(stem: str) -> list[str]:
+    """The words of a file name that can say something: resolutions and format tags dropped."""
+    return [w for w in _tokens(stem) if not _NOISE.match(w)]
 
 
 def _kind_at_end(words: list[str]) -> tuple[str, int] | None:
@@ -68,7 +74,11 @@ def _kind_at_end(words: list[str]) -> tuple[str, int] | None:
 def classify(path: Path) -> tuple[str, str | None] | None:
     """(map kind, normal convention or None) that ``path``'s name ends in, (PACKED, None) for a
     packed map, or None."""
-    words = name_words(path.stem)
+    # Noise stays inside the name, so that a map word only counts as a packed map's when it stands
+    # right before another ("metal_roughness"), not across a set number ("rusty_metal_02_diff").
+    words = _tokens(path.stem)
+    while words and _NOISE.match(words[-1]):
+        words.pop()
     if words and words[-1] in _PACKED_WORDS:
         return PACKED, None
     convention = None
@@ -226,7 +236,12 @@ def _bare_albedo(found: dict[str, list[tuple[Path, str | None]]], unnamed: list[
     if len(bases) != 1 or not next(iter(bases)):
         return None
     matches = [p for p in unnamed if tuple(name_words(p.stem)) in bases]
-    return matches[0] if len(matches) == 1 else None
+    if len(matches) != 1:
+        return None
+    # A preview or thumbnail is named after the set too (ambientCG's "Bricks076.png"): the albedo
+    # is the size of one of the maps.
+    sizes = {images.image_size(path) for candidates in found.values() for path, _ in candidates}
+    return matches[0] if images.image_size(matches[0]) in sizes - {None} else None
 
 
 def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:

@@ -115,6 +115,11 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("Helmet_metallicRoughness.png", ("packed", None)),
     ("BoomBox_baseColor.png", ("albedo", None)),
     ("metal_plate_diff_2k.jpg", ("albedo", None)),              # a map word inside the name is the set's
+    ("Metal032_2K-PNG_Color.png", ("albedo", None)),            # ... also with the set's number on it
+    ("Metal032_2K-PNG_NormalGL.png", ("normal", "gl")),
+    ("PaintedMetal004_1K-JPG_Roughness.jpg", ("roughness", None)),
+    ("rusty_metal_02_diff_1k.jpg", ("albedo", None)),
+    ("rusty_metal_02_nor_gl_1k.png", ("normal", "gl")),
     ("notes_gl.png", None),                  # a convention word after something that is no normal map
     ("bricks2.jpg", None),
 ])
@@ -171,6 +176,18 @@ def test_learnopengl_names_a_set_by_its_bare_name_and_its_normals_stored_dx(rend
                             render(renderer, material=str(heights)))[1] < 0.3
 
 
+def test_a_preview_named_after_the_set_is_not_taken_for_its_albedo(tmp_path):
+    """ambientCG ships "Bricks076.png", a picture of the material, beside its maps: named as the
+    set is, like LearnOpenGL's bare albedo, but not the maps' size."""
+    names = {"height": "Bricks076_1K-PNG_Displacement.png", "normal": "Bricks076_1K-PNG_NormalGL.png"}
+    for side, albedo in ((SIZE // 2, None), (SIZE, "Bricks076.png")):
+        folder = write_set(tmp_path / f"set{side}", names)
+        iio.imwrite(folder / "Bricks076.png", np.zeros((side, side, 3), np.uint8))
+        found = find_material(folder)
+        assert (found.albedo.name if found.albedo else None) == albedo
+        assert albedo or "ignored: Bricks076.png" in found.describe()
+
+
 def test_a_set_without_a_height_map_is_flat_and_says_so(renderer, tmp_path):
     level = np.ones((SIZE, SIZE))   # the normals of write_set come from this height: the same in both sets
     names = {"albedo": "albedo.png", "normal": "normal.png", "roughness": "roughness.png"}   # LearnOpenGL's PBR sets
@@ -178,8 +195,8 @@ def test_a_set_without_a_height_map_is_flat_and_says_so(renderer, tmp_path):
     found = find_material(flat, normal_convention="gl")
     assert found.height is None and "height    none: a flat surface" in found.describe()
     with_height = write_set(tmp_path / "h", {**names, "height": "height.png"}, height=level)
-    assert image_difference(render(renderer, material=str(flat), normal_convention="gl"),
-                            render(renderer, material=str(with_height), normal_convention="gl")) == (0.0, 0.0)
+    assert image_difference(render(renderer, "relief", material=str(flat), normal_convention="gl"),
+                            render(renderer, "relief", material=str(with_height), normal_convention="gl")) == (0.0, 0.0)
     with pytest.raises(ParameterError, match="--height-invert"):
         Scene(material=str(flat), normal_convention="gl", height_invert=True).validated()
 
