@@ -554,15 +554,20 @@ def cmd_web(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     program, options = None, None
     if args.program:
+        from dataclasses import replace
+
         from .glsl_command import program_args, program_options
+        from .material import Light
+        from .well_known import COURSE_LIGHT
 
         args.files = args.program
         program, options = program_args(args), program_options(args, "naga")
+        if args.light == Light().position:   # the scene's default light: the program gets glsl's
+            program = replace(program, light=COURSE_LIGHT)
     from .renderer import Renderer
 
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)   # the maps are built on that device
-    out = export_web(args.output, scene, names, renderer=renderer, program=program, program_options=options,
-                     program_time=args.time)
+    out = export_web(args.output, scene, names, renderer=renderer, program=program, program_options=options)
     print(f"{out}/index.html: {len(names)} techniques; serve the folder (python -m http.server -d {out}) and "
           "open it in a browser with WebGPU")
     return 0

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ParameterError, ShaderError
+from .well_known import COURSE_LIGHT
 
 
 def add_parser(sub: argparse._SubParsersAction, vector: object, size: object) -> None:
     """Register ``glsl`` and its options."""
     from .camera import Camera
-    from .well_known import COURSE_LIGHT
 
     cam = Camera()
     p = sub.add_parser("glsl", help="run your own GLSL program: PROGRAM.vert PROGRAM.frag, or PROGRAM.frag alone",
@@ -74,6 +74,8 @@ class ProgramArgs:
     uniforms: dict[str, object] = field(default_factory=dict)
     textures: dict[str, str] = field(default_factory=dict)
     subroutines: dict[str, str] = field(default_factory=dict)
+    light: tuple[float, float, float] = COURSE_LIGHT   # lightPosition / u_light
+    time: float = 0.0                                  # iTime / u_time (the viewer's start)
 
 
 def split_files(files: list[str]) -> tuple[Path | None, Path]:
@@ -117,7 +119,8 @@ def program_args(args: argparse.Namespace) -> ProgramArgs:
     textures.update(_pairs(args.cubemap, "--cubemap"))
     if not all(math.isfinite(v) for v in args.light) or not math.isfinite(args.time):
         raise ParameterError("--light and --time must be finite numbers")
-    return ProgramArgs(vertex, fragment, uniforms, textures, _pairs(args.subroutine, "--subroutine"))
+    return ProgramArgs(vertex, fragment, uniforms, textures, _pairs(args.subroutine, "--subroutine"),
+                       tuple(args.light), float(args.time))
 
 
 def program_options(args: argparse.Namespace, compiler: str) -> object:
@@ -153,13 +156,13 @@ def cmd_glsl(args: argparse.Namespace) -> int:
     if args.view:
         from .program_viewer import run_viewer
 
-        return run_viewer(given, camera, program_options(args, compilers[0]), light=args.light, time=args.time,
-                          adapter=args.adapter, frames=args.frames, screenshot=args.screenshot, poll=args.poll)
+        return run_viewer(given, camera, program_options(args, compilers[0]), adapter=args.adapter,
+                          frames=args.frames, screenshot=args.screenshot, poll=args.poll)
     runner = runner_for(get_gpu(args.adapter))
     results = {}
     for compiler in compilers:
         results[compiler] = runner.render(translation, camera, program_options(args, compiler), given.uniforms,
-                                          given.textures, light=args.light, time=args.time).color
+                                          given.textures, light=given.light, time=given.time).color
     if len(results) == 2:
         worst = int(np.abs(results["naga"].astype(int) - results["glslang"].astype(int)).max())
         if worst:

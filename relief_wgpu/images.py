@@ -277,13 +277,13 @@ def make_folder(folder: PathLike, what: str, remedy: str, error: type[ReliefErro
         raise error(f"{what} '{folder}' cannot be created ({exc.strerror or exc}): {remedy}") from None
 
 
-def _new_file_mode() -> int:
-    """The permissions a plainly created file would get under the umask."""
-    # mkstemp creates 0600 files; outputs should look like any other file the
+def new_mode(folder: bool = False) -> int:
+    """The permissions a plainly created file (or folder) would get under the umask."""
+    # mkstemp creates 0600 files and mkdtemp 0700 folders; outputs should look like any other the
     # user writes. There is no way to read the umask without setting it.
     mask = os.umask(0o022)
     os.umask(mask)
-    return 0o666 & ~mask
+    return (0o777 if folder else 0o666) & ~mask
 
 
 TEMP_GLOB = ".*.tmp.*"   # the temporary files atomic_write makes
@@ -350,7 +350,7 @@ def atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> N
     os.close(fd)
     try:
         write(tmp)
-        mode = p.stat().st_mode & 0o7777 if p.is_file() else _new_file_mode()
+        mode = p.stat().st_mode & 0o7777 if p.is_file() else new_mode()
         os.chmod(tmp, mode)
         os.replace(tmp, p)
     except BaseException as exc:

@@ -854,7 +854,10 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         raise MeshError(f"{path}: {exc}") from None
 
 
-def make_mesh(spec: str | os.PathLike[str], subdiv: int = 64) -> Mesh:
+GRID_SUBDIV = 64   # the grid's cells per side where no caller chooses (a course program's mesh)
+
+
+def make_mesh(spec: str | os.PathLike[str], subdiv: int = GRID_SUBDIV) -> Mesh:
     """Build a mesh from a name in :data:`MESH_NAMES` or load a ``.obj`` path.
 
     ``subdiv`` is the grid's cell count per side and is used by the grid

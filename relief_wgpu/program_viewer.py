@@ -68,13 +68,11 @@ def banner(image: np.ndarray, message: str) -> np.ndarray:
 class ProgramViewer:
     """The window's state: the last good program, the error of the last try, the camera."""
 
-    def __init__(self, given: ProgramArgs, camera: Camera, options: ProgramOptions, light: tuple[float, float, float],
-                 time_offset: float, adapter: str | None, canvas: object, poll: float) -> None:
+    def __init__(self, given: ProgramArgs, camera: Camera, options: ProgramOptions, adapter: str | None,
+                 canvas: object, poll: float) -> None:
         self.given = given
         self.camera = camera
         self.options = options
-        self.light = light
-        self.time_offset = time_offset
         self.gpu = get_gpu(adapter)
         self.runner = runner_for(self.gpu)
         self.canvas = canvas
@@ -127,7 +125,7 @@ class ProgramViewer:
         width, height = self.canvas.get_physical_size()
         camera = self.frame_camera(max(width, 1), max(height, 1))
         return self.runner.draw(translation, camera, self.options, self.given.uniforms, self.given.textures,
-                                light=self.light, time=self.time_offset + time.perf_counter() - self.started,
+                                light=self.given.light, time=self.given.time + time.perf_counter() - self.started,
                                 frame=self.frames)
 
     def draw(self) -> None:
@@ -167,8 +165,8 @@ class ProgramViewer:
             self.orbit.distance = min(max(self.orbit.distance * (1.1 if event.get("dy", 0) > 0 else 0.9), 0.05), 50)
 
 
-def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, light: tuple[float, float, float],
-               time: float, adapter: str | None, frames: int | None, screenshot: str | None, poll: float) -> int:
+def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, adapter: str | None,
+               frames: int | None, screenshot: str | None, poll: float) -> int:
     """Open the window and draw until it is closed (or for ``frames`` frames); returns the exit status."""
     if screenshot:
         images.check_png_output(screenshot, "--screenshot")
@@ -177,7 +175,7 @@ def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, ligh
     if not (math.isfinite(poll) and poll > 0):
         raise ReliefError(f"--poll must be a positive number of seconds (got {poll})")
     canvas, loop = open_window(camera.width, camera.height, continuous=True)
-    viewer = ProgramViewer(given, camera, options, light, time, adapter, canvas, poll)
+    viewer = ProgramViewer(given, camera, options, adapter, canvas, poll)
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     signals = Signals(canvas, loop)
 

@@ -34,8 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import images, shaders
 from . import mesh as meshes
-from . import shaders
 from .camera import Camera
 from .errors import ParameterError, ShaderError
 from .glsl_command import ProgramArgs
@@ -129,8 +129,8 @@ def _write_texture(out: Path, name: str, gpu: Gpu, texture: object, dimension: s
             TEXEL[texture.format][0] * np.dtype(TEXEL[texture.format][1]).itemsize}
 
 
-def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera, options: ProgramOptions,
-             time: float) -> tuple[dict, list[shaders.Source]]:
+def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera,
+             options: ProgramOptions) -> tuple[dict, list[shaders.Source]]:
     """The manifest entry of a GLSL program run through the course dialect as ``relief-wgpu glsl``
     runs it (its uniforms, textures and subroutines; the course light), and its two translated
     sources to turn into WGSL."""
@@ -138,7 +138,8 @@ def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera, options:
     from .program import runner_for
 
     translation = dialect(program.vertex, program.fragment, program.subroutines)
-    draw = runner_for(gpu).prepare(translation, camera, options, program.uniforms, program.textures, time=time)
+    draw = runner_for(gpu).prepare(translation, camera, options, program.uniforms, program.textures,
+                                   light=program.light, time=program.time)
     blocks = {}
     for stage, binding in (("vert", 0), ("frag", 1)):
         if stage in draw.blocks:
@@ -148,7 +149,7 @@ def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera, options:
         "name": f"program: {program.fragment.stem}",
         "vertex": "shaders/program.vertex.wgsl", "fragment": "shaders/program.fragment.wgsl",
         "fullscreen": translation.interface.fullscreen,
-        "mesh": None if translation.interface.fullscreen else _mesh_files(out, options.mesh, 0),
+        "mesh": None if translation.interface.fullscreen else _mesh_files(out, options.mesh, meshes.GRID_SUBDIV),
         "vertexLayout": meshes.vertex_buffer_layout(translation.interface.attributes),
         "bindGroups": [[{k: (int(v) if k == "visibility" else v) for k, v in e.items()} for e in entries]
                        for entries in draw.entries],
@@ -180,7 +181,7 @@ def _values(dtype: np.dtype, packed: bytes) -> dict[str, list[float]]:
 
 def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = None,
                renderer: Renderer | None = None, program: ProgramArgs | None = None,
-               program_options: ProgramOptions | None = None, program_time: float = 0.0) -> Path:
+               program_options: ProgramOptions | None = None) -> Path:
     """Write the page of ``scene`` for ``techniques`` (default: the whole registry) into ``out``;
     with ``program`` (its files, uniforms, textures: glsl_command.program_args), also that GLSL
     program, run through the course dialect as ``relief-wgpu glsl`` runs it. The folder is
@@ -192,10 +193,11 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         building = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+        building.chmod(images.new_mode(folder=True))   # a page to serve: readable as any folder
     except OSError as exc:
         raise ParameterError(f"-o {out}: cannot create a folder there ({exc.strerror or exc})") from None
     try:
-        _export(building, scene, techniques, renderer, program, program_options, program_time)
+        _export(building, scene, techniques, renderer, program, program_options)
         if out.exists():
             shutil.rmtree(out)
         building.rename(out)
@@ -206,7 +208,7 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
 
 
 def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Renderer | None,
-            program: ProgramArgs | None, program_options: ProgramOptions | None, program_time: float) -> None:
+            program: ProgramArgs | None, program_options: ProgramOptions | None) -> None:
     names = techniques or [t.name for t in REGISTRY]
     for name in names:
         get_technique(name)
@@ -233,7 +235,7 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
     program_entry = None
     if program:
         program_entry, program_sources = _program(out, renderer.gpu, program, scene.camera,
-                                                  program_options or ProgramOptions(), program_time)
+                                                  program_options or ProgramOptions())
         sources += program_sources
         for stage in ("vertex", "fragment"):
             files[("program", stage)] = program_entry[stage]

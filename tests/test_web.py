@@ -148,3 +148,23 @@ def test_a_failed_export_leaves_no_half_written_page(renderer, tmp_path, monkeyp
     with pytest.raises(web_export.ShaderError):
         export_web(tmp_path / "page", Scene(camera=CAMERA), ["texture"], renderer=renderer)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_command_line_exports_a_program_with_its_light_mesh_and_a_readable_folder(tmp_path):
+    """`web --program` draws the program as `glsl` would: with --light (it had the course light
+    whatever was given), on --mesh grid (it stopped: "grid subdivision must be >= 1"); the page
+    folder is made readable as any other (mkdtemp's 0700 could not be served)."""
+    from relief_wgpu import images
+    from relief_wgpu.cli import main
+
+    course = Path(__file__).parents[1] / "glsl" / "course"
+    out = tmp_path / "page"
+    args = ["web", "-o", str(out), "-t", "texture", "--size", "32", "--mesh", "grid",
+            "--program", str(course / "bump.vert"), str(course / "bump.frag")]
+    assert main([*args, "--light", "3,0.5,0"]) == 0
+    lit = (out / "maps" / "program-block-0.bin").read_bytes()
+    assert np.array([3.0, 0.5, 0.0], np.float32).tobytes() in lit          # lightPosition
+    assert json.loads((out / "manifest.json").read_text())["program"]["mesh"]["key"] == "grid-64"
+    assert out.stat().st_mode & 0o777 == images.new_mode(folder=True)
+    assert main(args) == 0
+    assert np.array([3.0, 0.5, 0.0], np.float32).tobytes() not in (out / "maps" / "program-block-0.bin").read_bytes()
