@@ -51,7 +51,6 @@ class Panel:
 
         self.viewer = viewer
         self.imgui = ImguiRenderer(viewer.renderer.gpu.device, viewer.canvas, render_target_format=viewer.format)
-        self.imgui.set_gui(self.build)
         self.visible = True
         self.rects: dict[str, tuple[float, float, float, float]] = {}   # widget -> (x0, y0, x1, y1)
         # The panel is drawn into a texture of its own size, again only after input (and the few
@@ -72,12 +71,6 @@ class Panel:
         # ImGui sees input only in a frame it draws; the viewer's canvas draws on demand.
         self.busy_frames = 3
         self.viewer.canvas.request_draw()
-
-    def wants_pointer(self) -> bool:
-        """Whether the pointer is over the panel (so drags there do not orbit the camera)."""
-        from imgui_bundle import imgui
-
-        return self.visible and imgui.get_io().want_capture_mouse
 
     def _remember(self, name: str, framed: bool = True) -> None:
         """Keep the last widget's rectangle: its frame (the slider or box, without the label)."""

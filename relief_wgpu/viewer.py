@@ -45,7 +45,7 @@ KEYS = {
     "i": "HUD on / off (technique, parameters, ms/frame)",
     "x": "error view: each pixel's uv error in texels against the exact tracer, mean / p95 / hit-miss",
     "g": "parameter panel on / off (the [gui] extra)",
-    "k": "step heat map: each pixel's height fetches, 0 to the frame's maximum",
+    "k": "step heat map: each pixel's height fetches, 0 to the frame's 99th percentile",
     "Esc / q": "quit",
     "r": "reset the view and parameters",
     "h": "print this list",
@@ -151,10 +151,12 @@ class Blitter:
     def draw_overlays(self, rpass: object, compiler: str,
                       overlays: tuple[tuple[object, int, int, int, int] | None, ...]) -> None:
         """Blend each overlay (view, x, y, width, height) over its rectangle, in an open render pass."""
-        for k, overlay in enumerate(o for o in overlays if o is not None):
+        layout, pipeline = self._pipeline(compiler, blend=True)
+        rpass.set_pipeline(pipeline)
+        for k, overlay in enumerate(overlays):   # k by slot, so hiding one keeps the others' bind groups
+            if overlay is None:
+                continue
             view, x, y, width, height = overlay
-            layout, pipeline = self._pipeline(compiler, blend=True)
-            rpass.set_pipeline(pipeline)
             rpass.set_bind_group(0, self._group(f"{compiler}+overlay{k}", layout, view))
             rpass.set_viewport(x, y, width, height, 0, 1)   # only the overlay's pixels pay for the blend
             rpass.draw(3)
@@ -468,10 +470,7 @@ class Viewer:
 
     def on_event(self, event: dict) -> None:
         """rendercanvas event handler: keys, drags and the wheel."""
-        kind = event["event_type"]
-        if kind.startswith(("pointer", "wheel")) and self.panel is not None and self.panel.wants_pointer() \
-                and self.drag is None:
-            return  # the panel's
+        kind = event["event_type"]   # what the panel takes, ImguiRenderer's handlers stop before here
         if kind == "key_down":
             self.on_key(event["key"], tuple(event.get("modifiers", ())))
         elif kind == "pointer_down":

@@ -229,6 +229,10 @@ def test_heat_map_and_split_choice(renderer, capsys):
     assert viewer.heat_mode and "step heat map: on" in capsys.readouterr().out
     image = heat_image(np.array([[np.nan, 0.0], [5.0, 10.0]], np.float32))
     assert tuple(image[0, 0, :3]) == BOTH_MISS and image[1, 1, 0] > 200 and image[0, 1, 2] > 60   # red at the top
+    # The scale is the 99th percentile, not the maximum: one grazing pixel does not turn the rest blue.
+    steps = np.r_[np.arange(200.0), 1e4].astype(np.float32)[None, :]
+    scaled = heat_image(steps)
+    assert np.array_equal(scaled[0, 198, :3], scaled[0, 200, :3]) and scaled[0, 198, 0] > 200
     viewer.set_compare("cone")
     assert viewer.compare == "cone" and viewer.split is not None
     viewer.set_compare(None)

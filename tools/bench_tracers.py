@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from relief_wgpu.accuracy import view_camera
+from relief_wgpu.accuracy import VIEW_ANGLES, view_camera
 from relief_wgpu.bench import alternated_medians, scene_ms
 from relief_wgpu.renderer import Renderer, Scene
 
@@ -26,7 +26,7 @@ def main() -> None:
     renderer = Renderer()
     print(f"{renderer.gpu.name}; {args.size}², bricks, alternated medians of {args.rounds} rounds; ms and x {names[0]}")
     print("angle  " + "  ".join(f"{n:>12}" for n in names))
-    for angle in (30.0, 60.0, 80.0):
+    for angle in VIEW_ANGLES:
         camera = view_camera(angle, args.size)
         ms = alternated_medians({n: (lambda n=n, c=camera: scene_ms(renderer, Scene(technique=n, camera=c)))
                                  for n in names}, args.rounds)
