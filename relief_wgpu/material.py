@@ -244,24 +244,53 @@ class MaterialMaps:
     window: object | None = None    # the window max-mip (rgba: one max per direction), max-mip levels
 
 
+# The Material group's textures (bindings 2 on, in BIND_GROUPS' order): the MaterialMaps field
+# each binds, and the format of the 1x1 stand-in bound where a scene has no such map ("height":
+# the height map's own, height_format()). The renderer's bind group and the web page read this.
+MATERIAL_TEXTURES: dict[str, tuple[str, str]] = {
+    "albedoMap": ("albedo", "rgba8unorm"),
+    "heightMap": ("height", "height"),
+    "normalMap": ("normal", "rgba8unorm"),
+    "offsetMap": ("offset", "rgba8unorm"),
+    "coneMap": ("cone", "rgba32float"),
+    "distanceMap": ("distance", "r32float"),
+    "environmentMap": ("environment", "rgba16float"),
+    "maxMipMap": ("maxmip", "r32float"),
+    "relaxedConeMap": ("relaxed", "rg32float"),
+    "environmentPlanar": ("environment_planar", "rgba16float"),
+    "surfaceMap": ("surface", "rgba8unorm"),
+    "patchMap": ("patches", "rgba32float"),
+    "windowMaxMap": ("window", "rgba32float"),
+}
+
+
+def material_textures() -> list[tuple[int, str, str, str]]:
+    """(binding, name, MaterialMaps field, view dimension) of each texture of the Material group."""
+    entries = BIND_GROUPS[1][1]
+    return [(binding, name, MATERIAL_TEXTURES[name][0], dimension)
+            for binding, (name, kind, _, dimension) in enumerate(entries) if kind == "texture"]
+
+
+def placeholder_format(gpu: Gpu, name: str) -> str:
+    """The format of the stand-in for texture ``name`` of the Material group."""
+    fmt = MATERIAL_TEXTURES[name][1]
+    return height_format(gpu) if fmt == "height" else fmt
+
+
 def placeholder_textures(gpu: Gpu) -> dict[str, object]:
-    """1x1 stand-ins for the maps a technique does not use (zeros; the cube has 6 layers)."""
+    """1x1 stand-ins (zeros) for the maps a scene does not have, by Material texture name (a cube's
+    has 6 layers, a volume's is 3-D)."""
     import wgpu
 
-    usage = wgpu.TextureUsage.TEXTURE_BINDING
-    fmt = height_format(gpu)
-    device = gpu.device
-    return {
-        "rgba": device.create_texture(size=(1, 1, 1), format="rgba8unorm", usage=usage, label="placeholder"),
-        "float": device.create_texture(size=(1, 1, 1), format=fmt, usage=usage, label="placeholder"),
-        "r32": device.create_texture(size=(1, 1, 1), format="r32float", usage=usage, label="placeholder"),
-        "rgba32": device.create_texture(size=(1, 1, 1), format="rgba32float", usage=usage, label="placeholder"),
-        "rg32": device.create_texture(size=(1, 1, 1), format="rg32float", usage=usage, label="placeholder"),
-        "rgba16": device.create_texture(size=(1, 1, 1), format="rgba16float", usage=usage, label="placeholder"),
-        "r32volume": device.create_texture(size=(1, 1, 1), format="r32float", dimension="3d", usage=usage,
-                                           label="placeholder"),
-        "cube": device.create_texture(size=(1, 1, 6), format="rgba16float", usage=usage, label="placeholder"),
-    }
+    made: dict[tuple[str, str], object] = {}
+    for _, name, _, dimension in material_textures():
+        key = (placeholder_format(gpu, name), dimension)
+        if key not in made:
+            made[key] = gpu.device.create_texture(
+                size=(1, 1, 6 if dimension == "cube" else 1), format=key[0],
+                dimension="3d" if dimension == "3d" else "2d", usage=wgpu.TextureUsage.TEXTURE_BINDING,
+                label="placeholder")
+    return {name: made[(placeholder_format(gpu, name), dimension)] for _, name, _, dimension in material_textures()}
 
 
 def create_sampler(gpu: Gpu, repeat: bool) -> object:

@@ -46,6 +46,7 @@ from .material import (
     MaterialMaps,
     MaterialParams,
     create_sampler,
+    material_textures,
     pack_frame,
     pack_object,
     placeholder_textures,
@@ -612,28 +613,12 @@ class Renderer:
         return self._planar[key]
 
     def _material_group(self, maps: MaterialMaps, params_buffer: object, repeat: bool) -> object:
-        ph = self._placeholders
-
-        def view(texture: object | None, fallback: str, dimension: str = "2d") -> object:
-            return (texture or ph[fallback]).create_view(dimension=dimension)
-
         entries = [
             {"binding": 0, "resource": {"buffer": params_buffer, "offset": 0, "size": MATERIAL_BYTES}},
             {"binding": 1, "resource": self._samplers[repeat]},
-            {"binding": 2, "resource": view(maps.albedo, "rgba")},
-            {"binding": 3, "resource": view(maps.height, "float")},
-            {"binding": 4, "resource": view(maps.normal, "rgba")},
-            {"binding": 5, "resource": view(maps.offset, "rgba")},
-            {"binding": 6, "resource": view(maps.cone, "rgba32")},
-            {"binding": 7, "resource": view(maps.distance, "r32volume", "3d")},
-            {"binding": 8, "resource": view(maps.environment, "cube", "cube")},
-            {"binding": 9, "resource": view(maps.maxmip, "r32")},
-            {"binding": 10, "resource": view(maps.relaxed, "rg32")},
-            {"binding": 11, "resource": view(maps.environment_planar, "rgba16")},
-            {"binding": 12, "resource": view(maps.surface, "rgba")},
-            {"binding": 13, "resource": view(maps.patches, "rgba32")},
-            {"binding": 14, "resource": view(maps.window, "rgba32")},
-        ]
+        ] + [{"binding": binding,
+              "resource": (getattr(maps, field) or self._placeholders[name]).create_view(dimension=dimension)}
+             for binding, name, field, dimension in material_textures()]
         return self.gpu.device.create_bind_group(layout=self.layouts.material, entries=entries)
 
     def target(self, width: int, height: int, aux: bool = True) -> OffscreenTarget:

@@ -48,8 +48,10 @@ from .material import (
     OBJECT_DTYPE,
     block_layout,
     layout_entries,
+    material_textures,
     pack_frame,
     pack_object,
+    placeholder_format,
 )
 from .program import ProgramOptions
 from .renderer import BACKGROUND, Renderer, Scene, aux_defines
@@ -245,24 +247,14 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
 
     # Maps: the one material every technique of the scene shares, all its maps built by now.
     material = draws[names[-1]].material
-    if any(renderer.draw_inputs(s).material is not material for s in scenes.values()):
+    if any(draw.material is not material for draw in draws.values()):
         raise ParameterError("the maps of these techniques do not fit the renderer's material cache together: "
                              "export fewer techniques (-t) at a time")
-    maps = material.maps
-    bindings = {"albedoMap": (maps.albedo, "2d"), "heightMap": (maps.height, "2d"), "normalMap": (maps.normal, "2d"),
-                "offsetMap": (maps.offset, "2d"), "coneMap": (maps.cone, "2d"), "distanceMap": (maps.distance, "3d"),
-                "environmentMap": (maps.environment, "cube"), "maxMipMap": (maps.maxmip, "2d"),
-                "relaxedConeMap": (maps.relaxed, "2d"), "environmentPlanar": (maps.environment_planar, "2d"),
-                "surfaceMap": (maps.surface, "2d"), "patchMap": (maps.patches, "2d"),
-                "windowMaxMap": (maps.window, "2d")}
     textures = {}
-    for binding, (texture, dimension) in bindings.items():
+    for _, binding, field, dimension in material_textures():
+        texture = getattr(material.maps, field)
         if texture is None:
-            placeholder = {"coneMap": "rgba32float", "distanceMap": "r32float", "maxMipMap": "r32float",
-                           "relaxedConeMap": "rg32float", "environmentMap": "rgba16float",
-                           "environmentPlanar": "rgba16float", "patchMap": "rgba32float",
-                           "windowMaxMap": "rgba32float"}
-            textures[binding] = {"placeholder": True, "format": placeholder.get(binding, "rgba8unorm"),
+            textures[binding] = {"placeholder": True, "format": placeholder_format(renderer.gpu, binding),
                                  "dimension": dimension}
         else:
             textures[binding] = _write_texture(out, binding, renderer.gpu, texture, dimension)
