@@ -220,15 +220,18 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
     (out / "maps").mkdir(parents=True, exist_ok=True)
     (out / "shaders").mkdir(exist_ok=True)
 
-    # Shaders: the renderer's sources with its pipelines' defines (colour only: no aux targets).
+    # Shaders: the renderer's sources with its pipelines' defines (colour only: no aux targets);
+    # a vertex shader, which takes none, once for all the techniques that share it.
     sources, files = [], {}
     for name, draw in draws.items():
         technique = draw.technique
         defines = {**aux_defines(False), **draw.constants}
         for stage, path in (("vertex", technique.vertex), ("fragment", technique.fragment)):
-            source = shaders.preprocess(path, defines if stage == "fragment" else None)
-            sources.append(replace(source, name=f"{name}.{stage}"))
-            files[(name, stage)] = f"shaders/{name}.{stage}.wgsl"
+            shader = f"{Path(path).stem if stage == 'vertex' else name}.{stage}"
+            if f"shaders/{shader}.wgsl" not in files.values():
+                source = shaders.preprocess(path, defines if stage == "fragment" else None)
+                sources.append(replace(source, name=shader))
+            files[(name, stage)] = f"shaders/{shader}.wgsl"
     skybox = scene.envmap is not None and scene.env.skybox
     if skybox:
         for stage, path in (("vertex", "skybox.vert"), ("fragment", "skybox.frag")):
@@ -242,8 +245,8 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
         for stage in ("vertex", "fragment"):
             files[("program", stage)] = program_entry[stage]
     wgsl = translate(sources)
-    for (name, stage), file in files.items():
-        (out / file).write_text(wgsl[f"{name}.{stage}"])
+    for file in set(files.values()):
+        (out / file).write_text(wgsl[Path(file).name.removesuffix(".wgsl")])
 
     # Maps: the one material every technique of the scene shares, all its maps built by now.
     material = draws[names[-1]].material
