@@ -294,7 +294,7 @@ def check_normal_convention(material: MaterialSet, height: np.ndarray, normal: n
 
     Both are compared on a common grid of at most 256² samples; the test only speaks where the
     height has slopes and the two agree or disagree clearly (|correlation| > 0.5)."""
-    step = max(1, max(height.shape) // 256)
+    step = max(1, max(normal.shape[:2]) // 256)   # the grid strides the normal map
     rows, cols = normal.shape[0] // step * step, normal.shape[1] // step * step
     if rows < 4 or cols < 4:
         return

@@ -265,12 +265,13 @@ class _Material:
     params_buffer: object
     bind_group: object
     surface_maps: tuple[str, ...] = ()   # what the surface map holds (MaterialParams.surface_maps)
+    supplied_normal: bool = False        # maps.normal is the set's own (its source's), not derived here
 
     @property
     def bytes(self) -> int:
         """GPU bytes of the maps made for this material alone (not its source's, nor the shared maps)."""
         m = self.maps
-        return textures_bytes([m.normal, m.offset, m.distance])
+        return textures_bytes([m.offset, m.distance] + ([] if self.supplied_normal else [m.normal]))
 
 
 @dataclass
@@ -507,7 +508,8 @@ class Renderer:
                 size=MATERIAL_BYTES, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST, label="Material"
             )
             group = self._material_group(maps, params_buffer, repeat)
-            self._materials[key] = _Material(maps, sources.size, params_buffer, group, sources.surface_maps)
+            self._materials[key] = _Material(maps, sources.size, params_buffer, group, sources.surface_maps,
+                                             supplied_normal=sources.normal is not None)
         material = self._materials[key]
         needs = set(technique.maps)
         changed = False
