@@ -260,6 +260,8 @@ def parse_shard(text: str) -> tuple[int, int]:
         index, count = (int(part) for part in text.split("/"))
     except ValueError:
         raise ParameterError(f"--shard must be I/N, e.g. 0/4 (got {text!r})") from None
+    if count < 1:
+        raise ParameterError(f"--shard {text}: N is the number of shards, at least 1")
     if not 0 <= index < count:
         raise ParameterError(f"--shard {text}: I must be between 0 and N - 1 = {count - 1}")
     return index, count
@@ -271,10 +273,15 @@ def item_groups(job: Job) -> list[list[Item]]:
     depends on the job file alone, so every shard of every run splits alike."""
     if not (job.gif or job.mp4):
         return [[item] for item in job.items]
+    return list(_turntable_frames(job).values())
+
+
+def _turntable_frames(job: Job) -> dict[tuple[str, str], list[Item]]:
+    """The job's items by turntable: (scene name, technique) -> its views in order."""
     groups: dict[tuple[str, str], list[Item]] = {}
     for item in job.items:
         groups.setdefault((item.scene_name, item.technique), []).append(item)
-    return list(groups.values())
+    return groups
 
 
 def shard(job: Job, index: int, count: int) -> Job:
@@ -288,12 +295,11 @@ def turntables(job: Job, report: Report) -> None:
     """The job's turntables (GIF and/or MP4 per scene x technique) from the PNGs on disk; a turntable
     with a frame missing is a failure that names the frame."""
     kinds = [kind for kind, wanted in (("gif", job.gif), ("mp4", job.mp4)) if wanted]
-    groups: dict[tuple[str, str], list[Item]] = {}
-    for item in job.items:
-        groups.setdefault((item.scene_name, item.technique), []).append(item)
+    if not kinds:
+        return
     import imageio.v3 as iio
 
-    for (scene_name, technique), items in groups.items():
+    for (scene_name, technique), items in _turntable_frames(job).items():
         missing = [item.path.name for item in items if not item.path.is_file()]
         for kind in kinds:
             path = job.out_dir / f"{scene_name}-{technique}.{kind}"

@@ -526,7 +526,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
 
             report = run_ray_job(job, address=args.ray, actors=args.actors, resume=args.resume, quiet=args.quiet,
                                  adapter=args.adapter, compiler=args.compiler)
-            mode = f"Ray, {report.actors} actors"
+            mode = f"Ray, {report.actors} actor{'s' if report.actors != 1 else ''}"
         else:
             renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
             report = run_job(job, renderer, resume=args.resume, quiet=args.quiet, overlap=not args.no_overlap,

@@ -181,8 +181,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
 
 def _finish(job: Job, report: RayReport, start: float) -> RayReport:
     """The report of a run begun at ``start``, after the job's turntables (from the PNGs)."""
-    if job.gif or job.mp4:
-        turntables(job, report)
+    turntables(job, report)
     report.seconds = time.perf_counter() - start
     return report
 

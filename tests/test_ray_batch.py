@@ -58,6 +58,8 @@ def test_bad_shards_are_refused():
     for text in ("3/3", "-1/2", "1", "a/b"):
         with pytest.raises(ParameterError, match="--shard"):
             parse_shard(text)
+    with pytest.raises(ParameterError, match="N is the number of shards, at least 1"):
+        parse_shard("0/0")
 
 
 def test_shards_then_assemble_equal_one_run(tmp_path, renderer, capsys):
