@@ -91,12 +91,11 @@ class _Bound:
 @dataclass
 class ProgramDraw:
     """What one draw of a program binds: each stage's packed uniform block, the two bind groups'
-    layout entries and resources, the pipeline, and (binding, texture, view dimension) per sampler."""
+    layout entries and the groups, the pipeline, and (binding, texture, view dimension) per sampler."""
 
     blocks: dict[str, np.ndarray]
     entries: tuple[list[dict], list[dict]]
-    resources: tuple[list[dict], list[dict]]
-    layouts: list[object]
+    groups: tuple[object, object]
     pipeline: object
     textures: list[tuple[int, object, str]]
 
@@ -112,6 +111,9 @@ class ProgramRunner:
     _samplers: dict[str, object] = field(default_factory=dict)
     _pipelines: dict[tuple, tuple[list[object], object]] = field(default_factory=dict)
     _targets: dict[tuple[int, int, str], tuple[object, object]] = field(default_factory=dict)
+    # Made once and rewritten each frame: a window draws the same program again and again.
+    _uniforms: dict[tuple[str, int], object] = field(default_factory=dict)
+    _groups: dict[tuple, tuple[object, object]] = field(default_factory=dict)
 
     def modules(self, translation: Translation, compiler: str) -> tuple[object, object]:
         """(vertex, fragment) shader modules, compiled once per source and compiler."""
@@ -229,8 +231,6 @@ class ProgramRunner:
         texture (kept until a draw of another size): a window shows it without reading it back."""
         draw = self.prepare(translation, camera, options, uniforms, textures, light, time, frame, mouse)
         device = self.gpu.device
-        groups = [device.create_bind_group(layout=draw.layouts[0], entries=draw.resources[0]),
-                  device.create_bind_group(layout=draw.layouts[1], entries=draw.resources[1])]
         color, depth = self._target(camera.width, camera.height, options.target_format)
         encoder = device.create_command_encoder()
         rpass = encoder.begin_render_pass(
@@ -240,8 +240,8 @@ class ProgramRunner:
                                       "depth_load_op": "clear", "depth_store_op": "store"},
         )
         rpass.set_pipeline(draw.pipeline)
-        rpass.set_bind_group(0, groups[0])
-        rpass.set_bind_group(1, groups[1])
+        rpass.set_bind_group(0, draw.groups[0])
+        rpass.set_bind_group(1, draw.groups[1])
         if translation.interface.fullscreen:
             rpass.draw(3)
         else:
@@ -273,15 +273,18 @@ class ProgramRunner:
         blocks = pack_blocks(interface, uniforms or {}, info)
         device = self.gpu.device
         stages = wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT
-        entries0, resources0 = [], []
+        entries0, buffers = [], []
         for stage, binding in (("vert", 0), ("frag", 1)):
             if stage in blocks:
-                buffer = device.create_buffer_with_data(data=blocks[stage], usage=wgpu.BufferUsage.UNIFORM)
+                key = (stage, blocks[stage].nbytes)
+                if key not in self._uniforms:
+                    self._uniforms[key] = device.create_buffer(
+                        size=blocks[stage].nbytes, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+                device.queue.write_buffer(self._uniforms[key], 0, blocks[stage])
                 entries0.append({"binding": binding, "visibility": stages, "buffer": {}})
-                resources0.append({"binding": binding, "resource": {"buffer": buffer, "offset": 0,
-                                                                    "size": blocks[stage].size}})
+                buffers.append((binding, self._uniforms[key]))
         sampler = self._sampler(options.wrap)
-        entries1, resources1, views = [], [], []
+        entries1, views = [], []
         for texture in interface.textures:
             binding = interface.texture_binding(texture.name)
             dimension = {"rect": "2d"}.get(texture.kind, texture.kind)
@@ -290,12 +293,27 @@ class ProgramRunner:
                 "sample_type": "unfilterable-float" if float32 else "float", "view_dimension": dimension}})
             entries1.append({"binding": binding + 1, "visibility": stages,
                              "sampler": {"type": "non-filtering" if float32 else "filtering"}})
-            resources1.append({"binding": binding,
-                               "resource": bound[texture.name].texture.create_view(dimension=dimension)})
-            resources1.append({"binding": binding + 1, "resource": sampler})
             views.append((binding, bound[texture.name].texture, dimension))
         layouts, pipeline = self._pipeline(translation, options, entries0, entries1)
-        return ProgramDraw(blocks, (entries0, entries1), (resources0, resources1), layouts, pipeline, views)
+        return ProgramDraw(blocks, (entries0, entries1), self._bind_groups(layouts, buffers, views, sampler),
+                           pipeline, views)
+
+    def _bind_groups(self, layouts: list[object], buffers: list[tuple[int, object]],
+                     views: list[tuple[int, object, str]], sampler: object) -> tuple[object, object]:
+        """The two bind groups of these resources, made once per set of them."""
+        key = (tuple(layouts), tuple(buffers), tuple(views), sampler)   # the objects: none is freed meanwhile
+        if key not in self._groups:
+            device = self.gpu.device
+            if len(self._groups) >= 32:   # programs edited in a long session: keep the recent ones
+                self._groups.pop(next(iter(self._groups)))
+            uniforms = [{"binding": b, "resource": {"buffer": buffer, "offset": 0, "size": buffer.size}}
+                        for b, buffer in buffers]
+            samplers = [entry for b, texture, dimension in views
+                        for entry in ({"binding": b, "resource": texture.create_view(dimension=dimension)},
+                                      {"binding": b + 1, "resource": sampler})]
+            self._groups[key] = (device.create_bind_group(layout=layouts[0], entries=uniforms),
+                                 device.create_bind_group(layout=layouts[1], entries=samplers))
+        return self._groups[key]
 
     def _pipeline(self, translation: Translation, options: ProgramOptions, entries0: list[dict],
                   entries1: list[dict]) -> tuple[list[object], object]:
