@@ -97,10 +97,18 @@ def test_a_live_parameter_repacks_the_material_block(page, renderer):
 
 
 def test_the_manifest_carries_the_renderers_layouts(page):
-    from relief_wgpu.material import BIND_GROUPS, MATERIAL_DTYPE, block_layout
+    """The page binds by the manifest's names: they must be the shaders' own, binding by binding
+    (glsl/common/bindings.glsl), whatever the Python tables say."""
+    from relief_wgpu.material import MATERIAL_DTYPE, block_layout
 
     manifest = page.evaluate("window.relief.manifest")
-    assert [g["names"] for g in manifest["bindGroups"]] == [[b[0] for b in g[1]] for g in BIND_GROUPS]
+    declared: dict[int, dict[int, str]] = {}
+    text = (Path(__file__).parents[1] / "glsl" / "common" / "bindings.glsl").read_text()
+    for group, binding, kind, name in re.findall(r"layout\((?:std140, )?set = (\d), binding = (\d+)\) uniform "
+                                                 r"(\w+)(?: (\w+))?", text):
+        declared.setdefault(int(group), {})[int(binding)] = name or kind.lower()   # a block: its instance
+    assert [g["names"] for g in manifest["bindGroups"]] == [[names[b] for b in sorted(names)]
+                                                             for _, names in sorted(declared.items())]
     assert manifest["blocks"]["Material"] == json.loads(json.dumps(block_layout(MATERIAL_DTYPE)))
     assert [t["name"] for t in manifest["techniques"]] == [t.name for t in REGISTRY]
 
