@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -46,12 +49,15 @@ def test_shards_are_disjoint_stable_and_whole(tmp_path, extra):
     assert sum(len(p) for p in paths) == len(job.items) == 24
     assert set.union(*paths) == {item.path for item in job.items}
     assert all(not (a & b) for k, a in enumerate(paths) for b in paths[k + 1:])
-    again = [shard(load_job(job_file(tmp_path, tmp_path / "out", extra)), i, 3) for i in range(3)]
-    assert [[i.path for i in p.items] for p in again] == [[i.path for i in p.items] for p in parts]
+    # Stable: another process (another hash seed: no set or dict order may leak in) splits alike.
+    script = ("import sys; from relief_wgpu.batch import load_job, shard; job = load_job(sys.argv[1]); "
+              "print([[i.path.name for i in shard(job, k, 3).items] for k in range(3)])")
+    again = subprocess.run([sys.executable, "-c", script, job_file(tmp_path, tmp_path / "out", extra)],
+                           capture_output=True, text=True, timeout=120, env={**os.environ, "PYTHONHASHSEED": "7"})
+    assert again.stdout.strip() == str([[i.path.name for i in p.items] for p in parts]), again.stderr
     if extra:   # a turntable's views stay in one shard
         for group in item_groups(job):
-            assert sum(group[0].path in p for p in paths) == 1 and any(set(i.path for i in group) <= p
-                                                                        for p in paths)
+            assert any(set(i.path for i in group) <= p for p in paths)
 
 
 def test_bad_shards_are_refused():
