@@ -60,13 +60,15 @@ def distance_map_key(height: np.ndarray, scale: float, slices: int, wrap: bool) 
     return _key(height, DISTANCE_KERNELS, f"wrap={wrap}|scale={np.float32(scale)!r}|slices={slices}")
 
 
-def read_volume(gpu: Gpu, texture: object) -> np.ndarray:
-    """A 3-D r32float texture as a (slices, H, W) array."""
+def read_volume(gpu: Gpu, texture: object, channels: int = 1, dtype: type = np.float32) -> np.ndarray:
+    """A 3-D texture (level 0) as a (slices, H, W) array, (slices, H, W, channels) with several."""
     cols, rows, slices = texture.size
+    texel = channels * np.dtype(dtype).itemsize
     data = gpu.device.queue.read_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
-                                         {"offset": 0, "bytes_per_row": cols * 4, "rows_per_image": rows},
+                                         {"offset": 0, "bytes_per_row": cols * texel, "rows_per_image": rows},
                                          (cols, rows, slices))
-    return np.frombuffer(data, np.float32).reshape(slices, rows, cols).copy()
+    shape = (slices, rows, cols) + ((channels,) if channels > 1 else ())
+    return np.frombuffer(data, dtype).reshape(shape).copy()
 
 
 class MapCache:

@@ -40,6 +40,7 @@ from .camera import Camera
 from .errors import ParameterError, ShaderError
 from .glsl_command import ProgramArgs
 from .gpu import Gpu, read_texture
+from .mapcache import read_volume
 from .material import (
     BIND_GROUPS,
     FRAME_DTYPE,
@@ -107,12 +108,7 @@ def _texture_levels(gpu: Gpu, texture: object) -> tuple[list[np.ndarray], int]:
         raise ParameterError(f"relief-wgpu web cannot export a {fmt} texture ({texture.label or 'unnamed'})")
     channels, dtype = TEXEL[fmt]
     if texture.dimension == "3d":   # one level: the distance map, a program's sampler3D volume
-        w, h, d = texture.size
-        bytes_per_texel = channels * np.dtype(dtype).itemsize
-        data = gpu.device.queue.read_texture({"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
-                                             {"offset": 0, "bytes_per_row": w * bytes_per_texel, "rows_per_image": h},
-                                             (w, h, d))
-        return [np.frombuffer(data, dtype)], 1
+        return [read_volume(gpu, texture, channels, dtype)], 1
     layers = texture.size[2]
     levels = []
     for level in range(texture.mip_level_count):
