@@ -215,7 +215,8 @@ def layout_entries(group: int) -> list[dict]:
 
 
 class Layouts:
-    """The three bind-group layouts and the pipeline layout, made once per device."""
+    """The three bind-group layouts and the pipeline layout, made once per device; and a deferred
+    pass's (Technique.deferred): the three and a fourth holding the depth it shades from."""
 
     def __init__(self, gpu: Gpu) -> None:
         device = gpu.device
@@ -223,6 +224,11 @@ class Layouts:
             device.create_bind_group_layout(label=name, entries=layout_entries(k))
             for k, (name, _) in enumerate(BIND_GROUPS))
         self.pipeline = device.create_pipeline_layout(bind_group_layouts=[self.frame, self.material, self.object])
+        self.depth = device.create_bind_group_layout(label="prepassDepth", entries=[
+            {"binding": 0, "visibility": 2,   # FRAGMENT
+             "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}}])
+        self.deferred = device.create_pipeline_layout(
+            bind_group_layouts=[self.frame, self.material, self.object, self.depth])
 
 
 @dataclass

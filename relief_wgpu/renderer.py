@@ -32,7 +32,7 @@ from .environment import (
     upload_planar,
 )
 from .errors import ImageError, ParameterError
-from .gpu import Gpu, OffscreenTarget, color_formats, get_gpu
+from .gpu import DEPTH_FORMAT, Gpu, OffscreenTarget, color_formats, get_gpu
 from .lru import LruCache, textures_bytes
 from .mapcache import MapCache
 from .material import (
@@ -61,6 +61,7 @@ SOURCE_BUDGET = 2 * 1024**3      # height maps and albedos kept for reuse
 MATERIAL_BUDGET = 32 * 1024**2   # surface and distance maps per depth scale
 SHARED_BUDGET = 512 * 1024**2    # cone, max-mip and relaxed cone maps per height field
 MESH_BUDGET = 64 * 1024**2       # vertex and index buffers (displacement grids of several sizes)
+MESH_PRIMITIVE = {"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"}
 TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer makes one per size)
 
 # The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
@@ -239,6 +240,26 @@ class GpuMesh:
         self.bytes = vertices.nbytes + indices.nbytes
 
 
+class DepthPrepass:
+    """The depth a deferred technique's first pass draws into and its second pass reads
+    (Technique.deferred), one per image size: the target's own depth keeps the depth test
+    against what a scene drew before."""
+
+    def __init__(self, gpu: Gpu, layouts: Layouts, width: int, height: int) -> None:
+        import wgpu
+
+        usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.TEXTURE_BINDING
+        self.texture = gpu.device.create_texture(size=(width, height, 1), format=DEPTH_FORMAT, usage=usage,
+                                                 label="prepass depth")
+        self.view = self.texture.create_view()
+        self.group = gpu.device.create_bind_group(layout=layouts.depth, entries=[{"binding": 0, "resource": self.view}])
+        self.bytes = width * height * memory.DEPTH_BYTES
+
+    def attachment(self) -> dict:
+        """The depth attachment of the first pass, cleared to the far plane."""
+        return {"view": self.view, "depth_clear_value": 1.0, "depth_load_op": "clear", "depth_store_op": "store"}
+
+
 @dataclass
 class _Sources:
     key: tuple
@@ -333,6 +354,7 @@ class Renderer:
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
             TARGET_BUDGET, lambda t: memory.target_bytes(t.width, t.height, bool(t.aux)))
+        self._prepasses: LruCache[DepthPrepass] = LruCache(TARGET_BUDGET, lambda p: p.bytes)
         import wgpu
 
         usage = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
@@ -350,14 +372,33 @@ class Renderer:
     # -- pipelines ---------------------------------------------------------------------------
 
     def pipeline(self, technique: Technique, aux: bool = True, constants: dict[str, int] | None = None,
-                 compiler: str | None = None) -> object:
+                 compiler: str | None = None, deferred: bool = False) -> object:
         """The render pipeline of ``technique`` (built on first use): with or without aux outputs,
-        and with the compile-time ``constants`` of DrawInputs.constants (default: none in use)."""
+        and with the compile-time ``constants`` of DrawInputs.constants (default: none in use);
+        with ``deferred``, its full-screen pass over the standard grid (Technique.deferred)."""
         compiler = compiler or self.compiler
         constants = constants or {}
-        key = (technique.name, compiler, aux, tuple(sorted(constants.items())))
+        key = (technique.name, compiler, aux, tuple(sorted(constants.items())), deferred)
         if key not in self._pipelines:
-            self._pipelines[key] = self._build_pipeline(technique, compiler, {**aux_defines(aux), **constants}, aux)
+            self._pipelines[key] = self._build_pipeline(technique, compiler, {**aux_defines(aux), **constants}, aux,
+                                                        deferred)
+        return self._pipelines[key]
+
+    def depth_pipeline(self, technique: Technique, compiler: str | None = None) -> object:
+        """The first pass of a deferred technique (built on first use): its vertex stage alone,
+        writing depth."""
+        compiler = compiler or self.compiler
+        key = ("<depth>", technique.name, compiler)
+        if key not in self._pipelines:
+            device = self.gpu.device
+            self._pipelines[key] = device.create_render_pipeline(
+                label=f"{technique.name} depth",
+                layout=self.layouts.pipeline,
+                vertex={"module": shaders.create_module(device, shaders.preprocess(technique.vertex), compiler),
+                        "entry_point": "main", "buffers": [meshes.vertex_buffer_layout()]},
+                primitive=MESH_PRIMITIVE,
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True, "depth_compare": "less"},
+            )
         return self._pipelines[key]
 
     def skybox_pipeline(self, aux: bool, compiler: str | None = None) -> object:
@@ -379,30 +420,33 @@ class Renderer:
             )
         return self._pipelines[key]
 
-    def _build_pipeline(self, technique: Technique, compiler: str, defines: dict[str, int], aux: bool) -> object:
+    def _build_pipeline(self, technique: Technique, compiler: str, defines: dict[str, int], aux: bool,
+                        deferred: bool) -> object:
         import wgpu
 
         device = self.gpu.device
-        vertex = shaders.create_module(device, shaders.preprocess(technique.vertex), compiler)
-        fragment = shaders.create_module(device, shaders.preprocess(technique.fragment, defines), compiler)
+        vertex_file, fragment_file = ("grid_screen.vert", technique.deferred) if deferred else (
+            technique.vertex, technique.fragment)
+        vertex = shaders.create_module(device, shaders.preprocess(vertex_file), compiler)
+        fragment = shaders.create_module(device, shaders.preprocess(fragment_file, defines), compiler)
         formats = color_formats(aux)
         try:
             return device.create_render_pipeline(
                 label=technique.name,
-                layout=self.layouts.pipeline,
+                layout=self.layouts.deferred if deferred else self.layouts.pipeline,
                 vertex={
                     "module": vertex,
                     "entry_point": "main",
-                    "buffers": [meshes.vertex_buffer_layout()],
+                    "buffers": [] if deferred else [meshes.vertex_buffer_layout()],
                 },
-                primitive={"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"},
-                depth_stencil={"format": "depth32float", "depth_write_enabled": True, "depth_compare": "less"},
+                primitive=MESH_PRIMITIVE,
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True, "depth_compare": "less"},
                 multisample={"count": 1},
                 fragment={"module": fragment, "entry_point": "main", "targets": [{"format": f} for f in formats]},
             )
         except wgpu.GPUError as exc:
             raise shaders.ShaderError(
-                f"pipeline of technique {technique.name!r} ({technique.vertex} + {technique.fragment}, "
+                f"pipeline of technique {technique.name!r} ({vertex_file} + {fragment_file}, "
                 f"{compiler}) was refused: {exc}"
             ) from exc
 
@@ -670,7 +714,9 @@ class Renderer:
         """
         scene = scene.validated()
         draw = self.draw_inputs(scene)
-        pipeline = self.pipeline(draw.technique, aux, draw.constants)
+        # A deferred technique shades the standard grid from its depth, once per pixel.
+        deferred = bool(draw.technique.deferred) and draw.mesh == "grid"
+        pipeline = self.pipeline(draw.technique, aux, draw.constants, deferred=deferred)
         material = draw.material
         gpu_mesh = self._mesh(draw.mesh, draw.subdiv)
         camera = scene.camera
@@ -682,22 +728,46 @@ class Renderer:
         queue.write_buffer(material.params_buffer, 0, draw.params.pack())
 
         encoder = self.gpu.device.create_command_encoder()
+        if deferred:
+            prepass = self._prepass(camera.width, camera.height)
+            depth_pass = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=prepass.attachment())
+            self._draw_mesh(depth_pass, self.depth_pipeline(draw.technique), material, gpu_mesh)
+            depth_pass.end()
         rpass = encoder.begin_render_pass(
             color_attachments=target.color_attachments(BACKGROUND, clear),
             depth_stencil_attachment=target.depth_attachment(clear),
         )
-        rpass.set_bind_group(0, self._frame_group)
-        rpass.set_bind_group(1, material.bind_group)
-        rpass.set_bind_group(2, self._object_group)
+        self._set_groups(rpass, material)
         if scene.envmap is not None and scene.env.skybox and clear:
             rpass.set_pipeline(self.skybox_pipeline(aux))
             rpass.draw(3)
+        if deferred:
+            rpass.set_pipeline(pipeline)
+            rpass.set_bind_group(3, prepass.group)
+            # grid_screen.vert: the grid's box (36 vertices), or the full-screen triangle after it.
+            rpass.draw(*((36, 1, 0) if box_in_front(scene) else (3, 1, 36)))
+        else:
+            self._draw_mesh(rpass, pipeline, material, gpu_mesh)
+        rpass.end()
+        return target, encoder.finish()
+
+    def _set_groups(self, rpass: object, material: _Material) -> None:
+        rpass.set_bind_group(0, self._frame_group)
+        rpass.set_bind_group(1, material.bind_group)
+        rpass.set_bind_group(2, self._object_group)
+
+    def _draw_mesh(self, rpass: object, pipeline: object, material: _Material, gpu_mesh: GpuMesh) -> None:
+        self._set_groups(rpass, material)
         rpass.set_pipeline(pipeline)
         rpass.set_vertex_buffer(0, gpu_mesh.vertex_buffer)
         rpass.set_index_buffer(gpu_mesh.index_buffer, "uint32")
         rpass.draw_indexed(gpu_mesh.index_count)
-        rpass.end()
-        return target, encoder.finish()
+
+    def _prepass(self, width: int, height: int) -> DepthPrepass:
+        key = (width, height)
+        if key not in self._prepasses:
+            self._prepasses[key] = DepthPrepass(self.gpu, self.layouts, width, height)
+        return self._prepasses[key]
 
     def render(self, scene: Scene | list[Scene], aux: tuple[str, ...] = ()) -> RenderResult:
         """Render ``scene`` (or several objects, drawn in order into one image with one depth
@@ -740,19 +810,29 @@ GRID_STEP = 32          # grid sizes are multiples of this, so a moving camera r
 MIN_GRID = 64           # below this the mortar of a 256² brick map smears even in small images
 
 
+def grid_box(scene: Scene) -> np.ndarray:
+    """World corners of the box the displaced standard grid lies in (top face first, in order
+    around it): x, z in [-0.5, 0.5], y in [-depth_scale, 0] in object space."""
+    corners = np.array([(-0.5, 0.0, -0.5), (0.5, 0.0, -0.5), (0.5, 0.0, 0.5), (-0.5, 0.0, 0.5)])
+    points = np.concatenate([corners, corners - (0.0, float(scene.value("depth_scale")), 0.0)])
+    return (np.c_[points, np.ones(len(points))] @ scene.model.T)[:, :3]
+
+
+def box_in_front(scene: Scene) -> bool:
+    """Whether the whole grid box is beyond the near plane (so the eye is outside it, and its
+    front faces cover every pixel the grid can reach)."""
+    camera = scene.camera
+    eye_z = (np.c_[grid_box(scene), np.ones(8)] @ camera.view.T)[:, 2]
+    return bool(np.all(eye_z < -camera.near))
+
+
 def footprint_subdiv(scene: Scene, texels: int) -> int:
     """Grid cells per side for per-vertex displacement of the standard plane: vertices about
     PIXELS_PER_VERTEX pixels apart over the plane's area on screen, at most one per height texel,
     at least MIN_GRID."""
-    corners = np.array([(-0.5, 0.0, -0.5), (0.5, 0.0, -0.5), (0.5, 0.0, 0.5), (-0.5, 0.0, 0.5)])
-    depth = float(scene.value("depth_scale"))
-    points = np.concatenate([corners, corners - (0.0, depth, 0.0)])
-    world = (np.c_[points, np.ones(len(points))] @ scene.model.T)[:, :3]
-    camera = scene.camera
-    eye_z = (np.c_[world, np.ones(len(world))] @ camera.view.T)[:, 2]
-    if np.any(eye_z > -camera.near):   # a corner behind the eye: the plane fills the view, the finest grid
+    if not box_in_front(scene):   # the plane fills the view: the finest grid
         return texels
-    pixels = camera.project(world)
+    pixels = scene.camera.project(grid_box(scene))
     x, y = pixels[:4, 0], pixels[:4, 1]
     area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))  # the top quad on screen
     cells = math.ceil(math.sqrt(area) / PIXELS_PER_VERTEX / GRID_STEP) * GRID_STEP

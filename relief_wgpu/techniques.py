@@ -71,6 +71,10 @@ class Technique:
     parameters: tuple[str, ...] = ("depth_scale", "tiling")
     vertex: str = "mesh.vert"
     defaults: dict[str, float] = field(default_factory=dict)
+    # A per-vertex technique's shading on the standard grid from depth alone: the renderer draws
+    # the grid with no fragment stage, then this full-screen shader (with grid_screen.vert) once
+    # per pixel. Elsewhere (other meshes, the web page) ``fragment`` runs on the triangles.
+    deferred: str = ""
 
     @property
     def per_vertex(self) -> bool:
@@ -206,7 +210,7 @@ REGISTRY: tuple[Technique, ...] = (
         "displacement", "normal.frag", "per-vertex displacement of a dense mesh along its normal; real silhouettes",
         "Szirmay-Kalos & Umenhoffer 2008, per-vertex displacement mapping",
         family="vertex", maps=("albedo", "height", "normal"), parameters=("depth_scale", "tiling", "subdiv"),
-        vertex="displacement.vert",
+        vertex="displacement.vert", deferred="displacement_grid.frag",
     ),
 )
 
@@ -225,6 +229,8 @@ def markdown_table() -> str:
     for t in REGISTRY:
         params = ", ".join(f"`{p}` ({PARAMETERS[p].automatic or f'{t.default(p):g}'})" for p in t.parameters)
         shader = f"`glsl/{t.fragment}`" if not t.per_vertex else f"`glsl/{t.vertex}` + `glsl/{t.fragment}`"
+        if t.deferred:
+            shader += f" (on the grid: depth, then `glsl/{t.deferred}`)"
         lines.append(f"| `{t.name}` | {t.description} | {', '.join(t.maps)} | {params} | {shader} | {t.paper} |")
     return "\n".join(lines) + "\n"
 

@@ -51,6 +51,18 @@ def small_camera(size: int = 128, **kw) -> Camera:
     return Camera(width=size, height=size, **kw)
 
 
+def triangles_shaded(monkeypatch: pytest.MonkeyPatch, name: str) -> str:
+    """The name of technique ``name`` with its fragment stage on the triangles, registered for
+    this test: a deferred technique (Technique.deferred) as the web page and other meshes draw it."""
+    from dataclasses import replace
+
+    from relief_wgpu.techniques import TECHNIQUES
+
+    forward = replace(TECHNIQUES[name], name=f"{name}_forward", deferred="")
+    monkeypatch.setitem(TECHNIQUES, forward.name, forward)
+    return forward.name
+
+
 def image_difference(actual: np.ndarray, expected: np.ndarray) -> tuple[float, float]:
     """(max, mean) absolute difference of two uint8 images over RGB, in 1/255 units."""
     d = np.abs(actual[..., :3].astype(np.int16) - expected[..., :3].astype(np.int16))

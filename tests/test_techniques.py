@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import compare_golden, small_camera
+from conftest import compare_golden, small_camera, triangles_shaded
 from test_camera import plane_hits
 
 from relief_wgpu import patterns, reference
@@ -166,3 +166,71 @@ def test_the_displacement_grid_grows_with_the_footprint():
 
     assert cells(256) < cells(512) < cells(1024) == 256
     assert cells(1024, eye=(0.0, 2.7, 3.3)) < cells(1024) and cells(1024, texels=128) == 128
+
+
+def _forward_and_deferred(renderer, monkeypatch, scenes):
+    """The displacement frames of ``scenes`` drawn as triangles shaded where they fall (the
+    registry's fragment stage) and as the renderer draws them (depth, then a deferred pass)."""
+    from dataclasses import replace
+
+    forward = triangles_shaded(monkeypatch, "displacement")
+    as_forward = [replace(s, technique=forward) if s.technique == "displacement" else s for s in scenes]
+    aux = ("uv", "depth", "normal")
+    return renderer.render(as_forward, aux=aux), renderer.render(scenes, aux=aux)
+
+
+DEFERRED_VIEWS = {
+    "default": {},
+    "tiled, moved and scaled": {"tiling": 3.0, "position": (0.1, -0.05, 0.0), "scale": 0.8, "pattern": "noise"},
+    "inside the box": {"camera": small_camera(eye=(0.05, -0.02, 0.1), target=(0.0, -0.05, -0.4))},
+}
+
+
+@pytest.mark.parametrize("view", DEFERRED_VIEWS)
+def test_deferred_displacement_is_the_triangles_shaded_where_they_fall(renderer, monkeypatch, view):
+    """The deferred pass recovers from depth alone what the vertex stage interpolates: the same
+    pixels hit, the same uv, depth and normal; colour differs only in the albedo's mip level,
+    where neighbouring pixels see different triangles (walls)."""
+    changes = {"camera": small_camera(), **DEFERRED_VIEWS[view]}
+    forward, deferred = _forward_and_deferred(renderer, monkeypatch, [Scene(technique="displacement", **changes)])
+    uv_f, uv_d = forward.aux["uv"], deferred.aux["uv"]
+    hit = ~np.isnan(uv_f[..., 0])
+    assert hit.mean() > 0.2
+    assert np.array_equal(hit, ~np.isnan(uv_d[..., 0]))
+    assert np.abs(uv_f[hit] - uv_d[hit]).max() < 2e-4                      # mesh units: 0.05 texel
+    assert (np.abs(forward.aux["depth"][hit] / deferred.aux["depth"][hit] - 1.0)).max() < 1e-4
+    assert np.abs(forward.aux["normal"][hit] - deferred.aux["normal"][hit]).max() < 0.05
+    colour = np.abs(forward.color[..., :3].astype(int) - deferred.color[..., :3].astype(int)).max(axis=-1)
+    assert colour.mean() < 1.2 and np.mean(colour > 24) < 0.02
+
+
+def test_deferred_displacement_takes_the_depth_test_of_what_was_drawn_before(renderer, monkeypatch):
+    """A second object goes behind and in front of the first as its triangles would: the deferred
+    pass tests the target's depth, not only its own."""
+    cam = small_camera(eye=(0.0, 0.9, 1.2))
+    scenes = [Scene(technique="normal", mesh="sphere", scale=0.35, position=(0.0, 0.0, 0.0), camera=cam),
+              Scene(technique="displacement", camera=cam)]
+    forward, deferred = _forward_and_deferred(renderer, monkeypatch, scenes)
+    alone = renderer.render(scenes[1:], aux=("uv",)).aux["uv"]
+    uv_f, uv_d = forward.aux["uv"], deferred.aux["uv"]
+    hidden = ~np.isnan(alone[..., 0]) & (np.abs(uv_f - alone).max(axis=-1) > 1e-3)
+    assert hidden.sum() > 200                                                # the sphere covers the plane there
+    assert np.array_equal(np.isnan(uv_f[..., 0]), np.isnan(uv_d[..., 0]))
+    assert np.abs(np.nan_to_num(uv_f) - np.nan_to_num(uv_d)).max() < 2e-4
+
+
+def test_the_grid_box_covers_what_the_full_screen_pass_shades(renderer, monkeypatch):
+    """Where the grid's box is in front of the eye the deferred pass draws the box's front faces;
+    it shades exactly the pixels a full-screen triangle does."""
+    from dataclasses import replace
+
+    import relief_wgpu.renderer as module
+
+    scene = Scene(technique="displacement", camera=small_camera(eye=(0.7, 0.5, 0.6)), pattern="noise", subdiv=64)
+    assert module.box_in_front(scene)
+    assert not module.box_in_front(replace(scene, camera=DEFERRED_VIEWS["inside the box"]["camera"]))
+    box = renderer.render(scene, aux=("uv",))
+    monkeypatch.setattr(module, "box_in_front", lambda scene: False)
+    screen = renderer.render(scene, aux=("uv",))
+    assert np.array_equal(box.color, screen.color)
+    assert np.array_equal(np.isnan(box.aux["uv"]), np.isnan(screen.aux["uv"]))

@@ -10,11 +10,11 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from conftest import small_camera
+from conftest import small_camera, triangles_shaded
 
 from relief_wgpu.errors import ParameterError
 from relief_wgpu.renderer import Scene
-from relief_wgpu.techniques import REGISTRY
+from relief_wgpu.techniques import REGISTRY, TECHNIQUES
 from relief_wgpu.web_check import browser, chromium, page_image
 from relief_wgpu.web_export import NAGA_WASM, export_web, naga_entry
 
@@ -74,9 +74,11 @@ def difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 
 @pytest.mark.parametrize("name", [t.name for t in REGISTRY])
-def test_every_technique_in_the_page_is_the_render(page, renderer, name):
+def test_every_technique_in_the_page_is_the_render(page, renderer, monkeypatch, name):
     web = page_image(page, name)
-    ours = renderer.render(Scene(technique=name, camera=CAMERA)).color
+    # The page shades a deferred technique's triangles (test_techniques compares the two ways).
+    drawn = triangles_shaded(monkeypatch, name) if TECHNIQUES[name].deferred else name
+    ours = renderer.render(Scene(technique=drawn, camera=CAMERA)).color
     mean, p99 = difference(web, ours)
     assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (name, mean, p99)
     assert web[..., :3].std() > 10      # a picture, not a cleared frame
