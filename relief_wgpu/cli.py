@@ -544,6 +544,19 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 1 if report.failures else 0
 
 
+def _refuse_program_options(args: argparse.Namespace) -> None:
+    """ParameterError if ``web`` was given a program option without --program: it would be ignored."""
+    from .glsl_command import add_program_options
+
+    options = argparse.ArgumentParser()
+    add_program_options(options)
+    given = [name for name, default in vars(options.parse_args([])).items() if getattr(args, name) != default]
+    if given:
+        flags, one = ", ".join("--" + name.replace("_", "-") for name in given), len(given) == 1
+        raise ParameterError(f"{flags} {'is' if one else 'are'} for your GLSL program: add --program VERT FRAG, "
+                             f"or leave {'it' if one else 'them'} out")
+
+
 def cmd_web(args: argparse.Namespace) -> int:
     """Write the browser page of a scene."""
     from .techniques import REGISTRY
@@ -557,18 +570,26 @@ def cmd_web(args: argparse.Namespace) -> int:
         from dataclasses import replace
 
         from .glsl_command import program_args, program_options
+        from .glsl_dialect import translate
         from .material import Light
+        from .program import default_notes
         from .well_known import COURSE_LIGHT
 
         args.files = args.program
         program, options = program_args(args), program_options(args, "naga")
         if args.light == Light().position:   # the scene's default light: the program gets glsl's
             program = replace(program, light=COURSE_LIGHT)
+        for note in default_notes(translate(program.vertex, program.fragment, program.subroutines).interface,
+                                  program.textures):
+            print(note, file=sys.stderr)
+    else:
+        _refuse_program_options(args)
     from .renderer import Renderer
 
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)   # the maps are built on that device
     out = export_web(args.output, scene, names, renderer=renderer, program=program, program_options=options)
-    print(f"{out}/index.html: {len(names)} techniques; serve the folder (python -m http.server -d {out}) and "
+    count = f"{len(names)} technique{'s' if len(names) != 1 else ''}"
+    print(f"{out}/index.html: {count}; serve the folder (python -m http.server -d {out}) and "
           "open it in a browser with WebGPU")
     return 0
 

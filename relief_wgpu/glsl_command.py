@@ -53,8 +53,8 @@ def add_program_options(p: argparse.ArgumentParser) -> None:
                         "values pass as stored, as in GL")
     p.add_argument("--wrap", default="repeat", choices=WRAP_MODES, help="texture addressing (GL's default: repeat)")
     p.add_argument("--texture", action="append", default=[], metavar="NAME=FILE",
-                   help="bind a sampler: FILE (sRGB colour), linear:FILE, height:FILE, pattern:NAME[:albedo|height], "
-                        "VOLUME.npy (sampler3D)")
+                   help="bind a sampler: FILE (sRGB colour), linear:FILE, height:FILE, "
+                        "pattern:NAME[:albedo|height|depth|normal], VOLUME.npy (sampler3D)")
     p.add_argument("--cubemap", action="append", default=[], metavar="NAME=SPEC",
                    help="bind a samplerCube: sky, faces, a folder of six faces or an equirectangular image")
     p.add_argument("--uniform", action="append", default=[], metavar="NAME=VALUE",
@@ -137,7 +137,7 @@ def cmd_glsl(args: argparse.Namespace) -> int:
     from .camera import Camera
     from .glsl_dialect import translate
     from .gpu import get_gpu
-    from .program import runner_for
+    from .program import default_notes, runner_for
     from .shaders import default_compiler
 
     if not args.output and not args.view:
@@ -151,7 +151,7 @@ def cmd_glsl(args: argparse.Namespace) -> int:
     if args.output:
         images.check_png_output(args.output)
     translation = translate(given.vertex, given.fragment, given.subroutines)
-    for warning in translation.interface.warnings:
+    for warning in translation.interface.warnings + default_notes(translation.interface, given.textures):
         print(warning, file=sys.stderr)
     if args.view:
         from .program_viewer import run_viewer

@@ -8,14 +8,17 @@ light and the output encoded back.
 
 Textures are named by sampler: ``FILE`` (a colour image), ``linear:FILE`` (data such as a normal
 map, never decoded), ``height:FILE`` (a grey height map at full precision),
-``pattern:NAME[:albedo|height]`` (a procedural pattern), a ``.npy`` volume for a ``sampler3D``,
-or a numpy array. A sampler given nothing gets the course's: ``heightMap`` the bricks height,
-other 2-D and rectangle samplers the bricks albedo, cube samplers the sky.
+``pattern:NAME[:albedo|height|depth|normal]`` (a procedural pattern's colour, height H, depth
+1 - H, or normal map), a ``.npy`` volume for a ``sampler3D``, or a numpy array. A sampler given
+nothing gets the bricks map its name asks for (default_texture()): a name with the word
+"normal" the normal map, "depth" the depth map, "height" or "bump" the height; other 2-D and
+rectangle samplers the albedo, cube samplers the sky. default_notes() says which got what.
 """
 
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,8 +30,11 @@ from . import mesh as meshes
 from .camera import Camera
 from .errors import ImageError, ParameterError, ShaderError
 from .glsl_dialect import Translation, translate
+from .glsl_interface import Interface
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
+from .precompute import normal_map_reference
 from .renderer import GpuMesh, RenderResult
+from .techniques import PARAMETERS
 from .textures import linear_to_srgb, mip_chain, upload_albedo, upload_height, upload_levels
 from .uniform_values import pack_blocks
 from .well_known import COURSE_LIGHT, Frame
@@ -38,6 +44,28 @@ WRAP_MODES = ("repeat", "clamp")
 BACKGROUND = (0.02, 0.025, 0.035, 1.0)
 DEFAULT_PATTERN = "bricks"
 PATTERN_TEXELS = 256
+PATTERN_CHANNELS = ("albedo", "height", "depth", "normal")
+# The words of a sampler's name that choose its default map (a LearnOpenGL normalMap or depthMap
+# read as colour renders near black, or inside out); every other 2-D sampler gets the albedo.
+_CHANNEL_WORDS = {"normal": "normal", "normals": "normal", "nrm": "normal", "depth": "depth",
+                  "height": "height", "bump": "height"}
+
+
+def default_texture(name: str, kind: str) -> str:
+    """The texture spec a sampler given none is bound to ('' for none: 1-D and 3-D samplers)."""
+    if kind == "cube":
+        return "sky"
+    if kind not in ("2d", "rect"):
+        return ""
+    words = [w.lower() for w in re.findall(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+", name)]
+    channel = next((_CHANNEL_WORDS[w] for w in words if w in _CHANNEL_WORDS), "albedo")
+    return f"pattern:{DEFAULT_PATTERN}:{channel}"
+
+
+def default_notes(interface: Interface, textures: Mapping[str, object]) -> list[str]:
+    """One line per sampler that no texture was given for, saying what it reads instead."""
+    return [f"note: sampler {t.name!r} has no --texture; it reads {default_texture(t.name, t.kind)}"
+            for t in interface.textures if t.name not in textures and default_texture(t.name, t.kind)]
 SHADER_SUFFIXES = (".vert", ".frag", ".glsl", ".vs", ".fs")
 
 ProgramSource = str | os.PathLike[str]
@@ -132,13 +160,11 @@ class ProgramRunner:
         colour images are decoded from sRGB when ``srgb``."""
         if isinstance(spec, np.ndarray):
             return self._upload_array(name, kind, spec, srgb)
-        text = "" if spec is None else os.fspath(spec)
-        if not text and kind in ("2d", "rect"):
-            text = f"pattern:{DEFAULT_PATTERN}"
+        text = default_texture(name, kind) if spec is None else os.fspath(spec)
         if text.startswith("pattern:") and text.count(":") == 1:
-            # A pattern's channel, unless given, follows the sampler: heightMap reads heights. It is
-            # part of the key, since the same pattern spec gives different textures by sampler.
-            text += ":height" if name == "heightMap" else ":albedo"
+            # A pattern's channel, unless given, follows the sampler's name, as its default does.
+            # It is part of the key, since the same pattern spec gives different textures by sampler.
+            text += ":" + default_texture(name, kind).rpartition(":")[2]
         key = (kind, text, srgb)
         if key not in self._textures:
             self._textures[key] = self._load(name, kind, key[1], srgb)
@@ -147,7 +173,7 @@ class ProgramRunner:
     def _load(self, name: str, kind: str, spec: str, srgb: bool) -> _Bound:
         what = f"texture for sampler {name!r}"
         if kind == "cube":
-            faces = environment.load_environment(self.gpu, spec or "sky")
+            faces = environment.load_environment(self.gpu, spec)
             if not srgb:  # the values an image of these faces would store
                 faces = linear_to_srgb(np.clip(faces, 0.0, 1.0))
             return _Bound(environment.upload_cube(self.gpu, faces), faces.shape[1:3][::-1])
@@ -159,11 +185,10 @@ class ProgramRunner:
         mode, _, rest = spec.partition(":")
         if mode == "pattern":
             pattern_name, _, channel = rest.partition(":")
-            if channel not in ("albedo", "height"):
-                raise ParameterError(f"--texture {name}={spec}: the channel must be albedo or height")
-            pattern = patterns.make_pattern(pattern_name, PATTERN_TEXELS)
-            data = pattern.height if channel == "height" else pattern.albedo
-            return self._upload_array(name, kind, data, srgb and channel == "albedo")
+            if channel not in PATTERN_CHANNELS:
+                raise ParameterError(f"--texture {name}={spec}: the channel must be one of "
+                                     f"{', '.join(PATTERN_CHANNELS)}")
+            return self._upload_array(name, kind, _pattern_channel(pattern_name, channel), srgb and channel == "albedo")
         if mode == "height":
             return self._upload_array(name, kind, images.load_height(rest), False)
         if mode == "linear":
@@ -369,6 +394,18 @@ def _first_reason(message: str) -> str:
     lines = [line.strip() for line in message.splitlines() if line.strip()]
     useful = [line for line in lines if not line.startswith(("Validation Error", "Caused by", "In wgpu"))]
     return " ".join(useful) or message
+
+
+def _pattern_channel(name: str, channel: str) -> np.ndarray:
+    """A pattern's map as a texture array: albedo (sRGB rgba8), height H or depth 1 - H (float),
+    or the normal map the renderer derives at the default depth scale (rgba8, n * 0.5 + 0.5)."""
+    pattern = patterns.make_pattern(name, PATTERN_TEXELS)
+    if channel == "albedo":
+        return pattern.albedo
+    if channel == "normal":
+        encoded = normal_map_reference(pattern.height, PARAMETERS["depth_scale"].default, wrap=True)
+        return np.round(encoded * 255.0).astype(np.uint8)
+    return pattern.height if channel == "height" else (1.0 - pattern.height).astype(np.float32)
 
 
 def _load_volume(spec: str, what: str) -> np.ndarray:

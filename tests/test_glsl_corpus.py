@@ -257,3 +257,42 @@ def test_reserved_words_as_uniform_and_varying_names(gpu):
     image = draw(gpu, "reserved_interface.vert", "reserved_interface.frag", uniforms={"sample": 0.5,
                                                                                      "filter": [1, 0.5, 0]})
     assert_close(image, np.array([128, 64, 0, 255]))
+
+
+SAMPLE_AT_TEXELS = """#version 330
+uniform sampler2D {name};
+out vec4 colour;
+void main() {{ colour = textureLod({name}, gl_FragCoord.xy / 256.0, 0.0); }}
+"""
+
+
+def test_an_unbound_sampler_gets_the_bricks_map_its_name_asks_for(gpu):
+    """LearnOpenGL's normalMap and depthMap given nothing read the bricks normal and depth maps
+    (read as the albedo, normal mapping renders near black and parallax inside out)."""
+    from relief_wgpu.precompute import normal_map_reference
+    from relief_wgpu.techniques import PARAMETERS
+
+    def sampled(name: str) -> np.ndarray:
+        return draw(gpu, SAMPLE_AT_TEXELS.format(name=name), size=256)[::-1].astype(int)   # texture row 0 at v = 0
+
+    height = make_pattern("bricks").height
+    normals = normal_map_reference(height, PARAMETERS["depth_scale"].default, wrap=True)
+    assert_close(sampled("normalMap"), np.round(normals * 255.0))
+    assert_close(sampled("texture_normal1"), np.round(normals * 255.0))
+    heights, depths = sampled("heightMap"), sampled("u_depthMap")
+    assert_close(heights[..., :1], np.round(height[..., None] * 255.0))
+    assert_close(depths[..., :1], 255 - heights[..., :1])
+    assert_close(sampled("diffuseMap"), make_pattern("bricks").albedo)
+
+
+def test_the_cli_says_what_an_unbound_sampler_reads(gpu, tmp_path, capsys, monkeypatch):
+    from relief_wgpu.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "p.frag").write_text("#version 330\nuniform sampler2D normalMap;\nuniform sampler2D diffuse;\n"
+                                     "out vec4 c;\nvoid main() { c = texture(normalMap, vec2(0.5)) "
+                                     "+ texture(diffuse, vec2(0.5)); }\n")
+    assert main(["glsl", "p.frag", "--texture", "diffuse=pattern:tiles", "-o", "o.png", "--size", "8"]) == 0
+    err = capsys.readouterr().err
+    assert "sampler 'normalMap' has no --texture; it reads pattern:bricks:normal" in err
+    assert "'diffuse'" not in err

@@ -178,3 +178,15 @@ def test_the_command_line_exports_a_program_with_its_light_mesh_and_a_readable_f
     assert out.stat().st_mode & 0o777 == images.new_mode(folder=True)
     assert main(args) == 0
     assert np.array([3.0, 0.5, 0.0], np.float32).tobytes() not in (out / "maps" / "program-block-0.bin").read_bytes()
+
+
+def test_program_options_without_a_program_are_refused(tmp_path, capsys):
+    """--srgb, --cull and the rest change only a --program's draw: without one they were ignored."""
+    from relief_wgpu.cli import main
+
+    out = tmp_path / "page"
+    assert main(["web", "-o", str(out), "-t", "texture", "--size", "32", "--srgb", "--cull", "back"]) == 2
+    assert "--cull, --srgb are for your GLSL program" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["web", "-o", str(out), "-t", "texture", "--size", "32"]) == 0
+    assert "1 technique;" in capsys.readouterr().out
