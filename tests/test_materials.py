@@ -403,3 +403,21 @@ def test_gpu_mip_levels_equal_the_numpy_box_filter(gpu, shape):
         expected = np.round(linear_to_srgb(expected_rgb) * 255).astype(int)
         assert np.abs(got_rgb - expected).max() <= 1, level   # averaged in linear light, rounded once
     assert heights.mip_level_count == len(mip_chain(height))
+
+
+def test_a_surface_map_of_another_size_is_filtered_at_its_own_level(renderer, tmp_path):
+    """An AO map four times the albedo's size, alternating 0 and 1 per texel column, reads as its
+    average 0.5 where the albedo is seen at its own size: sampled at the albedo's mip level it
+    aliased into stripes."""
+    names = {"albedo": "a_col.png", "height": "a_disp.png", "ao": "a_ao.png"}
+    flat = np.full((SIZE, SIZE), 0.5)
+    even = write_set(tmp_path / "even", names, height=flat, constants={"ao": 0.5})
+    striped = write_set(tmp_path / "striped", names, height=flat)
+    columns = np.tile(np.arange(4 * SIZE) % 2, (4 * SIZE, 1)).astype(np.float64)
+    png16(striped / "a_ao.png", columns)
+    ambient = Light(position=(0.0, -5.0, 0.0))   # behind the plane: the ambient term alone, which AO scales
+    reference = luminance(render(renderer, "texture", material=str(even), light=ambient))
+    got = luminance(render(renderer, "texture", material=str(striped), light=ambient))
+    surface = reference > 5
+    assert surface.mean() > 0.2
+    assert np.abs(got - reference)[surface].mean() < 1.5

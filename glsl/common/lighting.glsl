@@ -19,6 +19,8 @@ SurfaceSample surfaceAt(vec2 uv, float lod) {
     SurfaceSample s = SurfaceSample(-1.0, 1.0, 0.0);
 #if RELIEF_SURFACE_MAPS
     int flags = material.flags;
+    // lod is the albedo's: a surface map of another size is that many levels finer or coarser.
+    lod += log2(float(textureSize(surfaceMap, 0).x) / float(textureSize(albedoMap, 0).x));
     vec3 maps = textureLod(SURFACE, uv, lod).rgb;
     if ((flags & MATERIAL_FLAG_ROUGHNESS) != 0) s.roughness = maps.r;
     if ((flags & MATERIAL_FLAG_AO) != 0) s.occlusion = maps.g;

@@ -10,12 +10,13 @@
 // main() in uniform control flow: a displaced uv jumps between neighbouring pixels, and
 // derivatives after a search loop or a discard are undefined. (An explicit level rather than
 // textureGrad: on lavapipe textureGrad doubled the cost of a whole texture-mapped frame.)
+// Not clamped at 0 (textureLod does that): a map of another size shifts it first (surfaceAt).
 float albedoLod;
 
 void beginSurface() {
     vec2 texels = texCoordOut * material.tiling * vec2(textureSize(ALBEDO, 0));
     vec2 dx = dFdx(texels), dy = dFdy(texels);
-    albedoLod = max(0.5 * log2(max(dot(dx, dx), dot(dy, dy))), 0.0);
+    albedoLod = 0.5 * log2(max(dot(dx, dx), dot(dy, dy)));
 }
 
 vec3 albedoAt(vec2 meshUv) {
