@@ -26,7 +26,7 @@ system-deps:
 $(STAMP): pyproject.toml tools/system-deps.sh
 	@tools/system-deps.sh
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test,gui,ray]'
+	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test,gui,ray,exr]'
 	npm install --silent --no-fund --no-audit --prefix $(VENV)/web $(NAGA_WASM)
 	touch $(STAMP)
 

@@ -52,6 +52,33 @@ def _read_deep_png(path: Path) -> np.ndarray:
     return imagecodecs.png_decode(path.read_bytes())
 
 
+def _is_exr(path: Path) -> bool:
+    try:
+        with open(path, "rb") as f:
+            return f.read(4) == b"\x76\x2f\x31\x01"   # OpenEXR's magic number
+    except OSError:
+        return False
+
+
+def _read_exr(path: Path, label: str) -> np.ndarray:
+    """An OpenEXR image (the OpenEXR project's own Python bindings: imageio has no reader for
+    it) as float32 (H, W[, C]): its R, G, B (and A) channels, or its only channel."""
+    try:
+        import OpenEXR
+    except ImportError:
+        raise ImageError(f"{label} is an OpenEXR image, which needs the [exr] extra: pip install "
+                         "'relief-wgpu[exr]' (or save it as a 16-bit PNG)") from None
+    with OpenEXR.File(str(path), separate_channels=True) as exr:
+        channels = {name: channel.pixels for name, channel in exr.channels().items()}
+    rgba = [c for c in "RGBA" if c in channels]
+    if rgba[:3] == ["R", "G", "B"]:
+        return np.stack([channels[c] for c in rgba], axis=-1).astype(np.float32)
+    if len(channels) == 1:
+        return next(iter(channels.values())).astype(np.float32)
+    raise ImageError(f"{label} has the channels {', '.join(sorted(channels))}: an image with R, G, B (and A) or "
+                     "with one channel is needed: export that layer alone")
+
+
 def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
     """Read ``path`` into an array of shape (H, W) or (H, W, C), C in 1..4."""
     p = Path(path)
@@ -70,7 +97,12 @@ def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
         with warnings.catch_warnings():
             # Probing a corrupt file makes imageio try (and deprecate) its legacy plugins.
             warnings.simplefilter("ignore", DeprecationWarning)
-            data = _read_deep_png(p) if _is_deep_colour_png(p) else iio.imread(p)
+            if _is_exr(p):
+                data = _read_exr(p, label)
+            else:
+                data = _read_deep_png(p) if _is_deep_colour_png(p) else iio.imread(p)
+    except ImageError:
+        raise
     except PermissionError as exc:
         raise ImageError(f"{label} is not readable (permission denied): check its permissions") from exc
     except Exception as exc:
@@ -204,7 +236,7 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarr
     Gray expands to RGB, gray + alpha to RGB + alpha, a missing alpha becomes
     255; 16-bit values are scaled to 8 bits with rounding and float images in
     [0, 1] are scaled by 255 with rounding. The stored values are taken as
-    already sRGB-encoded.
+    already sRGB-encoded, except an OpenEXR image's, which are linear light.
 
     Raises ImageError naming the file for the same cases as :func:`load_height`.
     """
@@ -213,7 +245,15 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarr
     if arr.dtype == np.uint8:
         rgba8 = arr
     else:
-        rgba8 = np.rint(_to_unit(arr, label) * np.float32(255)).astype(np.uint8)
+        unit = _to_unit(arr, label)
+        if _is_exr(Path(path)):   # OpenEXR holds linear light: encode the colour as the other formats store it
+            from .textures import linear_to_srgb
+
+            if unit.ndim == 2:
+                unit = linear_to_srgb(unit)
+            else:
+                unit = np.concatenate([linear_to_srgb(unit[..., :3]), unit[..., 3:]], axis=-1)
+        rgba8 = np.rint(unit * np.float32(255)).astype(np.uint8)
     if rgba8.ndim == 2:
         rgba8 = rgba8[..., None]
     h, w, c = rgba8.shape

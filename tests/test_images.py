@@ -437,3 +437,44 @@ def test_16_bit_colour_height_maps_keep_their_precision(tmp_path, channels):
     height = load_height(tmp_path / "ramp.png")
     assert len(np.unique(height)) >= 60000
     assert np.allclose(height, ramp / 65535.0, atol=1e-7)                       # the first channel, whole
+
+
+def write_exr(path: Path, channels: dict[str, np.ndarray]) -> Path:
+    exr = pytest.importorskip("OpenEXR", reason="the [exr] extra (make test installs it)")
+    with exr.File({"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage}, channels) as f:
+        f.write(str(path))
+    return path
+
+
+def test_an_exr_height_map_is_read_at_full_precision(tmp_path: Path) -> None:
+    """Asset libraries ship displacement as OpenEXR; it was reported "corrupt"."""
+    height = np.linspace(0.0, 1.0, 48 * 32, dtype=np.float32).reshape(32, 48)
+    grey = write_exr(tmp_path / "disp.exr", {"Y": height})
+    assert np.array_equal(load_height(grey), height)
+    rgb = write_exr(tmp_path / "disp_rgb.exr", {"R": height, "G": height * 0.5, "B": height * 0.25})
+    assert np.array_equal(load_height(rgb), height)
+
+
+def test_an_exr_albedo_is_linear_light_stored_as_srgb(tmp_path: Path) -> None:
+    linear = np.full((4, 4), 0.2158605, np.float32)    # sRGB 128/255 decoded
+    path = write_exr(tmp_path / "col.exr", {"R": linear, "G": linear * 0.0, "B": np.ones_like(linear)})
+    assert (load_albedo(path)[0, 0] == [128, 0, 255, 255]).all()
+
+
+def test_an_exr_of_many_layers_or_out_of_range_says_what_to_do(tmp_path: Path) -> None:
+    ones = np.ones((4, 4), np.float32)
+    layered = write_exr(tmp_path / "layers.exr", {"diffuse.R": ones, "specular.R": ones})
+    with pytest.raises(ImageError, match=r"layers.exr' has the channels diffuse.R, specular.R.*export that layer"):
+        load_height(layered)
+    bright = write_exr(tmp_path / "bright.exr", {"Y": ones * 3.0})
+    with pytest.raises(ImageError, match=r"bright.exr' is a floating-point image with values in \[3, 3\]"):
+        load_height(bright)
+
+
+def test_an_exr_without_the_extra_names_it(tmp_path: Path, monkeypatch) -> None:
+    import sys
+
+    path = write_exr(tmp_path / "disp.exr", {"Y": np.ones((4, 4), np.float32)})
+    monkeypatch.setitem(sys.modules, "OpenEXR", None)   # import fails
+    with pytest.raises(ImageError, match=r"disp.exr' is an OpenEXR image, which needs the \[exr\] extra"):
+        load_height(path)
