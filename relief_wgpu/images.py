@@ -179,6 +179,15 @@ def _to_unit(arr: np.ndarray, label: str) -> np.ndarray:
 def image_size(path: PathLike) -> tuple[int, int] | None:
     """(width, height) of an image from its header, without decoding it; None if it cannot be read
     (the loaders then say why)."""
+    if _is_exr(Path(path)):   # imageio would hand it to a plugin that misreads the header
+        try:
+            import OpenEXR
+
+            with OpenEXR.File(str(path), header_only=True) as exr:
+                low, high = exr.header()["dataWindow"]
+            return int(high[0] - low[0] + 1), int(high[1] - low[1] + 1)
+        except Exception:  # no reader or a bad header: the full read reports it properly
+            return None
     try:
         shape = iio.improps(path).shape
     except Exception:  # any reader error: the full read reports it properly

@@ -478,3 +478,9 @@ def test_an_exr_without_the_extra_names_it(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "OpenEXR", None)   # import fails
     with pytest.raises(ImageError, match=r"disp.exr' is an OpenEXR image, which needs the \[exr\] extra"):
         load_height(path)
+
+
+def test_an_exr_size_comes_from_its_header(tmp_path: Path) -> None:
+    """imageio handed an EXR to a plugin that read its header as 28613 x 896198212 pixels."""
+    path = write_exr(tmp_path / "disp.exr", {"Y": np.zeros((20, 30), np.float32)})
+    assert images.image_size(path) == (30, 20)
