@@ -113,6 +113,7 @@ def translate(vertex: str | Path | None, fragment: str | Path,
         if not stage.has_main and not (stage is frag and stage.has_main_image):
             also = " (nor mainImage)" if stage is frag else ""
             raise ShaderError(f"{stage.display}: no `void main()` found{also}: is this a GLSL program of that stage?")
+    program.interface.shadertoy = not frag.has_main
     vert_tokens = vert.rewrite()
     frag_tokens = frag.rewrite()
     _choose_subroutines(program.interface, subroutines or {})

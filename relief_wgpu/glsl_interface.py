@@ -51,6 +51,7 @@ class Interface:
     subroutines: list[Subroutine] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     fullscreen: bool = False
+    shadertoy: bool = False   # a mainImage program: its 2-D images are flipped, as Shadertoy's "vflip" does
 
     def texture_binding(self, name: str) -> int:
         """Binding of texture ``name`` in set 1 (its sampler is the next binding)."""

@@ -155,22 +155,24 @@ class ProgramRunner:
 
     # -- inputs ------------------------------------------------------------------------------------
 
-    def texture(self, name: str, kind: str, spec: TextureSpec | None, srgb: bool) -> _Bound:
+    def texture(self, name: str, kind: str, spec: TextureSpec | None, srgb: bool, flip: bool = False) -> _Bound:
         """The texture bound to sampler ``name`` of ``kind`` ('1d', '2d', '3d', 'cube', 'rect');
-        colour images are decoded from sRGB when ``srgb``."""
+        colour images are decoded from sRGB when ``srgb``; a 2-D image's rows are reversed when
+        ``flip`` (its top row at v = 0, as Shadertoy loads images)."""
+        flip = flip and kind in ("2d", "rect")
         if isinstance(spec, np.ndarray):
-            return self._upload_array(name, kind, spec, srgb)
+            return self._upload_array(name, kind, np.ascontiguousarray(spec[::-1]) if flip else spec, srgb)
         text = default_texture(name, kind) if spec is None else os.fspath(spec)
         if text.startswith("pattern:") and text.count(":") == 1:
             # A pattern's channel, unless given, follows the sampler's name, as its default does.
             # It is part of the key, since the same pattern spec gives different textures by sampler.
             text += ":" + default_texture(name, kind).rpartition(":")[2]
-        key = (kind, text, srgb)
+        key = (kind, text, srgb, flip)
         if key not in self._textures:
-            self._textures[key] = self._load(name, kind, key[1], srgb)
+            self._textures[key] = self._load(name, kind, text, srgb, flip)
         return self._textures[key]
 
-    def _load(self, name: str, kind: str, spec: str, srgb: bool) -> _Bound:
+    def _load(self, name: str, kind: str, spec: str, srgb: bool, flip: bool) -> _Bound:
         what = f"texture for sampler {name!r}"
         if kind == "cube":
             faces = environment.load_environment(self.gpu, spec)
@@ -188,12 +190,14 @@ class ProgramRunner:
             if channel not in PATTERN_CHANNELS:
                 raise ParameterError(f"--texture {name}={spec}: the channel must be one of "
                                      f"{', '.join(PATTERN_CHANNELS)}")
-            return self._upload_array(name, kind, _pattern_channel(pattern_name, channel), srgb and channel == "albedo")
-        if mode == "height":
-            return self._upload_array(name, kind, images.load_height(rest), False)
-        if mode == "linear":
-            return self._upload_array(name, kind, images.load_albedo(rest), False)
-        return self._upload_array(name, kind, images.load_albedo(spec), srgb)
+            data, srgb = _pattern_channel(pattern_name, channel), srgb and channel == "albedo"
+        elif mode == "height":
+            data, srgb = images.load_height(rest), False
+        elif mode == "linear":
+            data, srgb = images.load_albedo(rest), False
+        else:
+            data = images.load_albedo(spec)
+        return self._upload_array(name, kind, np.ascontiguousarray(data[::-1]) if flip else data, srgb)
 
     def _upload_array(self, name: str, kind: str, data: np.ndarray, srgb: bool) -> _Bound:
         data = np.asarray(data)
@@ -292,7 +296,8 @@ class ProgramRunner:
             if name not in names:
                 raise ParameterError(f"--texture {name}: the program has no sampler {name!r} (its samplers: "
                                      f"{', '.join(sorted(names)) or 'none'})")
-        bound = {t.name: self.texture(t.name, t.kind, textures.get(t.name), options.srgb) for t in interface.textures}
+        bound = {t.name: self.texture(t.name, t.kind, textures.get(t.name), options.srgb, flip=interface.shadertoy)
+                 for t in interface.textures}
         info = Frame(camera=camera, light=tuple(light), time=time, frame=frame, mouse=mouse,
                      texture_sizes={name: b.size for name, b in bound.items()})
         blocks = pack_blocks(interface, uniforms or {}, info)

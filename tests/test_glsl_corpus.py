@@ -296,3 +296,17 @@ def test_the_cli_says_what_an_unbound_sampler_reads(gpu, tmp_path, capsys, monke
     err = capsys.readouterr().err
     assert "sampler 'normalMap' has no --texture; it reads pattern:bricks:normal" in err
     assert "'diffuse'" not in err
+
+
+def test_a_shadertoy_image_is_upright_as_shadertoy_shows_it(gpu, tmp_path):
+    """Shadertoy loads a channel's image flipped ("vflip", on by default), so texture(iChannel0,
+    fragCoord / iResolution.xy) shows it upright; a GL program's texture keeps row 0 at v = 0."""
+    rng = np.random.default_rng(5)
+    albedo = rng.integers(0, 256, (SIZE, SIZE, 4), dtype=np.uint8)
+    albedo[..., 3] = 255
+    iio.imwrite(tmp_path / "albedo.png", albedo)
+    shadertoy = "void mainImage(out vec4 c, in vec2 p) { c = texture(iChannel0, p / iResolution.xy); }\n"
+    assert np.array_equal(draw(gpu, shadertoy, textures={"iChannel0": str(tmp_path / "albedo.png")}), albedo)
+    assert np.array_equal(draw(gpu, shadertoy, textures={"iChannel0": albedo}), albedo)
+    gl = "uniform sampler2D iChannel0;\nvoid main() { gl_FragColor = texture2D(iChannel0, gl_FragCoord.xy / 64.0); }\n"
+    assert np.array_equal(draw(gpu, gl, textures={"iChannel0": str(tmp_path / "albedo.png")}), albedo[::-1])
