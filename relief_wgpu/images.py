@@ -212,12 +212,17 @@ def load_height(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarr
     return load_channel(path, "height map", max_size=max_size)
 
 
-def load_channel(path: PathLike, what: str, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
-    """The first channel of an image as float32 (H, W) in [0, 1], linear: height, roughness,
-    ambient occlusion and metallic maps. ``what`` names the map in errors, as :func:`load_height`."""
+def load_channel(path: PathLike, what: str, *, channel: int = 0, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+    """Channel ``channel`` (the first: a grey image's) of an image as float32 (H, W) in [0, 1],
+    linear: height, roughness, ambient occlusion and metallic maps, or one of a packed image's.
+    ``what`` names the map in errors, as :func:`load_height`."""
     arr = _read(path, what, max_size)
+    channels = arr.shape[2] if arr.ndim == 3 else 1
+    if channel >= channels:
+        raise ImageError(f"{what} '{Path(path)}' has {channels} channel(s), and the map is its channel "
+                         f"{channel + 1}: save it with its channels")
     if arr.ndim == 3:
-        arr = arr[..., 0]
+        arr = arr[..., channel]
     return np.ascontiguousarray(_to_unit(arr, f"{what} '{Path(path)}'"))
 
 

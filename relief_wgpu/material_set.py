@@ -6,7 +6,10 @@ LearnOpenGL's ``bricks2_disp.jpg``) and decides each file's map by the last word
 name; ``--material FILE.toml`` names the files outright. Whatever cannot be decided
 from the names (two candidates for one map, a normal map of unknown convention) stops with
 a message that says what to add, rather than being guessed. A name that ends in several map
-words (glTF's ``metallicRoughness``, Poly Haven's ``_arm``) is a packed map, which is not read.
+words is a packed map, several maps in one image's channels: read where the name gives the
+channels (Poly Haven's ``_arm``, ``_orm``, ``_rma``, ``_mra``: a letter per channel; glTF's
+``occlusionRoughnessMetallic`` in word order and ``metallicRoughness`` as glTF stores it), for the
+maps the set has no single file of.
 """
 
 from __future__ import annotations
@@ -41,7 +44,10 @@ _KIND_WORDS: dict[tuple[str, ...], str] = {
     **{(w,): "metallic" for w in ("metallic", "metalness", "metal")},
 }
 _CONVENTION_WORDS = {"gl": "gl", "ogl": "gl", "opengl": "gl", "dx": "dx", "directx": "dx"}
-_PACKED_WORDS = {"arm", "orm", "rma", "mra"}   # AO / roughness / metal in one image's channels
+# AO / roughness / metal in one image's channels, a letter per channel (r, g, b).
+_PACKED_WORDS = {"arm", "orm", "rma", "mra"}
+_PACKED_LETTERS = {"a": "ao", "o": "ao", "r": "roughness", "m": "metallic"}
+CHANNEL_NAMES = ("red", "green", "blue", "alpha")
 PACKED = "packed"   # classify()'s kind for a file that holds several maps
 # Words that say nothing about the map: resolutions and file-format tags (ambientCG's "1K-PNG").
 _NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|png|jpg|jpeg|exr|tif|tiff)$")
@@ -96,6 +102,20 @@ def classify(path: Path) -> tuple[str, str | None] | None:
     return last[0], convention
 
 
+def packed_channels(path: Path) -> dict[str, int] | None:
+    """{map kind: channel} of a packed map whose name says its channels, else None."""
+    parts = [part for part in re.split(r"[_\-.\s]+", path.stem) if part and not _NOISE.match(part.lower())]
+    last = parts[-1].lower() if parts else ""
+    if last in _PACKED_WORDS:
+        return {_PACKED_LETTERS[letter]: channel for channel, letter in enumerate(last)}
+    # glTF's texture names, written as one word: "rusty_metal_roughness" is a rusty metal's roughness.
+    if last == "occlusionroughnessmetallic":
+        return {"ao": 0, "roughness": 1, "metallic": 2}
+    if last == "metallicroughness":   # glTF stores roughness in green and metalness in blue
+        return {"roughness": 1, "metallic": 2}
+    return None
+
+
 @dataclass(frozen=True)
 class MaterialSet:
     """The files of one material, each None where the set has no such map."""
@@ -109,7 +129,12 @@ class MaterialSet:
     metallic: Path | None = None
     invert: bool = False                     # the height file is a depth map (white = deep)
     normal_convention: str | None = None     # "gl" (green up) or "dx" (green down); set with normal
+    channels: tuple[tuple[str, int], ...] = ()   # (kind, channel) of maps read from a packed image
     notes: tuple[str, ...] = field(default=(), compare=False)  # how each decision was made
+
+    def channel(self, kind: str) -> int:
+        """The channel map ``kind`` is read from (0 but in a packed image)."""
+        return dict(self.channels).get(kind, 0)
 
     def describe(self) -> str:
         """Which file became which map, one line each: what ``--material`` prints."""
@@ -128,6 +153,8 @@ class MaterialSet:
                 how = f" ({self.normal_convention.upper()} convention, green {green})"
             elif kind == "albedo":
                 how = " (sRGB)"
+            elif kind in dict(self.channels):
+                how = f" (linear, its {CHANNEL_NAMES[self.channel(kind)]} channel)"
             else:
                 how = " (linear)"
             lines.append(f"  {kind:<9} {path.name}{how}")
@@ -175,7 +202,7 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
         if kind is None:
             unnamed.append(path)
         elif kind[0] == PACKED:
-            packed.append(path.name)
+            packed.append(path)
         else:
             found.setdefault(kind[0], []).append((path, kind[1]))
     notes = []
@@ -203,11 +230,9 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
             normal_convention = convention or named_convention
             if convention and named_convention and convention != named_convention:
                 notes.append(f"(--normal-convention {convention} overrides the name's {named_convention})")
+    channels = _packed_maps(folder, packed, chosen, notes)
     if unnamed:
         notes.append(f"ignored: {', '.join(p.name for p in unnamed)} (no map kind in the name)")
-    if packed:
-        notes.append(f"ignored: {', '.join(packed)} (several maps packed in one image: name the single maps in a "
-                     "material .toml)")
     if not chosen:
         inner = sorted(p.parent for p in folder.glob("*/*") if p.suffix.lower() in IMAGE_SUFFIXES)
         hint = f"; subfolders are not searched: its images are in '{inner[0]}'" if inner else ""
@@ -217,7 +242,32 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
     if depth_named and not invert:
         notes.append("(the height file is named *_depth: read as a depth map, white = deep)")
     return _checked(MaterialSet(folder, invert=invert or depth_named, normal_convention=normal_convention,
-                                notes=tuple(notes), **chosen))
+                                channels=channels, notes=tuple(notes), **chosen))
+
+
+def _packed_maps(folder: Path, packed: list[Path], chosen: dict[str, Path],
+                 notes: list[str]) -> tuple[tuple[str, int], ...]:
+    """Add to ``chosen`` the maps the packed images give that no single file does; their channels."""
+    channels: dict[str, int] = {}
+    unread = []
+    for path in packed:
+        layout = packed_channels(path)
+        if layout is None:
+            unread.append(path.name)
+            continue
+        clash = next((kind for kind in layout if kind in channels), None)
+        if clash:
+            raise ParameterError(f"material '{folder}': 2 files could be the {clash} map ({chosen[clash].name}, "
+                                 f"{path.name}): keep one, or name the files in a material .toml")
+        taken = {kind: channel for kind, channel in layout.items() if kind not in chosen}
+        if not taken:
+            notes.append(f"ignored: {path.name} (its maps are all given as single files)")
+        for kind, channel in taken.items():
+            chosen[kind], channels[kind] = path, channel
+    if unread:
+        notes.append(f"ignored: {', '.join(unread)} (several maps packed in one image, in channels its name does not "
+                     "say: save them as single maps, *_rough, *_ao, *_metal)")
+    return tuple(sorted(channels.items()))
 
 
 def _base_words(path: Path) -> tuple[str, ...]:
@@ -271,7 +321,15 @@ def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
     if "normal" in maps and normal_convention is None:
         classified = classify(maps["normal"])
         normal_convention = classified[1] if classified else None
-    return _checked(MaterialSet(path, invert=invert or toml_invert,
+    channels = []
+    for kind in ("roughness", "ao", "metallic"):   # a packed image named for one of its maps: its channel
+        layout = packed_channels(maps[kind]) if kind in maps else None
+        if layout is not None and kind not in layout:
+            raise ParameterError(f"material file '{path}': {kind} = {data[kind]!r} is a packed image without a "
+                                 f"{kind} channel (it holds {', '.join(layout)})")
+        if layout is not None:
+            channels.append((kind, layout[kind]))
+    return _checked(MaterialSet(path, invert=invert or toml_invert, channels=tuple(sorted(channels)),
                                 normal_convention=normal_convention if "normal" in maps else None, **maps))
 
 

@@ -517,8 +517,8 @@ class Renderer:
         """A material's roughness, AO and metallic maps packed into r, g, b (None if it has none)."""
         if not kinds:
             return None
-        channels = {kind: images.load_channel(getattr(material, kind), f"{kind} map", max_size=max_size)
-                    for kind in kinds}
+        channels = {kind: images.load_channel(getattr(material, kind), f"{kind} map", channel=material.channel(kind),
+                                              max_size=max_size) for kind in kinds}
         shapes = {kind: c.shape for kind, c in channels.items()}
         if len(set(shapes.values())) > 1:
             listed = ", ".join(f"{kind} {w}x{h}" for kind, (h, w) in shapes.items())

@@ -421,3 +421,61 @@ def test_a_surface_map_of_another_size_is_filtered_at_its_own_level(renderer, tm
     surface = reference > 5
     assert surface.mean() > 0.2
     assert np.abs(got - reference)[surface].mean() < 1.5
+
+
+def write_packed(path: Path, channels: tuple[float, float, float]) -> Path:
+    iio.imwrite(path, np.broadcast_to(np.round(np.array(channels) * 255).astype(np.uint8), (SIZE, SIZE, 3)).copy())
+    return path
+
+
+@pytest.mark.parametrize(("name", "layout"), [
+    ("brick_wall_001_arm_1k.png", {"ao": 0, "roughness": 1, "metallic": 2}),            # Poly Haven
+    ("Wall_ORM.png", {"ao": 0, "roughness": 1, "metallic": 2}),
+    ("wall_rma.png", {"roughness": 0, "metallic": 1, "ao": 2}),
+    ("BoomBox_occlusionRoughnessMetallic.png", {"ao": 0, "roughness": 1, "metallic": 2}),
+    ("Helmet_metallicRoughness.png", {"roughness": 1, "metallic": 2}),                   # as glTF stores it
+    ("wall_roughness_metallic.png", None),                                                # the name does not say
+    ("rusty_metal_roughness_2k.png", None),                                               # a rusty metal's roughness
+])
+def test_a_packed_map_is_read_where_its_name_says_the_channels(name, layout):
+    from relief_wgpu.material_set import packed_channels
+
+    assert packed_channels(Path(name)) == layout
+
+
+def test_a_set_with_only_a_packed_map_renders_as_its_single_maps(renderer, tmp_path):
+    """Poly Haven's glTF download has an _arm image and no single roughness, AO or metal map: it
+    was ignored, with advice (a .toml) that could not pick channels."""
+    mirror = Light(position=(0.0, 0.75, -0.75))
+    values = {"ao": 0.6, "roughness": 0.3, "metallic": 1.0}
+    base = {"height": "a_disp.png", "albedo": "a_col.png"}
+    single = write_set(tmp_path / "single", base | {kind: f"a_{kind}.png" for kind in values}, constants=values,
+                       height=np.full((SIZE, SIZE), 0.5))
+    packed = write_set(tmp_path / "packed", base, height=np.full((SIZE, SIZE), 0.5))
+    write_packed(packed / "a_arm.png", (values["ao"], values["roughness"], values["metallic"]))
+    found = find_material(packed)
+    assert (found.roughness, found.channel("roughness"), found.channel("ao"), found.channel("metallic")) == (
+        packed / "a_arm.png", 1, 0, 2)
+    assert "roughness a_arm.png (linear, its green channel)" in found.describe()
+    expected = render(renderer, "texture", material=str(single), light=mirror)
+    assert image_difference(render(renderer, "texture", material=str(packed), light=mirror), expected)[0] <= 1
+    # A single file wins over the packed image's channel; two packed images for one map stop.
+    write_set(packed, {"roughness": "a_rough.png"}, constants={"roughness": 0.3})
+    mixed = find_material(packed)
+    assert mixed.roughness.name == "a_rough.png" and mixed.ao.name == "a_arm.png" and mixed.channel("roughness") == 0
+    write_packed(packed / "a_orm.png", (0.1, 0.2, 0.3))
+    with pytest.raises(ParameterError, match=r"2 files could be the ao map \(a_arm.png, a_orm.png\)"):
+        find_material(packed)
+
+
+def test_a_toml_naming_a_packed_image_reads_its_channel(tmp_path):
+    write_set(tmp_path, {"height": "h.png"})
+    write_packed(tmp_path / "x_arm.png", (0.1, 0.2, 0.3))
+    toml = tmp_path / "m.toml"
+    toml.write_text('height = "h.png"\nroughness = "x_arm.png"\nmetallic = "x_arm.png"\n')
+    found = find_material(toml)
+    assert (found.channel("roughness"), found.channel("metallic")) == (1, 2)
+    toml.write_text('height = "h.png"\nao = "Helmet_metallicRoughness.png"\n')
+    write_packed(tmp_path / "Helmet_metallicRoughness.png", (0.0, 0.5, 1.0))
+    with pytest.raises(ParameterError, match=r"packed image without a ao channel"):
+        find_material(toml)
