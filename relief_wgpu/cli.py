@@ -536,7 +536,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         done = "rendered" if args.render_only else "written"
         part = f" (shard {args.shard}: {len(job.items)} items)" if args.shard else ""
         print(f"{report.written} {done}, {report.skipped} skipped, {len(report.failures)} failed in "
-              f"{report.seconds:.1f} s: {report.rate:.1f} images/s ({mode}){part}")
+              f"{report.seconds:.1f} s: {report.rate:.1f} images/s ({mode}){part}"
+              + ("" if args.render_only else f"; in {job.out_dir.resolve()}"))
         for node, count in sorted(getattr(report, "nodes", {}).items()):
             print(f"  {count} rendered on {node}")
     for path, problem in report.failures:

@@ -241,3 +241,14 @@ def test_a_starting_shard_leaves_the_temporary_files_of_running_ones(tmp_path):
         assert writing.exists() and elsewhere.exists() and not left.exists()
     finally:
         running.kill()
+
+
+def test_a_relative_output_folder_is_the_working_directory_s_and_the_summary_says_where(tmp_path, monkeypatch,
+                                                                                        capsys):
+    jobs, work = tmp_path / "jobs", tmp_path / "work"
+    jobs.mkdir(), work.mkdir()
+    (jobs / "job.toml").write_text(JOB.format(out="out").replace("gif = true", "gif = false"))
+    monkeypatch.chdir(work)
+    assert main(["batch", str(jobs / "job.toml"), "--quiet"]) == 0
+    assert (work / "out" / "bricks-relief-000.png").is_file() and not (jobs / "out").exists()
+    assert capsys.readouterr().out.rstrip().endswith(f"; in {work / 'out'}")
