@@ -437,11 +437,11 @@ class Viewer:
             return
         elif key == "g":
             self.toggle_panel()
-        elif key == "k":
-            self.heat_mode = not self.heat_mode
+        elif key == "k":   # the heat map and the error view replace the image: one at a time
+            self.heat_mode, self.error_mode = not self.heat_mode, False
             self.say(f"step heat map: {'on' if self.heat_mode else 'off'}")
         elif key == "x":
-            self.error_mode = not self.error_mode
+            self.error_mode, self.heat_mode = not self.error_mode, False
             self.say(f"error view: {'on (uv error against ' + REFERENCE_TECHNIQUE + ')' if self.error_mode else 'off'}")
         elif key == "i":
             self.show_hud = not self.show_hud
@@ -527,14 +527,8 @@ class Viewer:
         w, h = max(int(width * scale), 1), max(int(height * scale), 1)
         start = time.perf_counter()
         try:
-            if self.error_mode:  # rendered twice and read back: the technique and the exact reference
-                error = self.renderer.render(self.frame_scene(w, h), aux=("error",)).aux["error"]
-                mean, p95, disagree = error_stats(error)
-                self.error_summary = f"error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}"
-                source, commands = self.cpu_frame(error_image(error)), None
-            elif self.heat_mode:  # the per-pixel fetch counts (--aux steps) as a heat map
-                steps = self.renderer.render(self.frame_scene(w, h), aux=("steps",)).aux["steps"]
-                source, commands = self.cpu_frame(heat_image(steps)), None
+            if self.error_mode or self.heat_mode:
+                source, commands = self.cpu_frame(self.analysis_image(w, h)), None
             elif self.compare:  # technique A, kept aside, then B into the same target
                 target, commands = self.renderer.encode(self.frame_scene(w, h))
                 device.queue.submit([commands, self.split.keep_left(target)])
@@ -585,9 +579,23 @@ class Viewer:
             lines.append(self.error_summary)
         return [*lines, "h: keys, i: hide, x: error view"]
 
+    def analysis_image(self, width: int, height: int) -> np.ndarray:
+        """The error view (the uv error against the exact reference, rendered twice and read back)
+        or the heat map (the per-pixel fetch counts, --aux steps) of the current view."""
+        scene = self.frame_scene(width, height)
+        if self.error_mode:
+            error = self.renderer.render(scene, aux=("error",)).aux["error"]
+            mean, p95, disagree = error_stats(error)
+            self.error_summary = f"error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}"
+            return error_image(error)
+        return heat_image(self.renderer.render(scene, aux=("steps",)).aux["steps"])
+
     def screenshot_image(self, width: int, height: int) -> np.ndarray:
         """The current view at ``width`` x ``height``, rendered as `render` would (the split view: A
-        left of the divider, B right of it, the divider's column white, as in the window)."""
+        left of the divider, B right of it, the divider's column white, as in the window; the error
+        view or the heat map where one is on)."""
+        if self.error_mode or self.heat_mode:
+            return self.analysis_image(width, height)
         image = self.renderer.render(self.frame_scene(width, height)).color
         if self.compare:
             right = self.renderer.render(replace(self.frame_scene(width, height), technique=self.compare)).color

@@ -250,3 +250,21 @@ def test_the_split_views_divider_is_dragged(renderer):
     viewer.on_event({"event_type": "pointer_down", "x": 20, "y": 50, "button": 1, "modifiers": ()})   # elsewhere
     viewer.on_event({"event_type": "pointer_move", "x": 60, "y": 50})
     assert viewer.divider == 0.75 and viewer.orbit.yaw != yaw         # an orbit
+
+
+def test_the_heat_map_and_the_error_view_are_one_at_a_time_and_screenshots_show_them(renderer, capsys):
+    """Both could be on, the heat map hidden behind the error view while its key said "on"; and
+    a screenshot saved the plain render whichever was shown."""
+    from relief_wgpu.error_view import heat_image
+
+    viewer = fake_viewer(renderer)
+    viewer.on_key("k")
+    viewer.on_key("x")
+    assert viewer.error_mode and not viewer.heat_mode
+    viewer.on_key("k")
+    assert viewer.heat_mode and not viewer.error_mode
+    capsys.readouterr()
+    steps = renderer.render(viewer.frame_scene(48, 40), aux=("steps",)).aux["steps"]
+    assert np.array_equal(viewer.screenshot_image(48, 40), heat_image(steps))
+    viewer.on_key("k")
+    assert np.array_equal(viewer.screenshot_image(48, 40), renderer.render(viewer.frame_scene(48, 40)).color)
