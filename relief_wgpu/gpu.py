@@ -137,6 +137,8 @@ def _adapters() -> tuple:
 @cache
 def _device(adapter: object) -> Gpu:
     features = [f for f in WANTED_FEATURES if f in adapter.features]
+    if os.environ.get("RELIEF_WGPU_NO_FLOAT32_FILTER") == "1":   # maps as a device without it makes them
+        features = [f for f in features if f != "float32-filterable"]
     try:
         device = adapter.request_device_sync(required_features=features, label="relief-wgpu")
     except Exception as exc:

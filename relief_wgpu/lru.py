@@ -13,7 +13,7 @@ from typing import Generic, TypeVar
 
 V = TypeVar("V")
 
-BYTES_PER_TEXEL = {"r8unorm": 1, "r16float": 2, "r32float": 4, "rg32float": 8, "rgba8unorm": 4,
+BYTES_PER_TEXEL = {"r8unorm": 1, "r16float": 2, "r32float": 4, "rg16float": 4, "rg32float": 8, "rgba8unorm": 4,
                    "rgba8unorm-srgb": 4, "rgba16float": 8, "rgba32float": 16, "depth32float": 4}
 
 

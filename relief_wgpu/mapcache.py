@@ -29,7 +29,7 @@ from .precompute import (
     RelaxedConeMaps,
 )
 from .shaders import cache_dir, load_wgsl
-from .textures import upload_levels
+from .textures import relaxed_format, upload_levels, upload_relaxed
 
 CONE_KERNELS = ("footprint_max.wgsl", "maxmip_reduce.wgsl", "cone_map.wgsl")
 DISTANCE_KERNELS = (*CONE_KERNELS, "distance_map.wgsl")
@@ -112,13 +112,14 @@ class MapCache:
         path = self.path(relaxed_cone_key(height, wrap), "relaxed")
         stored = self._load(path, {"relaxed": (*height.shape, 2)})
         if stored is not None:
-            return upload_levels(self.gpu, [stored["relaxed"]], "rg32float", "relaxed cones")
+            return upload_relaxed(self.gpu, stored["relaxed"])
         if self._relaxed_kernel is None:
             self._relaxed_kernel = RelaxedConeMaps(self.gpu)
-        cones = self._relaxed_kernel.run(height_texture, wrap)
+        cones = self._relaxed_kernel.run(height_texture, wrap)   # a storage texture: always rg32float
         self.built += 1
-        self._store(path, {"relaxed": read_texture(self.gpu.device, cones, 2, np.float32)})
-        return cones
+        values = read_texture(self.gpu.device, cones, 2, np.float32)
+        self._store(path, {"relaxed": values})
+        return cones if relaxed_format(self.gpu) == "rg32float" else upload_relaxed(self.gpu, values)
 
     def distance(self, height: np.ndarray, maxmip: object, scale: float, slices: int, wrap: bool) -> object:
         """The distance-map texture of ``height`` at depth ``scale`` (its max-mip already built)."""

@@ -20,7 +20,7 @@ from .camera import Camera, gpu_matrix
 from .environment import ENV_MODES, ENV_PARAMS, EnvironmentParams, rotation
 from .errors import ParameterError
 from .gpu import Gpu
-from .textures import height_format
+from .textures import height_format, relaxed_format
 
 FRAME_BYTES = 2 * 64 + 4 * 16 + 64 + 2 * 16
 MATERIAL_BYTES = 2 * 16 + 12 * 4
@@ -251,8 +251,9 @@ class MaterialMaps:
 
 
 # The Material group's textures (bindings 2 on, in BIND_GROUPS' order): the MaterialMaps field
-# each binds, and the format of the 1x1 stand-in bound where a scene has no such map ("height":
-# the height map's own, height_format()). The renderer's bind group and the web page read this.
+# each binds, and the format of the 1x1 stand-in bound where a scene has no such map ("height"
+# and "relaxed": the device's choice, height_format() and relaxed_format()). The renderer's bind
+# group and the web page read this.
 MATERIAL_TEXTURES: dict[str, tuple[str, str]] = {
     "albedoMap": ("albedo", "rgba8unorm"),
     "heightMap": ("height", "height"),
@@ -262,7 +263,7 @@ MATERIAL_TEXTURES: dict[str, tuple[str, str]] = {
     "distanceMap": ("distance", "r32float"),
     "environmentMap": ("environment", "rgba16float"),
     "maxMipMap": ("maxmip", "r32float"),
-    "relaxedConeMap": ("relaxed", "rg32float"),
+    "relaxedConeMap": ("relaxed", "relaxed"),
     "environmentPlanar": ("environment_planar", "rgba16float"),
     "surfaceMap": ("surface", "rgba8unorm"),
     "patchMap": ("patches", "rgba32float"),
@@ -280,7 +281,7 @@ def material_textures() -> list[tuple[int, str, str, str]]:
 def placeholder_format(gpu: Gpu, name: str) -> str:
     """The format of the stand-in for texture ``name`` of the Material group."""
     fmt = MATERIAL_TEXTURES[name][1]
-    return height_format(gpu) if fmt == "height" else fmt
+    return {"height": height_format, "relaxed": relaxed_format}.get(fmt, lambda _: fmt)(gpu)
 
 
 def placeholder_textures(gpu: Gpu) -> dict[str, object]:

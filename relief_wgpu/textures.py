@@ -140,6 +140,18 @@ def height_format(gpu: Gpu) -> str:
     return "r32float" if gpu.has("float32-filterable") else "r16float"
 
 
+def relaxed_format(gpu: Gpu) -> str:
+    """The relaxed cone map's texture format (its shader filters it): 32-bit floats where the
+    device can filter them, else 16-bit."""
+    return "rg32float" if gpu.has("float32-filterable") else "rg16float"
+
+
+def upload_relaxed(gpu: Gpu, cones: np.ndarray) -> object:
+    """A relaxed cone map (H, W, 2) float, (height, cone ratio), in :func:`relaxed_format`."""
+    fmt = relaxed_format(gpu)
+    return upload_levels(gpu, [cones.astype(np.float32 if fmt == "rg32float" else np.float16)], fmt, "relaxed cones")
+
+
 def upload_height(gpu: Gpu, height: np.ndarray, label: str = "height") -> object:
     """A height field (H, W) float in [0, 1] as a filterable float texture with box-filtered mips."""
     fmt = height_format(gpu)

@@ -64,7 +64,7 @@ PAGE_FILES = ("index.html", "relief.js")
 TEXEL = {
     "rgba8unorm-srgb": (4, np.uint8), "rgba8unorm": (4, np.uint8), "r32float": (1, np.float32),
     "r16float": (1, np.float16), "rgba16float": (4, np.float16), "rgba32float": (4, np.float32),
-    "rg32float": (2, np.float32),
+    "rg32float": (2, np.float32), "rg16float": (2, np.float16),
 }
 LIVE_PARAMETERS = ("steps", "min_steps", "refine", "iters")   # held by the Material block as they are
 
@@ -159,6 +159,21 @@ def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera,
     }
     return entry, [replace(translation.vertex, name="program.vertex"),
                    replace(translation.fragment, name="program.fragment")]
+
+
+FLOAT32_FORMATS = {"r32float", "rg32float", "rgba32float"}
+
+
+def _features(textures: dict[str, dict], program_entry: dict | None) -> list[str]:
+    """The WebGPU features the page's device needs: float32-filterable where a 32-bit float map
+    is bound for filtering (this device filters them, so the maps were made in those formats)."""
+    formats = {textures[name]["format"] for name, kind, sample, _ in BIND_GROUPS[1][1]
+               if kind == "texture" and sample == "float"}
+    if program_entry:
+        layout = {e["binding"]: e for e in program_entry["bindGroups"][1]}
+        formats |= {t["format"] for t in program_entry["textures"]
+                    if layout[t["binding"]]["texture"]["sample_type"] == "float"}
+    return ["float32-filterable"] if formats & FLOAT32_FORMATS else []
 
 
 def _mesh_files(out: Path, spec: str, subdiv: int) -> dict:
@@ -268,6 +283,7 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
     camera = scene.camera
     manifest = {
         "generator": "relief-wgpu web",
+        "features": _features(textures, program_entry),
         "camera": {"eye": list(camera.eye), "target": list(camera.target), "up": list(camera.up), "fov": camera.fov,
                    "near": camera.near, "far": camera.far, "width": camera.width, "height": camera.height},
         "background": list(BACKGROUND),

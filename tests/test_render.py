@@ -48,3 +48,37 @@ def test_both_compilers_give_the_same_image(renderer, glslang_renderer):
     scene = Scene(technique="texture", pattern="tiles", camera=small_camera())
     worst, mean = image_difference(renderer.render(scene).color, glslang_renderer.render(scene).color)
     assert worst <= 2 and mean < 0.05
+
+
+FALLBACK_SCRIPT = """
+import sys
+import numpy as np
+from relief_wgpu.camera import Camera
+from relief_wgpu.renderer import Renderer, Scene
+from relief_wgpu.techniques import REGISTRY
+renderer = Renderer()
+assert not renderer.gpu.has("float32-filterable")
+np.savez(sys.argv[1], **{t.name: renderer.render(Scene(technique=t.name, camera=Camera(width=64, height=64))).color
+                         for t in REGISTRY})
+"""
+
+
+def test_every_technique_renders_on_a_device_that_cannot_filter_32_bit_floats(renderer, tmp_path):
+    """Such a device gets 16-bit float maps where a shader filters them; the relaxed cone map
+    stayed 32-bit and its bind group was refused."""
+    import os
+    import subprocess
+    import sys
+
+    from relief_wgpu.techniques import REGISTRY
+
+    out = tmp_path / "fallback.npz"
+    env = {**os.environ, "RELIEF_WGPU_NO_FLOAT32_FILTER": "1"}
+    run = subprocess.run([sys.executable, "-c", FALLBACK_SCRIPT, str(out)], env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    fallback = np.load(out)
+    for t in REGISTRY:
+        ours = renderer.render(Scene(technique=t.name, camera=Camera(width=64, height=64))).color
+        difference = np.abs(fallback[t.name][..., :3].astype(int) - ours[..., :3].astype(int))
+        assert difference.mean() < 1.0, (t.name, difference.mean())

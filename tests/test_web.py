@@ -190,3 +190,32 @@ def test_program_options_without_a_program_are_refused(tmp_path, capsys):
     assert not out.exists()
     assert main(["web", "-o", str(out), "-t", "texture", "--size", "32"]) == 0
     assert "1 technique;" in capsys.readouterr().out
+
+
+def test_a_browser_without_a_feature_the_maps_need_is_told_so(renderer, root, chrome):
+    """The page's maps are 32-bit floats, filtered, where the exporting device filters them: a
+    browser without float32-filterable failed on a validation error that said nothing of it."""
+    needs = ["float32-filterable"] if renderer.gpu.has("float32-filterable") else []
+    export_web(root / "features", Scene(camera=CAMERA), ["relief"], renderer=renderer)
+    manifest_file = root / "features" / "manifest.json"
+    manifest = json.loads(manifest_file.read_text())
+    assert manifest["features"] == needs
+    manifest["features"] = [*needs, "no-such-feature"]
+    manifest_file.write_text(json.dumps(manifest))
+    with pytest.raises(RuntimeError, match=r"adapter lacks no-such-feature, which the page's maps need"):
+        chrome.open("features")
+
+
+def test_maps_made_without_float32_filtering_need_no_feature(tmp_path):
+    """RELIEF_WGPU_NO_FLOAT32_FILTER=1 makes the maps as a device without the feature does."""
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "page"
+    env = {**os.environ, "RELIEF_WGPU_NO_FLOAT32_FILTER": "1"}
+    run = subprocess.run([sys.executable, "-m", "relief_wgpu", "web", "-o", str(out), "-t", "relief", "--size", "32"],
+                         env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["features"] == [] and manifest["textures"]["heightMap"]["format"] == "r16float"

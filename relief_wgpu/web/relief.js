@@ -62,8 +62,13 @@ function pack(layout, values) {
 if (!navigator.gpu) throw new Error("this browser has no WebGPU (navigator.gpu is missing)");
 const adapter = await navigator.gpu.requestAdapter();
 if (!adapter) throw new Error("no WebGPU adapter (Chromium needs --enable-unsafe-webgpu on some systems)");
-const requiredFeatures = ["float32-filterable"].filter((f) => adapter.features.has(f));
-const device = await adapter.requestDevice({ requiredFeatures });
+const missing = manifest.features.filter((f) => !adapter.features.has(f));
+if (missing.length) {
+    throw new Error(`this browser's WebGPU adapter lacks ${missing.join(", ")}, which the page's maps need (32-bit ` +
+                    "float maps, filtered, as the exporting device made them): open the page in a browser " +
+                    "whose adapter has it, or export it with RELIEF_WGPU_NO_FLOAT32_FILTER=1 (16-bit maps)");
+}
+const device = await adapter.requestDevice({ requiredFeatures: manifest.features });
 device.addEventListener("uncapturederror", (event) => fail(event.error.message));
 
 // Python's snake_case descriptors (wgpu-py's) as WebGPU's camelCase ones.
