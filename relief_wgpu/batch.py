@@ -23,6 +23,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -254,6 +255,9 @@ class Report:
         return self.written / self.seconds if self.seconds > 0 else 0.0
 
 
+R = TypeVar("R", bound=Report)
+
+
 def parse_shard(text: str) -> tuple[int, int]:
     """``"I/N"`` as (I, N), 0 <= I < N (ParameterError otherwise)."""
     try:
@@ -321,6 +325,26 @@ def write_item(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> 
     images.save_png(item.path, color)
 
 
+def items_to_render(job: Job, report: Report, progress: Progress, resume: bool) -> list[tuple[int, Item]]:
+    """(index, item) of the job's items to render: with ``resume``, those whose files all exist
+    are counted as skipped instead."""
+    todo = []
+    for index, item in enumerate(job.items):
+        if resume and item_done(item, job.aux):
+            report.skipped += 1
+            progress.step(f"skip {item.path.name}")
+        else:
+            todo.append((index, item))
+    return todo
+
+
+def finish_job(job: Job, report: R, start: float) -> R:
+    """The report of a run begun at ``start``, after the job's turntables (made from the PNGs)."""
+    turntables(job, report)
+    report.seconds = time.perf_counter() - start
+    return report
+
+
 def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = False, overlap: bool = True,
             encode: bool = True, workers: int = 2) -> Report:
     """Render every item; with ``overlap`` PNGs are encoded on worker threads while the next renders.
@@ -341,11 +365,7 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
             report.failures.append((str(item.path), str(exc)))
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        for item in job.items:
-            if resume and item_done(item, job.aux):
-                report.skipped += 1
-                progress.step(f"skip {item.path.name}")
-                continue
+        for _, item in items_to_render(job, report, progress, resume):
             try:
                 result = renderer.render(item.scene, job.aux)
             except ReliefError as exc:
@@ -364,10 +384,10 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
             progress.step(item.path.name)
         for item, future in pending:
             attempt(item, future.result)
-    if encode:
-        turntables(job, report)
-    report.seconds = time.perf_counter() - start
-    return report
+    if not encode:
+        report.seconds = time.perf_counter() - start
+        return report
+    return finish_job(job, report, start)
 
 
 def save_turntable(path: Path, frames: list[np.ndarray], fps: int = 12) -> None:

@@ -23,7 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from . import images
-from .batch import Item, Job, Report, item_done, turntables, write_item
+from .batch import Item, Job, Report, finish_job, items_to_render, write_item
 from .errors import ParameterError, ReliefError
 from .progress import Progress
 
@@ -98,15 +98,9 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     report = RayReport()
     start = time.perf_counter()
     progress = Progress(len(job.items), "img", enabled=False if quiet else None)
-    todo: list[tuple[int, Item]] = []
-    for index, item in enumerate(job.items):
-        if resume and item_done(item, job.aux):
-            report.skipped += 1
-            progress.step(f"skip {item.path.name}")
-        else:
-            todo.append((index, item))
+    todo = items_to_render(job, report, progress, resume)
     if not todo:   # nothing to render: no cluster, no actors
-        return _finish(job, report, start)
+        return finish_job(job, report, start)
     started = not ray.is_initialized()
     if started:
         ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
@@ -176,14 +170,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         _kill(ray, pool)
         if started:
             ray.shutdown()
-    return _finish(job, report, start)
-
-
-def _finish(job: Job, report: RayReport, start: float) -> RayReport:
-    """The report of a run begun at ``start``, after the job's turntables (from the PNGs)."""
-    turntables(job, report)
-    report.seconds = time.perf_counter() - start
-    return report
+    return finish_job(job, report, start)
 
 
 def _dispatch(queue: deque, idle: deque, in_flight: dict, tried: dict[int, object], aux: tuple[str, ...]) -> None:
