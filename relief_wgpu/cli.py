@@ -633,7 +633,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_parser = sub.add_parser
 
     def add_with_description(name: str, **kw: object) -> argparse.ArgumentParser:
-        kw.setdefault("description", str(kw.get("help", "")).capitalize() + ".")
+        text = str(kw.get("help", ""))   # capitalize() would lower the rest: "WebGPU" -> "webgpu"
+        kw.setdefault("description", text[:1].upper() + text[1:] + ".")
         kw.setdefault("formatter_class", _Help)
         return add_parser(name, **kw)
 
