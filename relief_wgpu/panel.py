@@ -12,6 +12,7 @@ with keys and the HUD alone (``available()`` says which).
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import replace
@@ -25,8 +26,9 @@ from .techniques import PARAMETERS, REGISTRY, get_technique
 WIDTH = 260
 
 
+@functools.cache
 def available() -> bool:
-    """Whether imgui-bundle (the [gui] extra) can be imported."""
+    """Whether imgui-bundle (the [gui] extra) can be imported (tried once per process)."""
     # imgui-bundle points PYGLFW_LIBRARY at its own libglfw when imported; the window's glfw is
     # loaded by then, and child processes must not inherit it (theirs crash on exit with it).
     previous = os.environ.get("PYGLFW_LIBRARY")
