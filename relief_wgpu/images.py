@@ -212,18 +212,23 @@ def load_height(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarr
     return load_channel(path, "height map", max_size=max_size)
 
 
-def load_channel(path: PathLike, what: str, *, channel: int = 0, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
-    """Channel ``channel`` (the first: a grey image's) of an image as float32 (H, W) in [0, 1],
-    linear: height, roughness, ambient occlusion and metallic maps, or one of a packed image's.
-    ``what`` names the map in errors, as :func:`load_height`."""
+def load_channel(path: PathLike, what: str, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+    """The first channel of an image as float32 (H, W) in [0, 1], linear: height, roughness,
+    ambient occlusion and metallic maps. ``what`` names the map in errors, as :func:`load_height`."""
+    return load_channels(path, what, (0,), max_size=max_size)[0]
+
+
+def load_channels(path: PathLike, what: str, channels: tuple[int, ...], *,
+                  max_size: int = DEFAULT_MAX_SIZE) -> list[np.ndarray]:
+    """Channels ``channels`` of an image (a grey image has channel 0), each as :func:`load_channel`
+    gives it: a packed image's maps, read once."""
     arr = _read(path, what, max_size)
-    channels = arr.shape[2] if arr.ndim == 3 else 1
-    if channel >= channels:
-        raise ImageError(f"{what} '{Path(path)}' has {channels} channel(s), and the map is its channel "
-                         f"{channel + 1}: save it with its channels")
-    if arr.ndim == 3:
-        arr = arr[..., channel]
-    return np.ascontiguousarray(_to_unit(arr, f"{what} '{Path(path)}'"))
+    count = arr.shape[2] if arr.ndim == 3 else 1
+    if max(channels) >= count:
+        raise ImageError(f"{what} '{Path(path)}' has {count} channel(s), and a map is its channel "
+                         f"{max(channels) + 1}: save it with its channels")
+    planes = [arr[..., c] if arr.ndim == 3 else arr for c in channels]
+    return [np.ascontiguousarray(_to_unit(plane, f"{what} '{Path(path)}'")) for plane in planes]
 
 
 def load_normal_map(path: PathLike, convention: str, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:

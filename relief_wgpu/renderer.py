@@ -517,8 +517,14 @@ class Renderer:
         """A material's roughness, AO and metallic maps packed into r, g, b (None if it has none)."""
         if not kinds:
             return None
-        channels = {kind: images.load_channel(getattr(material, kind), f"{kind} map", channel=material.channel(kind),
-                                              max_size=max_size) for kind in kinds}
+        files: dict[Path, list[str]] = {}   # a packed image holds several of the maps: read it once
+        for kind in kinds:
+            files.setdefault(getattr(material, kind), []).append(kind)
+        channels = {}
+        for path, held in files.items():
+            what = " and ".join(held) + (" maps" if len(held) > 1 else " map")
+            planes = images.load_channels(path, what, tuple(material.channel(kind) for kind in held), max_size=max_size)
+            channels.update(zip(held, planes, strict=True))
         shapes = {kind: c.shape for kind, c in channels.items()}
         if len(set(shapes.values())) > 1:
             listed = ", ".join(f"{kind} {w}x{h}" for kind, (h, w) in shapes.items())
@@ -731,7 +737,8 @@ class Renderer:
         if deferred:
             prepass = self._prepass(camera.width, camera.height)
             depth_pass = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=prepass.attachment())
-            self._draw_mesh(depth_pass, self.depth_pipeline(draw.technique), material, gpu_mesh)
+            self._set_groups(depth_pass, material)
+            self._draw_mesh(depth_pass, self.depth_pipeline(draw.technique), gpu_mesh)
             depth_pass.end()
         rpass = encoder.begin_render_pass(
             color_attachments=target.color_attachments(BACKGROUND, clear),
@@ -747,7 +754,7 @@ class Renderer:
             # grid_screen.vert: the grid's box (36 vertices), or the full-screen triangle after it.
             rpass.draw(*((36, 1, 0) if box_in_front(scene) else (3, 1, 36)))
         else:
-            self._draw_mesh(rpass, pipeline, material, gpu_mesh)
+            self._draw_mesh(rpass, pipeline, gpu_mesh)
         rpass.end()
         return target, encoder.finish()
 
@@ -756,8 +763,8 @@ class Renderer:
         rpass.set_bind_group(1, material.bind_group)
         rpass.set_bind_group(2, self._object_group)
 
-    def _draw_mesh(self, rpass: object, pipeline: object, material: _Material, gpu_mesh: GpuMesh) -> None:
-        self._set_groups(rpass, material)
+    @staticmethod
+    def _draw_mesh(rpass: object, pipeline: object, gpu_mesh: GpuMesh) -> None:
         rpass.set_pipeline(pipeline)
         rpass.set_vertex_buffer(0, gpu_mesh.vertex_buffer)
         rpass.set_index_buffer(gpu_mesh.index_buffer, "uint32")
