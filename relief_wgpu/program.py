@@ -64,8 +64,10 @@ def default_texture(name: str, kind: str) -> str:
 
 def default_notes(interface: Interface, textures: Mapping[str, object]) -> list[str]:
     """One line per sampler that no texture was given for, saying what it reads instead."""
-    return [f"note: sampler {t.name!r} has no --texture; it reads {default_texture(t.name, t.kind)}"
+    return [f"note: sampler {t.name!r} was given no texture; it reads {default_texture(t.name, t.kind)}"
             for t in interface.textures if t.name not in textures and default_texture(t.name, t.kind)]
+
+
 SHADER_SUFFIXES = (".vert", ".frag", ".glsl", ".vs", ".fs")
 
 ProgramSource = str | os.PathLike[str]

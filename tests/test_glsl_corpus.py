@@ -294,7 +294,7 @@ def test_the_cli_says_what_an_unbound_sampler_reads(gpu, tmp_path, capsys, monke
                                      "+ texture(diffuse, vec2(0.5)); }\n")
     assert main(["glsl", "p.frag", "--texture", "diffuse=pattern:tiles", "-o", "o.png", "--size", "8"]) == 0
     err = capsys.readouterr().err
-    assert "sampler 'normalMap' has no --texture; it reads pattern:bricks:normal" in err
+    assert "sampler 'normalMap' was given no texture; it reads pattern:bricks:normal" in err
     assert "'diffuse'" not in err
 
 
