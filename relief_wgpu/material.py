@@ -214,6 +214,11 @@ def layout_entries(group: int) -> list[dict]:
     return entries
 
 
+# Group 3 of a deferred pass (Technique.deferred): the depth its first pass drew (prepassDepth).
+DEPTH_GROUP_ENTRIES = [{"binding": 0, "visibility": 2,   # FRAGMENT
+                        "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}}]
+
+
 class Layouts:
     """The three bind-group layouts and the pipeline layout, made once per device; and a deferred
     pass's (Technique.deferred): the three and a fourth holding the depth it shades from."""
@@ -224,9 +229,7 @@ class Layouts:
             device.create_bind_group_layout(label=name, entries=layout_entries(k))
             for k, (name, _) in enumerate(BIND_GROUPS))
         self.pipeline = device.create_pipeline_layout(bind_group_layouts=[self.frame, self.material, self.object])
-        self.depth = device.create_bind_group_layout(label="prepassDepth", entries=[
-            {"binding": 0, "visibility": 2,   # FRAGMENT
-             "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}}])
+        self.depth = device.create_bind_group_layout(label="prepassDepth", entries=DEPTH_GROUP_ENTRIES)
         self.deferred = device.create_pipeline_layout(
             bind_group_layouts=[self.frame, self.material, self.object, self.depth])
 

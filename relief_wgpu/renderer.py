@@ -720,9 +720,8 @@ class Renderer:
         """
         scene = scene.validated()
         draw = self.draw_inputs(scene)
-        # A deferred technique shades the standard grid from its depth, once per pixel.
-        deferred = bool(draw.technique.deferred) and draw.mesh == "grid"
-        pipeline = self.pipeline(draw.technique, aux, draw.constants, deferred=deferred)
+        is_deferred = shades_deferred(draw)
+        pipeline = self.pipeline(draw.technique, aux, draw.constants, deferred=is_deferred)
         material = draw.material
         gpu_mesh = self._mesh(draw.mesh, draw.subdiv)
         camera = scene.camera
@@ -734,7 +733,7 @@ class Renderer:
         queue.write_buffer(material.params_buffer, 0, draw.params.pack())
 
         encoder = self.gpu.device.create_command_encoder()
-        if deferred:
+        if is_deferred:
             prepass = self._prepass(camera.width, camera.height)
             depth_pass = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=prepass.attachment())
             self._set_groups(depth_pass, material)
@@ -748,7 +747,7 @@ class Renderer:
         if scene.envmap is not None and scene.env.skybox and clear:
             rpass.set_pipeline(self.skybox_pipeline(aux))
             rpass.draw(3)
-        if deferred:
+        if is_deferred:
             rpass.set_pipeline(pipeline)
             rpass.set_bind_group(3, prepass.group)
             # grid_screen.vert: the grid's box (36 vertices), or the full-screen triangle after it.
@@ -815,6 +814,12 @@ class Renderer:
 PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid
 GRID_STEP = 32          # grid sizes are multiples of this, so a moving camera reuses a few meshes
 MIN_GRID = 64           # below this the mortar of a 256² brick map smears even in small images
+
+
+def shades_deferred(draw: DrawInputs) -> bool:
+    """Whether ``draw`` is shaded deferred: a deferred technique (Technique.deferred) on the
+    standard grid, drawn as depth, then shaded once per pixel from it."""
+    return bool(draw.technique.deferred) and draw.mesh == "grid"
 
 
 def grid_box(scene: Scene) -> np.ndarray:

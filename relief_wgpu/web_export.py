@@ -43,6 +43,7 @@ from .gpu import Gpu, read_texture
 from .mapcache import read_volume
 from .material import (
     BIND_GROUPS,
+    DEPTH_GROUP_ENTRIES,
     FRAME_DTYPE,
     MATERIAL_DTYPE,
     MATERIAL_FIELDS,
@@ -55,7 +56,7 @@ from .material import (
     placeholder_format,
 )
 from .program import ProgramOptions
-from .renderer import BACKGROUND, Renderer, Scene, aux_defines
+from .renderer import BACKGROUND, Renderer, Scene, aux_defines, shades_deferred
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 NAGA_WASM = "naga-wasm@30.1.0"   # naga 30, the GLSL front end wgpu-native 29's is one release behind
@@ -237,11 +238,14 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
     for name, draw in draws.items():
         technique = draw.technique
         defines = {**aux_defines(False), **draw.constants}
-        for stage, path in (("vertex", technique.vertex), ("fragment", technique.fragment)):
-            shader = f"{Path(path).stem if stage == 'vertex' else name}.{stage}"
+        stages = [("vertex", technique.vertex), ("fragment", technique.fragment)]
+        if shades_deferred(draw):   # as Renderer.encode draws it: depth, then a pass shading each pixel once
+            stages += [("deferred vertex", "grid_screen.vert"), ("deferred fragment", technique.deferred)]
+        for stage, path in stages:
+            kind = stage.split()[-1]
+            shader = f"{Path(path).stem if kind == 'vertex' else name}.{stage.replace(' ', '-')}"
             if f"shaders/{shader}.wgsl" not in files.values():
-                source = shaders.preprocess(path, defines if stage == "fragment" else None)
-                sources.append(replace(source, name=shader))
+                sources.append(replace(shaders.preprocess(path, defines if kind == "fragment" else None), name=shader))
             files[(name, stage)] = f"shaders/{shader}.wgsl"
     skybox = scene.envmap is not None and scene.env.skybox
     if skybox:
@@ -293,6 +297,7 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
         "vertexLayout": meshes.vertex_buffer_layout(),
         "bindGroups": [{"name": group, "entries": layout_entries(k), "names": [entry[0] for entry in bindings]}
                        for k, (group, bindings) in enumerate(BIND_GROUPS)],
+        "depthGroup": DEPTH_GROUP_ENTRIES,
         "blocks": {"Frame": block_layout(FRAME_DTYPE), "Material": block_layout(MATERIAL_DTYPE),
                    "Object": block_layout(OBJECT_DTYPE)},
         "frame": _values(FRAME_DTYPE, pack_frame(camera, scene.light, scene.env, has_env=scene.envmap is not None)),
@@ -307,6 +312,8 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
         "techniques": [
             {"name": name, "description": draw.technique.description, "paper": draw.technique.paper,
              "vertex": files[(name, "vertex")], "fragment": files[(name, "fragment")],
+             "deferred": ({"vertex": files[(name, "deferred vertex")], "fragment": files[(name, "deferred fragment")]}
+                          if shades_deferred(draw) else None),
              "mesh": f"{Path(draw.mesh).stem}-{draw.subdiv}",
              "material": _values(MATERIAL_DTYPE, draw.params.pack()),
              "parameters": [{"name": p, "value": scenes[name].value(p), "low": PARAMETERS[p].low,

@@ -53,7 +53,7 @@ def small_camera(size: int = 128, **kw) -> Camera:
 
 def triangles_shaded(monkeypatch: pytest.MonkeyPatch, name: str) -> str:
     """The name of technique ``name`` with its fragment stage on the triangles, registered for
-    this test: a deferred technique (Technique.deferred) as the web page and other meshes draw it."""
+    this test: a deferred technique (Technique.deferred) as other meshes draw it."""
     from dataclasses import replace
 
     from relief_wgpu.techniques import TECHNIQUES

@@ -10,11 +10,11 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from conftest import small_camera, triangles_shaded
+from conftest import small_camera
 
 from relief_wgpu.errors import ParameterError
 from relief_wgpu.renderer import Scene
-from relief_wgpu.techniques import REGISTRY, TECHNIQUES
+from relief_wgpu.techniques import REGISTRY
 from relief_wgpu.web_check import browser, chromium, page_image
 from relief_wgpu.web_export import NAGA_WASM, export_web, naga_entry
 
@@ -74,11 +74,9 @@ def difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
 
 
 @pytest.mark.parametrize("name", [t.name for t in REGISTRY])
-def test_every_technique_in_the_page_is_the_render(page, renderer, monkeypatch, name):
+def test_every_technique_in_the_page_is_the_render(page, renderer, name):
     web = page_image(page, name)
-    # The page shades a deferred technique's triangles (test_techniques compares the two ways).
-    drawn = triangles_shaded(monkeypatch, name) if TECHNIQUES[name].deferred else name
-    ours = renderer.render(Scene(technique=drawn, camera=CAMERA)).color
+    ours = renderer.render(Scene(technique=name, camera=CAMERA)).color
     mean, p99 = difference(web, ours)
     assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (name, mean, p99)
     assert web[..., :3].std() > 10      # a picture, not a cleared frame
@@ -219,3 +217,18 @@ def test_maps_made_without_float32_filtering_need_no_feature(tmp_path):
     assert run.returncode == 0, run.stderr
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["features"] == [] and manifest["textures"]["heightMap"]["format"] == "r16float"
+
+
+def test_the_page_draws_displacement_deferred_from_inside_the_grid_box_too(renderer, root, chrome):
+    """With the eye inside the grid's box its front faces cannot cover the grid: the page, as the
+    renderer, shades over a full-screen triangle instead (renderer.box_in_front)."""
+    from relief_wgpu.renderer import box_in_front
+
+    scene = Scene(technique="displacement", camera=small_camera(128, eye=(0.05, -0.02, 0.1), target=(0.0, -0.05, -0.4)))
+    assert not box_in_front(scene)
+    export_web(root / "inside", scene, ["displacement"], renderer=renderer)
+    web = page_image(chrome.open("inside"), "displacement")
+    ours = renderer.render(scene).color
+    mean, p99 = difference(web, ours)
+    assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (mean, p99)
+    assert web[..., :3].std() > 10

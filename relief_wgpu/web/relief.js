@@ -121,6 +121,9 @@ async function makeTexture(entry) {
 const layouts = manifest.bindGroups.map((group) => device.createBindGroupLayout({
     label: group.name, entries: group.entries.map(camelCase) }));
 const pipelineLayout = device.createPipelineLayout({ bindGroupLayouts: layouts });
+// A deferred technique's second pass also reads the depth its first pass drew (group 3).
+const depthLayout = device.createBindGroupLayout({ label: "prepassDepth", entries: manifest.depthGroup.map(camelCase) });
+const deferredLayout = device.createPipelineLayout({ bindGroupLayouts: [...layouts, depthLayout] });
 const uniform = (layout, label) => device.createBuffer({ label, size: blockSize(layout),
                                                            usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST });
 const frameBuffer = uniform(manifest.blocks.Frame, "Frame");
@@ -158,18 +161,20 @@ async function shaderModule(file) {
 }
 
 const pipelines = {};
-async function pipeline(key, vertexFile, fragmentFile, withMesh) {
+// kind: "mesh" (a technique's triangles), "sky" (the skybox), "depth" (a deferred technique's first
+// pass: the vertex stage alone) or "deferred" (its second: a shader over the grid's box).
+async function pipeline(key, vertexFile, fragmentFile, kind) {
     if (!pipelines[key]) {
+        const sky = kind === "sky";
         device.pushErrorScope("validation");
         const created = device.createRenderPipeline({
-            label: key, layout: pipelineLayout,
+            label: key, layout: kind === "deferred" ? deferredLayout : pipelineLayout,
             vertex: { module: await shaderModule(vertexFile), entryPoint: "main",
-                      buffers: withMesh ? [camelCase(manifest.vertexLayout)] : [] },
-            primitive: withMesh ? manifest.primitive : { topology: "triangle-list" },
-            depthStencil: { format: manifest.depthFormat, depthWriteEnabled: withMesh,
-                            depthCompare: withMesh ? "less" : "always" },
-            fragment: { module: await shaderModule(fragmentFile), entryPoint: "main",
-                        targets: [{ format: manifest.colorFormat }] },
+                      buffers: kind === "mesh" || kind === "depth" ? [camelCase(manifest.vertexLayout)] : [] },
+            primitive: sky ? { topology: "triangle-list" } : manifest.primitive,
+            depthStencil: { format: manifest.depthFormat, depthWriteEnabled: !sky, depthCompare: sky ? "always" : "less" },
+            fragment: fragmentFile ? { module: await shaderModule(fragmentFile), entryPoint: "main",
+                                       targets: [{ format: manifest.colorFormat }] } : undefined,
         });
         const error = await device.popErrorScope();
         if (error) throw new Error(`pipeline ${key}: ${error.message}`);
@@ -244,28 +249,48 @@ function eye() {
 function writeUniforms(technique) {
     const { width, height } = camera;
     const e = eye();
+    const view = lookAt(e, camera.target, camera.up);
     const frame = { ...manifest.frame,
-        viewMatrix: columnMajor(lookAt(e, camera.target, camera.up)),
+        viewMatrix: columnMajor(view),
         projectionMatrix: columnMajor(perspective(camera.fov, width / height, camera.near, camera.far)),
         eyeWorld: [...e, 1], viewport: [width, height, 1 / width, 1 / height] };
     device.queue.writeBuffer(frameBuffer, 0, pack(manifest.blocks.Frame, frame));
     device.queue.writeBuffer(materialBuffer, 0, pack(manifest.blocks.Material, technique.material));
+    return view;
 }
 
-// The pipelines of technique `name` (and the skybox's), made on first use.
+// The pipelines of technique `name` (and the skybox's), made on first use: its triangles', or
+// its two deferred passes'.
 async function prepare(name) {
     const technique = techniques[name];
-    return [await pipeline(name, technique.vertex, technique.fragment, true),
-            manifest.skybox && await pipeline("<skybox>", manifest.skybox.vertex, manifest.skybox.fragment, false)];
+    const sky = manifest.skybox && await pipeline("<skybox>", manifest.skybox.vertex, manifest.skybox.fragment, "sky");
+    if (technique.deferred) {
+        return { sky, depth: await pipeline(`${name} depth`, technique.vertex, null, "depth"),
+                 deferred: await pipeline(`${name} deferred`, technique.deferred.vertex, technique.deferred.fragment,
+                                          "deferred") };
+    }
+    return { sky, mesh: await pipeline(name, technique.vertex, technique.fragment, "mesh") };
+}
+
+// renderer.box_in_front: whether the grid's box (x, z in [-0.5, 0.5], y in [-depthScale, 0],
+// through the model matrix) lies wholly beyond the near plane, so its front faces cover the grid.
+function boxInFront(view, depthScale) {
+    const model = manifest.object.modelMatrix;   // column-major
+    for (const [x, y, z] of [-0.5, 0.5].flatMap((x) => [0, -depthScale].flatMap((y) => [-0.5, 0.5].map((z) => [x, y, z])))) {
+        const world = [0, 1, 2].map((r) => model[r] * x + model[4 + r] * y + model[8 + r] * z + model[12 + r]);
+        if (dot(view[2].slice(0, 3), world) + view[2][3] >= -camera.near) return false;
+    }
+    return true;
 }
 
 let depthTexture = null;
-// An encoder and its render pass into `colorView`, cleared to the background and the far plane.
-function beginFrame(colorView) {
+let prepass = null;   // a deferred technique's first-pass depth, and its bind group
+// An encoder (`encoder`, else a new one) and its render pass into `colorView`, cleared to the
+// background and the far plane.
+function beginFrame(colorView, encoder = device.createCommandEncoder()) {
     if (!depthTexture) depthTexture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
                                                              usage: GPUTextureUsage.RENDER_ATTACHMENT });
     const [r, g, b, a] = manifest.background;
-    const encoder = device.createCommandEncoder();
     const pass = encoder.beginRenderPass({
         colorAttachments: [{ view: colorView, clearValue: { r, g, b, a }, loadOp: "clear", storeOp: "store" }],
         depthStencilAttachment: { view: depthTexture.createView(), depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" },
@@ -275,19 +300,44 @@ function beginFrame(colorView) {
 
 // One frame of technique `name` into `colorView`, as Renderer.encode records it. Synchronous: a
 // canvas texture must be drawn before the task that got it ends.
-function encode(name, [draw, sky], colorView) {
+function encode(name, drawn, colorView) {
     const technique = techniques[name];
-    writeUniforms(technique);
-    const [encoder, pass] = beginFrame(colorView);
-    groups.forEach((group, k) => pass.setBindGroup(k, group));
-    if (sky) { pass.setPipeline(sky); pass.draw(3); }
+    const view = writeUniforms(technique);
     const mesh = meshes[technique.mesh];
-    pass.setPipeline(draw);
-    pass.setVertexBuffer(0, mesh.vertices);
-    pass.setIndexBuffer(mesh.indices, "uint32");
-    pass.drawIndexed(mesh.count);
+    const drawMesh = (pass, pipeline) => {
+        groups.forEach((group, k) => pass.setBindGroup(k, group));
+        pass.setPipeline(pipeline);
+        pass.setVertexBuffer(0, mesh.vertices);
+        pass.setIndexBuffer(mesh.indices, "uint32");
+        pass.drawIndexed(mesh.count);
+    };
+    let encoder = null;
+    if (drawn.deferred) {   // the grid's depth first, into a texture of its own
+        if (!prepass) {
+            const texture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
+                usage: GPUTextureUsage.RENDER_ATTACHMENT | GPUTextureUsage.TEXTURE_BINDING });
+            prepass = { view: texture.createView() };
+            prepass.group = device.createBindGroup({ layout: depthLayout, entries: [{ binding: 0, resource: prepass.view }] });
+        }
+        encoder = device.createCommandEncoder();
+        const depthPass = encoder.beginRenderPass({ colorAttachments: [], depthStencilAttachment: {
+            view: prepass.view, depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" } });
+        drawMesh(depthPass, drawn.depth);
+        depthPass.end();
+    }
+    const [frameEncoder, pass] = beginFrame(colorView, encoder ?? undefined);
+    groups.forEach((group, k) => pass.setBindGroup(k, group));
+    if (drawn.sky) { pass.setPipeline(drawn.sky); pass.draw(3); }
+    if (drawn.deferred) {   // grid_screen.vert: the grid's box (36 vertices), or the full-screen triangle after it
+        pass.setPipeline(drawn.deferred);
+        pass.setBindGroup(3, prepass.group);
+        if (boxInFront(view, technique.material.depthScale[0])) pass.draw(36);
+        else pass.draw(3, 1, 36);
+    } else {
+        drawMesh(pass, drawn.mesh);
+    }
     pass.end();
-    return encoder;
+    return frameEncoder;
 }
 
 const canvas = document.getElementById("canvas");
