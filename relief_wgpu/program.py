@@ -47,8 +47,7 @@ PATTERN_TEXELS = 256
 PATTERN_CHANNELS = ("albedo", "height", "depth", "normal")
 # The words of a sampler's name that choose its default map (a LearnOpenGL normalMap or depthMap
 # read as colour renders near black, or inside out); every other 2-D sampler gets the albedo.
-_CHANNEL_WORDS = {"normal": "normal", "normals": "normal", "nrm": "normal", "depth": "depth",
-                  "height": "height", "bump": "height"}
+_CHANNEL_WORDS = {"normal": "normal", "nrm": "normal", "depth": "depth", "height": "height", "bump": "height"}
 
 
 def default_texture(name: str, kind: str) -> str:
@@ -58,7 +57,9 @@ def default_texture(name: str, kind: str) -> str:
     if kind not in ("2d", "rect"):
         return ""
     words = [w.lower() for w in re.findall(r"[A-Z]+(?![a-z])|[A-Z]?[a-z]+", name)]
-    channel = next((_CHANNEL_WORDS[w] for w in words if w in _CHANNEL_WORDS), "albedo")
+    # A word that begins with one of them counts too: "u_heightmap", "normaltex".
+    channel = next((channel for w in words for key, channel in _CHANNEL_WORDS.items() if w.startswith(key)),
+                   "albedo")
     return f"pattern:{DEFAULT_PATTERN}:{channel}"
 
 

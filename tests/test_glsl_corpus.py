@@ -279,7 +279,7 @@ def test_an_unbound_sampler_gets_the_bricks_map_its_name_asks_for(gpu):
     normals = normal_map_reference(height, PARAMETERS["depth_scale"].default, wrap=True)
     assert_close(sampled("normalMap"), np.round(normals * 255.0))
     assert_close(sampled("texture_normal1"), np.round(normals * 255.0))
-    heights, depths = sampled("heightMap"), sampled("u_depthMap")
+    heights, depths = sampled("heightMap"), sampled("u_depthmap")
     assert_close(heights[..., :1], np.round(height[..., None] * 255.0))
     assert_close(depths[..., :1], 255 - heights[..., :1])
     assert_close(sampled("diffuseMap"), make_pattern("bricks").albedo)
