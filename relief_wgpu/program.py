@@ -10,7 +10,7 @@ Textures are named by sampler: ``FILE`` (a colour image), ``linear:FILE`` (data 
 map, never decoded), ``height:FILE`` (a grey height map at full precision),
 ``pattern:NAME[:albedo|height|depth|normal]`` (a procedural pattern's colour, height H, depth
 1 - H, or normal map), a ``.npy`` volume for a ``sampler3D``, or a numpy array. A sampler given
-nothing gets the bricks map its name asks for (default_texture()): a name with the word
+nothing gets the bricks map its name asks for (default_texture()): a name with a word beginning
 "normal" the normal map, "depth" the depth map, "height" or "bump" the height; other 2-D and
 rectangle samplers the albedo, cube samplers the sky. default_notes() says which got what.
 """
