@@ -87,6 +87,26 @@ layout(std140, set = 2, binding = 0) uniform Object {
 #define MATERIAL_FLAG_AO 8
 #define MATERIAL_FLAG_METALLIC 16
 
+// Whether the maps repeat (a tiled material) and whether a hit off the tile is none (the untiled
+// plane): the pipeline constants RELIEF_REPEAT and RELIEF_CLAMP, which the renderer always gives
+// (tested in the tracers' loops, even an untaken uniform branch costs on lavapipe: 12 % of
+// max-mip's frame), else the Material block's flags.
+bool mapsRepeat() {
+#ifdef RELIEF_REPEAT
+    return RELIEF_REPEAT != 0;
+#else
+    return (material.flags & MATERIAL_FLAG_REPEAT) != 0;
+#endif
+}
+
+bool clampsToTile() {
+#ifdef RELIEF_CLAMP
+    return RELIEF_CLAMP != 0;
+#else
+    return (material.flags & MATERIAL_FLAG_CLAMP) != 0;
+#endif
+}
+
 // Combined samplers do not exist in WebGPU: build them at the point of use.
 #define ALBEDO sampler2D(albedoMap, materialSampler)
 #define HEIGHT sampler2D(heightMap, materialSampler)

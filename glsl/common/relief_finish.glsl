@@ -5,7 +5,7 @@
 void finishRelief(TangentFrame f, ReliefRay ray, float t) {
     vec2 uv = rayUv(ray, t);
     // On a clamped (non-tiled) plane, a hit outside the tile is no hit: the silhouette.
-    if ((material.flags & MATERIAL_FLAG_CLAMP) != 0 && (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))))) {
+    if (clampsToTile() && (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))))) {
         discard;
     }
     vec2 travel = uv - ray.uv0;

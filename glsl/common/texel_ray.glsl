@@ -21,10 +21,6 @@ ivec2 wrapTexel(ivec2 p, ivec2 size) {
     return ivec2(mod(vec2(p), vec2(size)));
 }
 
-bool mapsRepeat() {
-    return (material.flags & MATERIAL_FLAG_REPEAT) != 0;
-}
-
 // A texel index into one tile: wrapped when the maps repeat, else clamped to the edge.
 ivec2 tileTexel(ivec2 p, ivec2 size) {
     if (mapsRepeat()) {
@@ -52,8 +48,7 @@ const float OFF_TILE = 2.0;
 // Whether footprint `cell` lies outside the tile of the clamped standard plane: the ray has
 // left it. (On other meshes the search goes on over the clamped edge texels.)
 bool leftTile(ivec2 cell, ivec2 size) {
-    return (material.flags & MATERIAL_FLAG_CLAMP) != 0
-        && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
+    return clampsToTile() && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
 }
 
 // t where the ray meets the far wall of the cell [lo, lo + cellSize), per axis.
