@@ -479,3 +479,18 @@ def test_a_toml_naming_a_packed_image_reads_its_channel(tmp_path):
     write_packed(tmp_path / "Helmet_metallicRoughness.png", (0.0, 0.5, 1.0))
     with pytest.raises(ParameterError, match=r"packed image without a ao channel"):
         find_material(toml)
+
+
+def test_a_set_with_an_exr_displacement_renders_as_its_png(renderer, tmp_path):
+    """Poly Haven ships full-precision displacement as OpenEXR (it was reported corrupt)."""
+    exr = pytest.importorskip("OpenEXR", reason="the [exr] extra (make test installs it)")
+    height = bumps()
+    png = write_set(tmp_path / "png", {"height": "a_disp.png", "albedo": "a_col.png"}, height=height)
+    as_exr = write_set(tmp_path / "exr", {"albedo": "a_col.png"})
+    quantised = np.round(height * 65535) / 65535   # the 16-bit PNG's values, so the two sets are one surface
+    with exr.File({"compression": exr.ZIP_COMPRESSION, "type": exr.scanlineimage},
+                  {"Y": quantised.astype(np.float32)}) as f:
+        f.write(str(as_exr / "a_disp.exr"))
+    assert find_material(as_exr).height.name == "a_disp.exr"
+    assert image_difference(render(renderer, "relief", material=str(as_exr)),
+                            render(renderer, "relief", material=str(png)))[0] <= 1
