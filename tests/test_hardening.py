@@ -42,8 +42,12 @@ BAD_COMMAND_LINES = [
     ("an environment that is not an image", ["render", "--envmap", "bad.hdr"], "cannot be read (Could not find"),
     ("an OBJ whose normals overflow", ["render", "--mesh", "huge.obj"], "huge.obj: normals must be finite"),
     ("a render below a file", ["render", "-o", "afile/x.png"], "'afile' is not a directory"),
+    ("a program's option for a page without a program", ["web", "-o", "page", "--srgb"],
+     "--srgb is for your GLSL program: add --program"),
+    ("a corrupt OpenEXR height map", ["render", "--height", "bad.exr"], "bad.exr' cannot be read as an image"),
 ]
-FIXTURES = {"afile": "", "bad.hdr": "not an image", "huge.obj": "v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\nf 1 2 3\n"}
+FIXTURES = {"afile": "", "bad.hdr": "not an image", "huge.obj": "v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\nf 1 2 3\n",
+            "bad.exr": "v/1\x01 truncated"}
 
 
 @pytest.mark.parametrize(("what", "argv", "expected"), BAD_COMMAND_LINES, ids=[c[0] for c in BAD_COMMAND_LINES])
