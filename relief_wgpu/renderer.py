@@ -310,12 +310,14 @@ class DrawInputs:
     @property
     def constants(self) -> dict[str, int]:
         """The pipeline's compile-time constants: the environment's parameterisation (0: none),
-        whether the material has roughness/AO/metallic maps, and whether its maps repeat and its
-        hits clamp to the tile (as the Material block's flags say). An untaken branch costs on
-        lavapipe (a uniform test for the surface map alone took 10 % of a texture-mapped frame),
-        so what the scene does not use is compiled out."""
+        whether the material has roughness/AO/metallic maps, whether its maps repeat and its hits
+        clamp to the tile, and the self-shadow mode (as the Material block says them). An untaken
+        branch costs on lavapipe (a uniform test for the surface map alone took 10 % of a
+        texture-mapped frame, the shadow mode's 9 % of relief's), so what the scene does not use
+        is compiled out."""
         return {"RELIEF_ENV_PARAM": self.env_param, "RELIEF_SURFACE_MAPS": int(bool(self.material.surface_maps)),
-                "RELIEF_REPEAT": int(self.params.repeat), "RELIEF_CLAMP": int(self.params.clamp)}
+                "RELIEF_REPEAT": int(self.params.repeat), "RELIEF_CLAMP": int(self.params.clamp),
+                "RELIEF_SHADOWS": SHADOW_MODES.index(self.params.shadows)}
 
 
 @dataclass

@@ -234,3 +234,19 @@ def test_the_grid_box_covers_what_the_full_screen_pass_shades(renderer, monkeypa
     screen = renderer.render(scene, aux=("uv",))
     assert np.array_equal(box.color, screen.color)
     assert np.array_equal(np.isnan(box.aux["uv"]), np.isnan(screen.aux["uv"]))
+
+
+def test_self_shadows_darken_what_the_relief_hides_from_the_light(renderer):
+    """Hard shadows only darken, soft ones lie between none and hard (the mode is compiled in as
+    a pipeline constant: a mode compiled out by mistake would leave the image unlit by it)."""
+    from relief_wgpu.material import Light
+
+    grazing = Light(position=(2.0, 0.35, 0.0))
+    images = {mode: renderer.render(Scene(technique="relief", shadows=mode, light=grazing,
+                                          camera=small_camera())).color[..., :3].astype(int).sum(axis=-1)
+              for mode in ("none", "hard", "soft")}
+    darker = images["none"] - images["hard"]
+    assert (darker >= -3).all() and np.mean(darker > 30) > 0.01             # shadows fall (2.7 %), and only darken
+    soft = images["soft"]
+    assert (soft >= images["hard"] - 3).all() and (soft <= images["none"] + 3).all()
+    assert np.abs(soft - images["hard"]).mean() > 0.2                       # and soft is not hard (0.6)
