@@ -20,11 +20,7 @@ struct Params {
 @group(0) @binding(1) var height_map: texture_2d<f32>;
 @group(0) @binding(2) var footprint: texture_storage_2d<r32float, write>;
 
-#include "common/tile.wgsl"
-
-fn height_at(p: vec2<i32>, size: vec2<i32>) -> f32 {
-    return textureLoad(height_map, tile_texel(p, size, params.wrap == 1u), 0).r;
-}
+#include "common/height_at.wgsl"
 
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {

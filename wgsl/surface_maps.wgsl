@@ -21,11 +21,7 @@ struct Params {
 @group(0) @binding(2) var normal_map: texture_storage_2d<rgba16float, write>;
 @group(0) @binding(3) var offset_map: texture_storage_2d<rgba16float, write>;
 
-#include "common/tile.wgsl"
-
-fn height_at(p: vec2<i32>, size: vec2<i32>) -> f32 {
-    return textureLoad(height_map, tile_texel(p, size, params.wrap == 1u), 0).r;
-}
+#include "common/height_at.wgsl"
 
 fn surface_normal(p: vec2<i32>, size: vec2<i32>) -> vec3<f32> {
     let dh_du = (height_at(p + vec2<i32>(1, 0), size) - height_at(p - vec2<i32>(1, 0), size)) * 0.5 * f32(size.x);
