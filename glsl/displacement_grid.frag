@@ -1,20 +1,21 @@
 #version 450
 // displacement (Szirmay-Kalos & Umenhoffer 2008) on the standard grid, shaded once per pixel
 // from a depth buffer (Saito & Takahashi 1990, "Comprehensible rendering of 3-D shapes", the
-// G-buffer). The displaced grid is
-// drawn first with no fragment stage, into prepassDepth; this full-screen pass turns each
-// pixel's depth back into its surface point and shades it as normal.frag shades displacement's
-// fragments. Why: the grid's triangles are a few pixels each, and a CPU rasteriser runs the
+// G-buffer). The displaced grid is drawn first with no fragment stage, into prepassDepth; this
+// pass over the grid's box (grid_screen.vert) turns each pixel's depth back into its surface
+// point and shades it as normal.frag shades displacement's fragments. Why: the grid's triangles are a few pixels each, and a CPU rasteriser runs the
 // fragment stage on every 4x4 block a triangle touches, about four times the pixels.
 // On the grid the point alone gives what the vertex stage would interpolate: uv is the object
 // x and z + 0.5 (exact, since both are affine over each flat triangle) and N, T are the plane's.
 #include "common/bindings.glsl"
 
 layout(set = 3, binding = 0) uniform texture2D prepassDepth;
-layout(location = 0) flat in vec4 clipToWorld0;
-layout(location = 1) flat in vec4 clipToWorld1;
-layout(location = 2) flat in vec4 clipToWorld2;
-layout(location = 3) flat in vec4 clipToWorld3;
+// The depth pass projects with near and far fitted to the grid's box, so its depth resolves the
+// grid at any distance (the camera's own near plane, 0.01, left 2 texels of uv error at 20 units);
+// this is clip -> world of that projection, inverted on the CPU in double precision.
+layout(std140, set = 3, binding = 1) uniform Prepass {
+    mat4 clipToWorld;
+} prepass;
 
 // common/varyings.glsl's values, computed here instead of interpolated.
 vec3 posWorld;
@@ -28,7 +29,7 @@ vec2 texCoordOut;
 void main() {
     float depth = texelFetch(prepassDepth, ivec2(gl_FragCoord.xy), 0).r;
     vec2 ndc = vec2(2.0, -2.0) * gl_FragCoord.xy * frame.viewport.zw + vec2(-1.0, 1.0);
-    vec4 world = mat4(clipToWorld0, clipToWorld1, clipToWorld2, clipToWorld3) * vec4(ndc, depth, 1.0);
+    vec4 world = prepass.clipToWorld * vec4(ndc, depth, 1.0);
     posWorld = world.xyz / world.w;
     mat3 worldToObject = transpose(mat3(object.normalMatrix));   // inverse of the model's 3x3
     vec3 origin = object.modelMatrix[3].xyz;
@@ -44,7 +45,8 @@ void main() {
     beginSurface();
     albedoLod = min(albedoLod, planeLod);
     if (depth >= 1.0) discard;   // no grid under this pixel
-    gl_FragDepth = depth;
+    vec4 clip = frame.projectionMatrix * frame.viewMatrix * vec4(posWorld, 1.0);
+    gl_FragDepth = clip.z / clip.w;   // in the camera's depth, which the target's other objects share
     // mesh.grid(): N = +y, T = +x with handedness w = -1, transformed as displacement.vert does.
     normalOut = (object.normalMatrix * vec4(0.0, 1.0, 0.0, 0.0)).xyz;
     tangentOut = vec4((object.modelMatrix * vec4(1.0, 0.0, 0.0, 0.0)).xyz, -1.0);

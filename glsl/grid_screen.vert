@@ -3,13 +3,8 @@
 // grid's bounding box, x, z in [-0.5, 0.5] and y in [-depthScale, 0], as 12 triangles wound
 // outwards, so its front faces cover each pixel the displaced grid can reach once; vertices
 // 36-38 are a full-screen triangle, for views where the box is not wholly in front of the eye
-// (the renderer picks, box_in_front()). The fragment stage gets clip -> world, flat.
+// (the renderer picks, box_in_front()).
 #include "common/bindings.glsl"
-
-layout(location = 0) flat out vec4 clipToWorld0;
-layout(location = 1) flat out vec4 clipToWorld1;
-layout(location = 2) flat out vec4 clipToWorld2;
-layout(location = 3) flat out vec4 clipToWorld3;
 
 // The box's corners as bits: 1 = +x, 2 = top (y = 0), 4 = +z.
 const int BOX[36] = int[36](4, 6, 2, 4, 2, 0, 1, 3, 7, 1, 7, 5, 1, 5, 4, 1, 4, 0,
@@ -17,11 +12,6 @@ const int BOX[36] = int[36](4, 6, 2, 4, 2, 0, 1, 3, 7, 1, 7, 5, 1, 5, 4, 1, 4, 0
 
 void main() {
     mat4 viewProjection = frame.projectionMatrix * frame.viewMatrix;
-    mat4 inverseViewProjection = inverse(viewProjection);
-    clipToWorld0 = inverseViewProjection[0];
-    clipToWorld1 = inverseViewProjection[1];
-    clipToWorld2 = inverseViewProjection[2];
-    clipToWorld3 = inverseViewProjection[3];
     int index = int(gl_VertexIndex);   // naga reads it as unsigned
     if (index < 36) {
         int c = BOX[index];

@@ -214,9 +214,12 @@ def layout_entries(group: int) -> list[dict]:
     return entries
 
 
-# Group 3 of a deferred pass (Technique.deferred): the depth its first pass drew (prepassDepth).
+# Group 3 of a deferred pass (Technique.deferred): the depth its first pass drew (prepassDepth)
+# and that pass's clip -> world matrix (the Prepass block).
 DEPTH_GROUP_ENTRIES = [{"binding": 0, "visibility": 2,   # FRAGMENT
-                        "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}}]
+                        "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}},
+                       {"binding": 1, "visibility": 2, "buffer": {"type": "uniform"}}]
+PREPASS_BYTES = 64
 
 
 class Layouts:

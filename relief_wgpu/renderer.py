@@ -21,7 +21,7 @@ import numpy as np
 
 from . import images, memory, patterns, shaders
 from . import mesh as meshes
-from .camera import Camera
+from .camera import Camera, gpu_matrix
 from .environment import (
     CUBE_FACE_VIEWS,
     ENV_PARAMS,
@@ -33,12 +33,13 @@ from .environment import (
 )
 from .errors import ImageError, ParameterError
 from .gpu import DEPTH_FORMAT, Gpu, OffscreenTarget, color_formats, get_gpu
-from .lru import LruCache, textures_bytes
+from .lru import LruCache, texture_bytes, textures_bytes
 from .mapcache import MapCache
 from .material import (
     FRAME_BYTES,
     MATERIAL_BYTES,
     OBJECT_BYTES,
+    PREPASS_BYTES,
     SHADOW_MODES,
     SURFACE_FLAGS,
     Layouts,
@@ -63,6 +64,7 @@ SHARED_BUDGET = 512 * 1024**2    # cone, max-mip and relaxed cone maps per heigh
 MESH_BUDGET = 64 * 1024**2       # vertex and index buffers (displacement grids of several sizes)
 MESH_PRIMITIVE = {"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"}
 TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer makes one per size)
+PREPASS_BUDGET = 16 * 1024**2    # the depth of deferred passes, per size (4 bytes a pixel)
 
 # The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
 AUX_LAYOUT = {"uv": (0, slice(0, 2)), "depth": (0, 2), "normal": (1, slice(0, 3)), "steps": (1, 3)}
@@ -248,12 +250,18 @@ class DepthPrepass:
     def __init__(self, gpu: Gpu, layouts: Layouts, width: int, height: int) -> None:
         import wgpu
 
+        device = gpu.device
         usage = wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.TEXTURE_BINDING
-        self.texture = gpu.device.create_texture(size=(width, height, 1), format=DEPTH_FORMAT, usage=usage,
-                                                 label="prepass depth")
+        self.texture = device.create_texture(size=(width, height, 1), format=DEPTH_FORMAT, usage=usage,
+                                             label="prepass depth")
         self.view = self.texture.create_view()
-        self.group = gpu.device.create_bind_group(layout=layouts.depth, entries=[{"binding": 0, "resource": self.view}])
-        self.bytes = width * height * memory.DEPTH_BYTES
+        # The Prepass block: clip -> world of the first pass's projection (prepass_camera()).
+        self.clip_buffer = device.create_buffer(size=PREPASS_BYTES, usage=wgpu.BufferUsage.UNIFORM
+                                                | wgpu.BufferUsage.COPY_DST, label="Prepass")
+        self.group = device.create_bind_group(layout=layouts.depth, entries=[
+            {"binding": 0, "resource": self.view},
+            {"binding": 1, "resource": {"buffer": self.clip_buffer, "offset": 0, "size": PREPASS_BYTES}}])
+        self.bytes = texture_bytes(self.texture)
 
     def attachment(self) -> dict:
         """The depth attachment of the first pass, cleared to the far plane."""
@@ -358,7 +366,7 @@ class Renderer:
         self._map_cache = MapCache(self.gpu)
         self._targets: LruCache[OffscreenTarget] = LruCache(
             TARGET_BUDGET, lambda t: memory.target_bytes(t.width, t.height, bool(t.aux)))
-        self._prepasses: LruCache[DepthPrepass] = LruCache(TARGET_BUDGET, lambda p: p.bytes)
+        self._prepasses: LruCache[DepthPrepass] = LruCache(PREPASS_BUDGET, lambda p: p.bytes)
         import wgpu
 
         usage = wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST
@@ -366,6 +374,9 @@ class Renderer:
         self._frame_buffer = device.create_buffer(size=FRAME_BYTES, usage=usage, label="Frame")
         self._object_buffer = device.create_buffer(size=OBJECT_BYTES, usage=usage, label="Object")
         self._frame_group = self._uniform_group(self.layouts.frame, self._frame_buffer)
+        # The Frame block of a deferred technique's depth pass: the camera with prepass_camera()'s depth range.
+        self._prepass_frame_buffer = device.create_buffer(size=FRAME_BYTES, usage=usage, label="Frame (depth pass)")
+        self._prepass_frame_group = self._uniform_group(self.layouts.frame, self._prepass_frame_buffer)
         self._object_group = self._uniform_group(self.layouts.object, self._object_buffer)
 
     def _uniform_group(self, layout: object, buffer: object) -> object:
@@ -738,9 +749,15 @@ class Renderer:
 
         encoder = self.gpu.device.create_command_encoder()
         if is_deferred:
+            depths = grid_eye_depths(scene)
             prepass = self._prepass(camera.width, camera.height)
+            fitted = prepass_camera(camera, depths)
+            queue.write_buffer(self._prepass_frame_buffer, 0, pack_frame(fitted, scene.light, scene.env,
+                                                                         has_env=scene.envmap is not None))
+            clip_to_world = np.linalg.inv(fitted.projection @ fitted.view)   # in double precision
+            queue.write_buffer(prepass.clip_buffer, 0, np.ascontiguousarray(gpu_matrix(clip_to_world), np.float32))
             depth_pass = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=prepass.attachment())
-            self._set_groups(depth_pass, material)
+            self._set_groups(depth_pass, material, self._prepass_frame_group)
             self._draw_mesh(depth_pass, self.depth_pipeline(draw.technique), gpu_mesh)
             depth_pass.end()
         rpass = encoder.begin_render_pass(
@@ -755,14 +772,14 @@ class Renderer:
             rpass.set_pipeline(pipeline)
             rpass.set_bind_group(3, prepass.group)
             # grid_screen.vert: the grid's box (36 vertices), or the full-screen triangle after it.
-            rpass.draw(*((36, 1, 0) if box_in_front(scene) else (3, 1, 36)))
+            rpass.draw(*((36, 1, 0) if np.all(depths > camera.near) else (3, 1, 36)))
         else:
             self._draw_mesh(rpass, pipeline, gpu_mesh)
         rpass.end()
         return target, encoder.finish()
 
-    def _set_groups(self, rpass: object, material: _Material) -> None:
-        rpass.set_bind_group(0, self._frame_group)
+    def _set_groups(self, rpass: object, material: _Material, frame_group: object | None = None) -> None:
+        rpass.set_bind_group(0, frame_group or self._frame_group)
         rpass.set_bind_group(1, material.bind_group)
         rpass.set_bind_group(2, self._object_group)
 
@@ -834,12 +851,24 @@ def grid_box(scene: Scene) -> np.ndarray:
     return (np.c_[points, np.ones(len(points))] @ scene.model.T)[:, :3]
 
 
+def grid_eye_depths(scene: Scene) -> np.ndarray:
+    """How far in front of the eye (along the view direction) each corner of grid_box() lies."""
+    return -(np.c_[grid_box(scene), np.ones(8)] @ scene.camera.view.T)[:, 2]
+
+
 def box_in_front(scene: Scene) -> bool:
     """Whether the whole grid box is beyond the near plane (so the eye is outside it, and its
     front faces cover every pixel the grid can reach)."""
-    camera = scene.camera
-    eye_z = (np.c_[grid_box(scene), np.ones(8)] @ camera.view.T)[:, 2]
-    return bool(np.all(eye_z < -camera.near))
+    return bool(np.all(grid_eye_depths(scene) > scene.camera.near))
+
+
+def prepass_camera(camera: Camera, depths: np.ndarray) -> Camera:
+    """``camera`` with near and far fitted to the grid box's eye ``depths`` (within the camera's
+    own): the depth pass of a deferred technique, so that its depth resolves the grid wherever it
+    is. (At the camera's near of 0.01, depth rounding left 2 texels of uv error at 20 units.)"""
+    near = max(float(depths.min()) * 0.999, camera.near)
+    far = min(float(depths.max()) * 1.001, camera.far)
+    return replace(camera, near=near, far=far) if far > near * 1.0001 else camera
 
 
 def footprint_subdiv(scene: Scene, texels: int) -> int:

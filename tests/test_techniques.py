@@ -183,6 +183,8 @@ DEFERRED_VIEWS = {
     "default": {},
     "tiled, moved and scaled": {"tiling": 3.0, "position": (0.1, -0.05, 0.0), "scale": 0.8, "pattern": "noise"},
     "inside the box": {"camera": small_camera(eye=(0.05, -0.02, 0.1), target=(0.0, -0.05, -0.4))},
+    # Far away and zoomed in: depth rounding grows with distance squared over the near plane.
+    "far, narrow field": {"camera": small_camera(eye=(0.0, 12.0, 15.0), fov=4.0)},
 }
 
 

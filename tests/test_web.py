@@ -219,15 +219,21 @@ def test_maps_made_without_float32_filtering_need_no_feature(tmp_path):
     assert manifest["features"] == [] and manifest["textures"]["heightMap"]["format"] == "r16float"
 
 
-def test_the_page_draws_displacement_deferred_from_inside_the_grid_box_too(renderer, root, chrome):
-    """With the eye inside the grid's box its front faces cannot cover the grid: the page, as the
-    renderer, shades over a full-screen triangle instead (renderer.box_in_front)."""
+@pytest.mark.parametrize(("view", "camera"), [
+    # the eye inside the grid's box: its front faces cannot cover the grid, a full-screen triangle does
+    ("inside", small_camera(128, eye=(0.05, -0.02, 0.1), target=(0.0, -0.05, -0.4))),
+    # far and zoomed in: the depth pass's fitted near and far (renderer.prepass_camera) resolve it
+    ("far", small_camera(128, eye=(0.0, 12.0, 15.0), fov=4.0)),
+])
+def test_the_page_draws_displacement_deferred_as_the_renderer_does(renderer, root, chrome, view, camera):
+    """The page's two passes are the renderer's: the box or the full-screen triangle
+    (renderer.box_in_front), the depth pass's projection fitted to the box."""
     from relief_wgpu.renderer import box_in_front
 
-    scene = Scene(technique="displacement", camera=small_camera(128, eye=(0.05, -0.02, 0.1), target=(0.0, -0.05, -0.4)))
-    assert not box_in_front(scene)
-    export_web(root / "inside", scene, ["displacement"], renderer=renderer)
-    web = page_image(chrome.open("inside"), "displacement")
+    scene = Scene(technique="displacement", camera=camera)
+    assert box_in_front(scene) == (view == "far")
+    export_web(root / view, scene, ["displacement"], renderer=renderer)
+    web = page_image(chrome.open(view), "displacement")
     ours = renderer.render(scene).color
     mean, p99 = difference(web, ours)
     assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (mean, p99)

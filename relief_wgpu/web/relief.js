@@ -256,7 +256,7 @@ function writeUniforms(technique) {
         eyeWorld: [...e, 1], viewport: [width, height, 1 / width, 1 / height] };
     device.queue.writeBuffer(frameBuffer, 0, pack(manifest.blocks.Frame, frame));
     device.queue.writeBuffer(materialBuffer, 0, pack(manifest.blocks.Material, technique.material));
-    return view;
+    return { frame, view };
 }
 
 // The pipelines of technique `name` (and the skybox's), made on first use: its triangles', or
@@ -272,15 +272,39 @@ async function prepare(name) {
     return { sky, mesh: await pipeline(name, technique.vertex, technique.fragment, "mesh") };
 }
 
-// renderer.box_in_front: whether the grid's box (x, z in [-0.5, 0.5], y in [-depthScale, 0],
-// through the model matrix) lies wholly beyond the near plane, so its front faces cover the grid.
-function boxInFront(view, depthScale) {
+// renderer.grid_eye_depths: how far in front of the eye each corner of the grid's box (x, z in
+// [-0.5, 0.5], y in [-depthScale, 0], through the model matrix) lies.
+function gridEyeDepths(view, depthScale) {
     const model = manifest.object.modelMatrix;   // column-major
-    for (const [x, y, z] of [-0.5, 0.5].flatMap((x) => [0, -depthScale].flatMap((y) => [-0.5, 0.5].map((z) => [x, y, z])))) {
+    return [-0.5, 0.5].flatMap((x) => [0, -depthScale].flatMap((y) => [-0.5, 0.5].map((z) => {
         const world = [0, 1, 2].map((r) => model[r] * x + model[4 + r] * y + model[8 + r] * z + model[12 + r]);
-        if (dot(view[2].slice(0, 3), world) + view[2][3] >= -camera.near) return false;
+        return -(dot(view[2].slice(0, 3), world) + view[2][3]);
+    })));
+}
+
+const multiply = (a, b) => a.map((row) => [0, 1, 2, 3].map((c) => row.reduce((sum, x, k) => sum + x * b[k][c], 0)));
+
+// The inverse of a 4x4 row-major matrix (Gauss-Jordan with partial pivoting, in double precision).
+function invert(m) {
+    const a = m.map((row, r) => [...row, ...[0, 1, 2, 3].map((c) => (c === r ? 1 : 0))]);
+    for (let c = 0; c < 4; c++) {
+        const p = [c, 1, 2, 3].filter((r) => r >= c).reduce((best, r) => (Math.abs(a[r][c]) > Math.abs(a[best][c]) ? r : best), c);
+        [a[c], a[p]] = [a[p], a[c]];
+        const pivot = a[c][c];
+        a[c] = a[c].map((x) => x / pivot);
+        for (let r = 0; r < 4; r++) {
+            if (r !== c) { const f = a[r][c]; a[r] = a[r].map((x, k) => x - f * a[c][k]); }
+        }
     }
-    return true;
+    return a.map((row) => row.slice(4));
+}
+
+// renderer.prepass_camera: the depth pass projects with near and far fitted to the grid's box.
+function prepassProjection(depths) {
+    const near = Math.max(Math.min(...depths) * 0.999, camera.near);
+    const far = Math.min(Math.max(...depths) * 1.001, camera.far);
+    const [n, f] = far > near * 1.0001 ? [near, far] : [camera.near, camera.far];
+    return perspective(camera.fov, camera.width / camera.height, n, f);
 }
 
 let depthTexture = null;
@@ -302,27 +326,35 @@ function beginFrame(colorView, encoder = device.createCommandEncoder()) {
 // canvas texture must be drawn before the task that got it ends.
 function encode(name, drawn, colorView) {
     const technique = techniques[name];
-    const view = writeUniforms(technique);
+    const { frame, view } = writeUniforms(technique);
     const mesh = meshes[technique.mesh];
-    const drawMesh = (pass, pipeline) => {
-        groups.forEach((group, k) => pass.setBindGroup(k, group));
+    const drawMesh = (pass, pipeline, frameGroup = groups[0]) => {
+        [frameGroup, ...groups.slice(1)].forEach((group, k) => pass.setBindGroup(k, group));
         pass.setPipeline(pipeline);
         pass.setVertexBuffer(0, mesh.vertices);
         pass.setIndexBuffer(mesh.indices, "uint32");
         pass.drawIndexed(mesh.count);
     };
     let encoder = null;
+    let depths = null;
     if (drawn.deferred) {   // the grid's depth first, into a texture of its own
         if (!prepass) {
             const texture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
                 usage: GPUTextureUsage.RENDER_ATTACHMENT | GPUTextureUsage.TEXTURE_BINDING });
-            prepass = { view: texture.createView() };
-            prepass.group = device.createBindGroup({ layout: depthLayout, entries: [{ binding: 0, resource: prepass.view }] });
+            prepass = { view: texture.createView(), frame: uniform(manifest.blocks.Frame, "Frame (depth pass)"),
+                        clip: device.createBuffer({ size: 64, usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST }) };
+            prepass.frameGroup = device.createBindGroup({ layout: layouts[0], entries: [{ binding: 0, resource: { buffer: prepass.frame } }] });
+            prepass.group = device.createBindGroup({ layout: depthLayout, entries: [
+                { binding: 0, resource: prepass.view }, { binding: 1, resource: { buffer: prepass.clip } }] });
         }
+        depths = gridEyeDepths(view, technique.material.depthScale[0]);
+        const projection = prepassProjection(depths);
+        device.queue.writeBuffer(prepass.frame, 0, pack(manifest.blocks.Frame, { ...frame, projectionMatrix: columnMajor(projection) }));
+        device.queue.writeBuffer(prepass.clip, 0, new Float32Array(columnMajor(invert(multiply(projection, view)))));
         encoder = device.createCommandEncoder();
         const depthPass = encoder.beginRenderPass({ colorAttachments: [], depthStencilAttachment: {
             view: prepass.view, depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" } });
-        drawMesh(depthPass, drawn.depth);
+        drawMesh(depthPass, drawn.depth, prepass.frameGroup);
         depthPass.end();
     }
     const [frameEncoder, pass] = beginFrame(colorView, encoder ?? undefined);
@@ -331,7 +363,7 @@ function encode(name, drawn, colorView) {
     if (drawn.deferred) {   // grid_screen.vert: the grid's box (36 vertices), or the full-screen triangle after it
         pass.setPipeline(drawn.deferred);
         pass.setBindGroup(3, prepass.group);
-        if (boxInFront(view, technique.material.depthScale[0])) pass.draw(36);
+        if (depths.every((z) => z > camera.near)) pass.draw(36);
         else pass.draw(3, 1, 36);
     } else {
         drawMesh(pass, drawn.mesh);
