@@ -154,6 +154,23 @@ def test_maxmip_agrees_with_linear_safe_everywhere(renderer):
     assert np.nanmax(error) < 0.01, np.nanmax(error)
 
 
+@pytest.mark.parametrize("seed", [0, 4])
+def test_maxmip_finds_no_hit_in_front_of_a_small_rough_map(renderer, tmp_path, seed):
+    """37x23 white noise, deep: after an empty patch test max-mip held the ray in a closed box
+    around the next texel, then moved on by a coarser level's maximum while the held position
+    stayed there; the patch test extrapolated a hit in front of the surface (found in review:
+    9.4 texels off at one pixel; max-mip is the error view's reference)."""
+    path = tmp_path / "noise.png"
+    iio.imwrite(path, np.random.default_rng(seed).integers(0, 256, (23, 37)).astype(np.uint8))
+    scene = Scene(height=str(path), pattern=None, depth_scale=0.3, camera=Camera(eye=(0.3, 0.25, 1.2), width=128,
+                                                                                 height=128))
+    safe = renderer.render(replace(scene, technique="linear_safe"), aux=("uv",)).aux["uv"]
+    maxmip = renderer.render(replace(scene, technique="maxmip"), aux=("uv",)).aux["uv"]
+    error = uv_error_texels(maxmip, safe, 37)
+    assert np.isfinite(error).mean() > 0.1 and not np.isinf(error).any()
+    assert np.nanmax(error) < 0.05, np.nanmax(error)
+
+
 def test_linear_safe_stays_exact_where_a_step_is_longer_than_its_patch_walk(renderer):
     """A tiled plane at 75°: a ray crosses 570 texels of the repeated map, so its 8 steps are each
     longer than the patch walk covers (MAX_BRACKET_PATCHES); the steps must be shorter there, or

@@ -183,6 +183,9 @@ bool exactFootprint(TexelRay r, vec2 lo, inout float t, float tExit, inout Hold 
         return true;
     }
     t = tExit;
-    hold = holdIn(nextCell(r, lo, 1.0), 1.0);
+    // Pin only the wall behind the ray (as a skip does): a closed box in the next texel would
+    // hold a ray that max-mip then moves on by a coarser level's maximum back in that texel,
+    // where the patch test extrapolates a hit in front of the surface.
+    hold = holdAhead(r, nextCell(r, lo, 1.0), 1.0);
     return false;
 }
