@@ -27,6 +27,7 @@ from .precompute import (
     ConeMaps,
     DistanceMaps,
     RelaxedConeMaps,
+    maxmip_size,
 )
 from .shaders import cache_dir, load_wgsl
 from .textures import relaxed_format, upload_levels, upload_relaxed
@@ -139,7 +140,8 @@ class MapCache:
     def cones(self, height: np.ndarray, height_texture: object, wrap: bool) -> tuple[object, object]:
         """(max-mip texture, cone-map texture) of ``height``."""
         path = self.path(cone_maps_key(height, wrap))
-        stored = self._load(path, {"levels": (), "cones": (*height.shape, 4), "maxmip0": height.shape})
+        side = maxmip_size(height.shape[1], height.shape[0])   # level 0 is padded to a power-of-two square
+        stored = self._load(path, {"levels": (), "cones": (*height.shape, 4), "maxmip0": (side, side)})
         if stored is not None and all(f"maxmip{k}" in stored for k in range(int(stored["levels"]))):
             levels = [stored[f"maxmip{k}"] for k in range(int(stored["levels"]))]
             return (upload_levels(self.gpu, levels, "r32float", "max-mip"),

@@ -75,10 +75,11 @@ def test_cone_map_reference_cones_hold_no_surface_point():
             assert np.all(m[~far] <= apex + 1e-12)
 
 
-def test_cone_maps_are_cached_on_disk(gpu, tmp_path):
+@pytest.mark.parametrize("shape", [(32, 32), (23, 37)])   # a non-square map's max-mip is padded
+def test_cone_maps_are_cached_on_disk(gpu, tmp_path, shape):
     from relief_wgpu.mapcache import MapCache, cone_maps_key
 
-    height = patterns.make_pattern("bumps", 32).height
+    height = patterns.make_pattern("bumps", 64).height[:shape[0], :shape[1]].copy()
     texture = upload_height(gpu, height)
     first = MapCache(gpu, root=tmp_path)
     maxmip, cones = first.cones(height, texture, wrap=False)
