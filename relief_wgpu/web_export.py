@@ -204,6 +204,7 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ParameterError(f"-o {out}: is a file; give a folder for the page")
+    _check_replaceable(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         building = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
@@ -219,6 +220,23 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
         shutil.rmtree(building, ignore_errors=True)
         raise
     return out
+
+
+def _check_replaceable(out: Path) -> None:
+    """ParameterError unless ``out`` may be replaced by a page: missing, empty, or an earlier page
+    (its manifest says so), and neither the working directory nor one above it."""
+    if not out.is_dir():
+        return
+    if Path.cwd().resolve().is_relative_to(out.resolve()):
+        raise ParameterError(f"-o {out}: is the working directory or holds it; give a folder for the page")
+    manifest = out / "manifest.json"
+    try:
+        earlier = json.loads(manifest.read_text()).get("generator") == "relief-wgpu web"
+    except (OSError, ValueError, AttributeError):
+        earlier = False
+    if not earlier and any(out.iterdir()):
+        raise ParameterError(f"-o {out}: holds other files, which the page would replace; give a new or empty "
+                             "folder (or one an earlier `relief-wgpu web` wrote)")
 
 
 def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Renderer | None,

@@ -238,3 +238,23 @@ def test_the_page_draws_displacement_deferred_as_the_renderer_does(renderer, roo
     mean, p99 = difference(web, ours)
     assert mean <= MEAN_TOLERANCE and p99 <= P99_TOLERANCE, (mean, p99)
     assert web[..., :3].std() > 10
+
+
+def test_the_page_replaces_an_earlier_page_but_no_other_folder(renderer, tmp_path, monkeypatch):
+    """Exporting moved the page over whatever folder -o named, deleting the user's files (and
+    `-o .` deleted the working directory's files, then failed)."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    scene = Scene(camera=small_camera(32))
+    with pytest.raises(ParameterError, match="holds other files"):
+        export_web(mine, scene, ["texture"], renderer=renderer)
+    assert (mine / "notes.txt").read_text() == "keep me"
+    monkeypatch.chdir(mine)
+    with pytest.raises(ParameterError, match="is the working directory"):
+        export_web(".", scene, ["texture"], renderer=renderer)
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+    page = tmp_path / "page"
+    export_web(page, scene, ["texture"], renderer=renderer)
+    export_web(page, scene, ["normal"], renderer=renderer)          # an earlier page is replaced
+    assert [t["name"] for t in json.loads((page / "manifest.json").read_text())["techniques"]] == ["normal"]
