@@ -278,6 +278,11 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
         for stage in ("vertex", "fragment"):
             files[("program", stage)] = program_entry[stage]
     wgsl = translate(sources)
+    if program:
+        # GLSL lets a program sample with implicit derivatives anywhere (a parallax loop that stops
+        # on what it reads); WGSL refuses that in non-uniform control flow unless told not to, as
+        # naga and Vulkan in `relief-wgpu glsl` do not check it.
+        wgsl["program.fragment"] = "diagnostic(off, derivative_uniformity);\n" + wgsl["program.fragment"]
     for file in set(files.values()):
         (out / file).write_text(wgsl[Path(file).name.removesuffix(".wgsl")])
 

@@ -117,8 +117,10 @@ def test_the_manifest_carries_the_renderers_layouts(page):
                                      (None, "tests/glsl_corpus/shadertoy_uv.frag"),
                                      ("tests/glsl_corpus/phong_sphere.vert", "tests/glsl_corpus/phong_sphere.frag"),
                                      (None, "tests/glsl_corpus/sampler3d.frag"),
-                                     (None, "tests/glsl_corpus/sampler1d.frag")],
-                         ids=["course-bump", "shadertoy", "phong-sphere", "sampler3d-and-a-uniform", "sampler1d"])
+                                     (None, "tests/glsl_corpus/sampler1d.frag"),
+                                     (None, "tests/glsl_corpus/texture_in_loop.frag")],
+                         ids=["course-bump", "shadertoy", "phong-sphere", "sampler3d-and-a-uniform", "sampler1d",
+                              "texture-in-a-loop"])
 def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, root, chrome, program, tmp_path):
     """Through the same options as `relief-wgpu glsl`: its own textures (a .npy volume, a one-row
     image) and uniforms go into the page."""
