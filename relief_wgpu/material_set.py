@@ -77,14 +77,20 @@ def _kind_at_end(words: list[str]) -> tuple[str, int] | None:
     return None
 
 
-def classify(path: Path) -> tuple[str, str | None] | None:
+_SURFACE_KINDS = {"roughness", "ao", "metallic"}   # the maps a packed image holds
+
+
+def classify(path: Path, base: tuple[str, ...] = ()) -> tuple[str, str | None] | None:
     """(map kind, normal convention or None) that ``path``'s name ends in, (PACKED, None) for a
-    packed map, or None."""
+    packed map, or None. ``base``: the words every file of its set begins with (set_words()),
+    which are the set's name, not a map's ("rusty_metal_roughness" of the set "rusty_metal")."""
     # Noise stays inside the name, so that a map word only counts as a packed map's when it stands
     # right before another ("metal_roughness"), not across a set number ("rusty_metal_02_diff").
     words = _tokens(path.stem)
     while words and _NOISE.match(words[-1]):
         words.pop()
+    if base and words[:len(base)] == list(base):
+        words = words[len(base):]
     if words and words[-1] in _PACKED_WORDS:
         return PACKED, None
     convention = None
@@ -97,9 +103,23 @@ def classify(path: Path) -> tuple[str, str | None] | None:
     if last is None:
         return None
     before = _kind_at_end(words[:-last[1]])
-    if before is not None and before[0] != last[0]:
+    if before is not None and before[0] != last[0] and {before[0], last[0]} <= _SURFACE_KINDS:
         return PACKED, None   # "occlusionRoughnessMetallic", "metal_roughness": one map per channel
-    return last[0], convention
+    return last[0], convention   # "sheet_metal_color" is the colour of sheet metal
+
+
+def set_words(paths: list[Path]) -> tuple[str, ...]:
+    """The words every one of several files' names begins with, short of the last word of the
+    shortest (a set's name: "rusty_metal" of rusty_metal_diff_2k.jpg, rusty_metal_arm_2k.jpg)."""
+    names = [_tokens(p.stem) for p in paths]
+    if len(names) < 2:
+        return ()
+    common = []
+    for words in zip(*names, strict=False):   # as far as the shortest name
+        if len(set(words)) > 1:
+            break
+        common.append(words[0])
+    return tuple(common[:min(len(n) for n in names) - 1])
 
 
 def packed_channels(path: Path) -> dict[str, int] | None:
@@ -195,10 +215,10 @@ def _find(path: Path, stamp: int | None, invert: bool, normal_convention: str | 
 def _from_folder(folder: Path, invert: bool, convention: str | None) -> MaterialSet:
     found: dict[str, list[tuple[Path, str | None]]] = {}
     unnamed, packed = [], []
-    for path in sorted(folder.iterdir()):
-        if not path.is_file() or path.suffix.lower() not in IMAGE_SUFFIXES:
-            continue
-        kind = classify(path)
+    files = [p for p in sorted(folder.iterdir()) if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES]
+    base = set_words(files)
+    for path in files:
+        kind = classify(path, base)
         if kind is None:
             unnamed.append(path)
         elif kind[0] == PACKED:

@@ -110,7 +110,7 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("plate_occlusion_2k.png", ("ao", None)),
     ("plate_Metalness.png", ("metallic", None)),
     ("toy_box_normal.png", ("normal", None)),
-    ("brick_wall_001_arm_1k.png", ("packed", None)),          # AO/rough/metal in one image: not read
+    ("brick_wall_001_arm_1k.png", ("packed", None)),          # AO/rough/metal in one image (packed_channels)
     ("BoomBox_occlusionRoughnessMetallic.png", ("packed", None)),   # glTF sample models
     ("Helmet_metallicRoughness.png", ("packed", None)),
     ("BoomBox_baseColor.png", ("albedo", None)),
@@ -120,11 +120,24 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("PaintedMetal004_1K-JPG_Roughness.jpg", ("roughness", None)),
     ("rusty_metal_02_diff_1k.jpg", ("albedo", None)),
     ("rusty_metal_02_nor_gl_1k.png", ("normal", "gl")),
+    ("rusty_metal_diff_2k.jpg", ("albedo", None)),              # a set named for a map word: only the
+    ("rusty_metal_nor_gl_2k.exr", ("normal", "gl")),            # surface maps pack (all of a set named
+    ("SheetMetal_BaseColor.png", ("albedo", None)),             # so were ignored, a flat grey plane)
+    ("painted_metal_normal_dx.png", ("normal", "dx")),
     ("notes_gl.png", None),                  # a convention word after something that is no normal map
     ("bricks2.jpg", None),
 ])
 def test_file_names_decide_the_map(name, expected):
     assert classify(Path(name)) == expected
+
+
+def test_a_set_named_for_a_map_word_is_read_whole(tmp_path):
+    """The words every file begins with are the set's name: rusty_metal's roughness and metal are
+    single maps, not packed ones."""
+    names = {"albedo": "rusty_metal_diff_2k.png", "height": "rusty_metal_disp_2k.png",
+             "roughness": "rusty_metal_rough_2k.png", "metallic": "rusty_metal_metal_2k.png"}
+    found = find_material(write_set(tmp_path / "rusty_metal", names))
+    assert {kind: getattr(found, kind).name for kind in names} == names and not found.channels
 
 
 @pytest.mark.parametrize("names", [POLY_HAVEN, AMBIENT_CG], ids=["polyhaven", "ambientcg"])
