@@ -379,14 +379,21 @@ def check_normal_convention(material: MaterialSet, height: np.ndarray, normal: n
     green = normal[:rows:step, :cols:step, 1]
     picks = (np.linspace(0, height.shape[0] - 1, green.shape[0]).astype(int)[:, None],
              np.linspace(0, height.shape[1] - 1, green.shape[1]).astype(int)[None, :])
-    slope = np.gradient(height.astype(np.float64), axis=0)[picks]   # dH per row, down the picture
+    # dH per row, down the picture, at the picked texels only (np.gradient's differences there:
+    # central inside, one-sided at the edges; the whole map's gradient cost 1 s at 4096²).
+    above = np.maximum(picks[0] - 1, 0)
+    below = np.minimum(picks[0] + 1, height.shape[0] - 1)
+    slope = (height[below, picks[1]].astype(np.float64) - height[above, picks[1]]) / (below - above)
     if slope.std() < 1e-6 or green.std() < 1e-3:
         return
     agreement = float(np.corrcoef(green.ravel(), slope.ravel())[0, 1])   # a right map: about -1
     if agreement > 0.5:
         stated, other = material.normal_convention, {"gl": "dx", "dx": "gl"}[material.normal_convention]
+        invert = "leave out --height-invert" if material.invert else "pass --height-invert"
         raise ParameterError(
             f"material '{material.source}': the normal map '{material.normal.name}' read as "
-            f"{stated.upper()} tilts against the height map's slopes (correlation {-agreement:+.2f}): it is stored "
-            f"{other.upper()}; pass --normal-convention {other} (LearnOpenGL's maps are stored DX: its OpenGL code "
-            "shows the images upside down)")
+            f"{stated.upper()} tilts against the height map's slopes (correlation {-agreement:+.2f}): either it is "
+            f"stored {other.upper()} (pass --normal-convention {other}) or the height file is "
+            f"{'a height map, white = high' if material.invert else 'a depth map, white = deep'} ({invert}). "
+            "LearnOpenGL's maps are both: normals stored DX (its OpenGL code shows the images upside down), "
+            "*_disp depth maps")

@@ -182,8 +182,11 @@ def test_learnopengl_names_a_set_by_its_bare_name_and_its_normals_stored_dx(rend
                                               "normal": "bricks2_normal.png"}, convention="dx")
     found = find_material(folder, invert=True, normal_convention="dx")
     assert found.albedo.name == "bricks2.png" and "the set's name alone" in found.describe()
-    with pytest.raises(ParameterError, match="it is stored DX; pass --normal-convention dx"):
+    with pytest.raises(ParameterError, match=r"it is stored DX \(pass --normal-convention dx\)"):
         render(renderer, material=str(folder), height_invert=True, normal_convention="gl")
+    # The right convention but the depth map read as heights tilts the same way: both remedies.
+    with pytest.raises(ParameterError, match=r"or the height file is a depth map, white = deep \(pass --height-invert"):
+        render(renderer, material=str(folder), normal_convention="dx")
     heights = write_set(tmp_path / "h", {"height": "bricks2_height.png", "albedo": "bricks2_col.png"}, height=h)
     assert image_difference(render(renderer, material=str(folder), height_invert=True, normal_convention="dx"),
                             render(renderer, material=str(heights)))[1] < 0.3
@@ -283,7 +286,7 @@ def test_both_normal_conventions_shade_as_the_height_does(renderer, tmp_path):
     # ... and the same map read in the other convention tilts against the height map's slopes:
     # that stops, saying which convention the file is stored in.
     with pytest.raises(ParameterError, match=r"read as GL tilts against the height map's slopes \(correlation "
-                                             r"-1\.00\): it is stored DX; pass --normal-convention dx"):
+                                             r"-1\.00\): either it is stored DX \(pass --normal-convention dx\)"):
         render(renderer, material=str(tmp_path / "dx"), normal_convention="gl")
 
 
