@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 
 from . import shaders
-from .gpu import color_formats
+from .gpu import DEPTH_FORMAT, color_formats
 from .renderer import BACKGROUND, Renderer, Scene, aux_defines
 
 
@@ -75,7 +75,7 @@ class Floor:
             layout=device.create_pipeline_layout(bind_group_layouts=[]),
             vertex={"module": modules[0], "entry_point": "main", "buffers": []},
             primitive={"topology": "triangle-list"},
-            depth_stencil={"format": "depth32float", "depth_write_enabled": True, "depth_compare": "less"},
+            depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": True, "depth_compare": "less"},
             fragment={"module": modules[1], "entry_point": "main",
                       "targets": [{"format": f} for f in color_formats(False)]},
         )

@@ -161,7 +161,7 @@ class ProgramRunner:
     def texture(self, name: str, kind: str, spec: TextureSpec | None, srgb: bool, flip: bool = False) -> _Bound:
         """The texture bound to sampler ``name`` of ``kind`` ('1d', '2d', '3d', 'cube', 'rect');
         colour images are decoded from sRGB when ``srgb``; a 2-D image's rows are reversed when
-        ``flip`` (its top row at v = 0, as Shadertoy loads images)."""
+        ``flip`` (the image's bottom row at v = 0, upright in uv, as Shadertoy loads images)."""
         flip = flip and kind in ("2d", "rect")
         if isinstance(spec, np.ndarray):
             return self._upload_array(name, kind, np.ascontiguousarray(spec[::-1]) if flip else spec, srgb)
@@ -289,7 +289,7 @@ class ProgramRunner:
                 uniforms: Mapping[str, object] | None = None, textures: Mapping[str, TextureSpec] | None = None,
                 light: tuple[float, float, float] = COURSE_LIGHT, time: float = 0.0, frame: int = 0,
                 mouse: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> ProgramDraw:
-        """Everything one draw of ``translation`` binds (render() draws it; the web export writes it)."""
+        """Everything one draw of ``translation`` binds (draw() draws it; the web export writes it)."""
         import wgpu
 
         interface = translation.interface

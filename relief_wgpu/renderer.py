@@ -429,7 +429,7 @@ class Renderer:
                 layout=self.layouts.pipeline,
                 vertex={"module": modules[0], "entry_point": "main", "buffers": []},
                 primitive={"topology": "triangle-list"},
-                depth_stencil={"format": "depth32float", "depth_write_enabled": False, "depth_compare": "always"},
+                depth_stencil={"format": DEPTH_FORMAT, "depth_write_enabled": False, "depth_compare": "always"},
                 fragment={"module": modules[1], "entry_point": "main",
                           "targets": [{"format": f} for f in color_formats(aux)]},
             )

@@ -71,9 +71,9 @@ class Technique:
     parameters: tuple[str, ...] = ("depth_scale", "tiling")
     vertex: str = "mesh.vert"
     defaults: dict[str, float] = field(default_factory=dict)
-    # A per-vertex technique's shading on the standard grid from depth alone: the renderer draws
-    # the grid with no fragment stage, then this full-screen shader (with grid_screen.vert) once
-    # per pixel. Elsewhere (other meshes, the web page) ``fragment`` runs on the triangles.
+    # A per-vertex technique's shading on the standard grid from depth alone: the renderer (and
+    # the web page) draws the grid with no fragment stage, then this shader (with grid_screen.vert)
+    # once per pixel. On other meshes ``fragment`` runs on the triangles.
     deferred: str = ""
 
     @property

@@ -3,14 +3,15 @@ WebGPU, with nothing installed.
 
 What goes in the folder, all of it made by the renderer's own code paths:
 
-* the WGSL of each technique's two stages: the GLSL of ``glsl/`` expanded by the renderer's
+* the WGSL of each technique's stages (two; four for one shaded deferred, Technique.deferred)
+  and of a ``--program``'s: the GLSL expanded by the renderer's
   preprocessor with the defines its pipelines get, translated by naga's GLSL front end and WGSL
   back end (the naga the renderer's default compiler is, as WebAssembly: ``naga-wasm``, run by
   Node.js at export time only);
 * every map the techniques read, as the renderer built it (albedo and height with their GPU mips,
   normal, offset, max-mip, cone, distance and relaxed cone maps, the GGX-prefiltered cube), read
   back from the device into raw little-endian files;
-* the mesh, and ``manifest.json``: the bind-group layouts (``material.BIND_GROUPS``), the three
+* the meshes, and ``manifest.json``: the bind-group layouts (``material.BIND_GROUPS``), the three
   uniform blocks' layouts (``material.block_layout``) with the values Python packs, the registry's
   techniques and parameters, the camera, the pipeline state;
 * ``index.html`` and one JavaScript module (``relief_wgpu/web/relief.js``) that read the manifest.
@@ -39,7 +40,7 @@ from . import mesh as meshes
 from .camera import Camera
 from .errors import ParameterError, ShaderError
 from .glsl_command import ProgramArgs
-from .gpu import Gpu, read_texture
+from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, read_texture
 from .mapcache import read_volume
 from .material import (
     BIND_GROUPS,
@@ -56,7 +57,7 @@ from .material import (
     placeholder_format,
 )
 from .program import ProgramOptions
-from .renderer import BACKGROUND, Renderer, Scene, aux_defines, shades_deferred
+from .renderer import BACKGROUND, MESH_PRIMITIVE, Renderer, Scene, aux_defines, shades_deferred
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 NAGA_WASM = "naga-wasm@30.1.0"   # naga 30, the GLSL front end wgpu-native 29's is one release behind
@@ -131,7 +132,7 @@ def _write_texture(out: Path, name: str, gpu: Gpu, texture: object, dimension: s
 def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera,
              options: ProgramOptions) -> tuple[dict, list[shaders.Source]]:
     """The manifest entry of a GLSL program run through the course dialect as ``relief-wgpu glsl``
-    runs it (its uniforms, textures and subroutines; the course light), and its two translated
+    runs it (its uniforms, textures, subroutines and light), and its two translated
     sources to turn into WGSL."""
     from .glsl_dialect import translate as dialect
     from .program import runner_for
@@ -314,9 +315,9 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
         "camera": {"eye": list(camera.eye), "target": list(camera.target), "up": list(camera.up), "fov": camera.fov,
                    "near": camera.near, "far": camera.far, "width": camera.width, "height": camera.height},
         "background": list(BACKGROUND),
-        "colorFormat": "rgba8unorm-srgb",
-        "depthFormat": "depth32float",
-        "primitive": {"topology": "triangle-list", "frontFace": "ccw", "cullMode": "back"},
+        "colorFormat": COLOR_FORMAT,
+        "depthFormat": DEPTH_FORMAT,
+        "primitive": MESH_PRIMITIVE,
         "vertexLayout": meshes.vertex_buffer_layout(),
         "bindGroups": [{"name": group, "entries": layout_entries(k), "names": [entry[0] for entry in bindings]}
                        for k, (group, bindings) in enumerate(BIND_GROUPS)],

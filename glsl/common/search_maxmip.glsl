@@ -9,8 +9,8 @@
 float maxmipSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
     int top = material.maxMipLevels - 1;
-    // From the top, or from the level of the ray's travel, a ray that hits near where it enters
-    // came down through every level first (on bricks at 60°, 12.6 fetches per pixel against 8.7).
+    // From level 0, not the top: from the top, a ray that hits near where it enters comes down
+    // through every level first (docs/results.md, fourth round).
     int level = 0;
     float t = 0.0;
     Hold hold = holdNowhere();

@@ -17,7 +17,7 @@ float safeSearch(ReliefRay ray, int steps) {
     float travel = max(abs(r.dx.x), abs(r.dx.y));
     steps = max(steps, int(ceil(travel / float(MAX_BRACKET_PATCHES / 2 - 1))));
     float dt = 1.0 / float(steps);
-    float reach = max(abs(r.dx.x), abs(r.dx.y)) * dt;   // texels one step travels, per axis at most
+    float reach = travel * dt;   // texels one step travels, per axis at most
     int level = clamp(int(ceil(log2(max(reach, 1.0)))), 0, top);
     float cellSize = float(1 << level);
     // The window max-mip's channel for the ray's direction: cells toward it from a step's start.

@@ -1,6 +1,6 @@
 // The relief ray in texel coordinates of the height map, for the tracers that walk texel
-// footprints (max-mip, cone stepping, sphere tracing): X(t) = x0 + t * dx, footprint
-// i = [i, i + 1).
+// footprints (max-mip, cone stepping, sphere tracing) and the exact refinements that walk
+// patches (relief_exact, linear_safe): X(t) = x0 + t * dx, footprint i = [i, i + 1).
 // Also the exact intersection of the ray with the bilinear surface inside one footprint
 // (Tevs et al. 2008; the ray x bilinear patch test of Ramsey, Potter, Hansen, JGT 2004).
 

@@ -171,7 +171,7 @@ async function pipeline(key, vertexFile, fragmentFile, kind) {
             label: key, layout: kind === "deferred" ? deferredLayout : pipelineLayout,
             vertex: { module: await shaderModule(vertexFile), entryPoint: "main",
                       buffers: kind === "mesh" || kind === "depth" ? [camelCase(manifest.vertexLayout)] : [] },
-            primitive: sky ? { topology: "triangle-list" } : manifest.primitive,
+            primitive: sky ? { topology: "triangle-list" } : camelCase(manifest.primitive),
             depthStencil: { format: manifest.depthFormat, depthWriteEnabled: !sky, depthCompare: sky ? "always" : "less" },
             fragment: fragmentFile ? { module: await shaderModule(fragmentFile), entryPoint: "main",
                                        targets: [{ format: manifest.colorFormat }] } : undefined,
