@@ -20,7 +20,6 @@ from .camera import Camera, gpu_matrix
 from .environment import ENV_MODES, ENV_PARAMS, EnvironmentParams, rotation
 from .errors import ParameterError
 from .gpu import Gpu
-from .textures import height_format, relaxed_format
 
 FRAME_BYTES = 2 * 64 + 4 * 16 + 64 + 2 * 16
 MATERIAL_BYTES = 2 * 16 + 12 * 4
@@ -172,10 +171,10 @@ class MaterialParams:
 
 
 # The bind groups of glsl/common/bindings.glsl, binding by binding: (name, kind, sample type, view
-# dimension), kind "uniform", "sampler" or "texture". Sampled maps are filterable
-# (height_format() picks r16float where r32float cannot be filtered); the tracers' exact maps are
-# read with texelFetch only. The renderer's layouts and the web page's (relief-wgpu web) are made
-# from this one list.
+# dimension), kind "uniform", "sampler" or "texture". Sampled maps are filterable (height_format()
+# and relaxed_format() pick 16-bit floats where 32-bit ones cannot be filtered); the tracers'
+# exact maps are read with texelFetch only. The renderer's layouts and the web page's (relief-wgpu
+# web) are made from this one list.
 BIND_GROUPS: tuple[tuple[str, tuple[tuple[str, str, str, str], ...]], ...] = (
     ("Frame", (("frame", "uniform", "", ""),)),
     ("Material", (
@@ -256,38 +255,27 @@ class MaterialMaps:
     window: object | None = None    # the window max-mip (rgba: one max per direction), max-mip levels
 
 
-# The Material group's textures (bindings 2 on, in BIND_GROUPS' order): the MaterialMaps field
-# each binds, and the format of the 1x1 stand-in bound where a scene has no such map ("height"
-# and "relaxed": the device's choice, height_format() and relaxed_format()). The renderer's bind
-# group and the web page read this.
-MATERIAL_TEXTURES: dict[str, tuple[str, str]] = {
-    "albedoMap": ("albedo", "rgba8unorm"),
-    "heightMap": ("height", "height"),
-    "normalMap": ("normal", "rgba8unorm"),
-    "offsetMap": ("offset", "rgba8unorm"),
-    "coneMap": ("cone", "rgba32float"),
-    "distanceMap": ("distance", "r32float"),
-    "environmentMap": ("environment", "rgba16float"),
-    "maxMipMap": ("maxmip", "r32float"),
-    "relaxedConeMap": ("relaxed", "relaxed"),
-    "environmentPlanar": ("environment_planar", "rgba16float"),
-    "surfaceMap": ("surface", "rgba8unorm"),
-    "patchMap": ("patches", "rgba32float"),
-    "windowMaxMap": ("window", "rgba32float"),
+# The MaterialMaps field each texture of the Material group binds (the renderer's bind group and
+# the web page read this).
+MATERIAL_MAP_FIELDS: dict[str, str] = {
+    "albedoMap": "albedo", "heightMap": "height", "normalMap": "normal", "offsetMap": "offset", "coneMap": "cone",
+    "distanceMap": "distance", "environmentMap": "environment", "maxMipMap": "maxmip", "relaxedConeMap": "relaxed",
+    "environmentPlanar": "environment_planar", "surfaceMap": "surface", "patchMap": "patches", "windowMaxMap": "window",
 }
 
 
 def material_textures() -> list[tuple[int, str, str, str]]:
     """(binding, name, MaterialMaps field, view dimension) of each texture of the Material group."""
     entries = BIND_GROUPS[1][1]
-    return [(binding, name, MATERIAL_TEXTURES[name][0], dimension)
+    return [(binding, name, MATERIAL_MAP_FIELDS[name], dimension)
             for binding, (name, kind, _, dimension) in enumerate(entries) if kind == "texture"]
 
 
-def placeholder_format(gpu: Gpu, name: str) -> str:
-    """The format of the stand-in for texture ``name`` of the Material group."""
-    fmt = MATERIAL_TEXTURES[name][1]
-    return {"height": height_format, "relaxed": relaxed_format}.get(fmt, lambda _: fmt)(gpu)
+def placeholder_format(name: str) -> str:
+    """The format of the 1x1 stand-in for texture ``name`` of the Material group, bound where a
+    scene has no such map: any format of the binding's sample type (nothing samples it)."""
+    sample = next(sample for entry, _, sample, _ in BIND_GROUPS[1][1] if entry == name)
+    return "rgba8unorm" if sample == "float" else "r32float"
 
 
 def placeholder_textures(gpu: Gpu) -> dict[str, object]:
@@ -297,13 +285,13 @@ def placeholder_textures(gpu: Gpu) -> dict[str, object]:
 
     made: dict[tuple[str, str], object] = {}
     for _, name, _, dimension in material_textures():
-        key = (placeholder_format(gpu, name), dimension)
+        key = (placeholder_format(name), dimension)
         if key not in made:
             made[key] = gpu.device.create_texture(
                 size=(1, 1, 6 if dimension == "cube" else 1), format=key[0],
                 dimension="3d" if dimension == "3d" else "2d", usage=wgpu.TextureUsage.TEXTURE_BINDING,
                 label="placeholder")
-    return {name: made[(placeholder_format(gpu, name), dimension)] for _, name, _, dimension in material_textures()}
+    return {name: made[(placeholder_format(name), dimension)] for _, name, _, dimension in material_textures()}
 
 
 def create_sampler(gpu: Gpu, repeat: bool) -> object:

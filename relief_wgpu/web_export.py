@@ -296,7 +296,7 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
     for _, binding, field, dimension in material_textures():
         texture = getattr(material.maps, field)
         if texture is None:
-            textures[binding] = {"placeholder": True, "format": placeholder_format(renderer.gpu, binding),
+            textures[binding] = {"placeholder": True, "format": placeholder_format(binding),
                                  "dimension": dimension}
         else:
             textures[binding] = _write_texture(out, binding, renderer.gpu, texture, dimension)
