@@ -91,21 +91,15 @@ layout(std140, set = 2, binding = 0) uniform Object {
 // plane): the pipeline constants RELIEF_REPEAT and RELIEF_CLAMP, which the renderer always gives
 // (tested in the tracers' loops, even an untaken uniform branch costs on lavapipe: 12 % of
 // max-mip's frame), else the Material block's flags.
-bool mapsRepeat() {
-#ifdef RELIEF_REPEAT
-    return RELIEF_REPEAT != 0;
-#else
-    return (material.flags & MATERIAL_FLAG_REPEAT) != 0;
+#ifndef RELIEF_REPEAT
+#define RELIEF_REPEAT (material.flags & MATERIAL_FLAG_REPEAT)
 #endif
-}
+#ifndef RELIEF_CLAMP
+#define RELIEF_CLAMP (material.flags & MATERIAL_FLAG_CLAMP)
+#endif
 
-bool clampsToTile() {
-#ifdef RELIEF_CLAMP
-    return RELIEF_CLAMP != 0;
-#else
-    return (material.flags & MATERIAL_FLAG_CLAMP) != 0;
-#endif
-}
+bool mapsRepeat() { return RELIEF_REPEAT != 0; }
+bool clampsToTile() { return RELIEF_CLAMP != 0; }
 
 // Combined samplers do not exist in WebGPU: build them at the point of use.
 #define ALBEDO sampler2D(albedoMap, materialSampler)

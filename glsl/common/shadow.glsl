@@ -13,14 +13,12 @@ const float SHADOW_BIAS = 0.03;
 // The mode: the pipeline constant RELIEF_SHADOWS, which the renderer always gives (an untaken
 // uniform branch costs on lavapipe: 6-16 % of the parallax family's frames), else the Material
 // block's field.
-#ifdef RELIEF_SHADOWS
-#define SHADOW_MODE RELIEF_SHADOWS
-#else
-#define SHADOW_MODE material.shadowMode
+#ifndef RELIEF_SHADOWS
+#define RELIEF_SHADOWS material.shadowMode
 #endif
 
 float selfShadow(TangentFrame f, vec2 hitUv, float hitT, vec3 hitWorld) {
-    if (SHADOW_MODE == 0) {
+    if (RELIEF_SHADOWS == 0) {
         return 1.0;
     }
     vec3 L = normalize(toTangent(f, frame.lightPosition.xyz - hitWorld));
@@ -36,7 +34,7 @@ float selfShadow(TangentFrame f, vec2 hitUv, float hitT, vec3 hitWorld) {
         float t = hitT * (1.0 - fraction);           // depth of the light ray here
         float above = t - surfaceDepth(hitUv + upDelta * (hitT - t));  // > 0: surface above the ray
         if (above > SHADOW_BIAS) {
-            if (SHADOW_MODE == 1) {
+            if (RELIEF_SHADOWS == 1) {
                 return 0.0;
             }
             occlusion = max(occlusion, above * (1.0 - fraction) * SOFT_SHADOW_SHARPNESS);
