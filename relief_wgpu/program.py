@@ -35,7 +35,7 @@ from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
 from .precompute import normal_map_reference
 from .renderer import GpuMesh, RenderResult
 from .techniques import PARAMETERS
-from .textures import linear_to_srgb, mip_chain, upload_albedo, upload_height, upload_levels
+from .textures import height_format, linear_to_srgb, mip_chain, upload_albedo, upload_height, upload_levels
 from .uniform_values import pack_blocks
 from .well_known import COURSE_LIGHT, Frame
 
@@ -220,9 +220,10 @@ class ProgramRunner:
         if data.ndim == 2 and np.issubdtype(data.dtype, np.floating):  # a height field
             if kind == "1d" and data.shape[0] != 1:
                 raise ImageError(f"sampler1D {name!r} needs a one-row image (got {data.shape[1]}x{data.shape[0]})")
-            if kind == "1d":
-                texture = upload_levels(self.gpu, [data[0].astype(np.float32)[None]], "r32float", name,
-                                        dimension="1d")
+            if kind == "1d":   # filterable, as a 2-D height is: 16-bit floats where 32-bit ones are not
+                fmt = height_format(self.gpu)
+                row = data[0].astype(np.float32 if fmt == "r32float" else np.float16)[None]
+                texture = upload_levels(self.gpu, [row], fmt, name, dimension="1d")
             else:
                 texture = upload_height(self.gpu, data, name)
             return _Bound(texture, (data.shape[1], data.shape[0]))
@@ -321,11 +322,10 @@ class ProgramRunner:
         for texture in interface.textures:
             binding = interface.texture_binding(texture.name)
             dimension = {"rect": "2d"}.get(texture.kind, texture.kind)
-            float32 = bound[texture.name].texture.format == "r32float" and not self.gpu.has("float32-filterable")
+            # Every texture here is filterable (heights are 16-bit where 32-bit ones cannot be filtered).
             entries1.append({"binding": binding, "visibility": stages, "texture": {
-                "sample_type": "unfilterable-float" if float32 else "float", "view_dimension": dimension}})
-            entries1.append({"binding": binding + 1, "visibility": stages,
-                             "sampler": {"type": "non-filtering" if float32 else "filtering"}})
+                "sample_type": "float", "view_dimension": dimension}})
+            entries1.append({"binding": binding + 1, "visibility": stages, "sampler": {"type": "filtering"}})
             views.append((binding, bound[texture.name].texture, dimension))
         layouts, pipeline = self._pipeline(translation, options, entries0, entries1)
         return ProgramDraw(blocks, (entries0, entries1), self._bind_groups(layouts, buffers, views, sampler),

@@ -310,3 +310,22 @@ def test_a_shadertoy_image_is_upright_as_shadertoy_shows_it(gpu, tmp_path):
     assert np.array_equal(draw(gpu, shadertoy, textures={"iChannel0": albedo}), albedo)
     gl = "uniform sampler2D iChannel0;\nvoid main() { gl_FragColor = texture2D(iChannel0, gl_FragCoord.xy / 64.0); }\n"
     assert np.array_equal(draw(gpu, gl, textures={"iChannel0": str(tmp_path / "albedo.png")}), albedo[::-1])
+
+
+def test_a_one_row_height_map_is_filtered_on_a_device_that_cannot_filter_32_bit_floats(gpu, tmp_path):
+    """A sampler1D given a height map was uploaded as r32float whatever the device, and on one
+    without float32-filterable its linear sampler was refused (a traceback)."""
+    import os
+    import subprocess
+    import sys
+
+    iio.imwrite(tmp_path / "ramp.png", (np.arange(64)[None, :] * 1000).astype(np.uint16))
+    images = []
+    for env in ({}, {"RELIEF_WGPU_NO_FLOAT32_FILTER": "1"}):
+        out = tmp_path / f"out{len(images)}.png"
+        run = subprocess.run([sys.executable, "-m", "relief_wgpu", "glsl", str(CORPUS / "sampler1d.frag"), "--texture",
+                              f"ramp=height:{tmp_path / 'ramp.png'}", "-o", str(out), "--size", "16"],
+                             env={**os.environ, **env}, capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, run.stderr
+        images.append(iio.imread(out).astype(int))
+    assert np.abs(images[0] - images[1]).max() <= 1 and images[0][..., 0].std() > 10
