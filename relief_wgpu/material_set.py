@@ -128,10 +128,13 @@ def packed_channels(path: Path) -> dict[str, int] | None:
     last = parts[-1].lower() if parts else ""
     if last in _PACKED_WORDS:
         return {_PACKED_LETTERS[letter]: channel for channel, letter in enumerate(last)}
-    # glTF's texture names, written as one word: "rusty_metal_roughness" is a rusty metal's roughness.
-    if last == "occlusionroughnessmetallic":
-        return {"ao": 0, "roughness": 1, "metallic": 2}
-    if last == "metallicroughness":   # glTF stores roughness in green and metalness in blue
+    # glTF's texture names, written as one camelCase word ("rusty_metal_roughness" is a rusty
+    # metal's roughness): "occlusionRoughnessMetallic" / "OcclusionRoughMetal" in word order, and
+    # "metallicRoughness" / "metalRoughness" as glTF stores it, roughness in green, metal in blue.
+    kinds = [_KIND_WORDS.get((word,)) for word in _tokens(parts[-1])] if parts else []
+    if len(kinds) == 3 and set(kinds) == _SURFACE_KINDS:
+        return {kind: channel for channel, kind in enumerate(kinds)}
+    if kinds == ["metallic", "roughness"]:
         return {"roughness": 1, "metallic": 2}
     return None
 

@@ -450,6 +450,8 @@ def write_packed(path: Path, channels: tuple[float, float, float]) -> Path:
     ("wall_rma.png", {"roughness": 0, "metallic": 1, "ao": 2}),
     ("BoomBox_occlusionRoughnessMetallic.png", {"ao": 0, "roughness": 1, "metallic": 2}),
     ("Helmet_metallicRoughness.png", {"roughness": 1, "metallic": 2}),                   # as glTF stores it
+    ("Default_metalRoughness.jpg", {"roughness": 1, "metallic": 2}),                     # Khronos DamagedHelmet
+    ("Helmet_OcclusionRoughMetal.png", {"ao": 0, "roughness": 1, "metallic": 2}),        # Khronos FlightHelmet
     ("wall_roughness_metallic.png", None),                                                # the name does not say
     ("rusty_metal_roughness_2k.png", None),                                               # a rusty metal's roughness
 ])
