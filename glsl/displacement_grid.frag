@@ -15,6 +15,7 @@ layout(set = 3, binding = 0) uniform texture2D prepassDepth;
 // this is clip -> world of that projection, inverted on the CPU in double precision.
 layout(std140, set = 3, binding = 1) uniform Prepass {
     mat4 clipToWorld;
+    vec4 toCameraDepth;   // x, y: the camera's depth of a point is x * (this pass's depth) + y
 } prepass;
 
 // common/varyings.glsl's values, computed here instead of interpolated.
@@ -45,8 +46,9 @@ void main() {
     beginSurface();
     albedoLod = min(albedoLod, planeLod);
     if (depth >= 1.0) discard;   // no grid under this pixel
-    vec4 clip = frame.projectionMatrix * frame.viewMatrix * vec4(posWorld, 1.0);
-    gl_FragDepth = clip.z / clip.w;   // in the camera's depth, which the target's other objects share
+    // In the camera's depth, which the target's other objects share: both projections map eye
+    // depth z to a + b / z, so one is affine in the other (a mat4 product here cost 6 % a frame).
+    gl_FragDepth = prepass.toCameraDepth.x * depth + prepass.toCameraDepth.y;
     // mesh.grid(): N = +y, T = +x with handedness w = -1, transformed as displacement.vert does.
     normalOut = (object.normalMatrix * vec4(0.0, 1.0, 0.0, 0.0)).xyz;
     tangentOut = vec4((object.modelMatrix * vec4(1.0, 0.0, 0.0, 0.0)).xyz, -1.0);

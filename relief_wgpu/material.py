@@ -218,7 +218,7 @@ def layout_entries(group: int) -> list[dict]:
 DEPTH_GROUP_ENTRIES = [{"binding": 0, "visibility": 2,   # FRAGMENT
                         "texture": {"sample_type": "unfilterable-float", "view_dimension": "2d"}},
                        {"binding": 1, "visibility": 2, "buffer": {"type": "uniform"}}]
-PREPASS_BYTES = 64
+PREPASS_BYTES = 80   # mat4 clipToWorld, vec4 toCameraDepth
 
 
 class Layouts:

@@ -754,8 +754,7 @@ class Renderer:
             fitted = prepass_camera(camera, depths)
             queue.write_buffer(self._prepass_frame_buffer, 0, pack_frame(fitted, scene.light, scene.env,
                                                                          has_env=scene.envmap is not None))
-            clip_to_world = np.linalg.inv(fitted.projection @ fitted.view)   # in double precision
-            queue.write_buffer(prepass.clip_buffer, 0, np.ascontiguousarray(gpu_matrix(clip_to_world), np.float32))
+            queue.write_buffer(prepass.clip_buffer, 0, prepass_block(camera, fitted))
             depth_pass = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=prepass.attachment())
             self._set_groups(depth_pass, material, self._prepass_frame_group)
             self._draw_mesh(depth_pass, self.depth_pipeline(draw.technique), gpu_mesh)
@@ -860,6 +859,17 @@ def box_in_front(scene: Scene) -> bool:
     """Whether the whole grid box is beyond the near plane (so the eye is outside it, and its
     front faces cover every pixel the grid can reach)."""
     return bool(np.all(grid_eye_depths(scene) > scene.camera.near))
+
+
+def prepass_block(camera: Camera, fitted: Camera) -> bytes:
+    """The Prepass block (glsl/displacement_grid.frag) of a depth pass drawn with ``fitted``:
+    its clip -> world, inverted in double precision, and the affine map from its depth to
+    ``camera``'s (each is -P[2,2] - P[2,3] / z of eye depth z)."""
+    clip_to_world = np.linalg.inv(fitted.projection @ fitted.view)
+    (c22, c23), (f22, f23) = camera.projection[2, 2:], fitted.projection[2, 2:]
+    scale = c23 / f23
+    to_camera = (scale, scale * f22 - c22, 0.0, 0.0)
+    return gpu_matrix(clip_to_world).tobytes() + np.array(to_camera, np.float32).tobytes()
 
 
 def prepass_camera(camera: Camera, depths: np.ndarray) -> Camera:

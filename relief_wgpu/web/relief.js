@@ -342,7 +342,7 @@ function encode(name, drawn, colorView) {
             const texture = device.createTexture({ size: [camera.width, camera.height], format: manifest.depthFormat,
                 usage: GPUTextureUsage.RENDER_ATTACHMENT | GPUTextureUsage.TEXTURE_BINDING });
             prepass = { view: texture.createView(), frame: uniform(manifest.blocks.Frame, "Frame (depth pass)"),
-                        clip: device.createBuffer({ size: 64, usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST }) };
+                        clip: device.createBuffer({ size: 80, usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST }) };
             prepass.frameGroup = device.createBindGroup({ layout: layouts[0], entries: [{ binding: 0, resource: { buffer: prepass.frame } }] });
             prepass.group = device.createBindGroup({ layout: depthLayout, entries: [
                 { binding: 0, resource: prepass.view }, { binding: 1, resource: { buffer: prepass.clip } }] });
@@ -350,7 +350,11 @@ function encode(name, drawn, colorView) {
         depths = gridEyeDepths(view, technique.material.depthScale[0]);
         const projection = prepassProjection(depths);
         device.queue.writeBuffer(prepass.frame, 0, pack(manifest.blocks.Frame, { ...frame, projectionMatrix: columnMajor(projection) }));
-        device.queue.writeBuffer(prepass.clip, 0, new Float32Array(columnMajor(invert(multiply(projection, view)))));
+        // renderer.prepass_block: clip -> world, and the affine map from this depth to the camera's
+        const cameraProjection = perspective(camera.fov, camera.width / camera.height, camera.near, camera.far);
+        const scale = cameraProjection[2][3] / projection[2][3];
+        device.queue.writeBuffer(prepass.clip, 0, new Float32Array([...columnMajor(invert(multiply(projection, view))),
+            scale, scale * projection[2][2] - cameraProjection[2][2], 0, 0]));
         encoder = device.createCommandEncoder();
         const depthPass = encoder.beginRenderPass({ colorAttachments: [], depthStencilAttachment: {
             view: prepass.view, depthClearValue: 1, depthLoadOp: "clear", depthStoreOp: "store" } });
