@@ -15,7 +15,7 @@ import socket
 import tempfile
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from pathlib import Path
 
 import imageio.v3 as iio
@@ -357,6 +357,11 @@ def _host() -> str:
     return re.sub(r"[^A-Za-z0-9-]", "-", socket.gethostname().split(".")[0]) or "host"
 
 
+def temp_owner() -> tuple[str, int]:
+    """(host, pid) as this process names its temporary files."""
+    return _host(), os.getpid()
+
+
 def _running(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -378,12 +383,14 @@ def _left_over(path: Path) -> bool:
     return False
 
 
-def remove_stale_temporaries(folder: PathLike, every: bool = False) -> int:
-    """Remove the temporary files interrupted writes left in ``folder`` (with ``every``, all of
-    them, for a caller whose writers have all stopped); returns how many."""
+def remove_stale_temporaries(folder: PathLike, stopped: Collection[tuple[str, int]] = ()) -> int:
+    """Remove the temporary files interrupted writes left in ``folder``: those whose process has
+    ended (temp_owner()), and those of the ``stopped`` (host, pid) writers, which a caller knows
+    have stopped (a killed Ray actor, perhaps on another machine); returns how many."""
     count = 0
     for stale in Path(folder).glob(TEMP_GLOB):
-        if every or _left_over(stale):
+        owner = _TEMP_OWNER.search(stale.name)
+        if (owner and (owner["host"], int(owner["pid"])) in stopped) or _left_over(stale):
             with contextlib.suppress(OSError):
                 stale.unlink()
                 count += 1

@@ -60,10 +60,10 @@ def _actor_class(ray: object) -> type:
             self.writers = ThreadPoolExecutor(max_workers=2)   # PNGs encode while the next item renders
             context = ray.get_runtime_context()
             self.node = f"{ray.util.get_node_ip_address()} (node {context.get_node_id()[:8]})"
-            self.where = (context.get_node_id(), os.getpid())
+            self.where = (context.get_node_id(), os.getpid(), *images.temp_owner())
 
-        def process(self) -> tuple[str, int]:
-            """(node id, process id) of this actor."""
+        def process(self) -> tuple[str, int, str, int]:
+            """(node id, process id, and the host and pid its temporary files are named with)."""
             return self.where
 
         def render(self, chunk: list[tuple[int, Item]], aux: tuple[str, ...]) -> tuple[str, list[tuple[int, str]]]:
@@ -106,7 +106,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
                  configure_logging=False)
     pool: list[object] = []
-    processes: list[tuple[str, int]] = []
+    processes: list[tuple[str, int, str, int]] = []
     in_flight: dict[object, tuple[object, list[tuple[int, Item]]]] = {}
     try:
         resources = ray.cluster_resources()
@@ -163,8 +163,9 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
                 report.failures.append((str(item.path), "every Ray actor died before rendering it"))
     except KeyboardInterrupt:
         _kill(ray, pool, processes)   # an actor's task is cancelled by killing the actor
+        writers = {(host, pid) for _, _, host, pid in processes}   # exited: theirs, not other shards'
         for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()}:
-            images.remove_stale_temporaries(folder, every=True)   # the actors have exited
+            images.remove_stale_temporaries(folder, writers)
         raise
     finally:
         _kill(ray, pool)
@@ -183,7 +184,8 @@ def _dispatch(queue: deque, idle: deque, in_flight: dict, tried: dict[int, objec
         in_flight[actor.render.remote(sent, aux)] = (actor, sent)
 
 
-def _kill(ray: object, actors: list[object], processes: list[tuple[str, int]] = (), grace: float = 2.0) -> None:
+def _kill(ray: object, actors: list[object], processes: list[tuple[str, int, str, int]] = (),
+          grace: float = 2.0) -> None:
     """Kill the actors. Given their ``processes``, also wait until they have exited, so that none is
     still writing a file: those on this node by their process ids, the others for ``grace`` seconds
     (Ray reports an actor dead before its process has gone)."""
@@ -196,12 +198,12 @@ def _kill(ray: object, actors: list[object], processes: list[tuple[str, int]] = 
         return
     here = ray.get_runtime_context().get_node_id()
     deadline = time.monotonic() + 30
-    for node, pid in processes:
+    for node, pid, _, _ in processes:
         while node == here and time.monotonic() < deadline:
             try:
                 os.kill(pid, 0)
             except ProcessLookupError:
                 break
             time.sleep(0.05)
-    if any(node != here for node, _ in processes):
+    if any(node != here for node, *_ in processes):
         time.sleep(grace)

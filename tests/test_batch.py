@@ -239,6 +239,10 @@ def test_a_starting_shard_leaves_the_temporary_files_of_running_ones(tmp_path):
             path.write_bytes(b"partial")
         prepare_output(job)
         assert writing.exists() and elsewhere.exists() and not left.exists()
+        # A caller that has stopped its writers (killed Ray actors, here or elsewhere) names them:
+        # theirs go, another shard's still-running writer's file stays.
+        assert images.remove_stale_temporaries(out, {("othermachine", 4242)}) == 1
+        assert writing.exists() and not elsewhere.exists()
     finally:
         running.kill()
 
