@@ -560,11 +560,13 @@ def _refuse_program_options(args: argparse.Namespace) -> None:
 
 def cmd_web(args: argparse.Namespace) -> int:
     """Write the browser page of a scene."""
+    from .material import Light
     from .techniques import REGISTRY
     from .web_export import export_web
 
     names = args.technique.split(",") if args.technique else [t.name for t in REGISTRY]
     args.technique = names[0]
+    given_light, args.light = args.light, args.light or Light().position   # None: not given
     scene = scene_from_args(args)
     program, options = None, None
     if args.program:
@@ -572,13 +574,12 @@ def cmd_web(args: argparse.Namespace) -> int:
 
         from .glsl_command import program_args, program_options
         from .glsl_dialect import translate
-        from .material import Light
         from .program import default_notes
         from .well_known import COURSE_LIGHT
 
         args.files = args.program
         program, options = program_args(args), program_options(args, "naga")
-        if args.light == Light().position:   # the scene's default light: the program gets glsl's
+        if given_light is None:   # each gets its own default: the scene's, and glsl's for the program
             program = replace(program, light=COURSE_LIGHT)
         for note in default_notes(translate(program.vertex, program.fragment, program.subroutines).interface,
                                   program.textures):
@@ -649,7 +650,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("web", help="a self-contained web page of the scene (the browser's WebGPU), every technique")
     add_scene_options(p)
-    p.set_defaults(technique=None)
+    p.set_defaults(technique=None, light=None)   # the light's default: the scene's, and glsl's for a --program
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="the folder to write the page into")
     p.add_argument("--program", nargs="+", metavar="VERT FRAG",
                    help="also your GLSL program (a vertex and a fragment file, or a fragment file alone), run through "

@@ -178,6 +178,9 @@ def test_the_command_line_exports_a_program_with_its_light_mesh_and_a_readable_f
     assert out.stat().st_mode & 0o777 == images.new_mode(folder=True)
     assert main(args) == 0
     assert np.array([3.0, 0.5, 0.0], np.float32).tobytes() not in (out / "maps" / "program-block-0.bin").read_bytes()
+    # The scene's default light given outright is the program's light too (it was taken for "not given").
+    assert main([*args, "--light", "0.6,1.6,0.9"]) == 0
+    assert np.array([0.6, 1.6, 0.9], np.float32).tobytes() in (out / "maps" / "program-block-0.bin").read_bytes()
 
 
 def test_program_options_without_a_program_are_refused(tmp_path, capsys):
