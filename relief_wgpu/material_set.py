@@ -175,7 +175,7 @@ class MaterialSet:
                 green = "up" if self.normal_convention == "gl" else "down"
                 how = f" ({self.normal_convention.upper()} convention, green {green})"
             elif kind == "albedo":
-                how = " (sRGB)"
+                how = " (linear light, encoded to sRGB)" if path.suffix.lower() == ".exr" else " (sRGB)"
             elif kind in dict(self.channels):
                 how = f" (linear, its {CHANNEL_NAMES[self.channel(kind)]} channel)"
             else:
@@ -199,12 +199,13 @@ def find_material(spec: str | Path, invert: bool = False, normal_convention: str
         stamp = path.stat().st_mtime_ns   # a folder's changes when files come, go or are renamed
     except OSError:
         stamp = None
-    return _find(path, stamp, invert, normal_convention)
+    # The working directory is part of the key: a relative path names another folder after a chdir.
+    return _find(path, Path.cwd(), stamp, invert, normal_convention)
 
 
 # Scenes are validated on every frame (Renderer.encode): the folder is read again only when it changes.
 @functools.lru_cache(maxsize=64)
-def _find(path: Path, stamp: int | None, invert: bool, normal_convention: str | None) -> MaterialSet:
+def _find(path: Path, cwd: Path, stamp: int | None, invert: bool, normal_convention: str | None) -> MaterialSet:
     if path.is_dir():
         return _from_folder(path, invert, normal_convention)
     if path.suffix.lower() == ".toml" and path.is_file():

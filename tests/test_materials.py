@@ -512,3 +512,13 @@ def test_a_set_with_an_exr_displacement_renders_as_its_png(renderer, tmp_path):
     assert find_material(as_exr).height.name == "a_disp.exr"
     assert image_difference(render(renderer, "relief", material=str(as_exr)),
                             render(renderer, "relief", material=str(png)))[0] <= 1
+
+
+def test_a_relative_material_path_is_found_again_after_a_chdir(tmp_path, monkeypatch):
+    """The folder cache was keyed on the path as given: after a chdir "set" still meant the old one."""
+    write_set(tmp_path / "a" / "set", {"height": "s_disp.png"})
+    write_set(tmp_path / "b" / "set", {"height": "s_disp.png", "albedo": "s_col.png"})
+    monkeypatch.chdir(tmp_path / "a")
+    assert find_material("set").albedo is None
+    monkeypatch.chdir(tmp_path / "b")
+    assert find_material("set").albedo is not None
