@@ -518,6 +518,10 @@ def test_a_relative_material_path_is_found_again_after_a_chdir(tmp_path, monkeyp
     """The folder cache was keyed on the path as given: after a chdir "set" still meant the old one."""
     write_set(tmp_path / "a" / "set", {"height": "s_disp.png"})
     write_set(tmp_path / "b" / "set", {"height": "s_disp.png", "albedo": "s_col.png"})
+    import os
+
+    for folder in ("a", "b"):   # the same modification time: only the working directory tells them apart
+        os.utime(tmp_path / folder / "set", ns=(1_700_000_000_000_000_000, 1_700_000_000_000_000_000))
     monkeypatch.chdir(tmp_path / "a")
     assert find_material("set").albedo is None
     monkeypatch.chdir(tmp_path / "b")
