@@ -32,6 +32,7 @@ from .errors import ImageError, ParameterError, ShaderError
 from .glsl_dialect import Translation, translate
 from .glsl_interface import Interface
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
+from .lru import LruCache
 from .precompute import normal_map_reference
 from .renderer import GpuMesh, RenderResult
 from .techniques import PARAMETERS
@@ -137,14 +138,15 @@ class ProgramRunner:
 
     gpu: Gpu
     _modules: dict[tuple[str, str], object] = field(default_factory=dict)
-    _textures: dict[tuple[str, str, bool], _Bound] = field(default_factory=dict)
+    _textures: dict[tuple[str, str, bool, bool], _Bound]   # (kind, spec, srgb, flip) = field(default_factory=dict)
     _meshes: dict[str, GpuMesh] = field(default_factory=dict)
     _samplers: dict[str, object] = field(default_factory=dict)
     _pipelines: dict[tuple, tuple[list[object], object]] = field(default_factory=dict)
     _targets: dict[tuple[int, int, str], tuple[object, object]] = field(default_factory=dict)
     # Made once and rewritten each frame: a window draws the same program again and again.
     _uniforms: dict[tuple[str, int], object] = field(default_factory=dict)
-    _groups: dict[tuple, tuple[object, object]] = field(default_factory=dict)
+    # Programs edited in a long session: the bind groups of the 32 sets of resources used last.
+    _groups: LruCache[tuple[object, object]] = field(default_factory=lambda: LruCache(32, lambda _: 1))
 
     def modules(self, translation: Translation, compiler: str) -> tuple[object, object]:
         """(vertex, fragment) shader modules, compiled once per source and compiler."""
@@ -337,8 +339,6 @@ class ProgramRunner:
         key = (tuple(layouts), tuple(buffers), tuple(views), sampler)   # the objects: none is freed meanwhile
         if key not in self._groups:
             device = self.gpu.device
-            if len(self._groups) >= 32:   # programs edited in a long session: keep the recent ones
-                self._groups.pop(next(iter(self._groups)))
             uniforms = [{"binding": b, "resource": {"buffer": buffer, "offset": 0, "size": buffer.size}}
                         for b, buffer in buffers]
             samplers = [entry for b, texture, dimension in views
