@@ -138,7 +138,7 @@ class ProgramRunner:
 
     gpu: Gpu
     _modules: dict[tuple[str, str], object] = field(default_factory=dict)
-    _textures: dict[tuple[str, str, bool, bool], _Bound]   # (kind, spec, srgb, flip) = field(default_factory=dict)
+    _textures: dict[tuple[str, str, bool, bool], _Bound] = field(default_factory=dict)   # (kind, spec, srgb, flip)
     _meshes: dict[str, GpuMesh] = field(default_factory=dict)
     _samplers: dict[str, object] = field(default_factory=dict)
     _pipelines: dict[tuple, tuple[list[object], object]] = field(default_factory=dict)
