@@ -9,8 +9,9 @@ sees (a shared file system). One GPU per actor where the cluster has GPUs, CPU a
 
 What goes wrong is handled by the driver: an item whose render fails is tried once more on
 another actor, then reported; an actor that dies (a killed process, a lost node) is dropped and
-the items of its chunk go to the others; Ctrl-C cancels what is in flight, kills the actors and
-removes the temporary files they left. The turntables are assembled from the PNGs at the end.
+the items of its chunk go to the others; Ctrl-C cancels what is in flight. At the end the actors
+are killed and the temporary files of writes they were cut short in (a dead actor's, or all of
+them after Ctrl-C) removed. The turntables are assembled from the PNGs at the end.
 """
 
 from __future__ import annotations
@@ -161,14 +162,13 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         for sent in queue:
             for _, item in sent:
                 report.failures.append((str(item.path), "every Ray actor died before rendering it"))
-    except KeyboardInterrupt:
-        _kill(ray, pool, processes)   # an actor's task is cancelled by killing the actor
-        writers = {(host, pid) for _, _, host, pid in processes}   # exited: theirs, not other shards'
+    finally:
+        # Killing an actor cancels its task (Ctrl-C) and may cut a write short, as a dead actor's
+        # was: once they have exited, their temporary files go, not other shards'.
+        _kill(ray, pool, processes)
+        writers = {(host, pid) for _, _, host, pid in processes}
         for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()}:
             images.remove_stale_temporaries(folder, writers)
-        raise
-    finally:
-        _kill(ray, pool)
         if started:
             ray.shutdown()
     return finish_job(job, report, start)

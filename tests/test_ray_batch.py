@@ -136,17 +136,20 @@ def test_a_killed_actors_items_are_finished_by_the_others(cluster, tmp_path, loc
     from relief_wgpu.ray_batch import run_ray_job
 
     killed = []
+    out = tmp_path / "out"
 
     def kill_one(busy):
         if busy and not killed:
+            # As if killed mid-write: a temporary file of its own is left (this waits for its chunk).
+            host, pid = cluster.get(busy[0].process.remote())[2:]
+            (out / f".bricks-relief-0.png.{host}-{pid}.x1y2.tmp.png").write_bytes(b"half")
             cluster.kill(busy[0])
             killed.append(busy[0])
 
-    out = tmp_path / "out"
     report = run_ray_job(load_job(job_file(tmp_path, out)), actors=3, chunk=2, quiet=True, on_chunk=kill_one)
     assert killed and report.written == 24 and not report.failures
+    assert not [p.name for p in out.rglob("*.tmp*")]
     assert files(out) == local_run
-    assert not list(out.rglob("*.tmp*"))
 
 
 def test_an_item_that_fails_everywhere_is_reported_once(cluster, tmp_path):
