@@ -10,11 +10,15 @@ layout(location = 0) in vec3 vp;
 layout(location = 1) in vec3 norm;
 layout(location = 2) in vec2 texCoord;
 layout(location = 3) in vec4 tangent;
+// Where and how far to move (mesh.Mesh.displacement): shared by the copies of a vertex at one
+// position (a seam's, a pole's, a cube's corner), so that they move as one and open no crack.
+layout(location = 4) in vec3 displaceDir;
+layout(location = 5) in vec2 heightCoord;
 
 void main() {
     // A vertex shader has no derivatives: sample the finest level explicitly.
-    float h = textureLod(HEIGHT, texCoord * material.tiling, 0.0).r;
-    vec3 displaced = vp - normalize(norm) * material.depthScale * (1.0 - h);
+    float h = textureLod(HEIGHT, heightCoord * material.tiling, 0.0).r;
+    vec3 displaced = vp - normalize(displaceDir) * material.depthScale * (1.0 - h);
     normalOut = (object.normalMatrix * vec4(norm, 0.0)).xyz;
     tangentOut = vec4((object.modelMatrix * vec4(tangent.xyz, 0.0)).xyz, tangent.w);
     posWorld = (object.modelMatrix * vec4(displaced, 1.0)).xyz;

@@ -90,6 +90,12 @@ VERTEX_ATTRIBUTES: Mapping[str, tuple[int, str, int]] = MappingProxyType({
     "texCoord": (2, "float32x2", 24),
     "tangent": (3, "float32x4", 32),
 })
+# What per-vertex displacement moves a vertex by (Mesh.displacement), after the course's four: not
+# course names, so a user's program cannot bind them by name.
+DISPLACEMENT_ATTRIBUTES: Mapping[str, tuple[int, str, int]] = MappingProxyType({
+    "displaceDir": (4, "float32x3", 48),
+    "heightCoord": (5, "float32x2", 60),
+})
 
 
 def vertex_buffer_layout(locations: set[int] | None = None) -> dict:
@@ -98,7 +104,8 @@ def vertex_buffer_layout(locations: set[int] | None = None) -> dict:
         "array_stride": Mesh.vertex_stride,
         "step_mode": "vertex",
         "attributes": [{"format": fmt, "offset": offset, "shader_location": loc}
-                       for loc, fmt, offset in VERTEX_ATTRIBUTES.values() if locations is None or loc in locations],
+                       for loc, fmt, offset in (*VERTEX_ATTRIBUTES.values(), *DISPLACEMENT_ATTRIBUTES.values())
+                       if locations is None or loc in locations],
     }
 
 
@@ -128,11 +135,11 @@ class Mesh:
     tangents: np.ndarray
     indices: np.ndarray
 
-    #: Bytes per vertex of :attr:`interleaved`: 12 float32 values.
-    vertex_stride: ClassVar[int] = 48
+    #: Bytes per vertex of :attr:`interleaved`: 17 float32 values.
+    vertex_stride: ClassVar[int] = 68
     #: Byte offset of each attribute inside one interleaved vertex.
     attribute_offsets: ClassVar[Mapping[str, int]] = MappingProxyType(
-        {"position": 0, "normal": 12, "uv": 24, "tangent": 32}
+        {"position": 0, "normal": 12, "uv": 24, "tangent": 32, "displace_dir": 48, "height_uv": 60}
     )
 
     def __post_init__(self) -> None:
@@ -185,15 +192,37 @@ class Mesh:
         return int(self.indices.shape[0])
 
     @cached_property
-    def interleaved(self) -> np.ndarray:
-        """The (N, 12) float32 vertex array for one interleaved vertex buffer.
+    def displacement(self) -> np.ndarray:
+        """(N, 5) float32: the direction (3) and the height map's uv (2) per-vertex displacement
+        moves each vertex by. Vertices at one position (the copies of a uv seam or of a sphere's
+        pole, a cube's corners) share them: the mean of their normals and the uv of the first
+        copy, so they move as one and the displaced surface keeps no crack where the mesh had
+        none. Elsewhere they are the vertex's own normal and uv."""
+        groups = _equal_row_groups(self.positions)
+        if groups is None:
+            return _readonly(np.concatenate([self.normals, self.uvs], axis=1))
+        gid, order, starts = groups
+        sums = np.stack([np.bincount(gid, self.normals[:, k], starts.size) for k in range(3)], axis=1)
+        length = np.linalg.norm(sums, axis=1)
+        # Normals that cancel (the two faces of a thin sheet) give no direction: each keeps its own.
+        sizes = np.bincount(gid, minlength=starts.size)[gid]
+        shared = (sizes > 1) & (length[gid] > 1e-3 * sizes)
+        direction = np.where(shared[:, None], sums[gid] / np.maximum(length[gid], 1e-30)[:, None], self.normals)
+        first = order[starts]   # the stable sort keeps each group's vertices in index order
+        data = np.concatenate([direction, self.uvs[first[gid]]], axis=1)
+        return _readonly(np.ascontiguousarray(data, dtype=np.float32))
 
-        Each row is position(3) normal(3) uv(2) tangent(4), in that order;
-        its byte size is :attr:`vertex_stride` (48) and the attribute byte
-        offsets are in :attr:`attribute_offsets` (0, 12, 24, 32).  The array
-        is C-contiguous and read-only, so ``.tobytes()`` is the buffer.
+    @cached_property
+    def interleaved(self) -> np.ndarray:
+        """The (N, 17) float32 vertex array for one interleaved vertex buffer.
+
+        Each row is position(3) normal(3) uv(2) tangent(4), then the
+        :attr:`displacement` direction(3) and height uv(2), in that order; its
+        byte size is :attr:`vertex_stride` (68) and the attribute byte offsets
+        are in :attr:`attribute_offsets`.  The array is C-contiguous and
+        read-only, so ``.tobytes()`` is the buffer.
         """
-        data = np.concatenate([self.positions, self.normals, self.uvs, self.tangents], axis=1)
+        data = np.concatenate([self.positions, self.normals, self.uvs, self.tangents, self.displacement], axis=1)
         return _readonly(np.ascontiguousarray(data, dtype=np.float32))
 
 
@@ -219,6 +248,31 @@ def _unit_or_zero(v: np.ndarray) -> np.ndarray:
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0.0)
 
 
+def _equal_row_groups(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Rows exactly equal (-0.0 as 0.0) as groups: (group id per row, the rows ordered so that
+    each group's are adjacent, each group's first place in that order); None if no two are equal."""
+    # Sorting a 64-bit hash of their bits: an argsort of one integer column is several times faster
+    # than np.unique(axis=0) or a lexsort of every column, which matters for million-vertex grids.
+    # Adjacent rows are then compared exactly, so a hash collision can only split a group (a missed
+    # weld), never merge different rows.
+    key = np.ascontiguousarray(rows, dtype=np.float64) + 0.0   # + 0.0 turns -0.0 into 0.0
+    bits = key.view(np.uint64)
+    bits = bits ^ (bits >> np.uint64(29))   # the multiply below only carries bits upwards: bring the sign down
+    mix = np.resize(np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9], dtype=np.uint64),
+                    key.shape[1])
+    h = (bits * mix).sum(axis=1, dtype=np.uint64)
+    h ^= h >> np.uint64(31)
+    order = np.argsort(h, kind="stable")
+    ordered = key[order]
+    new_group = np.ones(len(key), dtype=bool)
+    new_group[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    if new_group.all():
+        return None
+    gid = np.empty(len(key), dtype=np.intp)
+    gid[order] = np.cumsum(new_group) - 1
+    return gid, order, np.flatnonzero(new_group)
+
+
 def _weld_seams(
     p: np.ndarray,
     nrm: np.ndarray,
@@ -238,29 +292,14 @@ def _weld_seams(
     geometry piled on one point) are left alone to bound the pair count.
     """
     count = p.shape[0]
-    # Group equal rows by sorting a 64-bit hash of their bits: an argsort of
-    # one integer column is several times faster than np.unique(axis=0) or a
-    # six-key lexsort, which matters for million-vertex grids.  Adjacent
-    # rows are then compared exactly, so a hash collision can only split a
-    # group (a missed weld), never merge different points.
-    key = np.ascontiguousarray(np.concatenate([p, nrm], axis=1) + 0.0)  # + 0.0 turns -0.0 into 0.0
-    bits = key.view(np.uint64)
-    mix = np.array([0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9] * 2, dtype=np.uint64)
-    h = (bits * mix).sum(axis=1, dtype=np.uint64)
-    h ^= h >> np.uint64(31)
-    order = np.argsort(h, kind="stable")
-    ordered = key[order]
-    new_group = np.ones(count, dtype=bool)
-    new_group[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
-    if new_group.all():
+    groups = _equal_row_groups(np.concatenate([p, nrm], axis=1))
+    if groups is None:
         return t_acc, b_acc, t_mag
-    gid = np.empty(count, dtype=np.intp)
-    gid[order] = np.cumsum(new_group) - 1
+    gid, order, starts = groups
     sizes = np.bincount(gid)
     size_v = sizes[gid]
     if not np.any((size_v > 1) & (size_v <= _WELD_MAX_GROUP)):
         return t_acc, b_acc, t_mag
-    starts = np.flatnonzero(new_group)
     # Every (i, j) pair within a group, built without a Python loop.
     reps = np.where(size_v <= _WELD_MAX_GROUP, size_v, 1)
     pi = np.repeat(np.arange(count), reps)

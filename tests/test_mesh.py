@@ -217,8 +217,8 @@ def test_tangent_frames_follow_the_triangle_derivatives(built: tuple[Mesh, objec
 def test_interleaved_layout() -> None:
     m = cube()
     data = m.interleaved
-    assert Mesh.vertex_stride == 48
-    assert data.shape == (24, 12)
+    assert Mesh.vertex_stride == 68
+    assert data.shape == (24, 17)
     assert data.dtype == np.float32
     assert data.flags.c_contiguous
     assert data.itemsize * data.shape[1] == m.vertex_stride
@@ -226,8 +226,37 @@ def test_interleaved_layout() -> None:
     np.testing.assert_array_equal(data[:, 3:6], m.normals)
     np.testing.assert_array_equal(data[:, 6:8], m.uvs)
     np.testing.assert_array_equal(data[:, 8:12], m.tangents)
-    assert dict(Mesh.attribute_offsets) == {"position": 0, "normal": 12, "uv": 24, "tangent": 32}
+    np.testing.assert_array_equal(data[:, 12:17], m.displacement)
+    assert dict(Mesh.attribute_offsets) == {"position": 0, "normal": 12, "uv": 24, "tangent": 32,
+                                            "displace_dir": 48, "height_uv": 60}
     assert len(data.tobytes()) == m.vertex_count * m.vertex_stride
+
+
+@pytest.mark.parametrize("mesh", [sphere(), sphere(segments=7, rings=3), cube(), torus(), cylinder()],
+                         ids=["sphere", "sphere-7x3", "cube", "torus", "cylinder"])
+def test_vertices_at_one_position_are_displaced_as_one(mesh: Mesh) -> None:
+    """Per-vertex displacement moves a vertex along its displacement direction by the height at
+    its height uv: copies at one position (seams, poles, corners) share both, so the displaced
+    surface has no crack; a vertex with no copy keeps its own normal and uv."""
+    positions, of_position = np.unique(mesh.positions, axis=0, return_inverse=True)
+    assert len(positions) < mesh.vertex_count                                # the mesh has copies
+    # One (position, direction, uv) per position: the rows hold the position, so no more rows than that.
+    assert len(np.unique(np.concatenate([mesh.positions, mesh.displacement], axis=1), axis=0)) == len(positions)
+    direction, uv = mesh.displacement[:, :3], mesh.displacement[:, 3:]
+    np.testing.assert_allclose(np.linalg.norm(direction, axis=1), 1.0, atol=1e-6)
+    alone = np.bincount(of_position)[of_position] == 1
+    np.testing.assert_array_equal(direction[alone], mesh.normals[alone])
+    np.testing.assert_array_equal(uv[alone], mesh.uvs[alone])
+    # A copy's direction is the mean of its copies' normals (a cube corner's: the diagonal).
+    means = np.zeros((of_position.max() + 1, 3))
+    np.add.at(means, of_position, mesh.normals)
+    means /= np.linalg.norm(means, axis=1, keepdims=True)
+    np.testing.assert_allclose(direction, means[of_position], atol=1e-6)
+
+
+def test_a_grid_is_displaced_along_its_normal_at_its_uv() -> None:
+    g = grid(5)
+    np.testing.assert_array_equal(g.displacement, np.concatenate([g.normals, g.uvs], axis=1))
 
 
 def test_mesh_is_immutable() -> None:

@@ -105,6 +105,21 @@ def test_displacement_has_a_real_silhouette(renderer):
     assert np.sum(flat_mask & ~moved) > 50  # pixels the sunken surface no longer covers
 
 
+def test_displacement_opens_no_hole_at_the_sphere_poles(renderer):
+    """The copies of a pole vertex move as one (mesh.Mesh.displacement): before, each sampled the
+    height at its own u, and the displaced sphere had holes at its poles."""
+    for eye in ((0.0, 1.3, 0.35), (0.0, -1.3, 0.35), (0.9, 0.7, 0.9)):
+        camera = Camera(eye=eye, width=192, height=192)
+        depth = renderer.render(Scene(technique="displacement", mesh="sphere", pattern="noise", depth_scale=0.1,
+                                      camera=camera), aux=("depth",)).aux["depth"]
+        covered = np.isfinite(depth)
+        # Background inside the object's outline, row by row and column by column: a hole or a crack.
+        rows = np.maximum.accumulate(covered, axis=1) & np.maximum.accumulate(covered[:, ::-1], axis=1)[:, ::-1]
+        cols = np.maximum.accumulate(covered, axis=0) & np.maximum.accumulate(covered[::-1], axis=0)[::-1]
+        inside = rows & cols
+        assert not (inside & ~covered).any(), (eye, np.argwhere(inside & ~covered)[:5])
+
+
 def test_techniques_listed_once_everywhere():
     assert list(TECHNIQUES) == NAMES and len(set(NAMES)) == len(NAMES)
 
