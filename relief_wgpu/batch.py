@@ -17,6 +17,7 @@ out with it); ``--assemble`` writes the turntables from the PNGs on disk once ev
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -96,6 +97,30 @@ class Job:
     gif: bool
     mp4: bool
     out_dir: Path
+
+
+def in_job_terms(problem: str) -> str:
+    """A scene's error as a job file's author reads it: it names command-line options
+    (``--normal-convention dx``), which in a job are the [[scene]] keys; say which."""
+    flags = dict.fromkeys(f for f in re.findall(r"--([a-z][a-z-]*)", problem) if f.replace("-", "_") in SCENE_KEYS)
+    if not flags:
+        return problem
+    keys = ", ".join(f"--{f} is {f.replace('-', '_')}" + (" = true" if SCENE_KEYS[f.replace("-", "_")] == FLAG else "")
+                     for f in flags)
+    return f"{problem} (in a job file's [[scene]]: {keys})"
+
+
+def failure_lines(failures: list[tuple[str, str]], shown: int = 3) -> list[str]:
+    """The report's failures to print, one line per distinct problem: a bad material fails every
+    view of it alike."""
+    by_problem: dict[str, list[str]] = {}
+    for path, problem in failures:
+        by_problem.setdefault(problem, []).append(path)
+    lines = []
+    for problem, paths in by_problem.items():
+        names = ", ".join(paths[:shown]) + (f" and {len(paths) - shown} more" if len(paths) > shown else "")
+        lines.append(f"FAILED {names}: {in_job_terms(problem)}")
+    return lines
 
 
 def _fail(source: str, key: str, problem: str) -> ParameterError:

@@ -495,7 +495,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Render a job file (or one shard of it, or on Ray); exit 1 when any item failed."""
-    from .batch import Report, load_job, parse_shard, prepare_output, run_job, shard, turntables
+    from .batch import Report, failure_lines, load_job, parse_shard, prepare_output, run_job, shard, turntables
     from .renderer import Renderer
 
     job = load_job(args.job)
@@ -540,8 +540,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
               + ("" if args.render_only else f"; in {job.out_dir.resolve()}"))
         for node, count in sorted(getattr(report, "nodes", {}).items()):
             print(f"  {count} rendered on {node}")
-    for path, problem in report.failures:
-        print(f"FAILED {path}: {problem}", file=sys.stderr)
+    for line in failure_lines(report.failures):
+        print(line, file=sys.stderr)
     return 1 if report.failures else 0
 
 

@@ -31,7 +31,7 @@ from .environment import (
     planar_map,
     upload_planar,
 )
-from .errors import ImageError, ParameterError
+from .errors import ImageError, ParameterError, ReliefError
 from .gpu import DEPTH_FORMAT, Gpu, OffscreenTarget, color_formats, get_gpu
 from .lru import LruCache, texture_bytes, textures_bytes
 from .mapcache import MapCache
@@ -65,6 +65,7 @@ MESH_BUDGET = 64 * 1024**2       # vertex and index buffers (displacement grids 
 MESH_PRIMITIVE = {"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"}
 TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer makes one per size)
 PREPASS_BUDGET = 16 * 1024**2    # the depth of deferred passes, per size (4 bytes a pixel)
+SOURCE_FAILURES = 64             # maps that failed to load, remembered
 
 # The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
 AUX_LAYOUT = {"uv": (0, slice(0, 2)), "depth": (0, 2), "normal": (1, slice(0, 3)), "steps": (1, 3)}
@@ -356,6 +357,9 @@ class Renderer:
         self._meshes: LruCache[GpuMesh] = LruCache(MESH_BUDGET, lambda m: m.bytes)
         # Bounded by bytes, so long sessions (many depth scales, maps, sizes) stay within budget.
         self._source_cache: LruCache[_Sources] = LruCache(SOURCE_BUDGET, lambda s: s.bytes)
+        # Maps that could not be made, so a batch of many views of one bad material decodes its
+        # files once: (error class, message) by the source cache's key, the most recent kept.
+        self._source_failures: LruCache[tuple[type[ReliefError], str]] = LruCache(SOURCE_FAILURES, lambda f: 1)
         self._environments: dict[str, object] = {}
         self._environment_faces_cache: dict[str, np.ndarray] = {}
         self._planar: dict[tuple[str, str], object] = {}
@@ -483,9 +487,16 @@ class Renderer:
         else:
             height_key = ("pattern", scene.pattern, scene.pattern_size)
         key = (height_key, scene.height_invert, scene.albedo)
+        if key in self._source_failures:
+            kind, message = self._source_failures[key]
+            raise kind(message)   # a new exception: a kept one would keep its traceback's arrays alive
         if key not in self._source_cache:
-            with Building(f"the maps of {scene.material or scene.height or scene.pattern}"):
-                self._source_cache[key] = self._load_sources(key, scene)
+            try:
+                with Building(f"the maps of {scene.material or scene.height or scene.pattern}"):
+                    self._source_cache[key] = self._load_sources(key, scene)
+            except ReliefError as exc:
+                self._source_failures[key] = (type(exc), str(exc))
+                raise
         return self._source_cache[key]
 
     def _load_sources(self, key: tuple, scene: Scene) -> _Sources:

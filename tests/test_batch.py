@@ -74,6 +74,32 @@ def test_one_failing_item_does_not_stop_the_others(tmp_path, capsys):
     assert not (out / "broken-relief-000.png").exists()
 
 
+def test_a_bad_material_is_read_once_and_reported_once_in_the_job_files_terms(tmp_path, capsys, monkeypatch):
+    """Every view of a material whose normal map tilts against its heights fails alike: its files
+    are decoded once, not once per item, and the problem is printed once, naming the [[scene]]
+    keys that fix it, not only the command line's options."""
+    from test_materials import write_set
+
+    from relief_wgpu import images
+
+    folder = write_set(tmp_path / "set", {"height": "rock_height.png", "normal": "rock_normal_gl.png"},
+                       convention="dx")   # stored DX, named GL
+    decoded = []
+    load_normal_map = images.load_normal_map
+    monkeypatch.setattr(images, "load_normal_map", lambda *a, **k: decoded.append(a) or load_normal_map(*a, **k))
+    out = tmp_path / "out"
+    text = (JOB.format(out=out).replace("gif = true", "gif = false")
+            .replace('pattern = "bricks"', f'material = "{folder}"')
+            .replace("eyes = [[0.0, 0.9, 1.1]]", "eyes = [[0.0, 0.9, 1.1], [0.5, 0.9, 1.0], [0.0, 1.2, 0.4]]"))
+    job = write_job(tmp_path, text)
+    assert main(["batch", job, "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert len(decoded) == 1
+    assert err.count("FAILED") == 1 and f"and {len(load_job(job).items) - 3} more" in err   # 3 of them named
+    assert "(in a job file's [[scene]]: --normal-convention is normal_convention" in err
+    assert "--height-invert is height_invert = true" in err
+
+
 @pytest.mark.parametrize(
     "text, message",
     [
