@@ -53,7 +53,7 @@ class Panel:
 
         self.viewer = viewer
         self.imgui = ImguiRenderer(viewer.renderer.gpu.device, viewer.canvas, render_target_format=viewer.format)
-        self.visible = True
+        self._visible = True
         self.rects: dict[str, tuple[float, float, float, float]] = {}   # widget -> (x0, y0, x1, y1)
         # The panel is drawn into a texture of its own size, again only after input (and the few
         # frames imgui takes to settle) or four times a second for the graph; each frame blends that.
@@ -68,6 +68,20 @@ class Panel:
         # panel must see those too, to draw the frames in which ImGui takes them.
         viewer.canvas.add_event_handler(self._on_input, "pointer_move", "pointer_down", "pointer_up", "wheel",
                                         "key_down", "key_up", "char", order=-100)
+
+    @property
+    def visible(self) -> bool:
+        """Whether the panel is drawn over the window (the viewer's 'g' key)."""
+        return self._visible
+
+    @visible.setter
+    def visible(self, on: bool) -> None:
+        self._visible = on
+        if not on:
+            # ImGui decides what it captures in the frames it draws, and a hidden panel draws none:
+            # its last frame's flags would go on taking drags and keys where the panel was.
+            io = self.imgui.backend.io
+            io.want_capture_mouse = io.want_capture_keyboard = False
 
     def _on_input(self, event: dict) -> None:
         # ImGui sees input only in a frame it draws; the viewer's canvas draws on demand.

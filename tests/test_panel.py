@@ -68,12 +68,22 @@ steps = viewer.scene.value("steps")
 yaw = viewer.orbit.yaw
 for kind, x in (("pointer_down", x0 + 5), ("pointer_move", x0 + 60), ("pointer_up", x0 + 60)):
     pointer(kind, x, (y0 + y1) / 2)
+orbited = viewer.orbit.yaw != yaw
+shown_frames = list(panel_frames)
+# With the panel hidden ('g'), the same drag where it was orbits: ImGui, which draws no frame then,
+# must not go on taking the pointer by its last frame's capture.
+pointer("pointer_move", x0 + 5, (y0 + y1) / 2)
+viewer.on_event({"event_type": "key_down", "key": "g", "modifiers": ()})
+hidden_yaw = viewer.orbit.yaw
+for kind, x in (("pointer_down", x0 + 5), ("pointer_move", x0 + 60), ("pointer_up", x0 + 60)):
+    pointer(kind, x, (y0 + y1) / 2)
 import sys
 from relief_wgpu import images
 images.save_png(sys.argv[1], viewer.panel.image())   # the panel as the window blends it
 print(json.dumps({"rects": sorted(rects), "error_mode": error_mode, "steps": steps, "hover": hover_requests,
-                  "panel_frames": panel_frames,
-                  "orbited": viewer.orbit.yaw != yaw, "frames": viewer.frames}))
+                  "panel_frames": shown_frames,
+                  "orbited": orbited, "hidden": not viewer.panel.visible,
+                  "orbited_hidden": viewer.orbit.yaw != hidden_yaw, "frames": viewer.frames}))
 canvas.close()
 """
 
@@ -92,6 +102,7 @@ def test_the_panel_drives_the_viewer(display, tmp_path):
     assert result["error_mode"]                   # the checkbox turned the error view on
     assert result["steps"] > 500                  # the slider runs over the registry's range (1..1024)
     assert not result["orbited"]                  # a drag over the panel does not orbit the camera
+    assert result["hidden"] and result["orbited_hidden"]   # ... and with the panel hidden, it does
     assert result["frames"] >= 9
     panel = iio.imread(shot)
     assert panel.shape[1] == 260                                             # the panel's column of the window
