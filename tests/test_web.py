@@ -195,6 +195,28 @@ def test_program_options_without_a_program_are_refused(tmp_path, capsys):
     assert "1 technique;" in capsys.readouterr().out
 
 
+def test_a_program_the_browser_refuses_is_reported_and_the_techniques_still_run(renderer, root, chrome):
+    """A program naga translated but the browser will not compile (here its WGSL spoilt after the
+    export) took the whole page down: the page now says why and draws the techniques."""
+    from relief_wgpu.glsl_command import ProgramArgs
+
+    checkout = Path(__file__).parents[1]
+    given = ProgramArgs(checkout / "glsl/course/bump.vert", checkout / "glsl/course/bump.frag", {}, {})
+    export_web(root / "refused", Scene(camera=CAMERA), ["texture"], renderer=renderer, program=given)
+    shader = root / "refused" / "shaders" / "program.fragment.wgsl"
+    shader.write_text(shader.read_text().replace("fn main", "fn main_spoilt", 1))
+    opened = chrome.browser.new_page()
+    opened.goto(f"http://127.0.0.1:{chrome.port}/refused/index.html")
+    opened.wait_for_function("window.relief && window.relief.ready", timeout=chrome.timeout_s * 1000)
+    errors = opened.evaluate("window.relief.errors")
+    assert len(errors) == 1, errors
+    assert "program: bump cannot run in this browser (the techniques still do)" in errors[0], errors
+    assert opened.evaluate("[...document.getElementById('technique').options].map(o => o.value)") == ["texture"]
+    difference_to_render = difference(page_image(opened, "texture"),
+                                      renderer.render(Scene(technique="texture", camera=CAMERA)).color)
+    assert difference_to_render[0] <= MEAN_TOLERANCE, difference_to_render
+
+
 def test_a_browser_without_a_feature_the_maps_need_is_told_so(renderer, root, chrome):
     """The page's maps are 32-bit floats, filtered, where the exporting device filters them: a
     browser without float32-filterable failed on a validation error that said nothing of it."""

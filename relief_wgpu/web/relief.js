@@ -184,6 +184,8 @@ async function pipeline(key, vertexFile, fragmentFile, kind) {
 }
 
 // --- a GLSL program run through the course dialect (relief-wgpu web --program) ------------------------
+// One that the browser refuses (a shader naga took and the browser does not) is reported, and the
+// page goes on with the techniques.
 const program = manifest.program && await (async (entry) => {
     const layouts = entry.bindGroups.map((entries) => device.createBindGroupLayout({ entries: entries.map(camelCase) }));
     const sampler = device.createSampler({ addressModeU: entry.wrap, addressModeV: entry.wrap, addressModeW: entry.wrap,
@@ -212,7 +214,10 @@ const program = manifest.program && await (async (entry) => {
     const mesh = entry.fullscreen ? null : await meshBuffers(entry.mesh);
     return { ...entry, pipeline, mesh, groups: [device.createBindGroup({ layout: layouts[0], entries: blocks }),
                                                device.createBindGroup({ layout: layouts[1], entries: textures })] };
-})(manifest.program);
+})(manifest.program).catch((error) => {
+    fail(`${manifest.program.name} cannot run in this browser (the techniques still do): ${error?.message ?? error}`);
+    return null;
+});
 
 // The program's frame: its uniforms are the ones Python packed at export (the export camera).
 function encodeProgram(colorView) {
