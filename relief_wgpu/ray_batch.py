@@ -106,7 +106,8 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     if started:
         ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
                  configure_logging=False)
-    pool: list[object] = []
+    started_actors: list[object] = []   # all of them, to kill even if Ctrl-C comes while they start
+    pool: list[object] = []             # those that made a Renderer and are alive
     processes: list[tuple[str, int, str, int]] = []
     in_flight: dict[object, tuple[object, list[tuple[int, Item]]]] = {}
     try:
@@ -115,7 +116,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         count = actors or gpus or 2
         share = {"num_gpus": 1} if gpus else {"num_cpus": min(1.0, resources.get("CPU", 1) / count)}
         actor_class = _actor_class(ray)
-        started_actors = [actor_class.options(**share).remote(adapter, compiler) for _ in range(count)]
+        started_actors += [actor_class.options(**share).remote(adapter, compiler) for _ in range(count)]
         reasons = []
         for actor in started_actors:   # an actor whose node has no device is dropped, and said so
             try:
@@ -128,7 +129,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         for reason in reasons:
             print(f"relief-wgpu batch: a Ray actor could not start ({reason}); going on without it", file=sys.stderr)
         report.actors = len(pool)
-        chunk = chunk or max(1, min(MAX_CHUNK, -(-len(todo) // (count * CHUNKS_PER_ACTOR))))
+        chunk = chunk or max(1, min(MAX_CHUNK, -(-len(todo) // (len(pool) * CHUNKS_PER_ACTOR))))
         queue = deque(todo[k:k + chunk] for k in range(0, len(todo), chunk))
         tried: dict[int, object] = {}   # item index -> the actor its first attempt failed on
         idle = deque(pool)
@@ -165,7 +166,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     finally:
         # Killing an actor cancels its task (Ctrl-C) and may cut a write short, as a dead actor's
         # was: once they have exited, their temporary files go, not other shards'.
-        _kill(ray, pool, processes)
+        _kill(ray, started_actors, processes)
         writers = {(host, pid) for _, _, host, pid in processes}
         for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()}:
             images.remove_stale_temporaries(folder, writers)
