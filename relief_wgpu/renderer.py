@@ -648,6 +648,12 @@ class Renderer:
             self._shared_maps[key] = _SharedMaps()
         return self._shared_maps[key]
 
+    def forget_failures(self) -> None:
+        """Try again the maps that failed to load (they are remembered, so that a batch reads a bad
+        material once): for an interactive caller, whose user may have fixed the files since."""
+        for key in self._source_failures.keys():
+            self._source_failures.discard(key)
+
     def set_environment(self, name: str, faces: np.ndarray) -> None:
         """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""
         self._environments[name] = self._kernel(GgxPrefilter).run(faces)
