@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from types import FrameType
 
 from .errors import ParameterError, ReliefError
 from .progress import Progress
@@ -776,7 +777,15 @@ class Terminated(BaseException):
     progress removes its temporary file before the process exits."""
 
 
-def _terminate(signum: int, frame: object) -> None:
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    import signal
+
+    wgpu = sys.modules.get("wgpu")
+    if wgpu is not None and frame is not None and frame.f_code.co_filename.startswith(os.path.dirname(wgpu.__file__)):
+        # Possibly a callback of the native library (through cffi), which would print the
+        # exception and swallow it, losing the signal: ask again once back in our own code.
+        signal.setitimer(signal.ITIMER_REAL, 0.01)   # SIGALRM, handled here too
+        return
     raise Terminated
 
 
@@ -789,8 +798,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     parser = build_parser()
     args = parser.parse_args(argv)
+    handlers = {}
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _terminate)
+        handlers = {sig: signal.signal(sig, _terminate) for sig in (signal.SIGTERM, signal.SIGALRM)}
     try:
         return args.func(args)
     except ReliefError as exc:
@@ -802,6 +812,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Terminated:
         print("relief-wgpu: terminated", file=sys.stderr)
         return 143
+    finally:
+        # The command is done: a SIGTERM now, in the interpreter's exit, just ends the process
+        # (raised there, it would print a traceback from an exit handler and be ignored).
+        if handlers:
+            signal.setitimer(signal.ITIMER_REAL, 0)   # a SIGTERM's retry still pending
+        for sig, previous in handlers.items():
+            signal.signal(sig, previous)
 
 
 if __name__ == "__main__":

@@ -244,6 +244,14 @@ def test_a_killed_batch_leaves_no_half_item_and_resume_completes_it(tmp_path, si
     assert f"{written} skipped" in resumed.stdout or f"{written - 1} skipped" in resumed.stdout
 
 
+def test_the_command_gives_back_the_signal_handlers_it_set(capsys):
+    """SIGTERM raises Terminated only while a command runs: in the interpreter's exit afterwards it
+    was raised inside an exit handler, which printed a traceback and ignored it (exit status 0)."""
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGALRM)}
+    assert main(["techniques"]) == 0
+    assert {sig: signal.getsignal(sig) for sig in before} == before
+
+
 def test_a_starting_shard_leaves_the_temporary_files_of_running_ones(tmp_path):
     """Shards of one job share its folder (docs/batch.md: a Slurm array). One that starts removes
     what interrupted runs left, not the files other shards are writing at that moment."""
