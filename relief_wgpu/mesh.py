@@ -510,7 +510,10 @@ def grid(n: int) -> Mesh:
     positions = np.stack([u - 0.5, np.zeros_like(u), v - 0.5], axis=1)
     normals = np.tile([0.0, 1.0, 0.0], (u.size, 1))
     uvs = np.stack([u, v], axis=1)
-    return _build("grid", positions, normals, uvs, _grid_indices(n, n))
+    # dP/du = +x everywhere, w = -1: what compute_tangents finds (tested), without its cost (6 s
+    # at 1024², where a close view of a large map asks for such a grid).
+    tangents = np.tile([1.0, 0.0, 0.0, -1.0], (u.size, 1))
+    return Mesh("grid", positions, normals, uvs, tangents, _grid_indices(n, n))
 
 
 def plane() -> Mesh:

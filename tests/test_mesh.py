@@ -254,6 +254,12 @@ def test_vertices_at_one_position_are_displaced_as_one(mesh: Mesh) -> None:
     np.testing.assert_allclose(direction, means[of_position], atol=1e-6)
 
 
+def test_a_grids_tangents_are_what_compute_tangents_finds() -> None:
+    for n in (1, 3, 16):
+        g = grid(n)
+        np.testing.assert_array_equal(g.tangents, compute_tangents(g.positions, g.normals, g.uvs, g.indices))
+
+
 def test_a_grid_is_displaced_along_its_normal_at_its_uv() -> None:
     g = grid(5)
     np.testing.assert_array_equal(g.displacement, np.concatenate([g.normals, g.uvs], axis=1))
