@@ -777,14 +777,46 @@ class Terminated(BaseException):
     progress removes its temporary file before the process exits."""
 
 
+# Whether a command is running: SIGTERM raises Terminated then; once it is done, in main()'s last
+# steps and the interpreter's exit, it ends the process as if no handler had been set (raised
+# there, it would print a traceback from an exit handler and be ignored).
+_running = False
+# How many times a SIGTERM may be put off while it lands in wgpu's own code (10 ms each).
+_DEFER_LIMIT = 100
+_deferred = 0
+
+
+def _in_native_callback(frame: FrameType | None) -> bool:
+    """Whether the innermost Python frames are wgpu's (or the logging it calls), which may be a
+    callback of the native library through cffi: that prints an exception and swallows it."""
+    wgpu = sys.modules.get("wgpu")
+    if wgpu is None:
+        return False
+    import logging
+
+    ours, logs = os.path.dirname(wgpu.__file__) + os.sep, os.path.dirname(logging.__file__) + os.sep
+    while frame is not None:
+        name = frame.f_code.co_filename
+        if name.startswith(ours):
+            return True
+        if not name.startswith(logs):
+            return False
+        frame = frame.f_back
+    return False
+
+
 def _terminate(signum: int, frame: FrameType | None) -> None:
     import signal
+    import threading
 
-    wgpu = sys.modules.get("wgpu")
-    if wgpu is not None and frame is not None and frame.f_code.co_filename.startswith(os.path.dirname(wgpu.__file__)):
-        # Possibly a callback of the native library (through cffi), which would print the
-        # exception and swallow it, losing the signal: ask again once back in our own code.
-        signal.setitimer(signal.ITIMER_REAL, 0.01)   # SIGALRM, handled here too
+    global _deferred
+    if not _running:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        return
+    if _in_native_callback(frame) and _deferred < _DEFER_LIMIT:
+        _deferred += 1   # raised here it would be lost: sent again once back in our own code
+        threading.Timer(0.01, signal.pthread_kill, (threading.main_thread().ident, signal.SIGTERM)).start()
         return
     raise Terminated
 
@@ -795,12 +827,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     import signal
     import threading
 
+    global _running, _deferred
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     parser = build_parser()
     args = parser.parse_args(argv)
-    handlers = {}
+    previous = None
     if threading.current_thread() is threading.main_thread():
-        handlers = {sig: signal.signal(sig, _terminate) for sig in (signal.SIGTERM, signal.SIGALRM)}
+        _running, _deferred = True, 0
+        previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except ReliefError as exc:
@@ -813,12 +847,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("relief-wgpu: terminated", file=sys.stderr)
         return 143
     finally:
-        # The command is done: a SIGTERM now, in the interpreter's exit, just ends the process
-        # (raised there, it would print a traceback from an exit handler and be ignored).
-        if handlers:
-            signal.setitimer(signal.ITIMER_REAL, 0)   # a SIGTERM's retry still pending
-        for sig, previous in handlers.items():
-            signal.signal(sig, previous)
+        _running = False
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

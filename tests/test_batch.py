@@ -244,12 +244,35 @@ def test_a_killed_batch_leaves_no_half_item_and_resume_completes_it(tmp_path, si
     assert f"{written} skipped" in resumed.stdout or f"{written - 1} skipped" in resumed.stdout
 
 
-def test_the_command_gives_back_the_signal_handlers_it_set(capsys):
+def test_the_command_gives_back_the_signal_handler_it_set(capsys):
     """SIGTERM raises Terminated only while a command runs: in the interpreter's exit afterwards it
     was raised inside an exit handler, which printed a traceback and ignored it (exit status 0)."""
-    before = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGALRM)}
+    before = signal.getsignal(signal.SIGTERM)
     assert main(["techniques"]) == 0
-    assert {sig: signal.getsignal(sig) for sig in before} == before
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_a_sigterm_in_wgpus_own_code_is_put_off_not_raised_there():
+    """Raised in a callback of the native library (through cffi, perhaps inside the logging it
+    calls), Terminated would be printed and swallowed: the signal lost."""
+    import logging
+    import os
+
+    import wgpu
+
+    from relief_wgpu.cli import _in_native_callback
+
+    def compiled(folder: str, text: str) -> dict:
+        space: dict = {}
+        exec(compile(text, os.path.join(folder, "probe_frames.py"), "exec"), space)
+        return space
+
+    logs = compiled(os.path.dirname(logging.__file__),
+                    "import sys\ndef log(check):\n    return check(sys._getframe())\n")
+    callback = compiled(os.path.dirname(wgpu.__file__), "def callback(log, check):\n    return log(check)\n")
+    assert callback["callback"](logs["log"], _in_native_callback)          # wgpu -> logging -> the signal
+    assert not logs["log"](_in_native_callback)                             # logging called from our code
+    assert not _in_native_callback(sys._getframe())
 
 
 def test_a_starting_shard_leaves_the_temporary_files_of_running_ones(tmp_path):
