@@ -68,7 +68,9 @@ if (missing.length) {
                     "float maps, filtered, as the exporting device made them): open the page in a browser " +
                     "whose adapter has it, or export it with RELIEF_WGPU_NO_FLOAT32_FILTER=1 (16-bit maps)");
 }
-const device = await adapter.requestDevice({ requiredFeatures: manifest.features });
+// The adapter's own buffer limit: the default (256 MiB) is less than a 2048² displacement grid's vertices.
+const device = await adapter.requestDevice({ requiredFeatures: manifest.features,
+                                             requiredLimits: { maxBufferSize: adapter.limits.maxBufferSize } });
 device.addEventListener("uncapturederror", (event) => fail(event.error.message));
 
 // Python's snake_case descriptors (wgpu-py's) as WebGPU's camelCase ones.
@@ -151,10 +153,14 @@ for (const [key, mesh] of Object.entries(manifest.meshes)) meshes[key] = await m
 const modules = {};
 async function shaderModule(file) {
     if (!modules[file]) {
-        const module = device.createShaderModule({ label: file, code: await (await fetch(file)).text() });
+        const code = await (await fetch(file)).text();
+        device.pushErrorScope("validation");   // the module's own error is the one thrown below, not also uncaptured
+        const module = device.createShaderModule({ label: file, code });
         const info = await module.getCompilationInfo();
+        const scoped = await device.popErrorScope();
         const errors = info.messages.filter((m) => m.type === "error");
         if (errors.length) throw new Error(`${file}: ${errors.map((m) => `${m.lineNum}:${m.linePos} ${m.message}`).join("; ")}`);
+        if (scoped) throw new Error(`${file}: ${scoped.message}`);
         modules[file] = module;
     }
     return modules[file];
@@ -166,15 +172,18 @@ const pipelines = {};
 async function pipeline(key, vertexFile, fragmentFile, kind) {
     if (!pipelines[key]) {
         const sky = kind === "sky";
+        // The modules first: one that fails throws, and must not leave an error scope open.
+        const vertex = await shaderModule(vertexFile);
+        const fragment = fragmentFile ? await shaderModule(fragmentFile) : null;
         device.pushErrorScope("validation");
         const created = device.createRenderPipeline({
             label: key, layout: kind === "deferred" ? deferredLayout : pipelineLayout,
-            vertex: { module: await shaderModule(vertexFile), entryPoint: "main",
+            vertex: { module: vertex, entryPoint: "main",
                       buffers: kind === "mesh" || kind === "depth" ? [camelCase(manifest.vertexLayout)] : [] },
             primitive: sky ? { topology: "triangle-list" } : camelCase(manifest.primitive),
             depthStencil: { format: manifest.depthFormat, depthWriteEnabled: !sky, depthCompare: sky ? "always" : "less" },
-            fragment: fragmentFile ? { module: await shaderModule(fragmentFile), entryPoint: "main",
-                                       targets: [{ format: manifest.colorFormat }] } : undefined,
+            fragment: fragment ? { module: fragment, entryPoint: "main", targets: [{ format: manifest.colorFormat }] }
+                               : undefined,
         });
         const error = await device.popErrorScope();
         if (error) throw new Error(`pipeline ${key}: ${error.message}`);
@@ -199,15 +208,15 @@ const program = manifest.program && await (async (entry) => {
         textures.push({ binding: t.binding, resource: await makeTexture(t) }, { binding: t.binding + 1, resource: sampler });
     }
     const pipelineLayout = device.createPipelineLayout({ bindGroupLayouts: layouts });
-    device.pushErrorScope("validation");
+    const [vertex, fragment] = [await shaderModule(entry.vertex), await shaderModule(entry.fragment)];
+    device.pushErrorScope("validation");   // after the modules, which may throw
     const pipeline = device.createRenderPipeline({
         label: entry.name, layout: pipelineLayout,
-        vertex: { module: await shaderModule(entry.vertex), entryPoint: "main",
-                  buffers: entry.fullscreen ? [] : [camelCase(entry.vertexLayout)] },
+        vertex: { module: vertex, entryPoint: "main", buffers: entry.fullscreen ? [] : [camelCase(entry.vertexLayout)] },
         primitive: { topology: "triangle-list", cullMode: entry.cullMode, frontFace: "ccw" },
         depthStencil: { format: manifest.depthFormat, depthWriteEnabled: entry.depthTest,
                         depthCompare: entry.depthTest ? "less" : "always" },
-        fragment: { module: await shaderModule(entry.fragment), entryPoint: "main", targets: [{ format: entry.colorFormat }] },
+        fragment: { module: fragment, entryPoint: "main", targets: [{ format: entry.colorFormat }] },
     });
     const error = await device.popErrorScope();
     if (error) throw new Error(`${entry.name}: ${error.message}`);
