@@ -389,7 +389,7 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
         except ReliefError as exc:
             report.failures.append((str(item.path), str(exc)))
 
-    with ThreadPoolExecutor(max_workers=workers) as pool:
+    with ThreadPoolExecutor(max_workers=workers) as pool, renderer.remembering_failures():
         for _, item in items_to_render(job, report, progress, resume):
             try:
                 result = renderer.render(item.scene, job.aux)

@@ -81,7 +81,7 @@ class Panel:
             # ImGui decides what it captures in the frames it draws, and a hidden panel draws none:
             # its last frame's flags would go on taking drags and keys where the panel was.
             io = self.imgui.backend.io
-            io.want_capture_mouse = io.want_capture_keyboard = False
+            io.want_capture_mouse = io.want_capture_keyboard = io.want_text_input = False
 
     def _on_input(self, event: dict) -> None:
         # ImGui sees input only in a frame it draws; the viewer's canvas draws on demand.

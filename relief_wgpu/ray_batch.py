@@ -70,12 +70,13 @@ def _actor_class(ray: object) -> type:
         def render(self, chunk: list[tuple[int, Item]], aux: tuple[str, ...]) -> tuple[str, list[tuple[int, str]]]:
             """Render and write each item: (this node, [(index, problem or "")])."""
             done, writing = [], []
-            for index, item in chunk:
-                try:
-                    result = self.renderer.render(item.scene, aux)
-                    writing.append((index, self.writers.submit(write_item, item, result.color, result.aux)))
-                except ReliefError as exc:
-                    done.append((index, str(exc)))
+            with self.renderer.remembering_failures():   # a bad material read once a chunk
+                for index, item in chunk:
+                    try:
+                        result = self.renderer.render(item.scene, aux)
+                        writing.append((index, self.writers.submit(write_item, item, result.color, result.aux)))
+                    except ReliefError as exc:
+                        done.append((index, str(exc)))
             for index, future in writing:
                 try:
                     future.result()
@@ -116,7 +117,8 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         count = actors or gpus or 2
         share = {"num_gpus": 1} if gpus else {"num_cpus": min(1.0, resources.get("CPU", 1) / count)}
         actor_class = _actor_class(ray)
-        started_actors += [actor_class.options(**share).remote(adapter, compiler) for _ in range(count)]
+        for _ in range(count):   # one by one: a Ctrl-C meanwhile kills those already made
+            started_actors.append(actor_class.options(**share).remote(adapter, compiler))
         reasons = []
         for actor in started_actors:   # an actor whose node has no device is dropped, and said so
             try:

@@ -10,9 +10,10 @@ for a technique change, only when a map is added or changes.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TypeVar
@@ -357,9 +358,10 @@ class Renderer:
         self._meshes: LruCache[GpuMesh] = LruCache(MESH_BUDGET, lambda m: m.bytes)
         # Bounded by bytes, so long sessions (many depth scales, maps, sizes) stay within budget.
         self._source_cache: LruCache[_Sources] = LruCache(SOURCE_BUDGET, lambda s: s.bytes)
-        # Maps that could not be made, so a batch of many views of one bad material decodes its
-        # files once: (error class, message) by the source cache's key, the most recent kept.
+        # Maps that could not be made, within remembering_failures(): (error class, message) by
+        # the source cache's key, the most recent kept.
         self._source_failures: LruCache[tuple[type[ReliefError], str]] = LruCache(SOURCE_FAILURES, lambda f: 1)
+        self._remember_failures = False
         self._environments: dict[str, object] = {}
         self._environment_faces_cache: dict[str, np.ndarray] = {}
         self._planar: dict[tuple[str, str], object] = {}
@@ -487,7 +489,7 @@ class Renderer:
         else:
             height_key = ("pattern", scene.pattern, scene.pattern_size)
         key = (height_key, scene.height_invert, scene.albedo)
-        if key in self._source_failures:
+        if self._remember_failures and key in self._source_failures:
             kind, message = self._source_failures[key]
             raise kind(message)   # a new exception: a kept one would keep its traceback's arrays alive
         if key not in self._source_cache:
@@ -495,9 +497,23 @@ class Renderer:
                 with Building(f"the maps of {scene.material or scene.height or scene.pattern}"):
                     self._source_cache[key] = self._load_sources(key, scene)
             except ReliefError as exc:
-                self._source_failures[key] = (type(exc), str(exc))
+                if self._remember_failures:
+                    self._source_failures[key] = (type(exc), str(exc))
                 raise
         return self._source_cache[key]
+
+    @contextlib.contextmanager
+    def remembering_failures(self) -> Iterator[None]:
+        """Within, maps that failed to load fail again at once: a batch renders many views of one
+        scene, and a bad material is read once, not once a view. Outside, each draw tries them
+        again (the user may have fixed the files, or freed the memory they need)."""
+        self._remember_failures = True
+        try:
+            yield
+        finally:
+            self._remember_failures = False
+            for key in self._source_failures.keys():
+                self._source_failures.discard(key)
 
     def _load_sources(self, key: tuple, scene: Scene) -> _Sources:
         """The textures of a material set in this renderer's conventions (H = 1 high, normals with
@@ -647,12 +663,6 @@ class Renderer:
         if key not in self._shared_maps:
             self._shared_maps[key] = _SharedMaps()
         return self._shared_maps[key]
-
-    def forget_failures(self) -> None:
-        """Try again the maps that failed to load (they are remembered, so that a batch reads a bad
-        material once): for an interactive caller, whose user may have fixed the files since."""
-        for key in self._source_failures.keys():
-            self._source_failures.discard(key)
 
     def set_environment(self, name: str, faces: np.ndarray) -> None:
         """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""

@@ -378,9 +378,7 @@ class Viewer:
         self.canvas.request_draw()
 
     def apply(self, **changes: object) -> None:
-        """Change the scene (from the panel), checked as a key press is, and redraw. Maps that
-        failed to load are tried again: the user may have fixed the files (a "load" button)."""
-        self.renderer.forget_failures()
+        """Change the scene (from the panel), checked as a key press is, and redraw."""
         self._set(**changes)
         self.canvas.request_draw()
 

@@ -192,19 +192,19 @@ def test_learnopengl_names_a_set_by_its_bare_name_and_its_normals_stored_dx(rend
                             render(renderer, material=str(heights)))[1] < 0.3
 
 
-def test_a_failed_material_is_remembered_until_the_failures_are_forgotten(renderer, tmp_path):
-    """A batch reads a bad material once; the viewer's load buttons forget that, so a set fixed
-    meanwhile loads."""
+def test_a_failed_material_is_remembered_only_within_a_batch(renderer, tmp_path):
+    """A batch reads a bad material once (renderer.remembering_failures()); elsewhere each draw
+    tries again, so a set fixed meanwhile loads."""
     names = {"height": "rock_height.png", "normal": "rock_normal_gl.png"}
     folder = write_set(tmp_path / "set", names, convention="dx")   # stored DX, named GL
-    for _ in range(2):
-        with pytest.raises(ParameterError, match="tilts against the height map's slopes"):
-            render(renderer, material=str(folder))
-    write_set(folder, names, convention="gl")                       # fixed
-    with pytest.raises(ParameterError, match="tilts against"):
-        render(renderer, material=str(folder))                      # remembered
-    renderer.forget_failures()
-    assert render(renderer, material=str(folder)).std() > 0
+    with renderer.remembering_failures():
+        for _ in range(2):
+            with pytest.raises(ParameterError, match="tilts against the height map's slopes"):
+                render(renderer, material=str(folder))
+        write_set(folder, names, convention="gl")                   # fixed
+        with pytest.raises(ParameterError, match="tilts against"):
+            render(renderer, material=str(folder))                  # remembered
+    assert render(renderer, material=str(folder)).std() > 0         # outside: tried again
 
 
 def test_a_preview_named_after_the_set_is_not_taken_for_its_albedo(tmp_path):
