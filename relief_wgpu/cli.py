@@ -778,28 +778,33 @@ class Terminated(BaseException):
 
 
 # Whether a command is running: SIGTERM raises Terminated then; once it is done, in main()'s last
-# steps and the interpreter's exit, it ends the process as if no handler had been set (raised
-# there, it would print a traceback from an exit handler and be ignored).
+# steps and the interpreter's exit, the handler main() replaced has it (raised there, Terminated
+# would print a traceback from an exit handler and be ignored).
 _running = False
+_previous_handler: object = None
 # How many times a SIGTERM may be put off while it lands in wgpu's own code (10 ms each).
 _DEFER_LIMIT = 100
 _deferred = 0
 
 
 def _in_native_callback(frame: FrameType | None) -> bool:
-    """Whether the innermost Python frames are wgpu's (or the logging it calls), which may be a
-    callback of the native library through cffi: that prints an exception and swallows it."""
+    """Whether the innermost Python frames, past any of the standard library's (the logging that
+    wgpu's log callback calls, and what that calls), are wgpu's: perhaps a callback of the native
+    library through cffi, which prints an exception and swallows it."""
     wgpu = sys.modules.get("wgpu")
     if wgpu is None:
         return False
-    import logging
+    import sysconfig
 
-    ours, logs = os.path.dirname(wgpu.__file__) + os.sep, os.path.dirname(logging.__file__) + os.sep
+    paths = sysconfig.get_paths()
+    ours = os.path.dirname(wgpu.__file__) + os.sep
+    packages = tuple(paths[key] + os.sep for key in ("purelib", "platlib"))
+    stdlib = paths["stdlib"] + os.sep
     while frame is not None:
         name = frame.f_code.co_filename
         if name.startswith(ours):
             return True
-        if not name.startswith(logs):
+        if not ((name.startswith(stdlib) and not name.startswith(packages)) or name.startswith("<frozen")):
             return False
         frame = frame.f_back
     return False
@@ -810,9 +815,12 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     import threading
 
     global _deferred
-    if not _running:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        os.kill(os.getpid(), signal.SIGTERM)
+    if not _running:   # between the command's end and main() putting the old handler back
+        if callable(_previous_handler):
+            _previous_handler(signum, frame)
+        elif _previous_handler != signal.SIG_IGN:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
         return
     if _in_native_callback(frame) and _deferred < _DEFER_LIMIT:
         _deferred += 1   # raised here it would be lost: sent again once back in our own code
@@ -827,14 +835,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     import signal
     import threading
 
-    global _running, _deferred
+    global _running, _deferred, _previous_handler
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     parser = build_parser()
     args = parser.parse_args(argv)
     previous = None
     if threading.current_thread() is threading.main_thread():
         _running, _deferred = True, 0
-        previous = signal.signal(signal.SIGTERM, _terminate)
+        previous = _previous_handler = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except ReliefError as exc:

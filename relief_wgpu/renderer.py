@@ -361,7 +361,7 @@ class Renderer:
         # Maps that could not be made, within remembering_failures(): (error class, message) by
         # the source cache's key, the most recent kept.
         self._source_failures: LruCache[tuple[type[ReliefError], str]] = LruCache(SOURCE_FAILURES, lambda f: 1)
-        self._remember_failures = False
+        self._remembering = 0   # remembering_failures() blocks open
         self._environments: dict[str, object] = {}
         self._environment_faces_cache: dict[str, np.ndarray] = {}
         self._planar: dict[tuple[str, str], object] = {}
@@ -489,7 +489,7 @@ class Renderer:
         else:
             height_key = ("pattern", scene.pattern, scene.pattern_size)
         key = (height_key, scene.height_invert, scene.albedo)
-        if self._remember_failures and key in self._source_failures:
+        if self._remembering and key in self._source_failures:
             kind, message = self._source_failures[key]
             raise kind(message)   # a new exception: a kept one would keep its traceback's arrays alive
         if key not in self._source_cache:
@@ -497,7 +497,7 @@ class Renderer:
                 with Building(f"the maps of {scene.material or scene.height or scene.pattern}"):
                     self._source_cache[key] = self._load_sources(key, scene)
             except ReliefError as exc:
-                if self._remember_failures:
+                if self._remembering:
                     self._source_failures[key] = (type(exc), str(exc))
                 raise
         return self._source_cache[key]
@@ -507,13 +507,14 @@ class Renderer:
         """Within, maps that failed to load fail again at once: a batch renders many views of one
         scene, and a bad material is read once, not once a view. Outside, each draw tries them
         again (the user may have fixed the files, or freed the memory they need)."""
-        self._remember_failures = True
+        self._remembering += 1
         try:
             yield
         finally:
-            self._remember_failures = False
-            for key in self._source_failures.keys():
-                self._source_failures.discard(key)
+            self._remembering -= 1
+            if not self._remembering:   # the outermost block: a batch's run inside another's
+                for key in self._source_failures.keys():
+                    self._source_failures.discard(key)
 
     def _load_sources(self, key: tuple, scene: Scene) -> _Sources:
         """The textures of a material set in this renderer's conventions (H = 1 high, normals with

@@ -267,12 +267,26 @@ def test_a_sigterm_in_wgpus_own_code_is_put_off_not_raised_there():
         exec(compile(text, os.path.join(folder, "probe_frames.py"), "exec"), space)
         return space
 
-    logs = compiled(os.path.dirname(logging.__file__),
-                    "import sys\ndef log(check):\n    return check(sys._getframe())\n")
-    callback = compiled(os.path.dirname(wgpu.__file__), "def callback(log, check):\n    return log(check)\n")
-    assert callback["callback"](logs["log"], _in_native_callback)          # wgpu -> logging -> the signal
-    assert not logs["log"](_in_native_callback)                             # logging called from our code
+    stdlib = compiled(os.path.dirname(os.__file__),
+                      "import sys\ndef basename(check):\n    return check(sys._getframe())\n")
+    logs = compiled(os.path.dirname(logging.__file__), "def log(check, below):\n    return below(check)\n")
+    callback = compiled(os.path.dirname(wgpu.__file__),
+                        "def callback(log, check, below):\n    return log(check, below)\n")
+    # wgpu -> logging -> what logging calls (os.path, threading) -> the signal
+    assert callback["callback"](logs["log"], _in_native_callback, stdlib["basename"])
+    assert not logs["log"](_in_native_callback, stdlib["basename"])          # logging called from our code
     assert not _in_native_callback(sys._getframe())
+
+
+def test_a_sigterm_after_the_command_goes_to_the_handler_it_replaced(monkeypatch):
+    from relief_wgpu import cli
+
+    seen = []
+    monkeypatch.setattr(cli, "_previous_handler", lambda signum, frame: seen.append(signum))
+    cli._terminate(signal.SIGTERM, None)                                    # not running: no Terminated
+    assert seen == [signal.SIGTERM]
+    monkeypatch.setattr(cli, "_previous_handler", signal.SIG_IGN)
+    cli._terminate(signal.SIGTERM, None)                                    # ignored, as it was
 
 
 def test_a_starting_shard_leaves_the_temporary_files_of_running_ones(tmp_path):

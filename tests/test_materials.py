@@ -202,8 +202,10 @@ def test_a_failed_material_is_remembered_only_within_a_batch(renderer, tmp_path)
             with pytest.raises(ParameterError, match="tilts against the height map's slopes"):
                 render(renderer, material=str(folder))
         write_set(folder, names, convention="gl")                   # fixed
+        with renderer.remembering_failures():                       # a run inside the batch's ...
+            pass
         with pytest.raises(ParameterError, match="tilts against"):
-            render(renderer, material=str(folder))                  # remembered
+            render(renderer, material=str(folder))                  # ... leaves it remembered
     assert render(renderer, material=str(folder)).std() > 0         # outside: tried again
 
 

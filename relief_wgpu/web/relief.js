@@ -151,18 +151,22 @@ for (const [key, mesh] of Object.entries(manifest.meshes)) meshes[key] = await m
 
 // --- pipelines, made on first use -----------------------------------------------------------------
 const modules = {};
-async function shaderModule(file) {
-    if (!modules[file]) {
+// Each file compiled once, even when two pipelines ask for it at once; a failed one is asked again.
+function shaderModule(file) {
+    modules[file] ??= (async () => {
         const code = await (await fetch(file)).text();
-        device.pushErrorScope("validation");   // the module's own error is the one thrown below, not also uncaptured
+        // The module's own error is the one thrown below, not also an uncaptured one; the scope
+        // is closed at once, so no other work lands in it while the compilation info is awaited.
+        device.pushErrorScope("validation");
         const module = device.createShaderModule({ label: file, code });
+        const scoped = device.popErrorScope();
         const info = await module.getCompilationInfo();
-        const scoped = await device.popErrorScope();
+        const error = await scoped;
         const errors = info.messages.filter((m) => m.type === "error");
         if (errors.length) throw new Error(`${file}: ${errors.map((m) => `${m.lineNum}:${m.linePos} ${m.message}`).join("; ")}`);
-        if (scoped) throw new Error(`${file}: ${scoped.message}`);
-        modules[file] = module;
-    }
+        if (error) throw new Error(`${file}: ${error.message}`);
+        return module;
+    })().catch((error) => { delete modules[file]; throw error; });
     return modules[file];
 }
 
