@@ -14,7 +14,7 @@ done
 python3 -c "import venv, ensurepip" 2>/dev/null || missing+=(python3-venv)
 [ ${#missing[@]} -eq 0 ] && exit 0
 if ! command -v apt-get >/dev/null 2>&1; then
-  echo "relief-wgpu needs: ${missing[*]} (a Vulkan driver, glslangValidator, Xvfb); install them with your package manager." >&2
+  echo "relief-wgpu needs: ${missing[*]} (a Vulkan driver, glslangValidator, Xvfb, Chromium, Node.js); install them with your package manager." >&2
   exit 1
 fi
 if [ "$(id -u)" -ne 0 ]; then
