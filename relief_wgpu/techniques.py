@@ -178,7 +178,7 @@ REGISTRY: tuple[Technique, ...] = (
         "linear steps bounded by the max-mip, an exact patch walk where one may meet the surface: exact",
         "Tevs, Ihrke, Seidel 2008, Maximum mipmaps; Policarpo, Oliveira, Comba 2005 (the linear march)",
         family="search", maps=("albedo", "height", "normal", "window", "patches"), parameters=SEARCH,
-        defaults={"steps": 8, "min_steps": 4},   # speed only: exact at any count (docs/results.md)
+        defaults={"steps": 6, "min_steps": 3},   # speed only: exact at any count (docs/results.md)
     ),
     Technique(
         "sphere", "sphere.frag", "sphere tracing through a conservative 3-D distance map",
