@@ -17,6 +17,7 @@ rectangle samplers the albedo, cube samplers the sky. default_notes() says which
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 from collections.abc import Mapping
@@ -32,7 +33,7 @@ from .errors import ImageError, ParameterError, ShaderError
 from .glsl_dialect import Translation, translate
 from .glsl_interface import Interface
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
-from .lru import LruCache
+from .lru import LruCache, texture_bytes
 from .precompute import normal_map_reference
 from .renderer import GpuMesh, RenderResult
 from .techniques import PARAMETERS
@@ -45,6 +46,7 @@ WRAP_MODES = ("repeat", "clamp")
 BACKGROUND = (0.02, 0.025, 0.035, 1.0)
 DEFAULT_PATTERN = "bricks"
 PATTERN_TEXELS = 256
+ARRAY_TEXTURE_BUDGET = 256 * 1024**2   # arrays passed as textures, kept on the device by content
 PATTERN_CHANNELS = ("albedo", "height", "depth", "normal")
 # The words of a sampler's name that choose its default map (a LearnOpenGL normalMap or depthMap
 # read as colour renders near black, or inside out); every other 2-D sampler gets the albedo.
@@ -139,6 +141,10 @@ class ProgramRunner:
     gpu: Gpu
     _modules: dict[tuple[str, str], object] = field(default_factory=dict)
     _textures: dict[tuple[str, str, bool, bool], _Bound] = field(default_factory=dict)   # (kind, spec, srgb, flip)
+    # Arrays passed as textures, by their content: a loop drawing frames with the same arrays
+    # uploads them once, and one that changes them each frame does not fill the device.
+    _arrays: LruCache[_Bound] = field(default_factory=lambda: LruCache(ARRAY_TEXTURE_BUDGET,
+                                                                       lambda b: texture_bytes(b.texture)))
     _meshes: dict[str, GpuMesh] = field(default_factory=dict)
     _samplers: dict[str, object] = field(default_factory=dict)
     _pipelines: dict[tuple, tuple[list[object], object]] = field(default_factory=dict)
@@ -166,7 +172,13 @@ class ProgramRunner:
         ``flip`` (the image's bottom row at v = 0, upright in uv, as Shadertoy loads images)."""
         flip = flip and kind in ("2d", "rect")
         if isinstance(spec, np.ndarray):
-            return self._upload_array(name, kind, np.ascontiguousarray(spec[::-1]) if flip else spec, srgb)
+            data = np.ascontiguousarray(spec[::-1] if flip else spec)
+            if data.dtype.hasobject:   # no bytes to key it by: refused as any other wrong array
+                return self._upload_array(name, kind, data, srgb)
+            key = (kind, srgb, data.shape, data.dtype.str, hashlib.blake2b(memoryview(data).cast("B")).digest())
+            if key not in self._arrays:
+                self._arrays[key] = self._upload_array(name, kind, data, srgb)
+            return self._arrays[key]
         text = default_texture(name, kind) if spec is None else os.fspath(spec)
         if text.startswith("pattern:") and text.count(":") == 1:
             # A pattern's channel, unless given, follows the sampler's name, as its default does.

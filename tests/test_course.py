@@ -47,3 +47,19 @@ def test_one_pattern_spec_gives_each_sampler_its_own_channel(gpu):
     height = runner.texture("heightMap", "2d", "pattern:bricks", srgb=True)
     assert colour.texture.format.startswith("rgba8") and height.texture.format in ("r32float", "r16float")
     assert runner.texture("heightMap", "2d", "pattern:bricks:height", srgb=True) is height
+
+
+def test_an_array_texture_is_uploaded_once_for_its_content(gpu):
+    """A loop that draws frames with the same numpy texture uploads it once (it was uploaded and
+    its mips rebuilt every frame); a changed array is a new texture; flipping is a new content."""
+    from relief_wgpu.program import ProgramRunner
+
+    runner = ProgramRunner(gpu)
+    image = np.zeros((8, 16, 4), np.uint8)
+    image[:4] = 255
+    first = runner.texture("tex", "2d", image, srgb=False)
+    assert runner.texture("other", "2d", image.copy(), srgb=False) is first
+    assert runner.texture("tex", "2d", image, srgb=True) is not first
+    assert runner.texture("tex", "2d", image, srgb=False, flip=True) is not first
+    image[0, 0] = 7
+    assert runner.texture("tex", "2d", image, srgb=False) is not first
