@@ -102,12 +102,10 @@ class Job:
 def in_job_terms(problem: str) -> str:
     """A scene's error as a job file's author reads it: it names command-line options
     (``--normal-convention dx``), which in a job are the [[scene]] keys; say which."""
-    flags = dict.fromkeys(f for f in re.findall(r"--([a-z][a-z-]*)", problem) if f.replace("-", "_") in SCENE_KEYS)
-    if not flags:
-        return problem
-    keys = ", ".join(f"--{f} is {f.replace('-', '_')}" + (" = true" if SCENE_KEYS[f.replace("-", "_")] == FLAG else "")
-                     for f in flags)
-    return f"{problem} (in a job file's [[scene]]: {keys})"
+    keys = {flag: flag.replace("-", "_") for flag in re.findall(r"--([a-z][a-z-]*)", problem)}
+    named = [f"--{flag} is {key}" + (" = true" if SCENE_KEYS[key] == FLAG else "")
+             for flag, key in keys.items() if key in SCENE_KEYS]
+    return f"{problem} (in a job file's [[scene]]: {', '.join(named)})" if named else problem
 
 
 def failure_lines(failures: list[tuple[str, str]], shown: int = 3) -> list[str]:

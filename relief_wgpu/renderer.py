@@ -66,7 +66,7 @@ MESH_BUDGET = 64 * 1024**2       # vertex and index buffers (displacement grids 
 MESH_PRIMITIVE = {"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"}
 TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer makes one per size)
 PREPASS_BUDGET = 16 * 1024**2    # the depth of deferred passes, per size (4 bytes a pixel)
-SOURCE_FAILURES = 64             # maps that failed to load, remembered
+SOURCE_FAILURES = 64             # maps that failed to load, remembered within a batch
 
 # The aux buffers (DESIGN §3, plus the iteration count) and where each lives: (target, channels).
 AUX_LAYOUT = {"uv": (0, slice(0, 2)), "depth": (0, 2), "normal": (1, slice(0, 3)), "steps": (1, 3)}
