@@ -170,17 +170,25 @@ function shaderModule(file) {
     return modules[file];
 }
 
+// make() (a createRenderPipeline) in a validation scope of its own, popped at once so that no
+// other work lands in it; its error thrown, named by `label`. Modules are made before, outside it.
+async function validated(label, make) {
+    device.pushErrorScope("validation");
+    const made = make();
+    const error = await device.popErrorScope();
+    if (error) throw new Error(`${label}: ${error.message}`);
+    return made;
+}
+
 const pipelines = {};
 // kind: "mesh" (a technique's triangles), "sky" (the skybox), "depth" (a deferred technique's first
 // pass: the vertex stage alone) or "deferred" (its second: a shader over the grid's box).
 async function pipeline(key, vertexFile, fragmentFile, kind) {
     if (!pipelines[key]) {
         const sky = kind === "sky";
-        // The modules first: one that fails throws, and must not leave an error scope open.
         const vertex = await shaderModule(vertexFile);
         const fragment = fragmentFile ? await shaderModule(fragmentFile) : null;
-        device.pushErrorScope("validation");
-        const created = device.createRenderPipeline({
+        pipelines[key] = await validated(`pipeline ${key}`, () => device.createRenderPipeline({
             label: key, layout: kind === "deferred" ? deferredLayout : pipelineLayout,
             vertex: { module: vertex, entryPoint: "main",
                       buffers: kind === "mesh" || kind === "depth" ? [camelCase(manifest.vertexLayout)] : [] },
@@ -188,10 +196,7 @@ async function pipeline(key, vertexFile, fragmentFile, kind) {
             depthStencil: { format: manifest.depthFormat, depthWriteEnabled: !sky, depthCompare: sky ? "always" : "less" },
             fragment: fragment ? { module: fragment, entryPoint: "main", targets: [{ format: manifest.colorFormat }] }
                                : undefined,
-        });
-        const error = await device.popErrorScope();
-        if (error) throw new Error(`pipeline ${key}: ${error.message}`);
-        pipelines[key] = created;
+        }));
     }
     return pipelines[key];
 }
@@ -213,17 +218,14 @@ const program = manifest.program && await (async (entry) => {
     }
     const pipelineLayout = device.createPipelineLayout({ bindGroupLayouts: layouts });
     const [vertex, fragment] = [await shaderModule(entry.vertex), await shaderModule(entry.fragment)];
-    device.pushErrorScope("validation");   // after the modules, which may throw
-    const pipeline = device.createRenderPipeline({
+    const pipeline = await validated(entry.name, () => device.createRenderPipeline({
         label: entry.name, layout: pipelineLayout,
         vertex: { module: vertex, entryPoint: "main", buffers: entry.fullscreen ? [] : [camelCase(entry.vertexLayout)] },
         primitive: { topology: "triangle-list", cullMode: entry.cullMode, frontFace: "ccw" },
         depthStencil: { format: manifest.depthFormat, depthWriteEnabled: entry.depthTest,
                         depthCompare: entry.depthTest ? "less" : "always" },
         fragment: { module: fragment, entryPoint: "main", targets: [{ format: entry.colorFormat }] },
-    });
-    const error = await device.popErrorScope();
-    if (error) throw new Error(`${entry.name}: ${error.message}`);
+    }));
     const mesh = entry.fullscreen ? null : await meshBuffers(entry.mesh);
     return { ...entry, pipeline, mesh, groups: [device.createBindGroup({ layout: layouts[0], entries: blocks }),
                                                device.createBindGroup({ layout: layouts[1], entries: textures })] };
