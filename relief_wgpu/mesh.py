@@ -513,11 +513,7 @@ def grid(n: int) -> Mesh:
     # dP/du = +x everywhere, w = -1: what compute_tangents finds (tested), without its cost (6 s
     # at 1024², where a close view of a large map asks for such a grid).
     tangents = np.tile([1.0, 0.0, 0.0, -1.0], (u.size, 1))
-    mesh = Mesh("grid", positions, normals, uvs, tangents, _grid_indices(n, n))
-    # No two vertices share a position: the displacement is each one's own, without the grouping
-    # (0.4 s at 1024²).
-    object.__setattr__(mesh, "displacement", _readonly(np.concatenate([mesh.normals, mesh.uvs], axis=1)))
-    return mesh
+    return Mesh("grid", positions, normals, uvs, tangents, _grid_indices(n, n))
 
 
 def plane() -> Mesh:
