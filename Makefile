@@ -23,10 +23,13 @@ setup: $(STAMP)
 system-deps:
 	@tools/system-deps.sh
 
+# compileall: as pip compiles a regular install. Where PYTHONDONTWRITEBYTECODE is set, an editable
+# install's modules would otherwise be compiled again by every process (0.15 s of a cold render).
 $(STAMP): pyproject.toml tools/system-deps.sh
 	@tools/system-deps.sh
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --disable-pip-version-check -e '.[test,gui,ray,exr]'
+	$(BIN)/python -m compileall -q relief_wgpu
 	npm install --silent --no-fund --no-audit --prefix $(VENV)/web $(NAGA_WASM)
 	touch $(STAMP)
 

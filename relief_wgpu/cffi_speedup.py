@@ -1,4 +1,4 @@
-"""A faster cffi type parse, for the cold start of every process.
+"""A faster cffi parse, for the cold start of every process.
 
 wgpu-py allocates every descriptor with ``ffi.new("WGPUXxx *")``; cffi parses each such type
 string once per process, and each parse hands pycparser a ``typedef int NAME;`` line for every
@@ -7,16 +7,31 @@ the 1.7 s of a cold ``relief-wgpu render`` on lavapipe went there (measured). py
 typedef lines only for the names the string uses, so here a short type string is parsed with
 just those: the same AST, a fraction of the text.
 
+The header itself (``ffi.cdef`` of wgpu.h, 108 kB) is parsed once per process too, 0.3 s of
+pycparser. Its AST does not change while the header, the typedefs already declared and the
+cffi and pycparser versions do not, so it is kept in relief-wgpu's cache folder
+(``cffi/<key>.pickle``, written atomically) and read back in a fifth of that time. The
+folder is the user's own, like the maps cached beside it; an entry that cannot be read is
+parsed again and replaced.
+
 Applied only to the cffi versions whose parser has the internals this relies on (``Parser._parse``
 reading ``Parser._declarations``); anything else leaves cffi as it is.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import os
+import pickle
 import re
+import sys
+import tempfile
+from pathlib import Path
 
 _WORD = re.compile(r"[A-Za-z_]\w*")
 SHORT = 512   # type strings are short; whole cdef sources are left alone
+CACHED = 16_384   # sources this long are headers worth keeping parsed on disk
 
 
 def install() -> bool:
@@ -35,7 +50,11 @@ def install() -> bool:
 
     def parse(self, csource):
         declarations = getattr(self, "_declarations", None)
-        if len(csource) > SHORT or not isinstance(declarations, dict):
+        if not isinstance(declarations, dict):
+            return original(self, csource)
+        if len(csource) >= CACHED:
+            return _parse_through_cache(self, csource, original)
+        if len(csource) > SHORT:
             return original(self, csource)
         # _parse reads only the typedef names among the declarations' keys
         keys = (f"typedef {word}" for word in set(_WORD.findall(csource)))
@@ -49,3 +68,50 @@ def install() -> bool:
     parse.original = original
     parser._parse = parse
     return True
+
+
+def parsed_path(csource: str, typedefs: list[str]) -> Path:
+    """Where the parse of ``csource`` is kept, given the typedef names declared before it (they
+    change how pycparser reads it) and the versions of everything that shapes the AST."""
+    import cffi
+    import pycparser
+
+    from .shaders import cache_dir
+
+    digest = hashlib.sha256()
+    for part in (cffi.__version__, pycparser.__version__, sys.version, *sorted(typedefs), csource):
+        digest.update(part.encode() + b"\0")
+    return cache_dir() / "cffi" / f"{digest.hexdigest()}.pickle"
+
+
+def _parse_through_cache(parser, csource: str, original):
+    typedefs = [name for name in parser._declarations if name.startswith("typedef ")]
+    path = parsed_path(csource, typedefs)
+    try:
+        with open(path, "rb") as f:
+            result = pickle.load(f)
+        if isinstance(result, tuple) and len(result) == 3 and isinstance(result[2], str):
+            return result
+    except Exception:  # missing, or damaged (cut short by a killed process): parsed and replaced below
+        pass
+    result = original(parser, csource)
+    _keep(path, result)
+    return result
+
+
+def _keep(path: Path, result: object) -> None:
+    """Write ``result`` at ``path`` atomically; a cache that cannot be written is no error."""
+    tmp = None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "wb") as f:
+            pickle.dump(result, f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, path)
+        tmp = None
+    except Exception:  # unpicklable nodes or a read-only cache: parsed each time
+        pass
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.remove(tmp)

@@ -9,6 +9,7 @@ into place, so a failed or interrupted write never leaves a partial output.
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import re
 import socket
@@ -18,7 +19,6 @@ import warnings
 from collections.abc import Callable, Collection
 from pathlib import Path
 
-import imageio.v3 as iio
 import numpy as np
 
 from relief_wgpu.errors import ImageError, ParameterError, ReliefError
@@ -99,16 +99,21 @@ def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
             warnings.simplefilter("ignore", DeprecationWarning)
             if _is_exr(p):
                 data = _read_exr(p, label)
+            elif _is_deep_colour_png(p):
+                data = _read_deep_png(p)
             else:
-                data = _read_deep_png(p) if _is_deep_colour_png(p) else iio.imread(p)
+                # imported here, not above: imageio is 40 ms of every cold start, and a render of the
+                # built-in maps reads no image
+                import imageio.v3 as iio
+
+                data = iio.imread(p)
     except ImageError:
         raise
     except PermissionError as exc:
         raise ImageError(f"{label} is not readable (permission denied): check its permissions") from exc
     except Exception as exc:
         # Pillow refuses huge images before decoding them; say "too large"
-        # rather than "corrupt". Matched by name: PIL is imageio's dependency,
-        # not ours.
+        # rather than "corrupt" (matched by name: PIL is imported only by the read).
         if type(exc).__name__ == "DecompressionBombError":
             raise ImageError(
                 f"{label} is too large to decode: downscale it to at most {max_size} pixels per side"
@@ -189,6 +194,8 @@ def image_size(path: PathLike) -> tuple[int, int] | None:
         except Exception:  # no reader or a bad header: the full read reports it properly
             return None
     try:
+        import imageio.v3 as iio
+
         shape = iio.improps(path).shape
     except Exception:  # any reader error: the full read reports it properly
         return None
@@ -446,10 +453,14 @@ def save_png(path: PathLike, image: np.ndarray) -> None:
         raise ParameterError(f"save_png needs shape (H, W), (H, W, 3) or (H, W, 4), got {arr.shape}")
     if arr.shape[0] == 0 or arr.shape[1] == 0:
         raise ParameterError(f"save_png got an empty image of shape {arr.shape}")
-    # Encoded in memory and written with a plain file: imageio's own file handle, closed late on a
-    # full disk, would print "Exception ignored ... OSError 28" after the clean message.
-    data = iio.imwrite("<bytes>", np.ascontiguousarray(arr), extension=".png")
-    atomic_write(path, ".png", lambda tmp: Path(tmp).write_bytes(data))
+    # Pillow itself, the PNG writer behind imageio's, without the 50 ms of plugin look-up imageio
+    # adds to a cold start. Encoded in memory and written with a plain file: a file handle closed
+    # late on a full disk would print "Exception ignored ... OSError 28" after the clean message.
+    from PIL import Image
+
+    encoded = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(arr)).save(encoded, format="PNG")
+    atomic_write(path, ".png", lambda tmp: Path(tmp).write_bytes(encoded.getvalue()))
 
 
 def save_npz(path: PathLike, **arrays: np.ndarray) -> None:

@@ -280,6 +280,50 @@ def test_the_faster_cffi_type_parse_gives_the_same_types():
     assert quick == plain
 
 
+def _layout(ffi) -> list:
+    """Every type an FFI declares, with each struct's size and fields: what a cached parse must keep."""
+    typedefs, structs, unions = ffi.list_types()
+    layout = [(name, ffi.getctype(name)) for name in typedefs]
+    for name in structs:
+        ctype = ffi.typeof(f"struct {name}")
+        if ctype.fields is None:   # opaque (the handles)
+            layout.append(name)
+        else:
+            layout.append((name, ffi.sizeof(ctype), [(f, t.type.cname, t.offset) for f, t in ctype.fields]))
+    return layout + sorted(unions)
+
+
+def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(tmp_path, monkeypatch):
+    import cffi
+    from cffi import cparser
+    from wgpu.backends.wgpu_native._ffi import get_wgpu_header
+
+    from relief_wgpu.cffi_speedup import install, parsed_path
+
+    assert install()
+    monkeypatch.setenv("RELIEF_WGPU_CACHE", str(tmp_path))
+    header = get_wgpu_header()
+    first = cffi.FFI()
+    first.cdef(header)
+    kept = parsed_path(header, [])
+    assert kept.is_file() and [p.name for p in kept.parent.iterdir()] == [kept.name]
+
+    def no_parser():
+        raise AssertionError("the header was parsed again")
+
+    with monkeypatch.context() as m:
+        m.setattr(cparser, "_get_parser", no_parser)
+        second = cffi.FFI()
+        second.cdef(header)
+    assert _layout(second) == _layout(first)
+
+    kept.write_bytes(kept.read_bytes()[:1000])   # cut short, as by a killed process
+    third = cffi.FFI()
+    third.cdef(header)
+    assert _layout(third) == _layout(first)
+    assert kept.stat().st_size > 100_000   # parsed again and replaced
+
+
 def test_sigterm_during_a_render_exits_143_and_leaves_nothing(tmp_path):
     import signal
     import time

@@ -172,7 +172,7 @@ def test_zero_sized_image(tmp_path: Path, loader, shape, monkeypatch) -> None:
     # No common writer produces a 0-pixel image, so the reader is stubbed.
     path = tmp_path / "nothing.png"
     path.write_bytes(b"placeholder")
-    monkeypatch.setattr(images.iio, "imread", lambda *a, **k: np.zeros(shape, np.uint8))
+    monkeypatch.setattr(iio, "imread", lambda *a, **k: np.zeros(shape, np.uint8))
     with pytest.raises(ImageError, match=r"nothing\.png.*empty"):
         loader(path)
 
@@ -190,7 +190,7 @@ def test_stack_of_images(tmp_path: Path, loader) -> None:
 def test_too_many_dims(tmp_path: Path, loader, monkeypatch) -> None:
     path = tmp_path / "vol.png"
     path.write_bytes(b"placeholder")
-    monkeypatch.setattr(images.iio, "imread", lambda *a, **k: np.zeros((2, 3, 4, 4), np.uint8))
+    monkeypatch.setattr(iio, "imread", lambda *a, **k: np.zeros((2, 3, 4, 4), np.uint8))
     with pytest.raises(ImageError, match=r"vol\.png.*4 dimensions"):
         loader(path)
 
