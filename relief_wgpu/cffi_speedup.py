@@ -10,9 +10,9 @@ just those: the same AST, a fraction of the text.
 The header itself (``ffi.cdef`` of wgpu.h, 108 kB) is parsed once per process too, 0.3 s of
 pycparser. Its AST does not change while the header, the typedefs already declared and the
 cffi and pycparser versions do not, so it is kept in relief-wgpu's cache folder
-(``cffi/<key>.pickle``, written atomically) and read back in a fifth of that time. The
-folder is the user's own, like the maps cached beside it; an entry that cannot be read is
-parsed again and replaced.
+(``cffi/<key>.pickle``, written atomically) and read back in a fifth of that time. Only an
+entry this user owns and no one else can write is read (a pickle runs code as it loads); one
+that cannot be read is parsed again and replaced.
 
 Applied only to the cffi versions whose parser has the internals this relies on (``Parser._parse``
 reading ``Parser._declarations``); anything else leaves cffi as it is.
@@ -89,14 +89,23 @@ def _parse_through_cache(parser, csource: str, original):
     path = parsed_path(csource, typedefs)
     try:
         with open(path, "rb") as f:
-            result = pickle.load(f)
-        if isinstance(result, tuple) and len(result) == 3 and isinstance(result[2], str):
-            return result
+            # A pickle runs code as it loads: only one this user wrote (the cache may be a
+            # shared folder's, RELIEF_WGPU_CACHE), which no one else may have changed.
+            status = os.fstat(f.fileno())
+            if status.st_uid == _uid() and not status.st_mode & 0o022:
+                result = pickle.load(f)
+                if isinstance(result, tuple) and len(result) == 3 and isinstance(result[2], str):
+                    return result
     except Exception:  # missing, or damaged (cut short by a killed process): parsed and replaced below
         pass
     result = original(parser, csource)
     _keep(path, result)
     return result
+
+
+def _uid() -> int:
+    getuid = getattr(os, "getuid", None)   # not on Windows, whose files report st_uid 0
+    return getuid() if getuid else 0
 
 
 def _keep(path: Path, result: object) -> None:

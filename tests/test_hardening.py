@@ -323,6 +323,14 @@ def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(
     assert _layout(third) == _layout(first)
     assert kept.stat().st_size > 100_000   # parsed again and replaced
 
+    kept.chmod(0o666)   # others could have written it: not loaded (a pickle runs code), parsed again
+    parses = []
+    real_parser = cparser._get_parser
+    with monkeypatch.context() as m:
+        m.setattr(cparser, "_get_parser", lambda: parses.append(1) or real_parser())
+        cffi.FFI().cdef(header)
+    assert parses == [1] and not kept.stat().st_mode & 0o022
+
 
 def test_sigterm_during_a_render_exits_143_and_leaves_nothing(tmp_path):
     import signal
