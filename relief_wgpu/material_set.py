@@ -43,7 +43,11 @@ _KIND_WORDS: dict[tuple[str, ...], str] = {
     ("ambient", "occlusion"): "ao",
     **{(w,): "metallic" for w in ("metallic", "metalness", "metal")},
 }
-_CONVENTION_WORDS = {"gl": "gl", "ogl": "gl", "opengl": "gl", "dx": "dx", "directx": "dx"}
+_CONVENTION_WORDS: dict[tuple[str, ...], str] = {
+    **{(w,): "gl" for w in ("gl", "ogl", "opengl")}, **{(w,): "dx" for w in ("dx", "directx")},
+    # as camelCase splits Substance's "Normal_OpenGL" and "Normal_DirectX"
+    ("open", "gl"): "gl", ("direct", "x"): "dx",
+}
 # AO / roughness / metal in one image's channels, a letter per channel (r, g, b).
 _PACKED_WORDS = {"arm", "orm", "rma", "mra"}
 _PACKED_LETTERS = {"a": "ao", "o": "ao", "r": "roughness", "m": "metallic"}
@@ -68,13 +72,18 @@ def name_words(stem: str) -> list[str]:
     return [w for w in _tokens(stem) if not _NOISE.match(w)]
 
 
+def _named_at_end(words: list[str], names: dict[tuple[str, ...], str]) -> tuple[str, int] | None:
+    """(what ``names`` says, how many words name it) of the words' end, or None."""
+    for length in (2, 1):
+        named = names.get(tuple(words[-length:])) if len(words) >= length else None
+        if named:
+            return named, length
+    return None
+
+
 def _kind_at_end(words: list[str]) -> tuple[str, int] | None:
     """(map kind, how many words name it) of the words' end, or None."""
-    for length in (2, 1):
-        kind = _KIND_WORDS.get(tuple(words[-length:])) if len(words) >= length else None
-        if kind:
-            return kind, length
-    return None
+    return _named_at_end(words, _KIND_WORDS)
 
 
 _SURFACE_KINDS = {"roughness", "ao", "metallic"}   # the maps a packed image holds
@@ -93,12 +102,12 @@ def classify(path: Path, base: tuple[str, ...] = ()) -> tuple[str, str | None] |
         words = words[len(base):]
     if words and words[-1] in _PACKED_WORDS:
         return PACKED, None
-    convention = None
-    if words and words[-1] in _CONVENTION_WORDS:
-        convention = _CONVENTION_WORDS[words[-1]]
-        words = words[:-1]
+    convention = _named_at_end(words, _CONVENTION_WORDS)
+    if convention is not None:
+        words = words[:-convention[1]]
         if not words or _KIND_WORDS.get((words[-1],)) != "normal":
             return None  # "_gl" after anything but a normal map's word
+        convention = convention[0]
     last = _kind_at_end(words)
     if last is None:
         return None
@@ -297,8 +306,9 @@ def _packed_maps(folder: Path, packed: list[Path], chosen: dict[str, Path],
 def _base_words(path: Path) -> tuple[str, ...]:
     """A classified file's name without its map word(s) and convention: what its set is called."""
     words = name_words(path.stem)
-    if words and words[-1] in _CONVENTION_WORDS:
-        words = words[:-1]
+    convention = _named_at_end(words, _CONVENTION_WORDS)
+    if convention is not None:
+        words = words[:-convention[1]]
     kind = _kind_at_end(words)
     return tuple(words[:-kind[1]] if kind else words)
 
@@ -341,6 +351,10 @@ def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
     named = data.get("normal_convention")
     if named is not None and named not in NORMAL_CONVENTIONS:
         raise ParameterError(f"material file '{path}': normal_convention must be \"gl\" or \"dx\" (got {named!r})")
+    for key, kind in (("invert", "height"), ("normal_convention", "normal")):
+        if data.get(key) not in (None, False) and kind not in maps:
+            raise ParameterError(f"material file '{path}': {key} is about the {kind} map, and it names none: "
+                                 f"add {kind} = \"FILE\" or leave {key} out")
     normal_convention = convention or named
     if "normal" in maps and normal_convention is None:
         classified = classify(maps["normal"])

@@ -159,8 +159,12 @@ class Scene:
             if self.height is not None or self.albedo is not None:
                 raise ParameterError("--material brings its own height and albedo maps: give --material, or "
                                      "--height/--albedo, not both")
-            if self.material_set().height is None and self.height_invert:   # the files must be there and decided
+            material = self.material_set()   # the files must be there and decided
+            if material.height is None and self.height_invert:
                 raise ParameterError(f"--height-invert: the material '{self.material}' has no height map to invert")
+            if material.normal is None and self.normal_convention is not None:
+                raise ParameterError(f"--normal-convention: the material '{self.material}' has no normal map "
+                                     "(a file named *_normal, *_nor or *_nrm: docs/materials.md)")
         elif self.normal_convention is not None:
             raise ParameterError("--normal-convention says how a material's normal map is stored: give the "
                                  "material with --material DIR or FILE.toml")

@@ -124,6 +124,9 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("rusty_metal_nor_gl_2k.exr", ("normal", "gl")),            # surface maps pack (all of a set named
     ("SheetMetal_BaseColor.png", ("albedo", None)),             # so were ignored, a flat grey plane)
     ("painted_metal_normal_dx.png", ("normal", "dx")),
+    ("Wall_Normal_OpenGL.png", ("normal", "gl")),      # Substance Painter's export names, which
+    ("Wall_Normal_DirectX.png", ("normal", "dx")),     # camelCase splits into two words
+    ("Wall_BaseColor_OpenGL.png", None),
     ("notes_gl.png", None),                  # a convention word after something that is no normal map
     ("bricks2.jpg", None),
 ])
@@ -266,6 +269,22 @@ def test_material_excludes_height_and_albedo_and_convention_needs_a_material(tmp
         Scene(material=str(folder), albedo=str(folder / "a_disp.png")).validated()
     with pytest.raises(ParameterError, match="--normal-convention"):
         Scene(normal_convention="gl").validated()
+    # A convention for a set without a normal map (one whose normal map went unrecognised) would
+    # be dropped unseen, with the normals derived from the height instead.
+    with pytest.raises(ParameterError, match=r"--normal-convention: the material .* has no normal map"):
+        Scene(material=str(folder), normal_convention="gl").validated()
+
+
+def test_a_material_file_refuses_what_is_about_a_map_it_does_not_name(tmp_path):
+    write_set(tmp_path, {"height": "h.png", "normal": "n.png"})
+    toml = tmp_path / "m.toml"
+    for text, match in (('normal = "n.png"\ninvert = true\n', "invert is about the height map"),
+                        ('height = "h.png"\nnormal_convention = "gl"\n', "normal_convention is about the normal")):
+        toml.write_text(text)
+        with pytest.raises(ParameterError, match=match):
+            find_material(toml)
+    toml.write_text('normal = "n.png"\nnormal_convention = "gl"\ninvert = false\n')
+    assert find_material(toml).normal_convention == "gl"
 
 
 # -- what the maps do in the image -------------------------------------------------------------
