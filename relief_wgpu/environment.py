@@ -210,6 +210,7 @@ class EquirectToCube:
 
 def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:
     """An equirectangular image (2:1; 8/16-bit sRGB or float linear) as (6, size, size, 3) linear faces."""
+    images.check_colour_model(path, f"environment image '{path}'")
     try:
         import imageio.v3 as iio
 

@@ -52,6 +52,26 @@ def _read_deep_png(path: Path) -> np.ndarray:
     return imagecodecs.png_decode(path.read_bytes())
 
 
+# Pillow modes whose channels are not RGB(A) or grey: read as they are, a CMYK JPEG's four
+# channels would pass for RGBA (a red albedo rendered cyan, a height map as its K channel).
+_FOREIGN_COLOUR_MODELS = {"CMYK": "CMYK", "LAB": "CIELAB", "HSV": "HSV", "YCbCr": "YCbCr"}
+
+
+def check_colour_model(path: Path, label: str) -> None:
+    """ImageError for an image stored in another colour model than RGB or grey (read from its header
+    by Pillow; files Pillow cannot open are left to the reader)."""
+    try:
+        from PIL import Image
+
+        with Image.open(path) as image:
+            mode = image.mode
+    except Exception:
+        return
+    if mode in _FOREIGN_COLOUR_MODELS:
+        raise ImageError(f"{label} is stored as {_FOREIGN_COLOUR_MODELS[mode]}, not RGB or grey: converting it "
+                         "needs its colour profile, which only an image editor applies; save it as RGB (sRGB)")
+
+
 def _is_exr(path: Path) -> bool:
     try:
         with open(path, "rb") as f:
@@ -102,6 +122,7 @@ def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
             elif _is_deep_colour_png(p):
                 data = _read_deep_png(p)
             else:
+                check_colour_model(p, label)
                 # imported here, not above: imageio is 40 ms of every cold start, and a render of the
                 # built-in maps reads no image
                 import imageio.v3 as iio

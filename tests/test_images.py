@@ -149,6 +149,21 @@ def test_corrupt_file(tmp_path: Path, loader) -> None:
 
 
 @pytest.mark.parametrize("loader", LOADERS)
+@pytest.mark.parametrize(("mode", "suffix", "model"), [("CMYK", ".jpg", "CMYK"), ("CMYK", ".tif", "CMYK"),
+                                                      ("LAB", ".tif", "CIELAB")])
+def test_an_image_in_another_colour_model_stops(tmp_path: Path, loader, mode, suffix, model) -> None:
+    """Read as they are, a CMYK image's four channels would pass for RGBA: a red albedo cyan."""
+    from PIL import Image
+
+    path = tmp_path / f"print{suffix}"
+    rgb = np.zeros((16, 16, 3), np.uint8)
+    rgb[..., 0] = 220
+    Image.fromarray(rgb).convert(mode).save(path)
+    with pytest.raises(ImageError, match=rf"print\{suffix}' is stored as {model}, not RGB or grey.*save it as RGB"):
+        loader(path)
+
+
+@pytest.mark.parametrize("loader", LOADERS)
 def test_truncated_png(tmp_path: Path, loader) -> None:
     good = tmp_path / "good.png"
     iio.imwrite(good, np.random.default_rng(1).integers(0, 256, (64, 64), dtype=np.uint8))
