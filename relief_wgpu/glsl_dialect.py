@@ -18,8 +18,9 @@ What a desktop GL program has and WebGPU lacks, and what becomes of it:
   and the tangent's handedness); varyings get locations in the vertex
   stage's order and are matched by name, with their types, in the fragment stage.
 * ``gl_FragColor``, ``gl_FragData[0]`` and user outputs of any float type write location 0;
-  ``gl_FragCoord`` keeps GL's lower-left origin; clip-space z is mapped from GL's [-1, 1] to
-  WebGPU's [0, 1] after the user's ``main``; ``texture2D``-style calls become ``texture``.
+  ``gl_FragCoord`` keeps GL's lower-left origin, and ``dFdy`` GL's upward y; clip-space z is
+  mapped from GL's [-1, 1] to WebGPU's [0, 1] after the user's ``main``; ``texture2D``-style
+  calls become ``texture``.
 * ``double``/``dvec``/``dmat`` are computed in float (with a warning); ``subroutine`` types become
   a switch on a selector uniform; Shadertoy's ``mainImage`` gets a ``main``.
 
@@ -237,6 +238,12 @@ vec4 relief_rect_proj(texture2D t, sampler s, vec3 p) { return relief_rect(t, s,
 vec4 relief_rect_proj(texture2D t, sampler s, vec4 p) { return relief_rect(t, s, p.xy / p.w); }"""
 
 
+def _y_derivative_helpers(names: set[str]) -> str:
+    """GL's ``dFdy`` (and kin) in a framebuffer whose y runs down: the same derivative, negated."""
+    return "\n".join(f"{t} relief_{name}({t} v) {{ return -{name}(v); }}"
+                     for name in sorted(names) for t in ("float", "vec2", "vec3", "vec4"))
+
+
 def _assemble(stage: Stage, body: list[Token], locations: dict[str, tuple[int, str]], program: ProgramState) -> Source:
     interface = program.interface
     anchor = Token("pp", "", DIALECT, 1, 1)
@@ -262,6 +269,8 @@ def _assemble(stage: Stage, body: list[Token], locations: dict[str, tuple[int, s
             interface.uniforms["frag"].append(Uniform(Field("vec2", "relief_viewport"), DIALECT, implicit=True))
     if program.uses_rect:
         header += synthetic(RECT_HELPERS, 10)
+    if stage.stage == "frag" and program.y_derivatives:
+        header += synthetic(_y_derivative_helpers(program.y_derivatives), 20)
     declared: set[str] = set()   # each mesh attribute once, however many inputs read it
     for attribute, type_name, name, _, token in stage.inputs if stage.stage == "vert" else []:
         for source in attribute_sources(attribute):

@@ -74,6 +74,7 @@ class ProgramState:
         self.interface = Interface()
         self.subroutine_functions: dict[tuple[str, str], list[str]] = {}
         self.uses_rect = False
+        self.y_derivatives: set[str] = set()   # dFdy and its kin the fragment stage calls
         self.varying_names: dict[str, str] = {}   # flattened interface block member -> Block.member
         self._texture_where: dict[str, tuple[str, str]] = {}
 

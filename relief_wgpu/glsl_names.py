@@ -40,6 +40,9 @@ LEGACY_CALLS = {
     **{f"texture{d}ProjLod": "textureProjLod" for d in ("1D", "2D", "3D")},
     **{f"texture{d}Grad": "textureGrad" for d in ("1D", "2D", "3D", "Cube")},
 }
+# GL's window y runs up, the framebuffer's down: a y derivative changes sign (the dialect's
+# relief_dFdy helpers), so dFdy(gl_FragCoord.y) is 1 as in GL and normals from cross(dFdx, dFdy) face out.
+Y_DERIVATIVES = {name: f"relief_{name}" for name in ("dFdy", "dFdyFine", "dFdyCoarse")}
 RECT_CALLS = {"texture", "texture2DRect", "textureProj", "texture2DRectProj", "textureSize", "texelFetch"}
 
 QUALIFIERS = {"uniform", "in", "out", "inout", "attribute", "varying", "const", "buffer", "shared", "flat", "smooth",

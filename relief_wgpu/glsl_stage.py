@@ -30,6 +30,7 @@ from .glsl_names import (
     SAMPLERS,
     TEXTURE_TYPE,
     UNSUPPORTED_OPAQUE,
+    Y_DERIVATIVES,
     attribute_for,
     attribute_sources,
     safe,
@@ -495,6 +496,9 @@ class Stage:
                     out.append(t.becomes(f"{COMBINED[kind]}({texture_name(t.text)}, {sampler_name(t.text)})"))
             elif after is not None and after.text == "(" and t.text in LEGACY_CALLS:
                 out.append(t.becomes(LEGACY_CALLS[t.text]))
+            elif after is not None and after.text == "(" and t.text in Y_DERIVATIVES and self.stage == "frag":
+                self.program.y_derivatives.add(t.text)
+                out.append(t.becomes(Y_DERIVATIVES[t.text]))
             elif after is not None and after.text == "(" and re.match(r"^shadow\d", t.text):
                 raise ShaderError(f"{t.where()}: {t.text}() (depth-comparison lookups) is not supported")
             elif after is not None and after.text == "(" and t.text in ("texture2DRect", "texture2DRectProj"):

@@ -221,7 +221,7 @@ def _user_names(message: str) -> str:
     """A compiler's message with the course dialect's generated names put back as the user wrote them."""
     message = re.sub(r"\brelief_(?:tex|smp)_(\w+)", r"\1", message)
     for generated, original in (("relief_main", "main"), ("relief_FragColor", "gl_FragColor"),
-                                ("relief_FragCoord", "gl_FragCoord")):
+                                ("relief_FragCoord", "gl_FragCoord"), ("relief_(dFdy\\w*)", r"\1")):
         message = re.sub(rf"\b{generated}\b", original, message)
     return message
 

@@ -55,6 +55,19 @@ def test_shadertoy_fragcoord_counts_from_the_bottom(gpu):
     assert_close(draw(gpu, "shadertoy_uv.frag"), np.round(expected))
 
 
+def test_y_derivatives_run_up_the_window_as_in_gl(gpu):
+    """The framebuffer's y runs down; GL's dFdy is along its window y, which runs up."""
+    assert_close(draw(gpu, "derivatives.frag"), np.array([191, 191, 191, 255]))
+    # Normals of the flat faces from the derivatives of the eye-space point face the eye.
+    vertex = ("varying vec3 ep;\nvoid main() { ep = (gl_ModelViewMatrix * gl_Vertex).xyz; "
+              "gl_Position = ftransform(); }\n")
+    fragment = ("varying vec3 ep;\nvoid main() { gl_FragColor = vec4(normalize(cross(dFdx(ep), dFdy(ep))) * 0.5 + 0.5, "
+                "1.0); }\n")
+    image = draw(gpu, vertex, fragment, mesh="sphere", camera=Camera(eye=(0.0, 0.0, 3.0), width=SIZE, height=SIZE))
+    centre, top, left = image[SIZE // 2, SIZE // 2], image[SIZE // 2 - 12, SIZE // 2], image[SIZE // 2, SIZE // 2 - 12]
+    assert centre[2] > 250 and top[1] > 200 and left[0] < 50
+
+
 def test_glslviewer_varyings_resolution_and_time(gpu):
     x, y = pixel_centres(SIZE)
     expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, 127.5)], -1)
