@@ -5,7 +5,8 @@ validated, before anything renders: a mistake is one ParameterError naming ``fil
 One Renderer serves the whole job, so the device, shaders, pipelines and maps are made once.
 Rendering and readback run on the calling thread while PNG encoding runs on worker threads.
 An item is complete when all its files are: its npz is written before its PNG, each atomically,
-so ``--resume`` (which skips items whose files all exist) repairs an interrupted run; stale
+so ``--resume`` (which skips items whose files all exist, of the job's size and aux buffers)
+repairs an interrupted run; stale
 temporary files are removed when a run starts. A failing item is reported at the end and makes
 the exit status 1 without stopping the others.
 
@@ -258,9 +259,22 @@ def prepare_output(job: Job) -> None:
         images.remove_stale_temporaries(folder)
 
 
-def item_done(item: Item, aux: tuple[str, ...]) -> bool:
-    """Whether every file of ``item`` exists (its npz when the job has aux buffers, then its PNG)."""
-    return item.path.is_file() and (not aux or item.path.with_suffix(".npz").is_file())
+def item_state(item: Item, aux: tuple[str, ...]) -> str:
+    """"done" when ``item``'s files are all there and are this job's (its PNG the camera's size and,
+    when the job has aux buffers, its npz holding exactly those); "stale" when its PNG is there but
+    they are not (the job was edited since: another size or aux set); else "missing"."""
+    if not item.path.is_file():
+        return "missing"
+    camera = item.scene.camera
+    if images.image_size(item.path) != (camera.width, camera.height):
+        return "stale"
+    if not aux:
+        return "done"
+    try:
+        with np.load(item.path.with_suffix(".npz")) as saved:   # the archive's directory, not its arrays
+            return "done" if set(saved.files) == set(aux) else "stale"
+    except Exception:   # missing, cut short or not an npz: rendered again
+        return "stale"
 
 
 @dataclass
@@ -269,6 +283,7 @@ class Report:
 
     written: int = 0
     skipped: int = 0
+    stale: int = 0   # of the items rendered, those whose files were another run's (item_state)
     failures: list[tuple[str, str]] = field(default_factory=list)
     seconds: float = 0.0
 
@@ -349,14 +364,16 @@ def write_item(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> 
 
 
 def items_to_render(job: Job, report: Report, progress: Progress, resume: bool) -> list[tuple[int, Item]]:
-    """(index, item) of the job's items to render: with ``resume``, those whose files all exist
-    are counted as skipped instead."""
+    """(index, item) of the job's items to render: with ``resume``, those whose files are all there
+    and are this job's are counted as skipped instead."""
     todo = []
     for index, item in enumerate(job.items):
-        if resume and item_done(item, job.aux):
+        state = item_state(item, job.aux) if resume else "missing"
+        if state == "done":
             report.skipped += 1
             progress.step(f"skip {item.path.name}")
         else:
+            report.stale += state == "stale"
             todo.append((index, item))
     return todo
 

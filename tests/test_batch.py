@@ -63,6 +63,24 @@ def test_resume_skips_what_exists(tmp_path, renderer):
     assert report.written == 1 and report.skipped == 5
 
 
+def test_resume_renders_again_what_an_edited_job_asks_for_differently(tmp_path, renderer):
+    """Files of another size or aux set are another job's: resuming the edited one replaces them."""
+    out = tmp_path / "out"
+    text = JOB.format(out=out).replace("gif = true", "gif = false")
+    run_job(load_job(write_job(tmp_path, text)), renderer, quiet=True)
+    more_aux = load_job(write_job(tmp_path, text.replace('aux = ["uv"]', 'aux = ["uv", "depth"]')))
+    report = run_job(more_aux, renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped, report.stale) == (6, 0, 6)
+    assert set(np.load(out / "bricks-relief-000.npz").files) == {"uv", "depth"}
+    bigger = load_job(write_job(tmp_path, text.replace('aux = ["uv"]', 'aux = ["uv", "depth"]')
+                                .replace("size = 32", "size = 40")))
+    report = run_job(bigger, renderer, resume=True, quiet=True)
+    assert (report.written, report.stale) == (6, 6) and iio.imread(out / "bricks-relief-000.png").shape == (40, 40, 4)
+    (out / "bricks-normal-001.npz").write_bytes(b"not an npz")
+    report = run_job(bigger, renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped, report.stale) == (1, 5, 1)
+
+
 def test_one_failing_item_does_not_stop_the_others(tmp_path, capsys):
     out = tmp_path / "out"
     (tmp_path / "corrupt.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")
