@@ -18,6 +18,7 @@ out with it); ``--assemble`` writes the turntables from the PNGs on disk once ev
 from __future__ import annotations
 
 import math
+import os
 import re
 import time
 from collections.abc import Callable
@@ -54,8 +55,8 @@ def _is(value: object, kind: str) -> bool:
         return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     if kind == WHOLE:
         return isinstance(value, int) and not isinstance(value, bool)
-    if kind == TEXT:
-        return isinstance(value, str)
+    if kind == TEXT:   # names and paths: no NUL or other control character
+        return isinstance(value, str) and not any(ord(c) < 32 or ord(c) == 127 for c in value)
     if kind == FLAG:
         return isinstance(value, bool)
     if kind == TABLE:
@@ -74,7 +75,8 @@ def _table(value: object, keys: dict[str, str], source: str, where: str) -> dict
         if key not in keys:
             raise _fail(source, name, f"unknown key; {where or 'the job'} has {', '.join(keys)}")
         if not _is(item, keys[key]):
-            raise _fail(source, name, f"must be {keys[key]} (got {item!r})")
+            also = " without control characters" if keys[key] == TEXT and isinstance(item, str) else ""
+            raise _fail(source, name, f"must be {keys[key]}{also} (got {item!r})")
     return value
 
 
@@ -134,8 +136,7 @@ def _size(value: object, source: str) -> tuple[int, int]:
 
 
 def _vec3(value: object, source: str, key: str) -> tuple[float, float, float]:
-    if (isinstance(value, list) and len(value) == 3 and all(isinstance(v, (int, float)) for v in value)
-            and all(math.isfinite(v) for v in value)):
+    if (isinstance(value, list) and len(value) == 3 and all(_is(v, NUMBER) for v in value)):
         return (float(value[0]), float(value[1]), float(value[2]))
     raise _fail(source, key, f"must be three numbers [x, y, z] (got {value!r})")
 
@@ -157,11 +158,18 @@ def _views(table: dict, source: str) -> list[tuple[float, float, float]]:
     return eyes
 
 
-def _output_path(out_dir: Path, stem: str, source: str) -> Path:
-    path = out_dir / f"{stem}.png"
+NAME_MAX = 255   # bytes in one file name on the usual file systems (ext4, XFS, APFS, NTFS's characters)
+
+
+def _output_path(out_dir: Path, stem: str, source: str, key: str = "output.name", suffix: str = ".png") -> Path:
+    path = out_dir / f"{stem}{suffix}"
     inside = out_dir.resolve()
     if Path(stem).is_absolute() or not path.resolve().is_relative_to(inside):
-        raise _fail(source, "output.name", f"the template gives {stem!r}, which is outside the output folder")
+        raise _fail(source, key, f"puts {stem + suffix!r} outside the output folder")
+    long = next((part for part in path.relative_to(out_dir).parts if len(os.fsencode(part)) > NAME_MAX), None)
+    if long is not None:
+        raise _fail(source, key, f"gives a file name of {len(os.fsencode(long))} bytes ({long[:40]!r}...); file "
+                                 f"systems take {NAME_MAX}: shorten it")
     return path
 
 
@@ -249,7 +257,21 @@ def load_job(path: str | Path) -> Job:
                         f"({first.scene_name}, {first.technique}, view {first.view} and {item.scene_name}, "
                         f"{item.technique}, view {item.view}): use {{scene}}, {{technique}} and {{view}}")
         seen[item.path] = item
+    for scene_name, technique in _turntable_frames(job) if job.gif or job.mp4 else ():
+        for kind in turntable_kinds(job):
+            _output_path(out_dir, turntable_stem(scene_name, technique), source, f"scene[{names[scene_name]}].name",
+                         f".{kind}")
     return job
+
+
+def turntable_kinds(job: Job) -> list[str]:
+    """The turntable formats the job asks for: "gif", "mp4"."""
+    return [kind for kind, wanted in (("gif", job.gif), ("mp4", job.mp4)) if wanted]
+
+
+def turntable_stem(scene_name: str, technique: str) -> str:
+    """The file name, less its suffix, of a scene x technique's turntable in the output folder."""
+    return f"{scene_name}-{technique}"
 
 
 def prepare_output(job: Job) -> None:
@@ -336,7 +358,7 @@ def shard(job: Job, index: int, count: int) -> Job:
 def turntables(job: Job, report: Report) -> None:
     """The job's turntables (GIF and/or MP4 per scene x technique) from the PNGs on disk; a turntable
     with a frame missing is a failure that names the frame."""
-    kinds = [kind for kind, wanted in (("gif", job.gif), ("mp4", job.mp4)) if wanted]
+    kinds = turntable_kinds(job)
     if not kinds:
         return
     import imageio.v3 as iio
@@ -344,7 +366,7 @@ def turntables(job: Job, report: Report) -> None:
     for (scene_name, technique), items in _turntable_frames(job).items():
         missing = [item.path.name for item in items if not item.path.is_file()]
         for kind in kinds:
-            path = job.out_dir / f"{scene_name}-{technique}.{kind}"
+            path = job.out_dir / f"{turntable_stem(scene_name, technique)}.{kind}"
             if missing:
                 report.failures.append((str(path), f"{len(missing)} frame(s) missing ({', '.join(missing[:3])}"
                                                    f"{', ...' if len(missing) > 3 else ''}): render them first"))

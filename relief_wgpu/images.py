@@ -336,11 +336,17 @@ def check_writable(path: PathLike) -> None:
     directory and that its directory exists, is a directory and is writable.
     """
     p = Path(path)
-    if p.is_dir():
+    if "\0" in str(p):
+        raise ImageError(f"cannot write {str(p)!r}: a file name cannot hold a NUL character")
+    try:
+        is_dir = p.is_dir()
+        parent = p.parent
+        while not parent.exists() and parent != parent.parent:  # missing folders are made when writing
+            parent = parent.parent
+    except OSError as exc:   # a name too long for the file system, say
+        raise ImageError(f"cannot write '{p}' ({exc.strerror or exc}): choose another output path") from None
+    if is_dir:
         raise ImageError(f"output '{p}' is a directory: give a file name, e.g. '{p / 'out.png'}'")
-    parent = p.parent
-    while not parent.exists() and parent != parent.parent:  # missing folders are made when writing
-        parent = parent.parent
     if not parent.is_dir():
         raise ImageError(f"cannot write '{p}': '{parent}' is not a directory: choose another output path")
     # os.access is only advisory (root passes it always); the atomic writer

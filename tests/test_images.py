@@ -417,6 +417,10 @@ def test_check_writable(tmp_path: Path) -> None:
         check_writable(afile / "x.png")
     with pytest.raises(ImageError, match="not a directory"):
         check_writable(afile / "deeper" / "x.png")
+    with pytest.raises(ImageError, match=r"File name too long"):   # stat() itself fails: no OSError traceback
+        check_writable(tmp_path / ("x" * 300 + ".png"))
+    with pytest.raises(ImageError, match="NUL"):
+        check_writable(tmp_path / "a\0b.png")
     assert sorted(os.listdir(tmp_path)) == ["afile"]
 
 
