@@ -210,6 +210,9 @@ def load_job(path: str | Path) -> Job:
             get_technique(technique)
         except ReliefError as exc:
             raise _fail(source, "techniques", str(exc)) from None
+    twice = next((t for t in techniques if techniques.count(t) > 1), None)
+    if twice:
+        raise _fail(source, "techniques", f"lists {twice!r} twice: list each once")
     scenes = data.get("scene")
     if not isinstance(scenes, list) or not scenes or not all(isinstance(t, dict) for t in scenes):
         raise _fail(source, "scene", "give at least one [[scene]] table")

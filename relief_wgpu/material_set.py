@@ -272,8 +272,9 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
         raise ImageError(f"material '{folder}' has no map named as asset libraries name them (*_height, *_disp, "
                          f"*_normal, *_albedo, ...: docs/materials.md){hint}")
     depth_named = "height" in chosen and name_words(chosen["height"].stem)[-1] == "depth"
-    if depth_named and not invert:
-        notes.append("(the height file is named *_depth: read as a depth map, white = deep)")
+    if depth_named:
+        notes.append("(the height file is named *_depth: read as a depth map, white = deep"
+                     + ("; --height-invert adds nothing to that)" if invert else ")"))
     return _checked(MaterialSet(folder, invert=invert or depth_named, normal_convention=normal_convention,
                                 channels=channels, notes=tuple(notes), **chosen))
 
@@ -340,7 +341,7 @@ def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
     maps: dict[str, Path] = {}
     for kind in MAP_KINDS:
         if kind in data:
-            if not isinstance(data[kind], str):
+            if not isinstance(data[kind], str) or not data[kind].strip():
                 raise ParameterError(f"material file '{path}': {kind} must be a file name (got {data[kind]!r})")
             maps[kind] = (path.parent / data[kind]).resolve()
     if not maps:

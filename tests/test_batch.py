@@ -190,6 +190,7 @@ BAD_JOBS = [
         (BASE.replace('name = "s"', 'name = "s"\npattern = "bricks"\nmaterial = "mat"'),
          r"\[scene\[0\]\] gives pattern and material: give one of them"),
         (BASE + '[[scene]]\nname = "s"\n', r"\[scene\[1\]\.name\] 's' is also scene\[0\]'s name"),
+        ('techniques = ["relief", "relief"]\n' + BASE, r"\[techniques\] lists 'relief' twice: list each once"),
         ('techniques = ["relief"]\n' + BASE.replace('name = "s"', 'name = "s"\nsubdiv = 64'),
          r"\[scene\[0\]\.subdiv\] no technique of this job uses it \(it is a parameter of displacement\)"),
 ]

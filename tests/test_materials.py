@@ -283,6 +283,9 @@ def test_a_material_file_refuses_what_is_about_a_map_it_does_not_name(tmp_path):
         toml.write_text(text)
         with pytest.raises(ParameterError, match=match):
             find_material(toml)
+    toml.write_text('height = ""\n')
+    with pytest.raises(ParameterError, match="height must be a file name"):
+        find_material(toml)
     toml.write_text('normal = "n.png"\nnormal_convention = "gl"\ninvert = false\n')
     assert find_material(toml).normal_convention == "gl"
 
@@ -300,6 +303,9 @@ def test_an_inverted_depth_map_renders_as_its_height_map(renderer, tmp_path):
     depths = write_set(tmp_path / "d", {"depth": "rock_depth.png"})       # *_depth: inverted by its name
     flagged = write_set(tmp_path / "f", {"depth": "rock_disp.png"})       # a depth map named *_disp
     assert find_material(depths).invert and not find_material(flagged).invert
+    # Inverting a *_depth file again would be the height map: the flag adds nothing, and says so.
+    assert find_material(depths, invert=True).invert
+    assert "--height-invert adds nothing" in find_material(depths, invert=True).describe()
     for technique in ("relief", "maxmip"):
         expected = render(renderer, technique, material=str(heights))
         assert image_difference(render(renderer, technique, material=str(depths)), expected) == (0.0, 0.0)
