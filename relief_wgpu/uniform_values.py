@@ -230,6 +230,14 @@ class _Packer:
                 raise ParameterError(f"uniform {leaf.path}: cannot be negative; got {numbers}")
             if leaf.scalar == "b":
                 numbers = [1.0 if v else 0.0 for v in numbers]
+        # Stored in 32 bits: a value beyond them would wrap, become inf, or stop numpy with a traceback.
+        info = np.finfo(dtype) if leaf.scalar == "f" else np.iinfo(dtype)
+        beyond = [v for v in numbers if not info.min <= v <= info.max]
+        if beyond:
+            kind = {"f": "float", "i": "int", "u": "uint", "b": "bool"}[leaf.scalar]
+            shown = (lambda v: f"{v:g}") if leaf.scalar == "f" else (lambda v: str(int(v)))
+            raise ParameterError(f"uniform {leaf.path}: {shown(beyond[0])} does not fit a 32-bit {kind} "
+                                 f"({shown(info.min)} to {shown(info.max)})")
         for column in range(leaf.columns):
             part = np.array(numbers[column * leaf.rows:(column + 1) * leaf.rows], dtype)
             start = leaf.offset + 16 * column

@@ -113,6 +113,11 @@ def test_uniform_values_are_checked_against_the_declarations(gpu):
         run_program(None, frag, uniforms={"tint": [0, 0, 0], "n": 1.5}, gpu=gpu)
     with pytest.raises(ParameterError, match="not a finite number"):
         run_program(None, frag, uniforms={"tint": [float("nan"), 0, 0]}, gpu=gpu)
+    # 32 bits each: beyond them a value would wrap, turn into inf or stop numpy with a traceback
+    with pytest.raises(ParameterError, match=r"uniform tint: 1e\+40 does not fit a 32-bit float"):
+        run_program(None, frag, uniforms={"tint": [0, 1e40, 0]}, gpu=gpu)
+    with pytest.raises(ParameterError, match=r"uniform n: 3000000000 does not fit a 32-bit int \(-2147483648 to "):
+        run_program(None, frag, uniforms={"tint": [0, 0, 0], "n": 3_000_000_000}, gpu=gpu)
     with pytest.raises(ShaderError, match="projectionMatrix is a well-known uniform of type mat4 or mat3"):
         run_program(None, "uniform vec3 projectionMatrix;\nvoid main() { gl_FragColor = vec4(projectionMatrix, 1); }",
                     gpu=gpu)
