@@ -232,12 +232,13 @@ class _Packer:
                 numbers = [1.0 if v else 0.0 for v in numbers]
         # Stored in 32 bits: a value beyond them would wrap, become inf, or stop numpy with a traceback.
         info = np.finfo(dtype) if leaf.scalar == "f" else np.iinfo(dtype)
-        beyond = [v for v in numbers if not info.min <= v <= info.max]
+        low, high = float(info.min), float(info.max)   # Python floats: no float32 cast to overflow
+        beyond = [v for v in numbers if not low <= v <= high]
         if beyond:
             kind = {"f": "float", "i": "int", "u": "uint", "b": "bool"}[leaf.scalar]
             shown = (lambda v: f"{v:g}") if leaf.scalar == "f" else (lambda v: str(int(v)))
             raise ParameterError(f"uniform {leaf.path}: {shown(beyond[0])} does not fit a 32-bit {kind} "
-                                 f"({shown(info.min)} to {shown(info.max)})")
+                                 f"({shown(low)} to {shown(high)})")
         for column in range(leaf.columns):
             part = np.array(numbers[column * leaf.rows:(column + 1) * leaf.rows], dtype)
             start = leaf.offset + 16 * column
