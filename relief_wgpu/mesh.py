@@ -923,3 +923,15 @@ def make_mesh(spec: str | os.PathLike[str], subdiv: int = GRID_SUBDIV) -> Mesh:
     if name in builders:
         return builders[name]()
     raise MeshError(f"unknown mesh {spec!r}: use one of {', '.join(MESH_NAMES)} or a path to a .obj file")
+
+
+def program_mesh(spec: str | os.PathLike[str]) -> Mesh:
+    """The mesh a user's GLSL program draws (``relief-wgpu glsl --mesh``): :func:`make_mesh`'s,
+    with an OBJ's texture coordinates as its file gives them, as GL hands them to a program
+    (load_obj stores ``1 - v`` for this renderer's textures), and the tangent's handedness with
+    them. The built-in meshes are the same in both."""
+    mesh = make_mesh(spec)
+    if not os.fspath(spec).lower().endswith(".obj"):
+        return mesh
+    return Mesh(mesh.name, mesh.positions, mesh.normals, mesh.uvs * (1.0, -1.0) + (0.0, 1.0),
+                mesh.tangents * (1.0, 1.0, 1.0, -1.0), mesh.indices)

@@ -257,7 +257,7 @@ class ProgramRunner:
     def mesh(self, spec: str) -> GpuMesh:
         """The vertex and index buffers of a mesh name or OBJ path (uploaded once)."""
         if spec not in self._meshes:
-            self._meshes[spec] = GpuMesh(self.gpu, meshes.make_mesh(spec))
+            self._meshes[spec] = GpuMesh(self.gpu, meshes.program_mesh(spec))
         return self._meshes[spec]
 
     # -- drawing -----------------------------------------------------------------------------------

@@ -149,7 +149,8 @@ def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera,
         "name": f"program: {program.fragment.stem}",
         "vertex": "shaders/program.vertex.wgsl", "fragment": "shaders/program.fragment.wgsl",
         "fullscreen": translation.interface.fullscreen,
-        "mesh": None if translation.interface.fullscreen else _mesh_files(out, options.mesh, meshes.GRID_SUBDIV),
+        "mesh": None if translation.interface.fullscreen else _mesh_files(
+            out, f"program-{Path(options.mesh).stem}-{meshes.GRID_SUBDIV}", meshes.program_mesh(options.mesh)),
         "vertexLayout": meshes.vertex_buffer_layout(translation.interface.attributes),
         "bindGroups": [[{k: (int(v) if k == "visibility" else v) for k, v in e.items()} for e in entries]
                        for entries in draw.entries],
@@ -178,9 +179,7 @@ def _features(textures: dict[str, dict], program_entry: dict | None) -> list[str
     return ["float32-filterable"] if formats & FLOAT32_FORMATS else []
 
 
-def _mesh_files(out: Path, spec: str, subdiv: int) -> dict:
-    key = f"{Path(spec).stem}-{subdiv}"
-    mesh = meshes.make_mesh(spec, subdiv)
+def _mesh_files(out: Path, key: str, mesh: meshes.Mesh) -> dict:
     vertices = np.ascontiguousarray(mesh.interleaved, np.float32)
     indices = np.ascontiguousarray(mesh.indices, np.uint32).reshape(-1)
     (out / "maps" / f"mesh-{key}.vertices.bin").write_bytes(vertices.tobytes())
@@ -306,7 +305,7 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
     for draw in draws.values():
         key = f"{Path(draw.mesh).stem}-{draw.subdiv}"
         if key not in mesh_files:
-            mesh_files[key] = _mesh_files(out, draw.mesh, draw.subdiv)
+            mesh_files[key] = _mesh_files(out, key, meshes.make_mesh(draw.mesh, draw.subdiv))
 
     camera = scene.camera
     manifest = {

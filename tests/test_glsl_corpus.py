@@ -68,6 +68,23 @@ def test_y_derivatives_run_up_the_window_as_in_gl(gpu):
     assert centre[2] > 250 and top[1] > 200 and left[0] < 50
 
 
+def test_an_obj_meshs_texture_coordinates_reach_the_program_as_its_file_gives_them(gpu, tmp_path):
+    """GL hands a program the file's vt (v up); the renderer's own loader stores 1 - v for its
+    textures, and the program must not see that."""
+    quad = tmp_path / "quad.obj"
+    quad.write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+                    "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n")
+    vertex = ("varying vec2 st;\nvarying float handed;\nattribute vec4 tangent;\n"
+              "void main() { st = gl_MultiTexCoord0.st; handed = tangent.w; gl_Position = ftransform(); }\n")
+    fragment = ("varying vec2 st;\nvarying float handed;\n"
+                "void main() { gl_FragColor = vec4(st, handed * 0.5 + 0.5, 1.0); }\n")
+    image = draw(gpu, vertex, fragment, mesh=str(quad), camera=Camera(eye=(0.0, 0.0, 3.0), width=SIZE, height=SIZE))
+    near, far = SIZE // 4, SIZE * 3 // 4
+    top_left, bottom_right = image[near, near], image[far, far]
+    assert top_left[0] < 100 < top_left[1] and bottom_right[0] > 155 > bottom_right[1]
+    assert top_left[2] > 250   # dP/dv along +y, as cross(N, T) is: handedness +1
+
+
 def test_glslviewer_varyings_resolution_and_time(gpu):
     x, y = pixel_centres(SIZE)
     expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, 127.5)], -1)

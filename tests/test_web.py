@@ -174,7 +174,7 @@ def test_the_command_line_exports_a_program_with_its_light_mesh_and_a_readable_f
     assert main([*args, "--light", "3,0.5,0"]) == 0
     lit = (out / "maps" / "program-block-0.bin").read_bytes()
     assert np.array([3.0, 0.5, 0.0], np.float32).tobytes() in lit          # lightPosition
-    assert json.loads((out / "manifest.json").read_text())["program"]["mesh"]["key"] == "grid-64"
+    assert json.loads((out / "manifest.json").read_text())["program"]["mesh"]["key"] == "program-grid-64"
     assert out.stat().st_mode & 0o777 == images.new_mode(folder=True)
     assert main(args) == 0
     assert np.array([3.0, 0.5, 0.0], np.float32).tobytes() not in (out / "maps" / "program-block-0.bin").read_bytes()
