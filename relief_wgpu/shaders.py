@@ -353,17 +353,25 @@ def create_module(device: object, source: Source, compiler: str) -> object:
             return device.create_shader_module(label=source.stage, code=source.text)
         except Exception as exc:
             raise naga_error(source, str(exc)) from exc
-    for attempt in range(2):
-        code = spirv(source)
+    cached = _spirv_path(source)
+    from_cache = cached is not None and cached.is_file()
+    try:
+        return device.create_shader_module(label=source.name, code=spirv(source))
+    except Exception as exc:
+        refusal = exc
+    if from_cache:   # a cached file may be damaged: built afresh once, and called damaged only if that helps
+        cached.unlink(missing_ok=True)
         try:
-            return device.create_shader_module(label=source.name, code=code)
+            module = device.create_shader_module(label=source.name, code=spirv(source))
         except Exception as exc:
-            cached = _spirv_path(source)
-            if attempt == 0 and cached is not None and cached.is_file():
-                discard_spirv(source, "refused by naga")  # a cached file may be damaged: build it afresh once
-                continue
-            raise ShaderError(f"naga rejected glslang's SPIR-V: {naga_error(source, str(exc))}") from exc
-    raise AssertionError("unreachable")
+            refusal = exc
+        else:
+            import sys
+
+            print(f"relief-wgpu: warning: damaged SPIR-V cache entry for {source.name} (refused by naga); "
+                  "rebuilt it", file=sys.stderr)
+            return module
+    raise ShaderError(f"naga rejected glslang's SPIR-V: {naga_error(source, str(refusal))}") from refusal
 
 
 def load_wgsl(name: str) -> Source:
