@@ -16,7 +16,8 @@ What a desktop GL program has and WebGPU lacks, and what becomes of it:
 * ``attribute``/``varying``/``in``/``out``: vertex inputs are bound to the mesh attributes by
   name (a declared location is rewritten, never trusted; a bitangent is rebuilt from the normal
   and the tangent's handedness); varyings get locations in the vertex
-  stage's order and are matched by name, with their types, in the fragment stage.
+  stage's order and are matched by name, with their types, in the fragment stage; a matrix or
+  array varying travels a column or element per location.
 * ``gl_FragColor``, ``gl_FragData[0]`` and user outputs of any float type write location 0;
   ``gl_FragCoord`` keeps GL's lower-left origin, and ``dFdy`` GL's upward y; clip-space z is
   mapped from GL's [-1, 1] to WebGPU's [0, 1] after the user's ``main``; ``texture2D``-style
@@ -52,7 +53,7 @@ from .glsl_names import (
     attribute_value,
     safe,
 )
-from .glsl_stage import Stage
+from .glsl_stage import Stage, split_slots
 from .shaders import Source
 from .std140 import Field, basic
 
@@ -254,9 +255,9 @@ def _assemble(stage: Stage, body: list[Token], locations: dict[str, tuple[int, s
     # varyings: locations and interpolation now that both stages are known
     def place(token: Token) -> Token:
         text = token.text
-        for name in re.findall(r"@@LOCATION:(\w+)@@", text):
+        for name, slot in re.findall(r"@@LOCATION:(\w+?)(?::(\d+))?@@", text):
             location, qualifier = locations.get(name, (0, ""))
-            text = text.replace(f"@@LOCATION:{name}@@", str(location))
+            text = text.replace(f"@@LOCATION:{name}{':' + slot if slot else ''}@@", str(location + int(slot or 0)))
             text = text.replace(f"@@INTERP:{name}@@", f"{qualifier} " if qualifier else "")
         return token.becomes(text) if text != token.text else token
 
@@ -355,11 +356,15 @@ def _wrapper(stage: Stage, copies: list[str]) -> str:
     GL does after it (clip z remapped, the colour output widened to RGBA)."""
     lines = ["void main() {"]
     lines += [f"    {c}" for c in copies]
+    split = [slot for varying in stage.split_varyings for slot in split_slots(*varying)]
+    if stage.stage == "frag":
+        lines += [f"    {part} = {slot_name};" for _, slot_name, part in split]
     if stage.stage == "vert":
         for attribute, type_name, name, _, _ in stage.inputs:
             value = _widen(attribute_value(attribute), ATTRIBUTE_TYPES[attribute], type_name)
             lines.append(f"    {safe(name)} = {value};")
         lines.append("    relief_main();")
+        lines += [f"    {slot_name} = {part};" for _, slot_name, part in split]
         lines.append("    gl_Position.z = (gl_Position.z + gl_Position.w) * 0.5;  // GL's clip z [-1, 1] -> [0, 1]")
     else:
         y = "gl_FragCoord.y" if stage.frag_coord_upper_left else "relief_viewport.y - gl_FragCoord.y"

@@ -68,6 +68,8 @@ class Stage:
         # (interpolation qualifier, or the mesh attribute of a vertex input; type; name; array; token)
         self.inputs: list[tuple[str, str, str, int | None, Token]] = []
         self.varyings: list[tuple[str, str, str, int | None, Token]] = []  # outputs of the vertex stage
+        # Matrix and array varyings, passed a column or element per location (split_slots()).
+        self.split_varyings: list[tuple[str, str, int | None]] = []   # (name, type, array length)
         self.compat_uniforms: dict[str, str] = {}
         self.compat_attributes: dict[str, tuple[str, str]] = {}
         self.subroutine_types: dict[str, tuple[list[Token], list[Token]]] = {}
@@ -338,10 +340,19 @@ class Stage:
             else:
                 self.inputs.append(entry)
             suffix = f"[{length}]" if length is not None else ""
-            location = f"@@LOCATION:{name.text}@@"
-            out.append(name.becomes(
-                f"layout(location = {location}) @@INTERP:{name.text}@@{' '.join(aux) + ' ' if aux else ''}"
-                f"{direction} {type_name} {safe(name.text)}{suffix};"))
+            qualifiers = f"@@INTERP:{name.text}@@{' '.join(aux) + ' ' if aux else ''}{direction}"
+            slots = split_slots(name.text, type_name, length)
+            if not slots:
+                out.append(name.becomes(f"layout(location = @@LOCATION:{name.text}@@) {qualifiers} {type_name} "
+                                        f"{safe(name.text)}{suffix};"))
+                continue
+            # naga's entry points take scalars and vectors only: one per column or element, each at its
+            # own location as GL lays them out, copied to and from the variable the code uses.
+            self.split_varyings.append((name.text, type_name, length))
+            for k, (slot_type, slot_name, _) in enumerate(slots):
+                out.append(name.becomes(f"layout(location = @@LOCATION:{name.text}:{k}@@) {qualifiers} {slot_type} "
+                                        f"{slot_name};"))
+            out.append(name.becomes(f"{type_name} {safe(name.text)}{suffix};"))
         return out
 
     def _interface_block(self, decl: Decl, direction: str) -> list[Token]:
@@ -587,6 +598,22 @@ class Stage:
             attribute, type_name = COMPAT_ATTRIBUTES[name]
             self.inputs.append((attribute, type_name, f"relief_{name}", None, token))
             self.program.interface.attributes.add(meshes.VERTEX_ATTRIBUTES[attribute][0])
+
+
+def split_slots(name: str, type_name: str, array: int | None) -> list[tuple[str, str, str]]:
+    """(type, name, what of ``name`` it holds) of each location a matrix or array varying takes,
+    column by column and element by element as GL assigns them; [] for a scalar or vector."""
+    info = basic(type_name)
+    if info is None or (info[1] == 1 and array is None):
+        return []
+    _, columns, rows = info
+    column_type = type_name if columns == 1 else f"vec{rows}"
+    slots = []
+    for element in range(array or 1):
+        for column in range(columns):
+            part = safe(name) + (f"[{element}]" if array is not None else "") + (f"[{column}]" if columns > 1 else "")
+            slots.append((column_type, f"relief_{name}_{len(slots)}", part))
+    return slots
 
 
 SHADERTOY_INPUTS = {"iResolution": "vec3", "iTime": "float", "iTimeDelta": "float", "iFrame": "int",

@@ -355,14 +355,16 @@ def create_module(device: object, source: Source, compiler: str) -> object:
             raise naga_error(source, str(exc)) from exc
     cached = _spirv_path(source)
     from_cache = cached is not None and cached.is_file()
+    code = spirv(source)   # glslang's own errors are raised here, as they are
     try:
-        return device.create_shader_module(label=source.name, code=spirv(source))
+        return device.create_shader_module(label=source.name, code=code)
     except Exception as exc:
         refusal = exc
     if from_cache:   # a cached file may be damaged: built afresh once, and called damaged only if that helps
         cached.unlink(missing_ok=True)
+        code = spirv(source)
         try:
-            module = device.create_shader_module(label=source.name, code=spirv(source))
+            module = device.create_shader_module(label=source.name, code=code)
         except Exception as exc:
             refusal = exc
         else:

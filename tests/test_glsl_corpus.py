@@ -85,6 +85,48 @@ def test_an_obj_meshs_texture_coordinates_reach_the_program_as_its_file_gives_th
     assert top_left[2] > 250   # dP/dv along +y, as cross(N, T) is: handedness +1
 
 
+MATRIX_VARYING_VERTEX = """#version 330
+in vec3 aPos; in vec3 aNormal; in vec4 aTangent; in vec2 aTexCoords;
+uniform mat4 model, view, projection;
+out VS_OUT { vec2 uv; mat3 TBN; } vs_out;
+out float weights[2];
+flat out ivec2 ids[2];
+void main() {
+    vec3 N = aNormal, T = aTangent.xyz;
+    vs_out.TBN = mat3(T, cross(N, T) * aTangent.w, N);
+    vs_out.uv = aTexCoords;
+    weights[0] = aTexCoords.x; weights[1] = 0.25;
+    ids[0] = ivec2(1, 2); ids[1] = ivec2(3, 200);
+    gl_Position = projection * view * model * vec4(aPos, 1.0);
+}
+"""
+MATRIX_VARYING_FRAGMENT = """#version 330
+in VS_OUT { vec2 uv; mat3 TBN; } fs_in;
+in float weights[2];
+flat in ivec2 ids[2];
+out vec4 colour;
+void main() {
+    vec3 n = normalize(fs_in.TBN * vec3(0.3, 0.2, 0.9));
+    colour = vec4(n * 0.5 + 0.5, 1.0) * weights[1] * 4.0 * float(ids[1].y - 199 + ids[0].x - 1);
+}
+"""
+
+
+def test_matrix_and_array_varyings_pass_as_gl_passes_them(gpu):
+    """LearnOpenGL's normal mapping hands the fragment stage a mat3 TBN; naga's entry points take
+    only scalars and vectors, so each column and element travels on its own location."""
+    camera = Camera(eye=(0.0, 0.8, 0.9), width=SIZE, height=SIZE)
+    split = draw(gpu, MATRIX_VARYING_VERTEX, MATRIX_VARYING_FRAGMENT, camera=camera)   # model, view: well known
+    columns = (MATRIX_VARYING_VERTEX.replace("mat3 TBN;", "vec3 T0, T1, T2;")
+               .replace("vs_out.TBN = mat3(T, cross(N, T) * aTangent.w, N);",
+                        "vs_out.T0 = T; vs_out.T1 = cross(N, T) * aTangent.w; vs_out.T2 = N;"))
+    fragment = (MATRIX_VARYING_FRAGMENT.replace("mat3 TBN;", "vec3 T0, T1, T2;")
+                .replace("fs_in.TBN", "mat3(fs_in.T0, fs_in.T1, fs_in.T2)"))
+    expected = draw(gpu, columns, fragment, camera=camera)
+    assert np.array_equal(split, expected)
+    assert (split[..., :3].max(-1) > 100).mean() > 0.3   # the plane, lit by its normals
+
+
 def test_glslviewer_varyings_resolution_and_time(gpu):
     x, y = pixel_centres(SIZE)
     expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, 127.5)], -1)

@@ -117,13 +117,13 @@ def test_a_damaged_spirv_cache_entry_is_rebuilt(gpu, capsys):
 
 
 def test_spirv_that_naga_refuses_is_not_called_a_damaged_cache_entry(gpu, capsys):
-    """glslang takes an array varying and naga's SPIR-V reader does not: the program's fault, whose
+    """glslang takes a struct varying and naga's SPIR-V reader does not: the program's fault, whose
     cached SPIR-V is fine, however many times it is run."""
     from relief_wgpu.errors import ShaderError
     from relief_wgpu.program import run_program
 
-    vertex = "#version 330\nout float w[2];\nvoid main() { w[0] = w[1] = 0.5; gl_Position = vec4(0.0); }\n"
-    fragment = "#version 330\nin float w[2];\nout vec4 c;\nvoid main() { c = vec4(w[0], w[1], 0.0, 1.0); }\n"
+    vertex = "struct S { float a; };\nout S s;\nvoid main() { s.a = 0.5; gl_Position = vec4(0.0); }\n"
+    fragment = "struct S { float a; };\nin S s;\nout vec4 c;\nvoid main() { c = vec4(s.a); }\n"
     for _ in range(2):
         with pytest.raises(ShaderError, match="naga rejected glslang's SPIR-V"):
             run_program(vertex, fragment, compiler="glslang", gpu=gpu)
