@@ -18,9 +18,12 @@ compiler's own message.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import logging
 import os
 import re
+import shutil
 import subprocess
 import tempfile
 from collections.abc import Iterator, Mapping
@@ -247,12 +250,19 @@ def naga_error(source: Source, message: str) -> ShaderError:
     headline = next((r.strip() for r in message.splitlines() if "error" in r.lower() and "Caused" not in r
                      and "In wgpu" not in r and r.strip() not in ("Validation Error",)), "")
     summary = "; ".join(dict.fromkeys([headline.rstrip(":"), *reasons])).strip("; ") or message.strip()
-    named = next((m for kind in ("Local variable", "Global variable", "Function")
-                  if (m := re.search(rf"{kind} \[\d+\] '(\w+)'", message))), None)
-    if named:
-        line = _declaration_line(source, named.group(1))
-        if line is not None:
-            return _error(source, line, None, summary, "naga", token=named.group(1))
+    variable = next((m for kind in ("Local variable", "Global variable")
+                     if (m := re.search(rf"{kind} \[\d+\] '(\w+)'", message))), None)
+    if variable and (line := _declaration_line(source, variable.group(1))) is not None:
+        return _error(source, line, None, summary, "naga", token=variable.group(1))
+    if variable is None and shutil.which("glslangValidator"):
+        # Naming no variable, naga leaves the line to guess (a function's first): glslang places such
+        # errors (a type mismatch in an assignment), so its error comes first and naga's after it.
+        code, output = _glslang(source)
+        if code is None and re.search(r"ERROR: [^:\n]*:\d+:", output):
+            return ShaderError(f"{glslang_error(source, output)}\n    (naga: {_user_names(summary)})")
+    function = re.search(r"Function \[\d+\] '(\w+)'", message)
+    if function and (line := _declaration_line(source, function.group(1))) is not None:
+        return _error(source, line, None, summary, "naga", token=function.group(1))
     return _error(source, None, None, summary, "naga")
 
 
@@ -310,6 +320,21 @@ def discard_spirv(source: Source, why: str) -> None:
         path.unlink(missing_ok=True)
 
 
+def _glslang(source: Source) -> tuple[bytes | None, str]:
+    """(SPIR-V, or None where glslangValidator refused ``source``; its output)."""
+    with tempfile.TemporaryDirectory(prefix="relief-glslang-") as tmp:
+        src = Path(tmp) / f"shader.{source.stage}"
+        out = Path(tmp) / "shader.spv"
+        src.write_text(source.text, encoding="utf-8")
+        proc = subprocess.run(
+            ["glslangValidator", "-V", "--target-env", "vulkan1.0", "-S", source.stage, "-o", str(out), str(src)],
+            capture_output=True,
+            text=True,
+        )
+        ok = proc.returncode == 0 and out.is_file()
+        return (out.read_bytes() if ok else None), proc.stdout + proc.stderr
+
+
 def spirv(source: Source) -> bytes:
     """SPIR-V for ``source`` from glslangValidator, cached on disk."""
     cached = _spirv_path(source)
@@ -322,18 +347,9 @@ def spirv(source: Source) -> bytes:
         if len(code) >= 20 and len(code) % 4 == 0 and code[:4] in (SPIRV_MAGIC, SPIRV_MAGIC[::-1]):
             return code
         discard_spirv(source, "not SPIR-V")
-    with tempfile.TemporaryDirectory(prefix="relief-glslang-") as tmp:
-        src = Path(tmp) / f"shader.{source.stage}"
-        out = Path(tmp) / "shader.spv"
-        src.write_text(source.text, encoding="utf-8")
-        proc = subprocess.run(
-            ["glslangValidator", "-V", "--target-env", "vulkan1.0", "-S", source.stage, "-o", str(out), str(src)],
-            capture_output=True,
-            text=True,
-        )
-        if proc.returncode != 0 or not out.is_file():
-            raise glslang_error(source, proc.stdout + proc.stderr)
-        code = out.read_bytes()
+    code, output = _glslang(source)
+    if code is None:
+        raise glslang_error(source, output)
     try:
         cached.parent.mkdir(parents=True, exist_ok=True)
         tmp_path = cached.with_suffix(f".{os.getpid()}.tmp")
@@ -344,15 +360,38 @@ def spirv(source: Source) -> bytes:
     return code
 
 
+@contextlib.contextmanager
+def _held_log_records() -> Iterator[list[logging.LogRecord]]:
+    """wgpu's log records while inside, passed on at the end unless the list was cleared (naga
+    logs "Returning None where Some([3]) is expected" before the error that says it better)."""
+    logger = logging.getLogger("wgpu")
+    held: list[logging.LogRecord] = []
+
+    def hold(record: logging.LogRecord) -> bool:
+        held.append(record)
+        return False
+
+    logger.addFilter(hold)
+    try:
+        yield held
+    finally:
+        logger.removeFilter(hold)
+        for record in held:
+            logger.handle(record)
+
+
 def create_module(device: object, source: Source, compiler: str) -> object:
     """Compile ``source`` with ``compiler`` ('naga' or 'glslang') into a GPUShaderModule."""
     check_compiler(compiler)
     if compiler == "naga":
-        try:
-            # wgpu-py picks the GLSL stage from the label: it must contain only the stage word.
-            return device.create_shader_module(label=source.stage, code=source.text)
-        except Exception as exc:
-            raise naga_error(source, str(exc)) from exc
+        with _held_log_records() as held:
+            try:
+                # wgpu-py picks the GLSL stage from the label: it must contain only the stage word.
+                module = device.create_shader_module(label=source.stage, code=source.text)
+            except Exception as exc:
+                held.clear()   # what naga logged on the way is in its error, which says it with a line
+                raise naga_error(source, str(exc)) from exc
+        return module
     cached = _spirv_path(source)
     from_cache = cached is not None and cached.is_file()
     code = spirv(source)   # glslang's own errors are raised here, as they are

@@ -66,6 +66,23 @@ def test_a_type_error_is_placed_at_its_declaration_without_the_validator_dump(gp
     assert len(message.splitlines()) <= 3 and "┌─" not in message and "relief_" not in message
 
 
+def test_a_mismatch_naga_cannot_place_is_placed_by_glslang_and_naga_logs_nothing_more(gpu, tmp_path, caplog):
+    """naga's validator names only the function for a wrong-typed assignment (its first line);
+    glslang gives the line and column. What naga logs before its error is not repeated."""
+    frag = write(tmp_path, "assign.frag", "void main() {\n    vec3 a = vec3(1.0);\n    float b;\n    b = a;\n"
+                                          "    gl_FragColor = vec4(b);\n}\n")
+    with pytest.raises(ShaderError) as info:
+        run_program(None, frag, gpu=gpu)
+    assert str(info.value).startswith(f"{frag}:4:"), str(info.value)
+    assert "(naga: " in str(info.value) and "relief_main" not in str(info.value)
+    returns = write(tmp_path, "returns.frag", "float f(float x) {\n    if (x > 0.0) return 1.0;\n}\n"
+                                              "void main() { gl_FragColor = vec4(f(0.5)); }\n")
+    caplog.clear()
+    with pytest.raises(ShaderError, match=r"returns\.frag:1:7: naga: .*'f' is invalid"):
+        run_program(None, returns, gpu=gpu)
+    assert not [r for r in caplog.records if r.name.startswith("wgpu")]
+
+
 @pytest.mark.parametrize(("vertex", "fragment", "expected"), [
     ("in vec3 colour;\nvoid main() { gl_Position = vec4(colour, 1.0); }", None,
      r"v\.vert:2:9: vertex input 'colour' is none of the mesh's attributes"),
