@@ -277,7 +277,7 @@ def load_normal_map(path: PathLike, convention: str, *, max_size: int = DEFAULT_
     return out
 
 
-def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE, what: str = "albedo") -> np.ndarray:
     """Load an albedo texture as uint8 (H, W, 4) sRGB-encoded RGBA.
 
     Gray expands to RGB, gray + alpha to RGB + alpha, a missing alpha becomes
@@ -285,10 +285,10 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarr
     [0, 1] are scaled by 255 with rounding. The stored values are taken as
     already sRGB-encoded, except an OpenEXR image's, which are linear light.
 
-    Raises ImageError naming the file for the same cases as :func:`load_height`.
+    Raises ImageError naming the file (as ``what``) for the same cases as :func:`load_height`.
     """
-    label = f"albedo '{Path(path)}'"
-    arr = _read(path, "albedo", max_size)
+    label = f"{what} '{Path(path)}'"
+    arr = _read(path, what, max_size)
     if arr.dtype == np.uint8:
         rgba8 = arr
     else:

@@ -190,7 +190,7 @@ class ProgramRunner:
         return self._textures[key]
 
     def _load(self, name: str, kind: str, spec: str, srgb: bool, flip: bool) -> _Bound:
-        what = f"texture for sampler {name!r}"
+        what = f"sampler {name}'s texture"
         if kind == "cube":
             faces = environment.load_environment(self.gpu, spec)
             if not srgb:  # the values an image of these faces would store
@@ -199,6 +199,11 @@ class ProgramRunner:
         if not spec:
             raise ParameterError(f"sampler {name!r} ({kind}) has no default texture: give one with "
                                  f"--texture {name}={'VOLUME.npy' if kind == '3d' else 'ROW.png'}")
+        if spec in environment.PROCEDURAL or Path(spec).is_dir():
+            implicit = " (Shadertoy's iChannels are 2-D unless the program declares them)" if (
+                name.startswith("iChannel")) else ""
+            raise ParameterError(f"{spec!r} is a cube map, and sampler {name!r} is a {kind} sampler{implicit}: "
+                                 f"declare it `uniform samplerCube {name};` or give it an image")
         if kind == "3d":
             return self._upload_array(name, kind, _load_volume(spec, what), False)
         mode, _, rest = spec.partition(":")
@@ -209,11 +214,11 @@ class ProgramRunner:
                                      f"{', '.join(PATTERN_CHANNELS)}")
             data, srgb = _pattern_channel(pattern_name, channel), srgb and channel == "albedo"
         elif mode == "height":
-            data, srgb = images.load_height(rest), False
+            data, srgb = images.load_channel(rest, what), False
         elif mode == "linear":
-            data, srgb = images.load_albedo(rest), False
+            data, srgb = images.load_albedo(rest, what=what), False
         else:
-            data = images.load_albedo(spec)
+            data = images.load_albedo(spec, what=what)
         return self._upload_array(name, kind, np.ascontiguousarray(data[::-1]) if flip else data, srgb)
 
     def _upload_array(self, name: str, kind: str, data: np.ndarray, srgb: bool) -> _Bound:

@@ -12,7 +12,7 @@ import pytest
 
 from relief_wgpu import RenderResult
 from relief_wgpu.cli import main
-from relief_wgpu.errors import ParameterError, ShaderError
+from relief_wgpu.errors import ImageError, ParameterError, ShaderError
 from relief_wgpu.glsl_dialect import translate
 from relief_wgpu.glsl_names import attribute_for
 from relief_wgpu.program import run_program
@@ -81,6 +81,18 @@ def test_a_mismatch_naga_cannot_place_is_placed_by_glslang_and_naga_logs_nothing
     with pytest.raises(ShaderError, match=r"returns\.frag:1:7: naga: .*'f' is invalid"):
         run_program(None, returns, gpu=gpu)
     assert not [r for r in caplog.records if r.name.startswith("wgpu")]
+
+
+def test_a_texture_error_names_the_sampler_and_a_cube_map_for_a_2d_sampler_says_what_to_declare(gpu):
+    frag = "uniform sampler2D tex;\nvoid main() { gl_FragColor = texture2D(tex, vec2(0.5)); }\n"
+    with pytest.raises(ImageError, match=r"sampler tex's texture 'missing\.png' does not exist"):
+        run_program(None, frag, textures={"tex": "missing.png"}, gpu=gpu)
+    with pytest.raises(ParameterError, match=r"'sky' is a cube map, and sampler 'tex' is a 2d sampler: declare it "
+                                             r"`uniform samplerCube tex;`"):
+        run_program(None, frag, textures={"tex": "sky"}, gpu=gpu)
+    shadertoy = "void mainImage(out vec4 c, in vec2 f) { c = texture(iChannel0, vec3(f, -1.0).xy); }\n"
+    with pytest.raises(ParameterError, match=r"Shadertoy's iChannels are 2-D unless the program declares them"):
+        run_program(None, shadertoy, textures={"iChannel0": "faces"}, gpu=gpu)
 
 
 @pytest.mark.parametrize(("vertex", "fragment", "expected"), [
