@@ -89,6 +89,9 @@ class Stage:
                 define = re.match(r"#\s*define\s+(\w+)\s+(\d+)\s*$", first.text)
                 if define:
                     self.constants[define.group(1)] = int(define.group(2))
+                if re.match(r"#\s*include\s*<", first.text):   # left unexpanded: only "x" is read
+                    raise ShaderError(f"{first.where()}: #include <...> looks in include paths, and a program has "
+                                      "none: write #include \"...\" with the path relative to this file")
                 if re.match(r"#\s*include\b", first.text):
                     raise ShaderError(f"{first.where()}: #include needs the program given as a file path "
                                       "(includes are read relative to it)")

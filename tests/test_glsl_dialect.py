@@ -120,6 +120,8 @@ def test_a_texture_error_names_the_sampler_and_a_cube_map_for_a_2d_sampler_says_
     (None, "uniform float x[N];\nvoid main() {}", r"f\.frag:2:15: array length 'N' of 'x' must be a number"),
     (None, "uniform float x = sin(1.0);\nvoid main() {}", r"f\.frag:2:15: the initialiser of uniform 'x'"),
     (None, "/* never closed\nvoid main() {}", r"f\.frag:2:1: this /\* comment is never closed"),
+    (None, "#include <lib/common.glsl>\nvoid main() {}",
+     r"f\.frag:2:1: #include <\.\.\.> looks in include paths, and a program has none: write #include \"\.\.\.\""),
 ])
 def test_the_dialects_own_errors_name_file_and_line(tmp_path, vertex, fragment, expected):
     vert = write(tmp_path, "v.vert", "#version 330\n" + vertex) if vertex else None
