@@ -78,9 +78,17 @@ class ProgramArgs:
     time: float = 0.0                                  # iTime / u_time (the viewer's start)
 
 
+OTHER_STAGES = {".geom": "geometry shaders", ".gs": "geometry shaders", ".tesc": "tessellation shaders",
+                ".tese": "tessellation shaders", ".comp": "compute shaders"}
+
+
 def split_files(files: list[str]) -> tuple[Path | None, Path]:
     """(vertex, fragment) from one or two paths, told apart by suffix (.vert/.vs, .frag/.fs/.glsl)."""
     vertex_suffixes, fragment_suffixes = (".vert", ".vs"), (".frag", ".fs", ".glsl")
+    other = next((f for f in files if Path(f).suffix.lower() in OTHER_STAGES), None)
+    if other is not None:
+        raise ParameterError(f"{other}: {OTHER_STAGES[Path(other).suffix.lower()]} are not supported (WebGPU has "
+                             "vertex and fragment stages only): give the .vert and .frag")
     if len(files) > 2:
         raise ParameterError(f"give one fragment file or a vertex and a fragment file (got {len(files)} files)")
     paths = [Path(f) for f in files]

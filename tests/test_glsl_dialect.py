@@ -220,6 +220,8 @@ def run_cli(*args: str) -> tuple[int, str]:
     (["ok.frag"], ["--uniform", "tint"], "give NAME=VALUE"),
     (["ok.frag"], ["--uniform", "tint=1,2,3", "--texture", "albedo=gone.png"], "'gone.png' does not exist"),
     (["ok.frag", "other.frag"], [], "need exactly one fragment stage"),
+    (["ok.vert", "ok.geom", "ok.frag"], [], "ok.geom: geometry shaders are not supported (WebGPU has vertex and "
+                                            "fragment stages only)"),
     (["ok.frag"], ["--uniform", "tint=1,2,3", "--uniforms", "missing.toml"], "--uniforms missing.toml: no such"),
 ])
 def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, monkeypatch, files, options, expected):
