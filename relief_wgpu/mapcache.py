@@ -30,7 +30,7 @@ from .precompute import (
     maxmip_size,
 )
 from .shaders import cache_dir, load_wgsl
-from .textures import relaxed_format, upload_levels, upload_relaxed
+from .textures import height_format, relaxed_format, upload_levels, upload_relaxed
 
 CONE_KERNELS = ("footprint_max.wgsl", "maxmip_reduce.wgsl", "cone_map.wgsl")
 DISTANCE_KERNELS = (*CONE_KERNELS, "distance_map.wgsl")
@@ -45,20 +45,22 @@ def _key(height: np.ndarray, kernels: tuple[str, ...], parameters: str) -> str:
     return digest.hexdigest()
 
 
-def cone_maps_key(height: np.ndarray, wrap: bool, max_ratio: float = MAX_CONE_RATIO) -> str:
-    """The cache key of the cone and max-mip maps of ``height``."""
-    return _key(height, CONE_KERNELS, f"wrap={wrap}|ratio={max_ratio}")
+def cone_maps_key(height: np.ndarray, wrap: bool, source: str, max_ratio: float = MAX_CONE_RATIO) -> str:
+    """The cache key of the cone and max-mip maps of ``height``, built from a ``source`` texture
+    (its format: a device that cannot filter 32-bit floats gets 16-bit heights, and other maps)."""
+    return _key(height, CONE_KERNELS, f"wrap={wrap}|ratio={max_ratio}|source={source}")
 
 
-def relaxed_cone_key(height: np.ndarray, wrap: bool) -> str:
-    """The cache key of the relaxed cone map of ``height``."""
+def relaxed_cone_key(height: np.ndarray, wrap: bool, source: str) -> str:
+    """The cache key of the relaxed cone map of ``height``, built from a ``source`` texture."""
     return _key(height, ("relaxed_cone_map.wgsl",),
-                f"wrap={wrap}|ratio={MAX_RELAXED_RATIO}|directions={RELAXED_DIRECTIONS}")
+                f"wrap={wrap}|ratio={MAX_RELAXED_RATIO}|directions={RELAXED_DIRECTIONS}|source={source}")
 
 
-def distance_map_key(height: np.ndarray, scale: float, slices: int, wrap: bool) -> str:
-    """The cache key of the distance map of ``height`` at depth ``scale`` (texture-uv per slab)."""
-    return _key(height, DISTANCE_KERNELS, f"wrap={wrap}|scale={np.float32(scale)!r}|slices={slices}")
+def distance_map_key(height: np.ndarray, scale: float, slices: int, wrap: bool, source: str) -> str:
+    """The cache key of the distance map of ``height`` at depth ``scale`` (texture-uv per slab),
+    built from the max-mip of a ``source`` texture."""
+    return _key(height, DISTANCE_KERNELS, f"wrap={wrap}|scale={np.float32(scale)!r}|slices={slices}|source={source}")
 
 
 def read_volume(gpu: Gpu, texture: object, channels: int = 1, dtype: type = np.float32) -> np.ndarray:
@@ -110,7 +112,7 @@ class MapCache:
 
     def relaxed(self, height: np.ndarray, height_texture: object, wrap: bool) -> object:
         """The relaxed cone map texture of ``height``."""
-        path = self.path(relaxed_cone_key(height, wrap), "relaxed")
+        path = self.path(relaxed_cone_key(height, wrap, height_format(self.gpu)), "relaxed")
         stored = self._load(path, {"relaxed": (*height.shape, 2)})
         if stored is not None:
             return upload_relaxed(self.gpu, stored["relaxed"])
@@ -124,7 +126,7 @@ class MapCache:
 
     def distance(self, height: np.ndarray, maxmip: object, scale: float, slices: int, wrap: bool) -> object:
         """The distance-map texture of ``height`` at depth ``scale`` (its max-mip already built)."""
-        path = self.path(distance_map_key(height, scale, slices, wrap), "distance")
+        path = self.path(distance_map_key(height, scale, slices, wrap, height_format(self.gpu)), "distance")
         stored = self._load(path, {"distance": (slices, *height.shape)})
         if stored is not None:
             volume = stored["distance"]
@@ -139,7 +141,7 @@ class MapCache:
 
     def cones(self, height: np.ndarray, height_texture: object, wrap: bool) -> tuple[object, object]:
         """(max-mip texture, cone-map texture) of ``height``."""
-        path = self.path(cone_maps_key(height, wrap))
+        path = self.path(cone_maps_key(height, wrap, height_format(self.gpu)))
         side = maxmip_size(height.shape[1], height.shape[0])   # level 0 is padded to a power-of-two square
         stored = self._load(path, {"levels": (), "cones": (*height.shape, 4), "maxmip0": (side, side)})
         if stored is not None and all(f"maxmip{k}" in stored for k in range(int(stored["levels"]))):

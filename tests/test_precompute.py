@@ -83,7 +83,7 @@ def test_cone_maps_are_cached_on_disk(gpu, tmp_path, shape):
     texture = upload_height(gpu, height)
     first = MapCache(gpu, root=tmp_path)
     maxmip, cones = first.cones(height, texture, wrap=False)
-    assert first.built == 1 and first.path(cone_maps_key(height, False)).is_file()
+    assert first.built == 1 and first.path(cone_maps_key(height, False, 'r32float')).is_file()
     second = MapCache(gpu, root=tmp_path)
     maxmip2, cones2 = second.cones(height, texture, wrap=False)
     assert second.built == 0                                     # read back, not recomputed
@@ -93,8 +93,35 @@ def test_cone_maps_are_cached_on_disk(gpu, tmp_path, shape):
     assert maxmip2.mip_level_count == top + 1
     assert np.array_equal(read_texture(gpu.device, maxmip, 1, np.float32, mip_level=top),
                           read_texture(gpu.device, maxmip2, 1, np.float32, mip_level=top))
-    assert cone_maps_key(height, False) != cone_maps_key(height * 0.5, False)
-    assert cone_maps_key(height, False) != cone_maps_key(height, True)
+    assert cone_maps_key(height, False, 'r32float') != cone_maps_key(height * 0.5, False, 'r32float')
+    assert cone_maps_key(height, False, 'r32float') != cone_maps_key(height, True, 'r32float')
+
+
+def test_maps_built_from_16_bit_heights_are_not_read_where_the_heights_are_32_bit(gpu, tmp_path):
+    """A device that cannot filter 32-bit floats (or RELIEF_WGPU_NO_FLOAT32_FILTER=1, for the web
+    page) builds its maps from 16-bit heights: a full-precision device must not reuse them."""
+    from dataclasses import replace
+
+    from relief_wgpu.mapcache import MapCache
+
+    class WithoutFloat32Filter:
+        features = frozenset(f for f in gpu.device.features if f != "float32-filterable")
+
+        def __getattr__(self, name: str) -> object:
+            return getattr(gpu.device, name)
+
+    limited = replace(gpu, device=WithoutFloat32Filter())
+    height = patterns.make_pattern("bumps", 32).height
+    coarse = MapCache(limited, root=tmp_path)
+    coarse.cones(height, upload_height(limited, height), wrap=False)
+    coarse.relaxed(height, upload_height(limited, height), wrap=False)
+    fine = MapCache(gpu, root=tmp_path)
+    fine.cones(height, upload_height(gpu, height), wrap=False)
+    fine.relaxed(height, upload_height(gpu, height), wrap=False)
+    assert (coarse.built, fine.built) == (2, 2)
+    again = MapCache(limited, root=tmp_path)
+    again.cones(height, upload_height(limited, height), wrap=False)
+    assert again.built == 0
 
 
 @pytest.mark.parametrize("pattern, size, slices, wrap", [("rivets", 4, 8, False), ("rivets", 12, 8, False),
