@@ -25,6 +25,7 @@ tests checks that one routine for real.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Mapping
@@ -767,6 +768,24 @@ def _obj_index(where: str, tok: str, count: int, kind: str) -> int:
     return resolved
 
 
+def _check_winding(path: object, tri: np.ndarray, face_n: np.ndarray, normals: np.ndarray, given: np.ndarray,
+                   lines: list[int]) -> None:
+    """MeshError when faces wind clockwise seen from the side their own normals (vn) face: culled as
+    back faces, or lit from behind. Only faces whose three corners carry normals are judged, and
+    only a clear disagreement (more than 120 degrees) counts; slivers have no trustworthy winding."""
+    judged = given[tri].all(axis=1)
+    mean = normals[tri].sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cosine = np.einsum("ij,ij->i", face_n, mean) / (np.linalg.norm(face_n, axis=1) * np.linalg.norm(mean, axis=1))
+    area = np.linalg.norm(face_n, axis=1)
+    sizeable = area > 1e-9 * max(float(area.max()), 1e-300)
+    against = np.flatnonzero(judged & sizeable & (cosine < -0.5))
+    if against.size:
+        raise MeshError(f"{path}:{lines[against[0]]}: this face winds clockwise seen from the side its normals (vn) "
+                        f"face ({against.size} of {int(judged.sum())} triangles do), so it would be culled as a back "
+                        "face or lit from behind: reverse its corner order or flip its normals in the modeller")
+
+
 def load_obj(path: str | os.PathLike[str]) -> Mesh:
     """Read a Wavefront OBJ file into a :class:`Mesh`.
 
@@ -776,15 +795,20 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     back from the last element defined before that line.  An index must
     refer to an element defined earlier in the file.  Polygons are
     fan-triangulated (a convex-polygon assumption) keeping the file's
-    counter-clockwise winding.  All other statements (``o``, ``g``, ``s``,
-    ``usemtl``, ``mtllib``, ``l``, ...), comments and blank lines are
-    ignored.
+    counter-clockwise winding.  ``s`` sets the smoothing group of the faces
+    after it.  All other statements (``o``, ``g``, ``usemtl``, ``mtllib``,
+    ``l``, ...), comments and blank lines are ignored; a UTF-8 byte-order
+    mark is skipped.
 
-    Vertices are de-duplicated per unique (v, vt, vn) triple.  Corners
-    without a normal (or whose normal has zero length) get the area-weighted
-    average of the face normals around their position; corners without a
-    texture coordinate get uv (0, 0), so their tangents fall back to an
-    arbitrary perpendicular.  OBJ's vt has v pointing up with image row 0
+    Vertices are de-duplicated per unique (v, vt, vn, smoothing group).
+    Corners without a normal (or whose normal has zero length) get the
+    area-weighted average of the normals of the faces around their position
+    in their smoothing group (all faces before any ``s``), or their face's
+    own normal under ``s off`` / ``s 0``; corners without a texture
+    coordinate get uv (0, 0), so their tangents fall back to an arbitrary
+    perpendicular.  Faces whose winding runs against their own ``vn``
+    normals are refused (they would be culled as back faces, or lit from
+    behind).  OBJ's vt has v pointing up with image row 0
     at v = 1, whereas our textures have row 0 at v = 0, so the stored
     coordinate is ``v' = 1 - v``.
 
@@ -795,21 +819,25 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         The mesh, named after the file's stem.
 
     Raises:
-        MeshError: the file is missing or unreadable, has no faces, or a line
+        MeshError: the file is missing or unreadable, has no faces, a line
             is malformed (bad number, index out of range, face with fewer
-            than 3 corners); line errors read ``"{path}:{lineno}: ..."``.
+            than 3 corners), or faces wind against their normals; line errors
+            read ``"{path}:{lineno}: ..."``.
     """
     verts: list[list[float]] = []
     texcoords: list[tuple[float, float]] = []
     vnormals: list[list[float]] = []
-    corner_ids: dict[tuple[int, int, int], int] = {}
-    corners: list[tuple[int, int, int]] = []
+    corner_ids: dict[tuple[int, int, int, int], int] = {}
+    corners: list[tuple[int, int, int, int]] = []   # (v, vt, vn, smoothing group)
     triangles: list[tuple[int, int, int]] = []
+    triangle_lines: list[int] = []
+    groups: dict[str, int] = {}
+    group = 1   # before any `s`, every face smooths with its neighbours; `s off` faces: -(face + 1)
 
     try:
         # errors="replace": stray non-UTF-8 bytes live in names and comments,
         # which are ignored anyway; numbers are ASCII.
-        with open(path, encoding="utf-8", errors="replace") as fh:
+        with open(path, encoding="utf-8-sig", errors="replace") as fh:
             lines = fh.readlines()
     except OSError as exc:
         reason = exc.strerror or str(exc)
@@ -828,6 +856,9 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
             texcoords.append((uvw[0], uvw[1] if len(uvw) > 1 else 0.0))
         elif keyword == "vn":
             vnormals.append(_obj_floats(where, keyword, args, 3, 3))
+        elif keyword == "s":
+            name = args[0].lower() if args else "off"
+            group = 0 if name in ("off", "0") else groups.setdefault(name, len(groups) + 2)
         elif keyword == "f":
             if len(args) < 3:
                 raise MeshError(f"{where}: face needs at least 3 vertices, got {len(args)}")
@@ -843,13 +874,14 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
                     ti = _obj_index(where, parts[1], len(texcoords), "texture coordinate")
                 if len(parts) > 2 and parts[2]:
                     ni = _obj_index(where, parts[2], len(vnormals), "normal")
-                key = (vi, ti, ni)
+                key = (vi, ti, ni, group if group else -len(triangle_lines) - 1)
                 if key not in corner_ids:
                     corner_ids[key] = len(corners)
                     corners.append(key)
                 face.append(corner_ids[key])
             for k in range(1, len(face) - 1):
                 triangles.append((face[0], face[k], face[k + 1]))
+                triangle_lines.append(lineno)
 
     if not triangles:
         raise MeshError(f"{path}: no faces ('f' statements) in mesh file")
@@ -859,14 +891,17 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     pos_all = np.array(verts, dtype=np.float64)
     positions = pos_all[key_arr[:, 0]]
 
-    # Smooth normals are accumulated per position index rather than per
-    # corner, so corners split only by their uv still share one normal.
+    # Smooth normals are accumulated per (position, smoothing group) rather
+    # than per corner, so corners split only by their uv still share one normal.
     pos_tri = key_arr[:, 0][tri]
     p0, p1, p2 = pos_all[pos_tri[:, 0]], pos_all[pos_tri[:, 1]], pos_all[pos_tri[:, 2]]
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught as non-finite normals below
         face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
-    smooth = sum(_scatter_add(pos_tri[:, k], face_n, pos_all.shape[0]) for k in range(3))
-    normals = smooth[key_arr[:, 0]]
+    _, smoothing = np.unique(key_arr[:, [0, 3]], axis=0, return_inverse=True)
+    smoothing = smoothing.reshape(-1)
+    smooth_tri = smoothing[tri]
+    smooth = sum(_scatter_add(smooth_tri[:, k], face_n, int(smoothing.max()) + 1) for k in range(3))
+    normals = smooth[smoothing]
     if vnormals:
         given = np.array(vnormals, dtype=np.float64)
         has_n = key_arr[:, 2] >= 0
@@ -874,6 +909,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         ok = np.linalg.norm(from_file, axis=1) > 0.0
         sel = np.flatnonzero(has_n)[ok]
         normals[sel] = from_file[ok]
+        _check_winding(path, tri, face_n, normals, np.isin(np.arange(len(corners)), sel), triangle_lines)
     with np.errstate(over="ignore", invalid="ignore"):
         length = np.linalg.norm(normals, axis=1)
         # A position touched only by zero-area faces has no defined normal;
@@ -896,6 +932,31 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         raise MeshError(f"{path}: {exc}") from None
 
 
+def _unchanged_obj(path: str) -> Mesh:
+    """load_obj's mesh, parsed once while the file keeps its size and change time (a Scene asks
+    whether its uvs repeat, the renderer for its buffers)."""
+    try:
+        status = os.stat(path)
+    except OSError:
+        return load_obj(path)   # which says what is wrong with the path
+    return _parsed_obj(os.path.realpath(path), status.st_size, status.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=4)
+def _parsed_obj(path: str, size: int, stamp: int) -> Mesh:
+    return load_obj(path)
+
+
+def uvs_leave_unit_square(spec: str | os.PathLike[str]) -> bool:
+    """Whether a mesh's texture coordinates run outside [0, 1]: an OBJ tiled by its own uvs (a
+    floor of 2 x 2 tiles), whose maps then repeat, as GL_REPEAT repeats them. The built-in meshes'
+    stay inside."""
+    if not os.fspath(spec).lower().endswith(".obj"):
+        return False
+    uvs = _unchanged_obj(os.fspath(spec)).uvs
+    return bool(uvs.min() < -1e-6 or uvs.max() > 1.0 + 1e-6)
+
+
 GRID_SUBDIV = 64   # the grid's cells per side where no caller chooses (a course program's mesh)
 
 
@@ -915,7 +976,7 @@ def make_mesh(spec: str | os.PathLike[str], subdiv: int = GRID_SUBDIV) -> Mesh:
     """
     text = os.fspath(spec)
     if text.lower().endswith(".obj"):
-        return load_obj(text)
+        return _unchanged_obj(text)
     name = text
     if name == "grid":
         return grid(_check_count("grid subdivision", subdiv, 1))

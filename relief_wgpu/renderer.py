@@ -111,8 +111,9 @@ class Scene:
 
     @property
     def repeats(self) -> bool:
-        """Whether the maps repeat (a tiled material): repeat sampling, wrapped precomputed maps."""
-        return float(self.value("tiling")) != 1.0
+        """Whether the maps repeat (a tiled material, or an OBJ whose own uvs run past 1): repeat
+        sampling, wrapped precomputed maps."""
+        return float(self.value("tiling")) != 1.0 or meshes.uvs_leave_unit_square(self.mesh)
 
     @property
     def clamps_to_tile(self) -> bool:

@@ -535,6 +535,51 @@ def test_obj_missing_normals_are_area_weighted(tmp_path: Path) -> None:
     np.testing.assert_allclose(np.sum(m.tangents[:, :3] * m.normals, axis=1), 0.0, atol=1e-6)
 
 
+def test_obj_smoothing_groups_decide_which_faces_share_a_computed_normal(tmp_path: Path) -> None:
+    """A cube of 8 shared corners and no vn: smooth (one normal per corner) unless `s off` says
+    its faces are flat, as modellers export a cube; a later `s 1` smooths again."""
+    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
+    faces = "f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n"
+    text = "".join(f"v {x} {y} {z}\n" for x, y, z in corners)
+    smooth = load_obj(_write(tmp_path, text + faces, "smooth.obj"))
+    flat = load_obj(_write(tmp_path, text + "s off\n" + faces, "flat.obj"))
+    assert smooth.vertex_count == 8 and len(np.unique(np.round(smooth.normals, 4), axis=0)) == 8
+    assert flat.vertex_count == 24
+    np.testing.assert_allclose(np.abs(flat.normals).max(axis=1), 1.0, atol=1e-6)   # each along an axis
+    lines = faces.splitlines(keepends=True)
+    mixed = load_obj(_write(tmp_path, text + "s off\n" + "".join(lines[:3]) + "s 1\n" + "".join(lines[3:]),
+                            "mixed.obj"))
+    assert mixed.vertex_count == 3 * 4 + 8   # three flat faces' own corners; the smooth three touch all eight
+
+
+def test_obj_faces_winding_against_their_normals_are_refused(tmp_path: Path) -> None:
+    """Reversed corners with the file's normals (or normals pointing inwards) would be culled or
+    lit from behind; which one is right is the modeller's to say."""
+    reversed_corners = QUAD_OBJ.replace("f 1/1/1 2/2/1 3/3/1 4/4/1", "f 4/4/1 3/3/1 2/2/1 1/1/1")
+    inward = QUAD_OBJ.replace("vn 0 1 0", "vn 0 -1 0")
+    lineno = QUAD_OBJ.splitlines().index("f 1/1/1 2/2/1 3/3/1 4/4/1") + 1
+    for text in (reversed_corners, inward):
+        with pytest.raises(MeshError, match=rf"m\.obj:{lineno}: this face winds clockwise seen from the side its "
+                                            r"normals \(vn\) face \(2 of 2 triangles do\)"):
+            load_obj(_write(tmp_path, text))
+
+
+def test_obj_after_a_byte_order_mark_reads_its_first_line(tmp_path: Path) -> None:
+    path = tmp_path / "bom.obj"
+    path.write_text("\ufeff" + QUAD_OBJ[QUAD_OBJ.index("v -0.5"):], encoding="utf-8")   # the mark, then a vertex
+    assert load_obj(path).vertex_count == 4
+
+
+def test_an_obj_tiled_by_its_own_uvs_repeats_its_maps(tmp_path: Path) -> None:
+    from relief_wgpu.renderer import Scene
+
+    tiled = _write(tmp_path, QUAD_OBJ.replace("vt 1 ", "vt 2 ").replace("vt 0 1", "vt 0 2").replace("vt 1 1", "vt 2 2"),
+                   "tiled.obj")
+    assert load_obj(tiled).uvs.max() == 2.0
+    assert Scene(mesh=str(tiled)).repeats and not Scene(mesh=str(_write(tmp_path, QUAD_OBJ, "once.obj"))).repeats
+    assert not Scene(mesh="sphere").repeats and Scene(mesh="sphere", tiling=2.0).repeats
+
+
 def test_obj_deduplicates_corner_triples(tmp_path: Path) -> None:
     # A cube-corner-like case: v 1 is used with two different uvs (a seam).
     text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0.5 0.5\n"
