@@ -320,6 +320,18 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE, what: str =
 # writing
 
 
+def file_stamp(path: PathLike | None) -> tuple[int, int] | None:
+    """(change time in ns, size) of a file, None without one: part of a cache key, so that a file
+    rewritten in place is read again."""
+    if path is None:
+        return None
+    try:
+        status = os.stat(path)
+    except OSError:
+        return None
+    return status.st_mtime_ns, status.st_size
+
+
 def check_png_output(path: PathLike, option: str = "-o/--output") -> None:
     """ParameterError unless ``path`` names a .png file (the only format the writers make), then
     :func:`check_writable`."""

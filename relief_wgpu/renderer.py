@@ -487,13 +487,16 @@ class Renderer:
     def _sources(self, scene: Scene) -> _Sources:
         """Albedo and height textures (and a material's other maps) of the scene's images, material
         or pattern (uploaded once)."""
+        # Files by path and stamp: a map rewritten in place (a notebook's next try) is read again.
         if scene.material:
-            height_key = ("material", str(Path(scene.material).resolve()), scene.normal_convention)
+            material = scene.material_set()
+            height_key = ("material", str(Path(scene.material).resolve()), scene.normal_convention,
+                          tuple(images.file_stamp(getattr(material, kind)) for kind in MAP_KINDS))
         elif scene.height:
-            height_key = ("file", str(Path(scene.height).resolve()))
+            height_key = ("file", str(Path(scene.height).resolve()), images.file_stamp(scene.height))
         else:
             height_key = ("pattern", scene.pattern, scene.pattern_size)
-        key = (height_key, scene.height_invert, scene.albedo)
+        key = (height_key, scene.height_invert, scene.albedo, images.file_stamp(scene.albedo))
         if self._remembering and key in self._source_failures:
             kind, message = self._source_failures[key]
             raise kind(message)   # a new exception: a kept one would keep its traceback's arrays alive

@@ -82,3 +82,29 @@ def test_every_technique_renders_on_a_device_that_cannot_filter_32_bit_floats(re
         ours = renderer.render(Scene(technique=t.name, camera=Camera(width=64, height=64))).color
         difference = np.abs(fallback[t.name][..., :3].astype(int) - ours[..., :3].astype(int))
         assert difference.mean() < 1.0, (t.name, difference.mean())
+
+
+def test_a_map_rewritten_in_place_is_read_again(renderer, tmp_path):
+    """A notebook rewrites its height map (or a material's file) under the same name and renders
+    again with the same Renderer: the new file counts, not the copy kept from before."""
+    import os
+
+    import imageio.v3 as iio
+
+    from relief_wgpu.renderer import Renderer
+
+    rng = np.random.default_rng(5)
+    height = tmp_path / "h.png"
+    material = tmp_path / "set"
+    material.mkdir()
+    camera = Camera(width=48, height=48)
+    for scene in (Scene(technique="relief", height=str(height), pattern=None, camera=camera),
+                  Scene(technique="relief", material=str(material), pattern=None, camera=camera)):
+        path = height if scene.height else material / "rock_height.png"
+        iio.imwrite(path, (rng.random((32, 32)) * 255).astype(np.uint8))
+        before = renderer.render(scene).color
+        iio.imwrite(path, (rng.random((32, 32)) * 255).astype(np.uint8))
+        os.utime(path, ns=(os.stat(path).st_mtime_ns + 10**9,) * 2)   # a coarse clock could give the same time
+        after = renderer.render(scene).color
+        assert not np.array_equal(before, after)
+        assert np.array_equal(after, Renderer().render(scene).color)
