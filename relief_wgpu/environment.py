@@ -142,21 +142,27 @@ def procedural_cube(name: str, size: int = DEFAULT_FACE_SIZE) -> np.ndarray:
 
 
 def load_cube_folder(folder: Path) -> np.ndarray:
-    """Six square, equally sized images px, nx, py, ny, pz, nz (any imageio format) as linear RGB."""
+    """Six square, equally sized images px, nx, py, ny, pz, nz (any imageio format, or OpenEXR: high
+    dynamic range) as linear RGB."""
     faces = []
     for name in FACE_NAMES:
         matches = sorted(folder.glob(f"{name}.*"))
         if not matches:
             raise ImageError(f"environment folder '{folder}' has no {name}.* image: it needs "
                              f"{', '.join(n + '.png' for n in FACE_NAMES)} (+x, -x, +y, -y, +z, -z)")
-        rgba = images.load_albedo(matches[0])
-        if rgba.shape[0] != rgba.shape[1]:
-            raise ImageError(f"cube face '{matches[0]}' is {rgba.shape[1]}x{rgba.shape[0]}: faces must be square")
-        if faces and rgba.shape != faces[0].shape:
-            raise ImageError(f"cube face '{matches[0]}' is {rgba.shape[1]}x{rgba.shape[0]}, the others "
+        data = images.read_image(matches[0], "cube face")
+        if data.ndim == 2:
+            data = np.repeat(data[..., None], 3, axis=-1)
+        elif data.shape[2] < 3:   # grey and alpha
+            data = np.repeat(data[..., :1], 3, axis=-1)
+        face = linear_colour(data, f"cube face '{matches[0]}'")
+        if face.shape[0] != face.shape[1]:
+            raise ImageError(f"cube face '{matches[0]}' is {face.shape[1]}x{face.shape[0]}: faces must be square")
+        if faces and face.shape != faces[0].shape:
+            raise ImageError(f"cube face '{matches[0]}' is {face.shape[1]}x{face.shape[0]}, the others "
                              f"{faces[0].shape[1]}x{faces[0].shape[0]}: all six must have one size")
-        faces.append(rgba)
-    return srgb_to_linear(np.stack(faces)[..., :3] / 255.0)
+        faces.append(face)
+    return np.stack(faces)
 
 
 def equirect_reference(image: np.ndarray, size: int) -> np.ndarray:
@@ -208,25 +214,28 @@ class EquirectToCube:
         return np.stack([read_texture(device, cube, 4, np.float32, layer=k)[..., :3] for k in range(6)])
 
 
+def linear_colour(data: np.ndarray, label: str) -> np.ndarray:
+    """An image's RGB as linear light, float64: 8/16-bit values are sRGB-encoded, float ones (an
+    OpenEXR's) linear already, and may exceed 1 (a high dynamic range)."""
+    if np.issubdtype(data.dtype, np.integer):
+        return srgb_to_linear(data[..., :3] / float(np.iinfo(data.dtype).max))
+    linear = np.asarray(data[..., :3], np.float64)
+    if not np.all(np.isfinite(linear)) or linear.min() < 0.0:
+        raise ImageError(f"{label} holds negative, NaN or infinite values: an environment is light, 0 or more")
+    return linear
+
+
 def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:
     """An equirectangular image (2:1; 8/16-bit sRGB or float linear) as (6, size, size, 3) linear faces."""
-    images.check_colour_model(path, f"environment image '{path}'")
-    try:
-        import imageio.v3 as iio
-
-        data = iio.imread(path)
-    except Exception as exc:
-        reason = str(exc).splitlines()[0].rstrip(".") if str(exc).strip() else type(exc).__name__
-        raise ImageError(f"environment image '{path}' cannot be read ({reason}): give a PNG, JPEG or HDR file") \
-            from exc
+    label = f"environment image '{path}'"
+    if path.suffix.lower() == ".hdr":   # imageio reads Radiance files only through a FreeImage download
+        raise ImageError(f"{label}: Radiance .hdr files cannot be read here (imageio needs a FreeImage download "
+                         "for them): convert it to OpenEXR (.exr), which is read at full range")
+    data = images.read_image(path, "environment image")
     if data.ndim != 3 or data.shape[2] < 3 or data.shape[1] != 2 * data.shape[0]:
-        raise ImageError(f"environment image '{path}' must be an RGB equirectangular image twice as wide as high "
+        raise ImageError(f"{label} must be an RGB equirectangular image twice as wide as high "
                          f"(got shape {data.shape})")
-    if np.issubdtype(data.dtype, np.integer):
-        linear = srgb_to_linear(data[..., :3] / float(np.iinfo(data.dtype).max))
-    else:
-        linear = np.asarray(data[..., :3], np.float64)
-    return EquirectToCube(gpu).run(linear, size)
+    return EquirectToCube(gpu).run(linear_colour(data, label), size)
 
 
 def load_environment(gpu: Gpu, spec: str, size: int = DEFAULT_FACE_SIZE) -> np.ndarray:

@@ -99,8 +99,10 @@ def _read_exr(path: Path, label: str) -> np.ndarray:
                      "with one channel is needed: export that layer alone")
 
 
-def _read(path: PathLike, what: str, max_size: int) -> np.ndarray:
-    """Read ``path`` into an array of shape (H, W) or (H, W, C), C in 1..4."""
+def read_image(path: PathLike, what: str, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
+    """The pixels of ``path`` as stored, shape (H, W) or (H, W, C), C in 1..4: uint8 or uint16 at
+    full depth (16-bit colour PNGs too), float for OpenEXR (linear light) and float TIFFs.
+    ImageError naming the file as ``what`` for everything the loaders below refuse."""
     p = Path(path)
     label = f"{what} '{p}'"
     if not p.exists():
@@ -250,7 +252,7 @@ def load_channels(path: PathLike, what: str, channels: tuple[int, ...], *,
                   max_size: int = DEFAULT_MAX_SIZE) -> list[np.ndarray]:
     """Channels ``channels`` of an image (a grey image has channel 0), each as :func:`load_channel`
     gives it: a packed image's maps, read once."""
-    arr = _read(path, what, max_size)
+    arr = read_image(path, what, max_size)
     count = arr.shape[2] if arr.ndim == 3 else 1
     if max(channels) >= count:
         raise ImageError(f"{what} '{Path(path)}' has {count} channel(s), and a map is its channel "
@@ -267,7 +269,7 @@ def load_normal_map(path: PathLike, convention: str, *, max_size: int = DEFAULT_
     values are linear, not sRGB.
     """
     label = f"normal map '{Path(path)}'"
-    arr = _read(path, "normal map", max_size)
+    arr = read_image(path, "normal map", max_size)
     if arr.ndim != 3 or arr.shape[2] < 3:
         raise ImageError(f"{label} has {1 if arr.ndim == 2 else arr.shape[2]} channel(s): a normal map is RGB")
     out = np.ones((*arr.shape[:2], 4), np.float32)
@@ -288,7 +290,7 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE, what: str =
     Raises ImageError naming the file (as ``what``) for the same cases as :func:`load_height`.
     """
     label = f"{what} '{Path(path)}'"
-    arr = _read(path, what, max_size)
+    arr = read_image(path, what, max_size)
     if arr.dtype == np.uint8:
         rgba8 = arr
     else:

@@ -167,3 +167,28 @@ def test_a_folder_of_six_images_is_a_cube_map(renderer, tmp_path):
     (tmp_path / "nz.png").write_bytes(b"not a png")
     with pytest.raises(ImageError, match=r"nz\.png"):
         renderer.render(replace(scene, envmap=str(tmp_path) + "/"))
+
+
+def test_environments_are_read_at_the_range_and_depth_their_files_hold(gpu, tmp_path):
+    """An OpenEXR equirect or set of faces is linear light past 1 (the sun of an HDRI); a 16-bit
+    PNG keeps its 16 bits; a Radiance .hdr, which imageio cannot read unaided, says to convert it."""
+    import imagecodecs
+    from test_images import write_exr
+
+    from relief_wgpu.environment import load_environment
+
+    rows = np.linspace(0.0, 4.0, 16, dtype=np.float32)[:, None] * np.ones((16, 32), np.float32)
+    hdr = write_exr(tmp_path / "sky.exr", {"R": rows, "G": rows, "B": rows})
+    assert load_environment(gpu, str(hdr), 8).max() > 3.0
+    faces = tmp_path / "faces"
+    faces.mkdir()
+    for name in ("px", "nx", "py", "ny", "pz", "nz"):
+        write_exr(faces / f"{name}.exr", {c: np.full((8, 8), 2.5, np.float32) for c in "RGB"})
+    np.testing.assert_allclose(load_environment(gpu, str(faces), 8), 2.5)
+    ramp = np.linspace(0, 65535, 32 * 16 * 3).reshape(16, 32, 3).astype(np.uint16)
+    (tmp_path / "deep.png").write_bytes(imagecodecs.png_encode(ramp))
+    cube = load_environment(gpu, str(tmp_path / "deep.png"), 8)
+    assert len(np.unique(np.round(cube, 6))) > 256   # more levels than 8 bits hold
+    (tmp_path / "sky.hdr").write_bytes(b"#?RADIANCE\n")
+    with pytest.raises(ImageError, match=r"sky\.hdr'.*convert it to OpenEXR"):
+        load_environment(gpu, str(tmp_path / "sky.hdr"), 8)

@@ -39,14 +39,14 @@ BAD_COMMAND_LINES = [
     ("a GLSL program that does not exist", ["glsl", "missing.frag", "-o", "x.png"], "no such shader file"),
     ("course -o an existing file", ["course", "-o", "afile"], "course -o 'afile' is a file"),
     ("course -o below a file", ["course", "-o", "afile/sub"], "course -o 'afile/sub' cannot be created"),
-    ("an environment that is not an image", ["render", "--envmap", "bad.hdr"], "cannot be read (Could not find"),
+    ("an environment that is not an image", ["render", "--envmap", "bad.jpg"], "cannot be read as an image"),
     ("an OBJ whose normals overflow", ["render", "--mesh", "huge.obj"], "huge.obj: normals must be finite"),
     ("a render below a file", ["render", "-o", "afile/x.png"], "'afile' is not a directory"),
     ("a program's option for a page without a program", ["web", "-o", "page", "--srgb"],
      "--srgb is for your GLSL program: add --program"),
     ("a corrupt OpenEXR height map", ["render", "--height", "bad.exr"], "bad.exr' cannot be read as an image"),
 ]
-FIXTURES = {"afile": "", "bad.hdr": "not an image", "huge.obj": "v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\nf 1 2 3\n",
+FIXTURES = {"afile": "", "bad.jpg": "not an image", "huge.obj": "v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\nf 1 2 3\n",
             "bad.exr": "v/1\x01 truncated"}
 
 

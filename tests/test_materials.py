@@ -195,21 +195,36 @@ def test_learnopengl_names_a_set_by_its_bare_name_and_its_normals_stored_dx(rend
                             render(renderer, material=str(heights)))[1] < 0.3
 
 
-def test_a_failed_material_is_remembered_only_within_a_batch(renderer, tmp_path):
+def test_a_failed_material_is_remembered_only_within_a_batch(renderer, tmp_path, monkeypatch):
     """A batch reads a bad material once (renderer.remembering_failures()); elsewhere each draw
-    tries again, so a set fixed meanwhile loads."""
+    tries again, so a set fixed meanwhile (in memory: a moved GPU limit, say) loads. Its files
+    rewritten are another material, tried again even within the batch."""
+    import os
+
+    from relief_wgpu import material_set
+
     names = {"height": "rock_height.png", "normal": "rock_normal_gl.png"}
     folder = write_set(tmp_path / "set", names, convention="dx")   # stored DX, named GL
+    check = material_set.check_normal_convention
     with renderer.remembering_failures():
         for _ in range(2):
             with pytest.raises(ParameterError, match="tilts against the height map's slopes"):
                 render(renderer, material=str(folder))
-        write_set(folder, names, convention="gl")                   # fixed
+        monkeypatch.setattr("relief_wgpu.renderer.check_normal_convention", lambda *a: None)   # would pass now
         with renderer.remembering_failures():                       # a run inside the batch's ...
             pass
         with pytest.raises(ParameterError, match="tilts against"):
             render(renderer, material=str(folder))                  # ... leaves it remembered
     assert render(renderer, material=str(folder)).std() > 0         # outside: tried again
+    monkeypatch.setattr("relief_wgpu.renderer.check_normal_convention", check)
+    write_set(folder, names, convention="dx")
+    with renderer.remembering_failures():
+        with pytest.raises(ParameterError, match="tilts against"):
+            render(renderer, material=str(folder))
+        write_set(folder, names, convention="gl")                   # the files fixed
+        normal = folder / names["normal"]
+        os.utime(normal, ns=(os.stat(normal).st_mtime_ns + 10**9,) * 2)   # a coarse clock could keep the time
+        assert render(renderer, material=str(folder)).std() > 0
 
 
 def test_a_preview_named_after_the_set_is_not_taken_for_its_albedo(tmp_path):
