@@ -284,14 +284,28 @@ def prepare_output(job: Job) -> None:
         images.remove_stale_temporaries(folder)
 
 
+PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"   # a PNG's last chunk, empty IEND with its CRC
+
+
+def _ends_whole(path: Path) -> bool:
+    """Whether a PNG ends in its IEND chunk: this run's writes are atomic, but a copy or sync cut
+    short is not, and its header alone would pass."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(-len(PNG_END), os.SEEK_END)
+            return f.read() == PNG_END
+    except OSError:
+        return False
+
+
 def item_state(item: Item, aux: tuple[str, ...]) -> str:
-    """"done" when ``item``'s files are all there and are this job's (its PNG the camera's size and,
-    when the job has aux buffers, its npz holding exactly those); "stale" when its PNG is there but
-    they are not (the job was edited since: another size or aux set); else "missing"."""
+    """"done" when ``item``'s files are all there, whole, and are this job's (its PNG the camera's
+    size and, when the job has aux buffers, its npz holding exactly those); "stale" when its PNG is
+    there but they are not (the job was edited since, or a copy was cut short); else "missing"."""
     if not item.path.is_file():
         return "missing"
     camera = item.scene.camera
-    if images.image_size(item.path) != (camera.width, camera.height):
+    if images.image_size(item.path) != (camera.width, camera.height) or not _ends_whole(item.path):
         return "stale"
     if not aux:
         return "done"

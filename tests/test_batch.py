@@ -77,8 +77,11 @@ def test_resume_renders_again_what_an_edited_job_asks_for_differently(tmp_path, 
     report = run_job(bigger, renderer, resume=True, quiet=True)
     assert (report.written, report.stale) == (6, 6) and iio.imread(out / "bricks-relief-000.png").shape == (40, 40, 4)
     (out / "bricks-normal-001.npz").write_bytes(b"not an npz")
+    cut = out / "bricks-relief-002.png"
+    cut.write_bytes(cut.read_bytes()[:len(cut.read_bytes()) // 2])   # a copy cut short: its header is whole
     report = run_job(bigger, renderer, resume=True, quiet=True)
-    assert (report.written, report.skipped, report.stale) == (1, 5, 1)
+    assert (report.written, report.skipped, report.stale) == (2, 4, 2)
+    assert iio.imread(cut).shape == (40, 40, 4)
 
 
 def test_one_failing_item_does_not_stop_the_others(tmp_path, capsys):
