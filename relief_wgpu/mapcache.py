@@ -15,6 +15,7 @@ import contextlib
 import hashlib
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,19 @@ def read_volume(gpu: Gpu, texture: object, channels: int = 1, dtype: type = np.f
     return np.frombuffer(data, dtype).reshape(shape).copy()
 
 
+STALE_TEMPORARY_S = 3600   # a store takes seconds; an older temporary file's writer was killed
+
+
+def sweep_temporaries(folder: Path) -> None:
+    """Remove the temporary files of stores killed outright (kill -9) long ago: by age, as the
+    cache may be shared by several machines, whose processes this one cannot see."""
+    cutoff = time.time() - STALE_TEMPORARY_S
+    for leftover in folder.glob("*.tmp") if folder.is_dir() else ():
+        with contextlib.suppress(OSError):
+            if leftover.stat().st_mtime < cutoff:
+                leftover.unlink()
+
+
 class MapCache:
     """Precomputed maps by height field: from disk when cached, else built on the GPU and stored."""
 
@@ -85,6 +99,7 @@ class MapCache:
         self._relaxed_kernel: RelaxedConeMaps | None = None
         self.built = 0  # how many map sets this cache computed (the rest came from disk)
         self.write_error: str | None = None  # why the last store failed, if it did
+        sweep_temporaries(self.root)
 
     def path(self, key: str, kind: str = "cone") -> Path:
         """Where the maps of ``key`` are stored."""
@@ -168,7 +183,10 @@ class MapCache:
                 np.savez(f, **arrays)
             os.replace(tmp, path)
             self.write_error = None
-        except OSError as exc:  # a read-only cache only costs time when rendering; precompute reports it
-            self.write_error = f"{exc.strerror or exc} ({path.parent})"
+        except BaseException as exc:   # Ctrl-C and SIGTERM too: a 2048² distance map's leftover is 256 MB
             with contextlib.suppress(OSError):
                 tmp.unlink(missing_ok=True)
+            if not isinstance(exc, OSError):
+                raise
+            # a read-only cache only costs time when rendering; precompute reports it
+            self.write_error = f"{exc.strerror or exc} ({path.parent})"

@@ -350,13 +350,16 @@ def spirv(source: Source) -> bytes:
     code, output = _glslang(source)
     if code is None:
         raise glslang_error(source, output)
+    tmp_path = cached.with_suffix(f".{os.getpid()}.tmp")
     try:
         cached.parent.mkdir(parents=True, exist_ok=True)
-        tmp_path = cached.with_suffix(f".{os.getpid()}.tmp")
         tmp_path.write_bytes(code)
         os.replace(tmp_path, cached)
-    except OSError:
-        pass  # a read-only cache only costs speed
+    except BaseException as exc:   # Ctrl-C and SIGTERM too: no temporary file stays in the cache
+        with contextlib.suppress(OSError):
+            tmp_path.unlink(missing_ok=True)
+        if not isinstance(exc, OSError):   # a read-only cache only costs speed
+            raise
     return code
 
 

@@ -130,6 +130,36 @@ def test_spirv_that_naga_refuses_is_not_called_a_damaged_cache_entry(gpu, capsys
         assert "damaged" not in capsys.readouterr().err
 
 
+def test_an_interrupted_map_store_leaves_no_temporary_file_and_old_leftovers_are_swept(gpu, tmp_path, monkeypatch):
+    """Ctrl-C or SIGTERM inside a store raised past its OSError handler and left the temporary
+    file (256 MB for a 2048² distance map); a kill -9's leftover is swept once it is old."""
+    import os
+    import time
+
+    import numpy as np
+
+    from relief_wgpu import mapcache, patterns
+    from relief_wgpu.textures import upload_height
+
+    def interrupted(f, **arrays):
+        f.write(b"half a map")
+        raise KeyboardInterrupt
+
+    height = patterns.make_pattern("bumps", 16).height
+    cache = mapcache.MapCache(gpu, tmp_path)
+    monkeypatch.setattr(np, "savez", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        cache.cones(height, upload_height(gpu, height), wrap=False)
+    assert list(tmp_path.iterdir()) == []
+    old, fresh = tmp_path / "cone-a.123.tmp", tmp_path / "cone-b.456.tmp"
+    for leftover in (old, fresh):
+        leftover.write_bytes(b"x")
+    hours_ago = time.time() - 2 * mapcache.STALE_TEMPORARY_S
+    os.utime(old, (hours_ago, hours_ago))
+    mapcache.MapCache(gpu, tmp_path)
+    assert [p.name for p in tmp_path.iterdir()] == [fresh.name]   # a store in progress elsewhere is left
+
+
 def test_precompute_into_an_unwritable_cache_fails(tmp_path, monkeypatch, capsys):
     (tmp_path / "afile").write_text("")
     monkeypatch.setenv("RELIEF_WGPU_CACHE", str(tmp_path / "afile" / "cache"))
