@@ -63,6 +63,7 @@ SOURCE_BUDGET = 2 * 1024**3      # height maps and albedos kept for reuse
 MATERIAL_BUDGET = 32 * 1024**2   # surface and distance maps per depth scale
 SHARED_BUDGET = 512 * 1024**2    # cone, max-mip and relaxed cone maps per height field
 MESH_BUDGET = 64 * 1024**2       # vertex and index buffers (displacement grids of several sizes)
+ENVIRONMENT_BUDGET = 256 * 1024**2   # environments from files: their faces, cubes and planar maps, each
 MESH_PRIMITIVE = {"topology": "triangle-list", "front_face": "ccw", "cull_mode": "back"}
 TARGET_BUDGET = 64 * 1024**2     # offscreen targets per size (a resized viewer makes one per size)
 PREPASS_BUDGET = 16 * 1024**2    # the depth of deferred passes, per size (4 bytes a pixel)
@@ -367,9 +368,12 @@ class Renderer:
         # the source cache's key, the most recent kept.
         self._source_failures: LruCache[tuple[type[ReliefError], str]] = LruCache(SOURCE_FAILURES, lambda f: 1)
         self._remembering = 0   # remembering_failures() blocks open
-        self._environments: dict[str, object] = {}
-        self._environment_faces_cache: dict[str, np.ndarray] = {}
-        self._planar: dict[tuple[str, str], object] = {}
+        # Environments by environment_key(): bounded, as a long session may go through many files.
+        # set_environment()'s (a dynamic cube map) are not files to read again: kept until replaced.
+        self._environments: LruCache[object] = LruCache(ENVIRONMENT_BUDGET, texture_bytes)
+        self._environment_faces_cache: LruCache[np.ndarray] = LruCache(ENVIRONMENT_BUDGET, lambda f: f.nbytes)
+        self._planar: LruCache[object] = LruCache(ENVIRONMENT_BUDGET, texture_bytes)
+        self._set_environments: dict[str, tuple[object, np.ndarray]] = {}
         self._materials: LruCache[_Material] = LruCache(MATERIAL_BUDGET, lambda m: m.bytes)
         self._shared_maps: LruCache[_SharedMaps] = LruCache(
             SHARED_BUDGET, lambda m: textures_bytes([m.cone, m.maxmip, m.relaxed, m.patches, m.window]))
@@ -598,7 +602,7 @@ class Renderer:
         sources = self._sources(scene)
         scale = float(scene.value("depth_scale")) * float(scene.value("tiling"))  # depth in texture-uv units
         repeat = scene.repeats
-        key = (sources.key, scale, repeat, scene.envmap, scene.env.param)
+        key = (sources.key, scale, repeat, environment_key(scene.envmap), scene.env.param)
         if key not in self._materials:
             normal, offset = self._kernel(SurfaceMaps).run(sources.height, scale, wrap=repeat)
             maps = MaterialMaps(albedo=sources.albedo, height=sources.height, normal=sources.normal or normal,
@@ -675,11 +679,12 @@ class Renderer:
 
     def set_environment(self, name: str, faces: np.ndarray) -> None:
         """Make ``--envmap name`` mean these linear faces (6, n, n, 3), e.g. a dynamic cube map."""
-        self._environments[name] = self._kernel(GgxPrefilter).run(faces)
-        self._environment_faces_cache[name] = faces
-        self._planar = {k: v for k, v in self._planar.items() if k[0] != name}
-        for key in [k for k in self._materials.keys() if k[3] == name]:
-            self._materials.discard(key)  # their bind groups hold the old cube
+        self._set_environments[name] = (self._kernel(GgxPrefilter).run(faces), faces)
+        key = environment_key(name)
+        for planar in [k for k in self._planar.keys() if k[0] == key]:
+            self._planar.discard(planar)
+        for material in [k for k in self._materials.keys() if k[3] == key]:
+            self._materials.discard(material)  # their bind groups hold the old cube
 
     def capture_cube(self, scenes: list[Scene], probe: tuple[float, float, float], size: int = 128) -> np.ndarray:
         """A dynamic cube map: ``scenes`` rendered from ``probe`` into the six faces, as linear
@@ -694,23 +699,29 @@ class Renderer:
         return np.stack(faces)
 
     def _environment_faces(self, spec: str) -> np.ndarray:
-        if spec not in self._environment_faces_cache:
-            self._environment_faces_cache[spec] = load_environment(self.gpu, spec)
-        return self._environment_faces_cache[spec]
+        if spec in self._set_environments:
+            return self._set_environments[spec][1]
+        key = environment_key(spec)
+        if key not in self._environment_faces_cache:
+            self._environment_faces_cache[key] = load_environment(self.gpu, spec)
+        return self._environment_faces_cache[key]
 
     def _environment(self, spec: str | None) -> object | None:
-        """The cube texture of ``--envmap`` (made once per spec), or None."""
+        """The cube texture of ``--envmap`` (made once per spec and file version), or None."""
         if spec is None:
             return None
-        if spec not in self._environments:
-            self._environments[spec] = self._kernel(GgxPrefilter).run(self._environment_faces(spec))
-        return self._environments[spec]
+        if spec in self._set_environments:
+            return self._set_environments[spec][0]
+        key = environment_key(spec)
+        if key not in self._environments:
+            self._environments[key] = self._kernel(GgxPrefilter).run(self._environment_faces(spec))
+        return self._environments[key]
 
     def _environment_planar(self, spec: str | None, param: str) -> object | None:
         """The sphere or cylinder map of ``--envmap`` for ``--env-param`` (None for cube)."""
         if spec is None or param == "cube":
             return None
-        key = (spec, param)
+        key = (environment_key(spec), param)
         if key not in self._planar:
             self._planar[key] = upload_planar(self.gpu, planar_map(self._environment_faces(spec), param))
         return self._planar[key]
@@ -870,6 +881,17 @@ class Renderer:
 PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid
 GRID_STEP = 32          # grid sizes are multiples of this, so a moving camera reuses a few meshes
 MIN_GRID = 64           # below this the mortar of a 256² brick map smears even in small images
+
+
+def environment_key(spec: str | None) -> tuple | None:
+    """An environment's cache key: its spec and, for a file or a folder of faces, their stamps, so
+    that an environment rewritten in place is read again."""
+    if spec is None:
+        return None
+    path = Path(spec)
+    if path.is_dir():
+        return spec, tuple((p.name, images.file_stamp(p)) for p in sorted(path.iterdir()))
+    return spec, images.file_stamp(path)
 
 
 def shades_deferred(draw: DrawInputs) -> bool:

@@ -192,3 +192,29 @@ def test_environments_are_read_at_the_range_and_depth_their_files_hold(gpu, tmp_
     (tmp_path / "sky.hdr").write_bytes(b"#?RADIANCE\n")
     with pytest.raises(ImageError, match=r"sky\.hdr'.*convert it to OpenEXR"):
         load_environment(gpu, str(tmp_path / "sky.hdr"), 8)
+
+
+def test_environments_from_files_are_bounded_and_read_again_when_rewritten(gpu, tmp_path, monkeypatch):
+    """A long session through many environment files kept every one (3 MB each for small ones);
+    a file rewritten in place kept its first version."""
+    import os
+
+    from relief_wgpu import renderer as renderer_module
+
+    monkeypatch.setattr(renderer_module, "ENVIRONMENT_BUDGET", 1)   # each cache holds its newest entry only
+    renderer = renderer_module.Renderer()
+    camera = Camera(width=32, height=32)
+    images = []
+    for k in range(3):
+        path = tmp_path / f"sky{k}.png"
+        iio.imwrite(path, np.full((16, 32, 3), 60 * k + 40, np.uint8))
+        images.append(renderer.render(Scene(technique="texture", mesh="sphere", envmap=str(path), camera=camera,
+                                            env=EnvironmentParams(mode="reflect", reflectivity=1.0))).color)
+        assert len(renderer._environment_faces_cache) == 1 and len(renderer._environments) == 1
+    scene = Scene(technique="texture", mesh="sphere", envmap=str(tmp_path / "sky0.png"), camera=camera,
+                  env=EnvironmentParams(mode="reflect", reflectivity=1.0))
+    assert np.array_equal(renderer.render(scene).color, images[0])   # read again after eviction: the same
+    iio.imwrite(tmp_path / "sky0.png", np.full((16, 32, 3), 250, np.uint8))
+    path = tmp_path / "sky0.png"
+    os.utime(path, ns=(os.stat(path).st_mtime_ns + 10**9,) * 2)
+    assert renderer.render(scene).color.mean() > images[0].mean() + 20
