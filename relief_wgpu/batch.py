@@ -42,7 +42,8 @@ NUMBER, WHOLE, TEXT, FLAG, TABLE, LIST = "a number", "a whole number", "a string
     "a list"
 SCENE_KEYS = {"name": TEXT, "pattern": TEXT, "height": TEXT, "albedo": TEXT, "mesh": TEXT, "depth_scale": NUMBER,
               "tiling": NUMBER, "steps": WHOLE, "min_steps": WHOLE, "refine": WHOLE, "iters": WHOLE, "subdiv": WHOLE,
-              "slices": WHOLE, "shadows": TEXT, "envmap": TEXT, "fov": NUMBER, "light": LIST, "height_invert": FLAG,
+              "slices": WHOLE, "shadows": TEXT, "envmap": TEXT, "fov": NUMBER, "near": NUMBER, "far": NUMBER,
+              "light": LIST, "height_invert": FLAG,
               "material": TEXT, "normal_convention": TEXT}
 OUTPUT_KEYS = {"dir": TEXT, "name": TEXT, "size": "N or \"WxH\"", "aux": LIST, "gif": FLAG, "mp4": FLAG}
 VIEWS_KEYS = {"eyes": LIST, "orbit": TABLE, "target": LIST}
@@ -231,7 +232,7 @@ def load_job(path: str | Path) -> Job:
             if key in PARAMETERS and not set(users) & set(techniques):
                 raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it (it is a parameter of "
                                                              f"{', '.join(users)}): remove it or add one of those")
-        fields = {k: v for k, v in table.items() if k not in ("name", "fov", "light")}
+        fields = {k: v for k, v in table.items() if k not in ("name", "fov", "near", "far", "light")}
         if "light" in table:
             fields["light"] = Light(position=_vec3(table["light"], source, f"scene[{index}].light"))
         sources = [k for k in ("pattern", "height", "material") if k in fields]
@@ -243,7 +244,8 @@ def load_job(path: str | Path) -> Job:
             for view, eye in enumerate(eyes):
                 try:
                     camera = Camera(eye=eye, target=target, fov=float(table.get("fov", 45.0)), width=width,
-                                    height=height)
+                                    height=height, near=float(table.get("near", Camera.near)),
+                                    far=float(table.get("far", Camera.far)))
                     scene = Scene(technique=technique, camera=camera, **fields).validated()
                 except ReliefError as exc:
                     raise _fail(source, f"scene[{index}]", str(exc)) from None

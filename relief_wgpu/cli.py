@@ -115,6 +115,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--eye", type=_vector, default=cam.eye, help="camera position x,y,z")
     parser.add_argument("--target", type=_vector, default=cam.target, help="point looked at x,y,z")
     parser.add_argument("--fov", type=float, default=cam.fov, help="vertical field of view, degrees")
+    parser.add_argument("--near", type=float, default=cam.near, help="near clipping plane, units in front of the eye")
+    parser.add_argument("--far", type=float, default=cam.far, help="far clipping plane, units in front of the eye")
     parser.add_argument("--size", type=_size, default=(cam.width, cam.height), help="image size WxH or N")
     parser.add_argument("--light", type=_vector, default=light.position, help="point light position x,y,z")
     env = EnvironmentParams()
@@ -144,7 +146,8 @@ def scene_from_args(args: argparse.Namespace) -> object:
     from .renderer import Scene
     from .techniques import PARAMETERS
 
-    camera = Camera(eye=args.eye, target=args.target, fov=args.fov, width=args.size[0], height=args.size[1])
+    camera = Camera(eye=args.eye, target=args.target, fov=args.fov, width=args.size[0], height=args.size[1],
+                    near=args.near, far=args.far)
     params = {name: getattr(args, name) for name in PARAMETERS}
     scene = Scene(
         technique=args.technique,

@@ -947,6 +947,22 @@ def _parsed_obj(path: str, size: int, stamp: int) -> Mesh:
     return load_obj(path)
 
 
+@functools.lru_cache(maxsize=32)
+def _builtin_box(name: str) -> tuple[np.ndarray, np.ndarray]:
+    positions = make_mesh(name).positions
+    return positions.min(axis=0).astype(np.float64), positions.max(axis=0).astype(np.float64)
+
+
+def bounding_box(spec: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
+    """(lowest, highest) corner in object coordinates of a mesh's box: whether any of it can lie
+    between a camera's near and far planes."""
+    text = os.fspath(spec)
+    if text.lower().endswith(".obj"):
+        positions = _unchanged_obj(text).positions
+        return positions.min(axis=0).astype(np.float64), positions.max(axis=0).astype(np.float64)
+    return _builtin_box("plane" if text == "grid" else text)
+
+
 def uvs_leave_unit_square(spec: str | os.PathLike[str]) -> bool:
     """Whether a mesh's texture coordinates run outside [0, 1]: an OBJ tiled by its own uvs (a
     floor of 2 x 2 tiles), whose maps then repeat, as GL_REPEAT repeats them. The built-in meshes'

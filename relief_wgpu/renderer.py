@@ -850,6 +850,9 @@ class Renderer:
         scenes = scene if isinstance(scene, list) else [scene]
         if not scenes or not all(isinstance(item, Scene) for item in scenes):
             raise ParameterError(f"render takes a Scene or a non-empty list of Scenes (got {scene!r})")
+        outside = [depth_range_problem(replace(item, camera=scenes[0].camera)) for item in scenes]
+        if all(outside):   # not one object between the near and far planes: an empty image
+            raise ParameterError(outside[0])
         for k, item in enumerate(scenes):
             target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0, aux=bool(aux))
             last = k == len(scenes) - 1
@@ -881,6 +884,27 @@ class Renderer:
 PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid
 GRID_STEP = 32          # grid sizes are multiples of this, so a moving camera reuses a few meshes
 MIN_GRID = 64           # below this the mortar of a 256² brick map smears even in small images
+
+
+def depth_range_problem(scene: Scene) -> str | None:
+    """Why nothing of ``scene``'s mesh can be drawn: its box (grown by the relief's depth) wholly
+    beyond the camera's far plane, or in front of the eye but nearer than its near plane (a mesh
+    in centimetres seen from afar, a tiny one up close); None when some of it may be in range."""
+    low, high = meshes.bounding_box(scene.mesh)
+    margin = float(scene.value("depth_scale"))   # per-pixel relief lies below the surface, displacement moves it
+    corners = np.array([[(high if bits >> axis & 1 else low)[axis] + (margin if bits >> axis & 1 else -margin)
+                         for axis in range(3)] for bits in range(8)])
+    world = np.c_[corners, np.ones(8)] @ scene.model.T
+    depths = -(world @ scene.camera.view.T)[:, 2]   # along the view direction, as the clip planes are
+    nearest, farthest = float(depths.min()), float(depths.max())
+    camera = scene.camera
+    if nearest > camera.far:
+        return (f"the mesh lies {nearest:.3g} to {farthest:.3g} units in front of the eye, all beyond the far "
+                f"plane at {camera.far:g}: pass --far {math.ceil(farthest * 1.1)}")
+    if 0.0 < farthest < camera.near:
+        return (f"the mesh lies within {farthest:.3g} units in front of the eye, all nearer than the near plane "
+                f"at {camera.near:g}: pass --near {max(nearest * 0.9, farthest * 0.1):.3g}")
+    return None
 
 
 def environment_key(spec: str | None) -> tuple | None:

@@ -84,6 +84,14 @@ def test_resume_renders_again_what_an_edited_job_asks_for_differently(tmp_path, 
     assert iio.imread(cut).shape == (40, 40, 4)
 
 
+def test_a_scene_s_clip_planes_are_its_own(tmp_path):
+    """A mesh in centimetres needs a far plane past 100: the [[scene]] says so, as --far does."""
+    text = (BASE.replace('name = "s"', 'name = "s"\nfar = 500.0\nnear = 0.5')
+            .replace("[[0.0, 0.9, 1.1]]", "[[0.0, 300, 300]]"))
+    camera = load_job(write_job(tmp_path, text.replace("{out}", str(tmp_path / "out")))).items[0].scene.camera
+    assert (camera.near, camera.far) == (0.5, 500.0)
+
+
 def test_one_failing_item_does_not_stop_the_others(tmp_path, capsys):
     out = tmp_path / "out"
     (tmp_path / "corrupt.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")

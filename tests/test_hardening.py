@@ -45,6 +45,10 @@ BAD_COMMAND_LINES = [
     ("a program's option for a page without a program", ["web", "-o", "page", "--srgb"],
      "--srgb is for your GLSL program: add --program"),
     ("a corrupt OpenEXR height map", ["render", "--height", "bad.exr"], "bad.exr' cannot be read as an image"),
+    ("a mesh wholly beyond the far plane", ["render", "--eye", "0,300,300"],
+     "all beyond the far plane at 100: pass --far 468"),
+    ("a mesh wholly nearer than the near plane", ["render", "--eye", "0,300,300", "--far", "500", "--near", "450"],
+     "all nearer than the near plane at 450: pass --near"),
 ]
 FIXTURES = {"afile": "", "bad.jpg": "not an image", "huge.obj": "v 0 0 0\nv 1e300 0 0\nv 0 1e300 0\nf 1 2 3\n",
             "bad.exr": "v/1\x01 truncated"}
