@@ -177,6 +177,11 @@ class Scene:
         for name in PARAMETERS:
             if getattr(self, name) is not None:
                 PARAMETERS[name].check(getattr(self, name))
+        if {"steps", "min_steps"} <= set(get_technique(self.technique).parameters) and (
+                self.value("min_steps") > self.value("steps")):
+            raise ParameterError(f"--min-steps {self.value('min_steps')} is more than --steps {self.value('steps')}: "
+                                 "the search takes --min-steps at normal incidence, rising to --steps at grazing; "
+                                 f"give --steps {self.value('min_steps')} or more")
         if self.shadows not in SHADOW_MODES:
             raise ParameterError(f"--shadows must be one of {', '.join(SHADOW_MODES)} (got {self.shadows!r})")
         if self.height is None and self.pattern is None and self.material is None:

@@ -45,6 +45,8 @@ BAD_COMMAND_LINES = [
     ("a program's option for a page without a program", ["web", "-o", "page", "--srgb"],
      "--srgb is for your GLSL program: add --program"),
     ("a corrupt OpenEXR height map", ["render", "--height", "bad.exr"], "bad.exr' cannot be read as an image"),
+    ("more steps at normal incidence than at grazing", ["render", "--min-steps", "64", "--steps", "2"],
+     "--min-steps 64 is more than --steps 2"),
     ("a mesh wholly beyond the far plane", ["render", "--eye", "0,300,300"],
      "all beyond the far plane at 100: pass --far 468"),
     ("a mesh wholly nearer than the near plane", ["render", "--eye", "0,300,300", "--far", "500", "--near", "450"],
