@@ -897,8 +897,8 @@ def depth_range_problem(scene: Scene) -> str | None:
     in centimetres seen from afar, a tiny one up close); None when some of it may be in range."""
     low, high = meshes.bounding_box(scene.mesh)
     margin = float(scene.value("depth_scale"))   # per-pixel relief lies below the surface, displacement moves it
-    corners = np.array([[(high if bits >> axis & 1 else low)[axis] + (margin if bits >> axis & 1 else -margin)
-                         for axis in range(3)] for bits in range(8)])
+    low, high = low - margin, high + margin
+    corners = np.array([[(high if bits >> axis & 1 else low)[axis] for axis in range(3)] for bits in range(8)])
     world = np.c_[corners, np.ones(8)] @ scene.model.T
     depths = -(world @ scene.camera.view.T)[:, 2]   # along the view direction, as the clip planes are
     nearest, farthest = float(depths.min()), float(depths.max())
