@@ -909,7 +909,9 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         ok = np.linalg.norm(from_file, axis=1) > 0.0
         sel = np.flatnonzero(has_n)[ok]
         normals[sel] = from_file[ok]
-        _check_winding(path, tri, face_n, normals, np.isin(np.arange(len(corners)), sel), triangle_lines)
+        from_vn = np.zeros(len(corners), bool)
+        from_vn[sel] = True
+        _check_winding(path, tri, face_n, normals, from_vn, triangle_lines)
     with np.errstate(over="ignore", invalid="ignore"):
         length = np.linalg.norm(normals, axis=1)
         # A position touched only by zero-area faces has no defined normal;
@@ -939,12 +941,12 @@ def _unchanged_obj(path: str) -> Mesh:
         status = os.stat(path)
     except OSError:
         return load_obj(path)   # which says what is wrong with the path
-    return _parsed_obj(os.path.realpath(path), status.st_size, status.st_mtime_ns)
+    return _parsed_obj(path, os.path.realpath(path), status.st_size, status.st_mtime_ns)
 
 
 @functools.lru_cache(maxsize=4)
-def _parsed_obj(path: str, size: int, stamp: int) -> Mesh:
-    return load_obj(path)
+def _parsed_obj(path: str, real: str, size: int, stamp: int) -> Mesh:
+    return load_obj(path)   # by the name given, which its messages show
 
 
 @functools.lru_cache(maxsize=32)
