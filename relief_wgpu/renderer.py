@@ -856,7 +856,8 @@ class Renderer:
         if not scenes or not all(isinstance(item, Scene) for item in scenes):
             raise ParameterError(f"render takes a Scene or a non-empty list of Scenes (got {scene!r})")
         outside = [depth_range_problem(replace(item, camera=scenes[0].camera)) for item in scenes]
-        if all(outside):   # not one object between the near and far planes: an empty image
+        skybox = scenes[0].envmap is not None and scenes[0].env.skybox
+        if all(outside) and not skybox:   # not one object between the near and far planes: an empty image
             raise ParameterError(outside[0])
         for k, item in enumerate(scenes):
             target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0, aux=bool(aux))
