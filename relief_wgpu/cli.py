@@ -182,6 +182,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     output = args.output
     images.check_png_output(output)
+    if Path(output).parent.is_dir():   # what a render killed mid-write (kill -9) left there
+        images.remove_stale_temporaries(Path(output).parent)
     npz = output[:-4] + ".npz"
     if aux:
         images.check_writable(npz)

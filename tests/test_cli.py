@@ -133,3 +133,18 @@ def test_precompute_fills_the_cache_a_second_run_reads(tmp_path, monkeypatch, ca
     assert first.count(": built in") == 3 and len(list((tmp_path / "maps").iterdir())) == 3
     assert main(args) == 0
     assert capsys.readouterr().out.count(": cached in") == 3
+
+
+def test_render_removes_what_a_killed_render_left_beside_its_output(tmp_path):
+    """atomic_write's temporary file stays where a render was killed outright (kill -9)."""
+    import subprocess
+    import sys
+
+    from relief_wgpu import images
+
+    ended = subprocess.Popen([sys.executable, "-c", "pass"])
+    ended.wait()
+    left = tmp_path / f".x.png.{images._host()}-{ended.pid}.k2j4h5g6.tmp.png"
+    left.write_bytes(b"partial")
+    assert main(["render", "-o", str(tmp_path / "x.png"), "--size", "16"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.png"]
