@@ -42,7 +42,7 @@ class Accuracy:
     technique: str
     pattern: str
     angle: float
-    steps: int
+    steps: int | None   # the linear search's budget; None for a technique without one
     mean_texels: float
     p95_texels: float
     disagree: float
@@ -81,7 +81,7 @@ def measure(
         technique=technique,
         pattern=pattern,
         angle=angle,
-        steps=int(scene.value("steps")) if "steps" in get_technique(technique).parameters else 0,
+        steps=int(scene.value("steps")) if "steps" in get_technique(technique).parameters else None,
         mean_texels=mean,
         p95_texels=p95,
         disagree=disagree,

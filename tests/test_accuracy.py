@@ -23,6 +23,12 @@ def at60(renderer):
             for t in accuracy_techniques()}
 
 
+def test_a_row_gives_a_step_budget_only_for_a_technique_that_has_one(at60):
+    """The table shows '-' where a technique has no linear search; the JSON said 0."""
+    assert at60["relief"].steps == 64 and at60["cone"].steps is None
+    assert at60["cone"].as_dict()["steps"] is None
+
+
 @pytest.mark.parametrize("name", ["relief", "secant"])
 def test_refined_searches_are_within_half_a_texel_at_60(at60, name):
     assert at60[name].mean_texels <= 0.5
