@@ -118,8 +118,9 @@ class Scene:
 
     @property
     def clamps_to_tile(self) -> bool:
-        """Whether rays that leave the tile miss: the untiled standard plane (its silhouette)."""
-        return not self.repeats and self.mesh == "plane"
+        """Whether rays that leave the tile miss: the standard plane, tiled or not (DESIGN §3: a hit
+        outside u, v in [0, 1] misses; its maps may repeat inside it)."""
+        return self.mesh == "plane"
 
     @property
     def model(self) -> np.ndarray:

@@ -109,6 +109,21 @@ def test_tiled_tracers_match_the_cpu_reference_on_a_tiled_copy(renderer, odd_map
         np.percentile(error, 99), np.median(error))
 
 
+@pytest.mark.parametrize("name", ["parallax", "relief", "linear_safe", "cone", "maxmip", "sphere", "relaxed_cone"])
+def test_a_tiled_plane_still_ends_at_its_tile(renderer, odd_map, name):
+    """DESIGN §3: a hit outside u, v in [0, 1] misses the tile, whatever the tiling of the maps
+    inside it (a tiled plane's tracers went on over the repeated maps past its edge). The CPU
+    reference on the map tiled 2 x 2 misses the same pixels."""
+    camera = Camera(eye=(0.2, 0.9, 1.1), target=(0.1, 0.0, -0.05), width=97, height=61)
+    uv = renderer.render(Scene(technique=name, height=odd_map, pattern=None, tiling=2.0, depth_scale=0.1,
+                               camera=camera), aux=("uv",)).aux["uv"]
+    hits = ~np.isnan(uv[..., 0])
+    assert hits.mean() > 0.3 and np.all((uv[hits] >= 0.0) & (uv[hits] <= 1.0))
+    crop = iio.imread(odd_map).astype(np.float64) / 65535
+    truth = reference.trace(np.tile(crop, (2, 2)), 0.1, camera)
+    assert np.sum(hits != ~np.isnan(truth.uv[..., 0])) <= 0.01 * hits.size
+
+
 @pytest.mark.parametrize("name", ["cone", "sphere", "maxmip", "linear_safe"])
 def test_safe_tracers_never_overshoot(renderer, name):
     camera = view_camera(60.0, SIZE)

@@ -45,10 +45,11 @@ ivec2 maxmipTexel(ivec2 cell, int level, ivec2 size) {
 // itself would round to uv 0 or 1 and pass.
 const float OFF_TILE = 2.0;
 
-// Whether footprint `cell` lies outside the tile of the clamped standard plane: the ray has
-// left it. (On other meshes the search goes on over the clamped edge texels.)
+// Whether footprint `cell` lies outside the tile of the standard plane, its maps not repeating:
+// the ray has left it. (On other meshes the search goes on over the clamped edge texels. Where
+// the maps repeat, the search wraps them and finishRelief's uv test ends a ray off the tile.)
 bool leftTile(ivec2 cell, ivec2 size) {
-    return clampsToTile() && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
+    return clampsToTile() && !mapsRepeat() && (any(lessThan(cell, ivec2(0))) || any(greaterThanEqual(cell, size)));
 }
 
 // t where the ray meets the far wall of the cell [lo, lo + cellSize), per axis.
