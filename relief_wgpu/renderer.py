@@ -775,7 +775,9 @@ class Renderer:
         technique = get_technique(scene.technique)
         mesh = "grid" if technique.per_vertex and scene.mesh == "plane" else scene.mesh
         material = self._material(scene, technique)
-        subdiv = (scene.subdiv or footprint_subdiv(scene, material.size[0])) if mesh == "grid" else 0
+        # at most a vertex per texel of the map as the tile holds it: tiled, that many more
+        texels = math.ceil(max(material.size) * float(scene.value("tiling")))
+        subdiv = (scene.subdiv or footprint_subdiv(scene, texels)) if mesh == "grid" else 0
         env_param = ENV_PARAMS.index(scene.env.param) + 1 if scene.envmap is not None else 0
         return DrawInputs(technique, env_param, mesh, int(subdiv), material, self.material_params(scene, material))
 

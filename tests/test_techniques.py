@@ -183,6 +183,16 @@ def test_the_displacement_grid_grows_with_the_footprint():
     assert cells(1024, eye=(0.0, 2.7, 3.3)) < cells(1024) and cells(1024, texels=128) == 128
 
 
+def test_a_tiled_plane_s_displacement_grid_may_hold_a_vertex_per_texel_of_each_tile(renderer):
+    """At tiling 2 the plane holds the map twice over each side: capping the grid at the map's
+    own texels left step walls 6 texels off in a close view (an outside audit)."""
+    camera = Camera(eye=(0.0, 0.35, 0.45), width=512, height=512)
+    untiled = renderer.draw_inputs(Scene(technique="displacement", pattern="bricks", pattern_size=64, camera=camera))
+    tiled = renderer.draw_inputs(Scene(technique="displacement", pattern="bricks", pattern_size=64, camera=camera,
+                                       tiling=2.0))
+    assert untiled.subdiv == 64 and tiled.subdiv == 128
+
+
 def _forward_and_deferred(renderer, monkeypatch, scenes):
     """The displacement frames of ``scenes`` drawn as triangles shaded where they fall (the
     registry's fragment stage) and as the renderer draws them (depth, then a deferred pass)."""
