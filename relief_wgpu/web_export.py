@@ -339,10 +339,12 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
                           if shades_deferred(draw) else None),
              "mesh": f"{Path(draw.mesh).stem}-{draw.subdiv}",
              "material": _values(MATERIAL_DTYPE, draw.params.pack()),
-             "parameters": [{"name": p, "value": scenes[name].value(p), "low": PARAMETERS[p].low,
-                             "high": PARAMETERS[p].high, "integer": PARAMETERS[p].integer,
-                             "help": PARAMETERS[p].help, "live": p in LIVE_PARAMETERS}
-                            for p in draw.technique.parameters]}
+             # subdiv as drawn: the footprint's grid where none was given, and none on another mesh
+             "parameters": [{"name": p, "value": draw.subdiv if p == "subdiv" else scenes[name].value(p),
+                             "low": PARAMETERS[p].low, "high": PARAMETERS[p].high,
+                             "integer": PARAMETERS[p].integer, "help": PARAMETERS[p].help,
+                             "live": p in LIVE_PARAMETERS}
+                            for p in draw.technique.parameters if p != "subdiv" or draw.mesh == "grid"]}
             for name, draw in draws.items()
         ],
     }

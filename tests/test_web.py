@@ -111,6 +111,10 @@ def test_the_manifest_carries_the_renderers_layouts(page):
                                                              for _, names in sorted(declared.items())]
     assert manifest["blocks"]["Material"] == json.loads(json.dumps(block_layout(MATERIAL_DTYPE)))
     assert [t["name"] for t in manifest["techniques"]] == [t.name for t in REGISTRY]
+    # The page shows displacement's grid as drawn (the footprint's), not the parameter's default.
+    displacement = next(t for t in manifest["techniques"] if t["name"] == "displacement")
+    subdiv = next(p["value"] for p in displacement["parameters"] if p["name"] == "subdiv")
+    assert displacement["mesh"] == f"grid-{subdiv}"
 
 
 @pytest.mark.parametrize("program", [("glsl/course/bump.vert", "glsl/course/bump.frag"),
