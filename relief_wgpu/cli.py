@@ -283,13 +283,15 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def cmd_accuracy(args: argparse.Namespace) -> int:
     """Per-technique uv error against the CPU reference, at three views on two patterns."""
-    from . import accuracy
+    from . import accuracy, patterns
     from .renderer import Renderer
 
-    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     names = args.techniques.split(",") if args.techniques else accuracy.accuracy_techniques()
     for name in names:
         get_technique(name)
+    for pattern in args.patterns.split(","):   # all checked before the first case renders
+        patterns.check_pattern_name(pattern)
+    renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     if args.json:
         from . import images
 
@@ -329,7 +331,8 @@ def cmd_precompute(args: argparse.Namespace) -> int:
     if args.height:
         height, name = images.load_height(args.height, max_size=max_size), args.height
     else:
-        height, name = patterns.make_pattern(args.pattern or "bricks", args.pattern_size).height, args.pattern
+        name = args.pattern or "bricks"
+        height = patterns.make_pattern(name, args.pattern_size).height
     texture = upload_height(gpu, height)
     cache = MapCache(gpu)
 
