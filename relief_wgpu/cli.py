@@ -70,6 +70,20 @@ def json_text(value: object) -> str:
     return json.dumps(clean(value), indent=2, allow_nan=False) + "\n"
 
 
+def technique_list(text: str | None, option: str, default: Sequence[str]) -> list[str]:
+    """The techniques a comma-separated option names (spaces around the commas allowed), each
+    once and known; ``default`` when it is not given."""
+    if not text:
+        return list(default)
+    names = [name.strip() for name in text.split(",")]
+    for name in names:
+        get_technique(name)
+    twice = next((name for name in names if names.count(name) > 1), None)
+    if twice:
+        raise ParameterError(f"{option} names {twice!r} twice: name each technique once")
+    return names
+
+
 def _size(text: str) -> tuple[int, int]:
     from .camera import parse_size
 
@@ -84,8 +98,9 @@ def _add_device_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--compiler", choices=("naga", "glslang"), help="GLSL compiler (also RELIEF_WGPU_COMPILER)")
 
 
-def add_scene_options(parser: argparse.ArgumentParser) -> None:
-    """The scene options shared by render and the other image-making commands."""
+def add_scene_options(parser: argparse.ArgumentParser, techniques: str = "one of") -> None:
+    """The scene options shared by render and the other image-making commands; ``techniques``
+    says how many -t names ("one of", or "comma-separated, any of")."""
     from .camera import Camera
     from .environment import ENV_MODES, ENV_PARAMS, EnvironmentParams
     from .material import SHADOW_MODES, Light
@@ -94,7 +109,7 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, TECHNIQUES
 
     cam, light = Camera(), Light()
-    parser.add_argument("--technique", "-t", default=DEFAULT_TECHNIQUE, help=f"one of: {', '.join(TECHNIQUES)}")
+    parser.add_argument("--technique", "-t", default=DEFAULT_TECHNIQUE, help=f"{techniques}: {', '.join(TECHNIQUES)}")
     parser.add_argument("--mesh", default="plane", help=f"{'|'.join(MESH_NAMES)} or FILE.obj")
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--height", help="height map image (first channel; H = 1 on the polygon)")
@@ -286,9 +301,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     from . import accuracy, patterns
     from .renderer import Renderer
 
-    names = args.techniques.split(",") if args.techniques else accuracy.accuracy_techniques()
-    for name in names:
-        get_technique(name)
+    names = technique_list(args.techniques, "--techniques", accuracy.accuracy_techniques())
     for pattern in args.patterns.split(","):   # all checked before the first case renders
         patterns.check_pattern_name(pattern)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
@@ -419,9 +432,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .renderer import Renderer, Scene
     from .techniques import REGISTRY
 
-    names = args.techniques.split(",") if args.techniques else [t.name for t in REGISTRY]
-    for name in names:
-        get_technique(name)
+    names = technique_list(args.techniques, "--techniques", [t.name for t in REGISTRY])
     images.check_png_output(args.output)
     camera = Camera(eye=args.eye or GRAZING_EYE, target=GRAZING_TARGET if args.eye is None else (0, 0, 0))
     base = Scene(pattern=args.pattern, shadows=args.shadows, camera=camera).validated()
@@ -449,9 +460,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         images.check_writable(args.json)
     if args.plot:
         images.check_png_output(args.plot, "--plot")
-    names = args.techniques.split(",") if args.techniques else [t.name for t in REGISTRY]
-    for name in names:
-        get_technique(name)
+    names = technique_list(args.techniques, "--techniques", [t.name for t in REGISTRY])
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     camera = accuracy.view_camera(args.angle, args.size)
     floor = Floor(renderer)
@@ -576,7 +585,7 @@ def cmd_web(args: argparse.Namespace) -> int:
     from .techniques import REGISTRY
     from .web_export import export_web
 
-    names = args.technique.split(",") if args.technique else [t.name for t in REGISTRY]
+    names = technique_list(args.technique, "-t/--technique", [t.name for t in REGISTRY])
     args.technique = names[0]
     given_light, args.light = args.light, args.light or Light().position   # None: not given
     scene = scene_from_args(args)
@@ -661,7 +670,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_render)
 
     p = sub.add_parser("web", help="a self-contained web page of the scene (the browser's WebGPU), every technique")
-    add_scene_options(p)
+    add_scene_options(p, techniques="comma-separated (default: every technique), any of")
     p.set_defaults(technique=None, light=None)   # the light's default: the scene's, and glsl's for a --program
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="the folder to write the page into")
     p.add_argument("--program", nargs="+", metavar="VERT FRAG",

@@ -148,3 +148,10 @@ def test_render_removes_what_a_killed_render_left_beside_its_output(tmp_path):
     left.write_bytes(b"partial")
     assert main(["render", "-o", str(tmp_path / "x.png"), "--size", "16"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.png"]
+
+
+def test_a_technique_list_takes_spaces_after_its_commas():
+    from relief_wgpu.cli import technique_list
+
+    assert technique_list("texture, relief ", "-t", []) == ["texture", "relief"]
+    assert technique_list(None, "-t", ["cone"]) == ["cone"]

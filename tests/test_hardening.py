@@ -45,6 +45,7 @@ BAD_COMMAND_LINES = [
     ("a program's option for a page without a program", ["web", "-o", "page", "--srgb"],
      "--srgb is for your GLSL program: add --program"),
     ("a corrupt OpenEXR height map", ["render", "--height", "bad.exr"], "bad.exr' cannot be read as an image"),
+    ("a technique named twice", ["compare", "--techniques", "texture,texture"], "names 'texture' twice"),
     ("more steps at normal incidence than at grazing", ["render", "--min-steps", "64", "--steps", "2"],
      "--min-steps 64 is more than --steps 2"),
     ("a mesh wholly beyond the far plane", ["render", "--eye", "0,300,300"],
