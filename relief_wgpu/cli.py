@@ -874,6 +874,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Terminated:
         print("relief-wgpu: terminated", file=sys.stderr)
         return 143
+    except BrokenPipeError:   # the reader went away (`techniques --json | head`): as a shell tool exits
+        # Python would report the broken pipe again while flushing stdout at exit: point it at nothing.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     finally:
         _running = False
         if previous is not None:

@@ -155,3 +155,19 @@ def test_a_technique_list_takes_spaces_after_its_commas():
 
     assert technique_list("texture, relief ", "-t", []) == ["texture", "relief"]
     assert technique_list(None, "-t", ["cone"]) == ["cone"]
+
+
+def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
+    """`relief-wgpu techniques --json | head -1`: the pipe closes under the writer."""
+    import os
+    import subprocess
+    import sys
+
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        run = subprocess.run([sys.executable, "-m", "relief_wgpu", "techniques", "--json"], stdout=write,
+                             stderr=subprocess.PIPE, text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert run.returncode == 141 and "Traceback" not in run.stderr, run.stderr
