@@ -10,14 +10,19 @@ import numpy as np
 
 from .bench import scene_ms
 from .camera import Camera
-from .font import GLYPH_H, draw_text
+from .font import GLYPH_H, draw_text, text_mask
 from .progress import Progress
 from .renderer import Renderer, Scene
 
 GRAZING_EYE = (0.25, 0.32, 0.85)
 GRAZING_TARGET = (0.0, -0.04, -0.05)
-LABEL_SCALE = 2
-LABEL_HEIGHT = 2 * (GLYPH_H * LABEL_SCALE + 4)
+LABEL_SCALES = (2, 1)   # the largest that fits every name in its tile
+
+
+def label_scale(techniques: Sequence[str], size: int) -> int:
+    """The label scale at which every name fits its tile (at 1 a long name is cut at its edge)."""
+    widest = max(text_mask(name).shape[1] for name in techniques)
+    return next((scale for scale in LABEL_SCALES if widest * scale <= size - 8), LABEL_SCALES[-1])
 
 
 def compare_grid(renderer: Renderer, techniques: Sequence[str], base: Scene, size: int = 256,
@@ -26,7 +31,8 @@ def compare_grid(renderer: Renderer, techniques: Sequence[str], base: Scene, siz
     camera = Camera(eye=base.camera.eye, target=base.camera.target, fov=base.camera.fov, width=size, height=size)
     columns = columns or min(len(techniques), max(1, math.ceil(math.sqrt(len(techniques)))))
     rows = math.ceil(len(techniques) / columns)
-    cell_h = size + LABEL_HEIGHT
+    scale = label_scale(techniques, size)
+    cell_h = size + 2 * (GLYPH_H * scale + 4)
     grid = np.full((rows * cell_h, columns * size, 3), 18, np.uint8)
     timings: dict[str, float] = {}
     progress = Progress(len(techniques), "tiles")
@@ -37,8 +43,8 @@ def compare_grid(renderer: Renderer, techniques: Sequence[str], base: Scene, siz
         r, c = divmod(k, columns)
         y, x = r * cell_h, c * size
         grid[y : y + size, x : x + size] = image
-        draw_text(grid, name, x + 4, y + size + 3, (235, 235, 235), LABEL_SCALE)
-        draw_text(grid, f"{timings[name]:.1f} ms", x + 4, y + size + 6 + GLYPH_H * LABEL_SCALE, (160, 200, 255),
-                  LABEL_SCALE)
+        cell = grid[y : y + cell_h, x : x + size]   # a label is clipped to its own tile, never over the next
+        draw_text(cell, name, 4, size + 3, (235, 235, 235), scale)
+        draw_text(cell, f"{timings[name]:.1f} ms", 4, size + 6 + GLYPH_H * scale, (160, 200, 255), scale)
         progress.step(name)
     return grid, timings

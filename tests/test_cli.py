@@ -97,11 +97,15 @@ def test_compare_draws_a_labelled_grid_in_registry_order(tmp_path, capsys):
     out = tmp_path / "grid.png"
     assert main(["compare", "-o", str(out), "--size", "48", "--techniques", "texture,relief,maxmip"]) == 0
     grid = iio.imread(out)
-    from relief_wgpu.compare import LABEL_HEIGHT
+    from relief_wgpu.compare import label_scale
+    from relief_wgpu.font import GLYPH_H
 
-    assert grid.shape == (2 * (48 + LABEL_HEIGHT), 2 * 48, 3)   # ceil(sqrt(3)) = 2 columns
-    label = grid[48:, :48]
+    scale = label_scale(["texture", "relief", "maxmip"], 48)
+    assert scale == 1   # "texture" at 2 would run 82 pixels into a 48-pixel tile's neighbour
+    assert grid.shape == (2 * (48 + 2 * (GLYPH_H + 4)), 2 * 48, 3)   # ceil(sqrt(3)) = 2 columns
+    label = grid[48:2 * (GLYPH_H + 4) + 48, :48]
     assert (label > 200).any()   # the white label text was drawn
+    assert label_scale(["texture", "relief"], 256) == 2
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines[:3]] == ["texture", "relief", "maxmip"]
 
