@@ -24,6 +24,7 @@ they are fixed at export (export again to change them).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -205,6 +206,10 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
     if out.exists() and not out.is_dir():
         raise ParameterError(f"-o {out}: is a file; give a folder for the page")
     _check_replaceable(out)
+    made = [folder for folder in out.absolute().parents if not folder.exists()]   # removed again on failure
+    blocking = next((folder for folder in out.absolute().parents if folder.exists()), None)
+    if blocking is not None and not blocking.is_dir():
+        raise ParameterError(f"-o {out}: '{blocking}' is a file, not a folder: give a path below a folder")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         building = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
@@ -218,6 +223,9 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
         building.rename(out)
     except BaseException:
         shutil.rmtree(building, ignore_errors=True)
+        for folder in made:   # deepest first: the folders this export made for itself
+            with contextlib.suppress(OSError):
+                folder.rmdir()
         raise
     return out
 

@@ -162,6 +162,12 @@ def test_a_failed_export_leaves_no_half_written_page(renderer, tmp_path, monkeyp
     with pytest.raises(web_export.ShaderError):
         export_web(tmp_path / "page", Scene(camera=CAMERA), ["texture"], renderer=renderer)
     assert list(tmp_path.iterdir()) == []
+    with pytest.raises(web_export.ShaderError):   # nor the folders it made to hold the page
+        export_web(tmp_path / "new" / "deeper" / "page", Scene(camera=CAMERA), ["texture"], renderer=renderer)
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "afile").write_text("")
+    with pytest.raises(web_export.ParameterError, match="afile' is a file, not a folder"):
+        export_web(tmp_path / "afile" / "page", Scene(camera=CAMERA), ["texture"], renderer=renderer)
 
 
 def test_the_command_line_exports_a_program_with_its_light_mesh_and_a_readable_folder(tmp_path):
