@@ -434,6 +434,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     names = technique_list(args.techniques, "--techniques", [t.name for t in REGISTRY])
     images.check_png_output(args.output)
+    if args.eye is not None and not any(args.eye):
+        raise ParameterError("--eye 0,0,0 is the point compare looks at: put the eye somewhere else")
     camera = Camera(eye=args.eye or GRAZING_EYE, target=GRAZING_TARGET if args.eye is None else (0, 0, 0))
     base = Scene(pattern=args.pattern, shadows=args.shadows, camera=camera).validated()
     grid, timings = compare_grid(Renderer(adapter=args.adapter, compiler=args.compiler), names, base, args.size)
@@ -698,7 +700,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--techniques", help="comma-separated names (default: the whole registry, in order)")
     p.add_argument("--pattern", default="bricks", help="procedural height field")
     p.add_argument("--size", type=_count, default=256, help="tile side in pixels")
-    p.add_argument("--eye", type=_vector, help="camera position x,y,z (default: a grazing view)")
+    p.add_argument("--eye", type=_vector, help="camera position x,y,z, looking at the origin (default: a grazing "
+                                               "view of the plane's near half)")
     p.add_argument("--shadows", default="none", choices=("none", "hard", "soft"))
     _add_device_options(p)
     p.set_defaults(func=cmd_compare)
