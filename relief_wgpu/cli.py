@@ -106,7 +106,7 @@ def add_scene_options(parser: argparse.ArgumentParser, techniques: str = "one of
     from .material import SHADOW_MODES, Light
     from .mesh import MESH_NAMES
     from .patterns import pattern_names
-    from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, TECHNIQUES
+    from .techniques import DEFAULT_TECHNIQUE, PARAMETERS, REGISTRY, TECHNIQUES
 
     cam, light = Camera(), Light()
     parser.add_argument("--technique", "-t", default=DEFAULT_TECHNIQUE, help=f"{techniques}: {', '.join(TECHNIQUES)}")
@@ -125,7 +125,9 @@ def add_scene_options(parser: argparse.ArgumentParser, techniques: str = "one of
     parser.add_argument("--albedo", help="albedo image (sRGB)")
     for name, p in PARAMETERS.items():
         kind = int if p.integer else float
-        parser.add_argument("--" + name.replace("_", "-"), type=kind, help=f"{p.help} (default {p.default:g})")
+        own = ", ".join(f"{t.name} {t.defaults[name]:g}" for t in REGISTRY if name in t.defaults)
+        parser.add_argument("--" + name.replace("_", "-"), type=kind,
+                            help=f"{p.help} (default {p.default:g}{'; ' + own if own else ''})")
     parser.add_argument("--shadows", default="none", choices=SHADOW_MODES, help="self-shadowing")
     parser.add_argument("--eye", type=_vector, default=cam.eye, help="camera position x,y,z")
     parser.add_argument("--target", type=_vector, default=cam.target, help="point looked at x,y,z")
