@@ -480,17 +480,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
                       **source, **budget).validated()
         floors.append(floor.ms(args.size, args.size, args.repeats))
         ms = scene_ms(renderer, scene, args.repeats)
-        row = {"technique": name, "ms": ms}
-        family = get_technique(name).family
-        if family in ("parallax", "search"):
-            measured = accuracy.measure(renderer, name, args.pattern, args.angle, size=args.size, steps=args.steps,
-                                        height=args.height, albedo=args.albedo)
-            row.update(mean_texels=measured.mean_texels, p95_texels=measured.p95_texels,
-                       disagree=measured.disagree, mean_steps=measured.mean_steps)
-        else:
-            row.update(mean_texels=float("nan"), p95_texels=float("nan"), disagree=float("nan"),
-                       mean_steps=0.0)
-        rows.append(row)
+        # every technique's uv error, as `accuracy --techniques` gives it: texture's is what ignoring
+        # the relief costs
+        measured = accuracy.measure(renderer, name, args.pattern, args.angle, size=args.size, steps=args.steps,
+                                    height=args.height, albedo=args.albedo)
+        rows.append({"technique": name, "ms": ms, "mean_texels": measured.mean_texels,
+                     "p95_texels": measured.p95_texels, "disagree": measured.disagree,
+                     "mean_steps": measured.mean_steps})
         progress.step(name)
     floor_ms = statistics.median(floors)
     for row in rows:

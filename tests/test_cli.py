@@ -118,6 +118,7 @@ def test_bench_writes_json_with_the_floor_and_ratios(tmp_path):
     rows = {r["technique"]: r for r in result["techniques"]}
     assert rows["relief"]["x_floor"] == pytest.approx(rows["relief"]["ms"] / result["floor_ms"])
     assert rows["relief"]["mean_steps"] > 0 and rows["relief"]["mean_texels"] < 1.0
+    assert rows["normal"]["mean_texels"] > 1.0   # measured too: what ignoring the relief costs
 
 
 def test_bitmap_font_draws_distinct_glyphs():
