@@ -351,7 +351,11 @@ class Viewer:
         print(message, flush=True)
 
     def _cycle(self, options: tuple | list, current: object, step: int = 1) -> object:
+        """The option ``step`` after ``current``; the first one from a value not among them (an OBJ
+        mesh, say)."""
         options = list(options)
+        if current not in options:
+            return options[0]
         return options[(options.index(current) + step) % len(options)]
 
     def toggle_panel(self) -> None:
@@ -400,6 +404,8 @@ class Viewer:
             value = min(max(s.value("depth_scale") * factor, 0.0), PARAMETERS["depth_scale"].high)
             self._set(depth_scale=round(value, 5))
             self.say(f"depth scale: {self.scene.value('depth_scale'):g}")
+        elif key in ("]", "[") and "steps" not in get_technique(s.technique).parameters:
+            self.say(f"steps: {s.technique} has no linear search (its budget is --iters)")
         elif key in ("]", "["):
             steps = int(s.value("steps"))
             steps = min(steps * 2, 1024) if key == "]" else max(steps // 2, 1)
@@ -430,7 +436,12 @@ class Viewer:
                 self.light[1] = max(self.light[1] + (0.1 if key == "ArrowUp" else -0.1), 0.05)
             self.say(f"light: {', '.join(f'{v:.2f}' for v in self.light)}")
         elif key == "p":
-            path = Path(self.screenshot_dir) / f"relief-wgpu-{time.strftime('%Y%m%d-%H%M%S')}.png"
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            path = Path(self.screenshot_dir) / f"relief-wgpu-{stamp}.png"
+            taken = 1
+            while path.exists() or str(path.resolve()) in self.screenshot_requests:   # two in one second
+                taken += 1
+                path = Path(self.screenshot_dir) / f"relief-wgpu-{stamp}-{taken}.png"
             self.screenshot_requests.append(str(path.resolve()))
         elif key in ("Escape", "q"):
             self.canvas.close()
@@ -675,6 +686,8 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
             print("relief-wgpu view: window open (Esc or q closes it, h lists the keys)", flush=True)
         if pending:
             viewer.on_key(pending.pop(0))
+            if canvas.get_closed():   # a scripted q or Escape: no frame into a window that has gone
+                return
         viewer.draw()
         if frames is not None and viewer.frames >= frames:
             if screenshot:

@@ -135,11 +135,29 @@ def test_screenshot_alone_renders_one_frame_and_exits(display, tmp_path):
 
 
 def test_q_quits_and_p_says_where_it_wrote(display, tmp_path):
-    run = view(["--size", "64", "--technique", "texture", "--keys", "p,n,q", "--screenshot-dir", str(tmp_path)],
+    run = view(["--size", "64", "--technique", "texture", "--keys", "p,n,p,q", "--screenshot-dir", str(tmp_path)],
                display)
     assert run.returncode == 0, run.stderr
-    (written,) = tmp_path.glob("relief-wgpu-*.png")
-    assert f"screenshot: {written}" in run.stdout
+    written = sorted(tmp_path.glob("relief-wgpu-*.png"))   # two in one second: two files, not one overwritten
+    assert len(written) == 2 and all(f"screenshot: {path}" in run.stdout for path in written)
+    assert "Traceback" not in run.stderr   # q drew no frame into the closed window (which crashed it)
+    first = view(["--size", "64", "--keys=q", "--frames", "2"], display)   # segfaulted with --frames
+    assert first.returncode == 0 and "Traceback" not in first.stderr, first.stderr
+
+
+def test_keys_on_what_they_cannot_change_say_so(renderer, capsys, tmp_path):
+    """m from an OBJ mesh (not among the built-in ones) raised ValueError; ] on a tracer without
+    a linear search printed new steps that changed nothing."""
+    from relief_wgpu.viewer import Viewer
+
+    quad = tmp_path / "quad.obj"
+    quad.write_text("v -0.5 0 0.5\nv 0.5 0 0.5\nv 0.5 0 -0.5\nv -0.5 0 -0.5\nf 1 2 3 4\n")
+    viewer = Viewer(Scene(technique="cone", mesh=str(quad), camera=Camera(width=32, height=32)), renderer,
+                    _FakeCanvas())
+    viewer.on_key("m")
+    assert viewer.scene.mesh == "plane"
+    viewer.on_key("]")
+    assert viewer.scene.steps is None and "cone has no linear search" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["Ctrl-C", "SIGTERM"])
