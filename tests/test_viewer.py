@@ -85,7 +85,7 @@ def test_pointer_and_keys_drive_the_view(renderer, capsys):
 
     from relief_wgpu.viewer import Viewer
 
-    scene = Scene(technique="normal", camera=Camera(width=64, height=64))
+    scene = Scene(technique="linear", camera=Camera(width=64, height=64))
     canvas = _FakeCanvas()
     viewer = Viewer(scene, renderer, canvas)
     start_eye = np.array(viewer.frame_scene(64, 64).camera.eye)
@@ -111,11 +111,11 @@ def test_pointer_and_keys_drive_the_view(renderer, capsys):
 
     viewer.on_event({"event_type": "key_down", "key": "n", "modifiers": ()})
     viewer.on_event({"event_type": "key_down", "key": "]", "modifiers": ()})
-    assert viewer.scene.technique == "offset" and viewer.scene.value("steps") == 64
+    assert viewer.scene.technique == "secant" and viewer.scene.value("steps") == 64
     viewer.on_event({"event_type": "key_down", "key": "r", "modifiers": ()})
     assert viewer.scene == scene and np.allclose(viewer.frame_scene(64, 64).camera.eye, start_eye)
     out = capsys.readouterr().out
-    assert "technique: offset" in out and "steps: 8..64" in out and "reset" in out
+    assert "technique: secant" in out and "steps: 8..64" in out and "reset" in out
     assert canvas.draw_requests >= 6
 
 
