@@ -269,6 +269,23 @@ def load_job(path: str | Path) -> Job:
     return job
 
 
+SCENE_FILES = ("height", "albedo", "material", "envmap", "mesh")   # fields that may name files
+
+
+def absolute_job(job: Job) -> Job:
+    """``job`` with every path in it absolute (the output folder and files, and the scenes' maps,
+    materials, environments and meshes where they are files): for workers whose working folder is
+    another (Ray actors run in the cluster's)."""
+    def absolute(value: object) -> object:
+        return str(Path(value).absolute()) if isinstance(value, str) and Path(value).exists() else value
+
+    def scene(s: Scene) -> Scene:
+        return replace(s, **{name: absolute(getattr(s, name)) for name in SCENE_FILES})
+
+    items = [replace(item, scene=scene(item.scene), path=item.path.absolute()) for item in job.items]
+    return replace(job, items=items, out_dir=job.out_dir.absolute())
+
+
 def turntable_kinds(job: Job) -> list[str]:
     """The turntable formats the job asks for: "gif", "mp4"."""
     return [kind for kind, wanted in (("gif", job.gif), ("mp4", job.mp4)) if wanted]
@@ -382,13 +399,20 @@ def turntables(job: Job, report: Report) -> None:
         return
     import imageio.v3 as iio
 
+    inside = job.out_dir.resolve()
     for (scene_name, technique), items in _turntable_frames(job).items():
-        missing = [item.path.name for item in items if not item.path.is_file()]
+        # as --resume judges them: a frame of another size (an edited job) or cut short is not one
+        unusable = [item.path.name for item in items if item_state(item, ()) != "done"]
         for kind in kinds:
             path = job.out_dir / f"{turntable_stem(scene_name, technique)}.{kind}"
-            if missing:
-                report.failures.append((str(path), f"{len(missing)} frame(s) missing ({', '.join(missing[:3])}"
-                                                   f"{', ...' if len(missing) > 3 else ''}): render them first"))
+            if not path.resolve().is_relative_to(inside):   # --gif on the command line, after load_job
+                report.failures.append((str(path), "the scene's name puts it outside the output folder: rename it"))
+                continue
+            if unusable:
+                report.failures.append((str(path), f"{len(unusable)} frame(s) missing, cut short or of another "
+                                                   f"size ({', '.join(unusable[:3])}"
+                                                   f"{', ...' if len(unusable) > 3 else ''}): render them first "
+                                                   "(--resume renders just those)"))
                 continue
             try:
                 save_turntable(path, [iio.imread(item.path) for item in items])

@@ -17,14 +17,16 @@ them after Ctrl-C) removed. The turntables are assembled from the PNGs at the en
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 import time
 from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from . import images
-from .batch import Item, Job, Report, finish_job, items_to_render, write_item
+from .batch import Item, Job, Report, absolute_job, finish_job, items_to_render, write_item
 from .errors import ParameterError, ReliefError
 from .progress import Progress
 
@@ -97,6 +99,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     (at most MAX_CHUNK items each). ``on_chunk(busy)`` is called after each finished chunk with the
     actors that still have one in flight (tests use it to kill one)."""
     ray = _ray()
+    job = absolute_job(job)   # the actors' working folder is the cluster's, not this one's
     report = RayReport()
     start = time.perf_counter()
     progress = Progress(len(job.items), "img", enabled=False if quiet else None)
@@ -104,14 +107,17 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     if not todo:   # nothing to render: no cluster, no actors
         return finish_job(job, report, start)
     started = not ray.is_initialized()
-    if started:
-        ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
-                 configure_logging=False)
     started_actors: list[object] = []   # all of them, to kill even if Ctrl-C comes while they start
     pool: list[object] = []             # those that made a Renderer and are alive
     processes: list[tuple[str, int, str, int]] = []
     in_flight: dict[object, tuple[object, list[tuple[int, Item]]]] = {}
     try:
+        if started:   # inside the try: a Ctrl-C while the cluster starts still shuts it down
+            sigterm = signal.getsignal(signal.SIGTERM)
+            ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
+                     configure_logging=False)
+            if threading.current_thread() is threading.main_thread():
+                signal.signal(signal.SIGTERM, sigterm)   # ray's own handler would skip this cleanup
         resources = ray.cluster_resources()
         gpus = int(resources.get("GPU", 0))
         count = actors or gpus or 2
@@ -139,7 +145,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
             _dispatch(queue, idle, in_flight, tried, job.aux)
             if not in_flight:
                 break   # work left but no actor alive: reported below
-            ready, _ = ray.wait(list(in_flight), num_returns=1)
+            ready = _wait(ray, list(in_flight))
             actor, sent = in_flight.pop(ready[0])
             try:
                 node, results = ray.get(ready[0])
@@ -172,9 +178,21 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
         writers = {(host, pid) for _, _, host, pid in processes}
         for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()}:
             images.remove_stale_temporaries(folder, writers)
-        if started:
+        if started and ray.is_initialized():
             ray.shutdown()
     return finish_job(job, report, start)
+
+
+def _wait(ray: object, pending: list[object]) -> list[object]:
+    """ray.wait for one result. A signal handled while Ray's C code waits (SIGTERM's Terminated,
+    Ctrl-C) comes out of it as a SystemError caused by that exception: raised as itself here, so
+    the command ends as it does on that signal anywhere else."""
+    try:
+        return ray.wait(pending, num_returns=1)[0]
+    except SystemError as exc:
+        if isinstance(exc.__cause__, BaseException) and not isinstance(exc.__cause__, Exception):
+            raise exc.__cause__ from None
+        raise
 
 
 def _dispatch(queue: deque, idle: deque, in_flight: dict, tried: dict[int, object], aux: tuple[str, ...]) -> None:

@@ -92,6 +92,41 @@ def test_a_scene_s_clip_planes_are_its_own(tmp_path):
     assert (camera.near, camera.far) == (0.5, 500.0)
 
 
+def test_turntables_are_not_made_of_frames_another_job_left_or_outside_the_output_folder(tmp_path, renderer):
+    """--assemble after a size edit crashed on frames of two sizes (or wrote old-size GIFs without
+    a word), and --gif given on the command line skipped the name check the job file's gets."""
+    from dataclasses import replace
+
+    from relief_wgpu.batch import Report, turntables
+
+    out = tmp_path / "out"
+    job = load_job(write_job(tmp_path, JOB.format(out=out)))
+    run_job(job, renderer, quiet=True)
+    bigger = load_job(write_job(tmp_path, JOB.format(out=out).replace("size = 32", "size = 40")))
+    report = Report()
+    turntables(bigger, report)
+    assert len(report.failures) == 2 and all("of another size" in problem for _, problem in report.failures)
+    renamed = replace(job, items=[replace(item, scene_name="../../away") for item in job.items])
+    report = Report()
+    turntables(renamed, report)
+    assert report.failures and "outside the output folder" in report.failures[0][1]
+    assert not list(tmp_path.glob("away*"))
+
+
+def test_a_job_for_other_workers_names_its_files_absolutely(tmp_path, monkeypatch):
+    """Ray actors run in the folder the cluster was started from: a relative dir or height map
+    went there (16 written, the folder the summary named empty)."""
+    from relief_wgpu.batch import absolute_job
+
+    monkeypatch.chdir(tmp_path)
+    iio.imwrite(tmp_path / "h.png", np.zeros((8, 8), np.uint8))
+    text = BASE.replace('dir = "{out}"', 'dir = "rel"').replace('name = "s"', 'name = "s"\nheight = "h.png"')
+    job = absolute_job(load_job(write_job(tmp_path, text)))
+    assert job.out_dir == tmp_path / "rel" and all(item.path.is_absolute() for item in job.items)
+    assert {item.scene.height for item in job.items} == {str(tmp_path / "h.png")}
+    assert {item.scene.mesh for item in job.items} == {"plane"}   # names that are no files stay names
+
+
 def test_one_failing_item_does_not_stop_the_others(tmp_path, capsys):
     out = tmp_path / "out"
     (tmp_path / "corrupt.png").write_bytes(b"\x89PNG\r\n\x1a\n not really")

@@ -214,3 +214,20 @@ def test_actors_that_cannot_make_a_renderer_stop_the_job_with_the_reason(cluster
 
     with pytest.raises(ReliefError, match=r"no Ray actor could make a Renderer: .*no-such-gpu"):
         run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), actors=2, adapter="no-such-gpu", quiet=True)
+
+
+def test_a_signal_caught_while_ray_waits_ends_the_run_as_that_signal():
+    """SIGTERM's handler raises Terminated inside Ray's C wait, which hands it back as a
+    SystemError caused by it: the run ended in that traceback with status 1, not 143."""
+    from relief_wgpu.cli import Terminated
+    from relief_wgpu.ray_batch import _wait
+
+    class Waiting:
+        def wait(self, pending, num_returns):
+            try:
+                raise Terminated
+            except Terminated as signal:
+                raise SystemError("returned a result with an exception set") from signal
+
+    with pytest.raises(Terminated):
+        _wait(Waiting(), ["job"])
