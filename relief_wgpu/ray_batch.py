@@ -114,8 +114,13 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     try:
         if started:   # inside the try: a Ctrl-C while the cluster starts still shuts it down
             sigterm = signal.getsignal(signal.SIGTERM)
-            ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
-                     configure_logging=False)
+            try:
+                ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
+                         configure_logging=False)
+            except ConnectionError as exc:   # "auto" with no cluster running, a wrong address
+                raise ParameterError(f"--ray {address}: no Ray cluster there ({str(exc).splitlines()[0]}): start "
+                                     "one (`ray start --head`), give its address, or --ray alone for a local one") \
+                    from None
             if threading.current_thread() is threading.main_thread():
                 signal.signal(signal.SIGTERM, sigterm)   # ray's own handler would skip this cleanup
         resources = ray.cluster_resources()
