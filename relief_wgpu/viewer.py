@@ -211,7 +211,7 @@ class SplitBlitter:
                 {"binding": 2, "resource": views[1]},
                 {"binding": 3, "resource": {"buffer": self.uniform, "offset": 0, "size": 16}}])
             self._group = (views, group)
-        self.device.queue.write_buffer(self.uniform, 0, struct.pack("4f", divider, 0.5 / max(width, 1), 0, 0))
+        self.device.queue.write_buffer(self.uniform, 0, struct.pack("4f", divider_column(divider, width), 0, 0, 0))
         encoder = self.device.create_command_encoder()
         rpass = begin_surface_pass(encoder, surface_view)
         rpass.set_pipeline(pipeline)
@@ -610,9 +610,9 @@ class Viewer:
         image = self.renderer.render(self.frame_scene(width, height)).color
         if self.compare:
             right = self.renderer.render(replace(self.frame_scene(width, height), technique=self.compare)).color
-            u = (np.arange(width) + 0.5) / width
-            image = np.where((u >= self.divider)[None, :, None], right, image)
-            image[:, np.abs(u - self.divider) < 0.5 / width] = 255
+            column = divider_column(self.divider, width)
+            image = np.where((np.arange(width) > column)[None, :, None], right, image)
+            image[:, column] = 255
         return image
 
     def save_screenshot(self, path: str) -> None:
@@ -620,6 +620,13 @@ class Viewer:
         width, height = self.canvas.get_physical_size()
         images.save_png(path, self.screenshot_image(width, height))
         self.say(f"screenshot: {path}")
+
+
+def divider_column(divider: float, width: int) -> int:
+    """The window column the split view's divider (in window widths) is drawn in: one column,
+    chosen here for the window and the screenshot alike (a test on uv distances, in float32 on
+    the GPU and float64 here, split a tie differently: columns 99 and 100)."""
+    return min(max(int(divider * width), 0), max(width - 1, 0))
 
 
 def shown_value(scene: Scene, name: str) -> str:

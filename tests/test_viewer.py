@@ -270,6 +270,20 @@ def test_the_split_views_divider_is_dragged(renderer):
     assert viewer.divider == 0.75 and viewer.orbit.yaw != yaw         # an orbit
 
 
+@pytest.mark.parametrize(("divider", "column"), [(0.5, 100), (30 / 200, 30), (1.0, 199), (0.0, 0)])
+def test_the_divider_is_one_column_the_window_and_the_screenshot_agree_on(renderer, divider, column):
+    """The window tested uv distances in float32 and the screenshot in float64: at a tie (the
+    divider on a pixel boundary) they drew columns 99 and 100, or two columns, or none."""
+    from relief_wgpu.viewer import divider_column
+
+    viewer = fake_viewer(renderer)
+    viewer.set_compare("texture")
+    viewer.divider = divider
+    assert divider_column(divider, 200) == column
+    white = np.all(viewer.screenshot_image(200, 16)[..., :3] == 255, axis=(0, 2))
+    assert np.flatnonzero(white).tolist() == [column]
+
+
 def test_the_heat_map_and_the_error_view_are_one_at_a_time_and_screenshots_show_them(renderer, capsys):
     """Both could be on, the heat map hidden behind the error view while its key said "on"; and
     a screenshot saved the plain render whichever was shown."""
