@@ -111,6 +111,8 @@ class ProgramViewer:
         except ReliefError as exc:
             self.error = str(exc)
             print(f"relief-wgpu glsl: {exc}", file=sys.stderr, flush=True)
+            # Its folders too, until it loads: an include it misses may be created there.
+            self.watched = mtimes(set(self.watched) | {path.parent for path in self.watched})
             return
         self.translation = translation
         self.watched = mtimes(program_files(translation))

@@ -80,3 +80,24 @@ def test_view_reloads_a_saved_program_and_shows_errors(display, tmp_path):
     band = image[:6, :, :3].astype(int)
     expected_band = np.round(np.array([0, 0, 255]) * (1 - BANNER[3] / 255) + np.array(BANNER[:3]) * BANNER[3] / 255)
     assert (np.abs(band - expected_band).max(-1) <= 1).mean() > 0.5
+
+
+def test_view_reloads_when_a_missing_include_is_created(display, tmp_path):
+    """The files watched were those of the last program that loaded: an include created after
+    the error never counted, and the banner stayed until the program itself was saved again."""
+    frag = tmp_path / "live.frag"
+    save(frag, PROGRAM.replace("COLOUR", "vec3(1.0, 0.0, 0.0)"))
+    env = {**os.environ, "DISPLAY": display}
+    proc = subprocess.Popen([sys.executable, "-m", "relief_wgpu", "glsl", str(frag), "--view", "--size", "64",
+                             "--poll", "0.05"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out, err, seen = lines_of(proc.stdout), lines_of(proc.stderr), []
+    try:
+        wait_for(out, "watching", seen)
+        save(frag, '#version 330\n#include "colour.glsl"\nout vec4 c;\nvoid main() { c = vec4(COLOUR, 1.0); }\n')
+        wait_for(err, "unknown include", seen)
+        time.sleep(0.3)
+        save(tmp_path / "colour.glsl", "#define COLOUR vec3(0.0, 1.0, 0.0)\n")
+        wait_for(out, "reloaded", seen)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)
