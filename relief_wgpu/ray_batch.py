@@ -26,7 +26,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from . import images
-from .batch import Item, Job, Report, absolute_job, finish_job, items_to_render, write_item
+from .batch import Item, Job, Report, absolute_job, finish_job, item_state, items_to_render, write_item
 from .errors import ParameterError, ReliefError
 from .progress import Progress
 
@@ -175,7 +175,10 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
                 on_chunk([a for a, _ in in_flight.values()])
         for sent in queue:
             for _, item in sent:
-                report.failures.append((str(item.path), "every Ray actor died before rendering it"))
+                if item_state(item, job.aux) == "done":   # written whole before its actor died
+                    report.written += 1
+                else:
+                    report.failures.append((str(item.path), "every Ray actor died before rendering it"))
     finally:
         # Killing an actor cancels its task (Ctrl-C) and may cut a write short, as a dead actor's
         # was: once they have exited, their temporary files go, not other shards'.
