@@ -181,7 +181,11 @@ def test_bench_json_has_null_where_a_number_is_undefined(tmp_path):
     text = out.read_text()
     assert "NaN" not in text
     row = json.loads(text)["techniques"][0]
-    assert row["mean_texels"] is None and row["ms"] > 0
+    assert row["mean_texels"] > 0 and row["ms"] > 0   # texture's uv error is measured (it was NaN, then null)
+    from relief_wgpu.cli import json_text
+
+    assert json.loads(json_text({"undefined": float("nan"), "rows": [float("inf"), 1.0]})) == {
+        "undefined": None, "rows": [None, 1.0]}
 
 
 def test_render_makes_the_output_folder(tmp_path):
