@@ -233,14 +233,13 @@ def test_a_signal_caught_while_ray_waits_ends_the_run_as_that_signal():
         _wait(Waiting(), ["job"])
 
 
-def test_no_ray_cluster_at_the_address_is_one_clear_error(tmp_path, monkeypatch):
-    """--ray auto with no cluster running ended in a ConnectionError traceback, exit status 1."""
-    ray = pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
-    from relief_wgpu.ray_batch import run_ray_job
-
-    if ray.is_initialized():
-        pytest.skip("a Ray session of this process is open")
-    monkeypatch.delenv("RAY_ADDRESS", raising=False)
-    monkeypatch.setenv("RAY_TMPDIR", str(tmp_path / "ray"))   # no cluster of another test's to find
-    with pytest.raises(ParameterError, match=r"--ray auto: no Ray cluster there .*ray start --head"):
-        run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), address="auto", quiet=True)
+def test_no_ray_cluster_at_the_address_is_one_clear_error(tmp_path):
+    """--ray auto with no cluster running ended in a ConnectionError traceback, exit status 1.
+    In a process of its own: the suite's Ray session would be found."""
+    pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    env["RAY_TMPDIR"] = str(tmp_path / "ray")   # no cluster of another test's to find
+    run = subprocess.run([sys.executable, "-m", "relief_wgpu", "batch", str(job_file(tmp_path, tmp_path / "out")),
+                          "--ray", "auto", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2 and "Traceback" not in run.stderr, run.stderr[-2000:]
+    assert "--ray auto: no Ray cluster there" in run.stderr and "ray start --head" in run.stderr
