@@ -233,13 +233,24 @@ def test_a_signal_caught_while_ray_waits_ends_the_run_as_that_signal():
         _wait(Waiting(), ["job"])
 
 
-def test_no_ray_cluster_at_the_address_is_one_clear_error(tmp_path):
-    """--ray auto with no cluster running ended in a ConnectionError traceback, exit status 1.
-    In a process of its own: the suite's Ray session would be found."""
-    pytest.importorskip("ray", reason="the [ray] extra is not installed (make test installs it)")
-    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
-    env["RAY_TMPDIR"] = str(tmp_path / "ray")   # no cluster of another test's to find
-    run = subprocess.run([sys.executable, "-m", "relief_wgpu", "batch", str(job_file(tmp_path, tmp_path / "out")),
-                          "--ray", "auto", "--quiet"], env=env, capture_output=True, text=True, timeout=300)
-    assert run.returncode == 2 and "Traceback" not in run.stderr, run.stderr[-2000:]
-    assert "--ray auto: no Ray cluster there" in run.stderr and "ray start --head" in run.stderr
+def test_no_ray_cluster_at_the_address_is_one_clear_error(tmp_path, monkeypatch):
+    """--ray auto with no cluster running ended in ray.init's ConnectionError traceback, exit
+    status 1. (Ray itself is stood in for: the suite's own cluster would be found.)"""
+    from relief_wgpu import ray_batch
+
+    class NoCluster:
+        @staticmethod
+        def is_initialized() -> bool:
+            return False
+
+        @staticmethod
+        def init(**options: object) -> None:
+            raise ConnectionError("Could not find any running Ray instance.")
+
+        @staticmethod
+        def shutdown() -> None:
+            raise AssertionError("nothing was started")
+
+    monkeypatch.setattr(ray_batch, "_ray", lambda: NoCluster)
+    with pytest.raises(ParameterError, match=r"--ray auto: no Ray cluster there \(Could not find .*ray start --head"):
+        ray_batch.run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), address="auto", quiet=True)
