@@ -150,12 +150,7 @@ def load_cube_folder(folder: Path) -> np.ndarray:
         if not matches:
             raise ImageError(f"environment folder '{folder}' has no {name}.* image: it needs "
                              f"{', '.join(n + '.png' for n in FACE_NAMES)} (+x, -x, +y, -y, +z, -z)")
-        data = images.read_image(matches[0], "cube face")
-        if data.ndim == 2:
-            data = np.repeat(data[..., None], 3, axis=-1)
-        elif data.shape[2] < 3:   # grey and alpha
-            data = np.repeat(data[..., :1], 3, axis=-1)
-        face = linear_colour(data, f"cube face '{matches[0]}'")
+        face = linear_colour(images.as_rgb(images.read_image(matches[0], "cube face")), f"cube face '{matches[0]}'")
         if face.shape[0] != face.shape[1]:
             raise ImageError(f"cube face '{matches[0]}' is {face.shape[1]}x{face.shape[0]}: faces must be square")
         if faces and face.shape != faces[0].shape:

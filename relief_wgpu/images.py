@@ -279,6 +279,13 @@ def load_normal_map(path: PathLike, convention: str, *, max_size: int = DEFAULT_
     return out
 
 
+def as_rgb(arr: np.ndarray) -> np.ndarray:
+    """An image array's colour as (H, W, 3): grey (with or without alpha) repeated into RGB, any
+    alpha dropped."""
+    arr = arr[..., None] if arr.ndim == 2 else arr
+    return np.repeat(arr[..., :1], 3, axis=-1) if arr.shape[2] in (1, 2) else arr[..., :3]
+
+
 def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE, what: str = "albedo") -> np.ndarray:
     """Load an albedo texture as uint8 (H, W, 4) sRGB-encoded RGBA.
 
@@ -307,10 +314,7 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE, what: str =
         rgba8 = rgba8[..., None]
     h, w, c = rgba8.shape
     out = np.empty((h, w, 4), dtype=np.uint8)
-    if c in (1, 2):
-        out[..., :3] = rgba8[..., :1]
-    else:
-        out[..., :3] = rgba8[..., :3]
+    out[..., :3] = as_rgb(rgba8)
     if c in (2, 4):
         out[..., 3] = rgba8[..., -1]
     else:

@@ -193,6 +193,16 @@ class Mesh:
         return int(self.indices.shape[0])
 
     @cached_property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lowest, highest) corner of the box holding the mesh, in object coordinates."""
+        return self.positions.min(axis=0).astype(np.float64), self.positions.max(axis=0).astype(np.float64)
+
+    @cached_property
+    def uvs_leave_unit_square(self) -> bool:
+        """Whether its texture coordinates run outside [0, 1] (an OBJ tiled by its own uvs)."""
+        return bool(self.uvs.min() < -1e-6 or self.uvs.max() > 1.0 + 1e-6)
+
+    @cached_property
     def displacement(self) -> np.ndarray:
         """(N, 5) float32: the direction (3) and the height map's uv (2) per-vertex displacement
         moves each vertex by. Vertices at one position (the copies of a uv seam or of a sphere's
@@ -897,8 +907,8 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     p0, p1, p2 = pos_all[pos_tri[:, 0]], pos_all[pos_tri[:, 1]], pos_all[pos_tri[:, 2]]
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught as non-finite normals below
         face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
-    _, smoothing = np.unique(key_arr[:, [0, 3]], axis=0, return_inverse=True)
-    smoothing = smoothing.reshape(-1)
+    same = _equal_row_groups(key_arr[:, [0, 3]].astype(np.float64))   # (position, smoothing group) pairs
+    smoothing = same[0] if same is not None else np.arange(len(corners))
     smooth_tri = smoothing[tri]
     smooth = sum(_scatter_add(smooth_tri[:, k], face_n, int(smoothing.max()) + 1) for k in range(3))
     normals = smooth[smoothing]
@@ -949,30 +959,28 @@ def _parsed_obj(path: str, real: str, size: int, stamp: int) -> Mesh:
     return load_obj(path)   # by the name given, which its messages show
 
 
+def is_obj(spec: str | os.PathLike[str]) -> bool:
+    """Whether a mesh spec names an OBJ file (else a built-in mesh)."""
+    return os.fspath(spec).lower().endswith(".obj")
+
+
 @functools.lru_cache(maxsize=32)
 def _builtin_box(name: str) -> tuple[np.ndarray, np.ndarray]:
-    positions = make_mesh(name).positions
-    return positions.min(axis=0).astype(np.float64), positions.max(axis=0).astype(np.float64)
+    return make_mesh(name).bounds
 
 
 def bounding_box(spec: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
     """(lowest, highest) corner in object coordinates of a mesh's box: whether any of it can lie
-    between a camera's near and far planes."""
+    between a camera's near and far planes (the grid's is the plane's)."""
     text = os.fspath(spec)
-    if text.lower().endswith(".obj"):
-        positions = _unchanged_obj(text).positions
-        return positions.min(axis=0).astype(np.float64), positions.max(axis=0).astype(np.float64)
-    return _builtin_box("plane" if text == "grid" else text)
+    return _unchanged_obj(text).bounds if is_obj(text) else _builtin_box("plane" if text == "grid" else text)
 
 
 def uvs_leave_unit_square(spec: str | os.PathLike[str]) -> bool:
     """Whether a mesh's texture coordinates run outside [0, 1]: an OBJ tiled by its own uvs (a
     floor of 2 x 2 tiles), whose maps then repeat, as GL_REPEAT repeats them. The built-in meshes'
     stay inside."""
-    if not os.fspath(spec).lower().endswith(".obj"):
-        return False
-    uvs = _unchanged_obj(os.fspath(spec)).uvs
-    return bool(uvs.min() < -1e-6 or uvs.max() > 1.0 + 1e-6)
+    return is_obj(spec) and _unchanged_obj(os.fspath(spec)).uvs_leave_unit_square
 
 
 GRID_SUBDIV = 64   # the grid's cells per side where no caller chooses (a course program's mesh)
@@ -993,7 +1001,7 @@ def make_mesh(spec: str | os.PathLike[str], subdiv: int = GRID_SUBDIV) -> Mesh:
             a grid subdiv below 1, or any error of the OBJ reader.
     """
     text = os.fspath(spec)
-    if text.lower().endswith(".obj"):
+    if is_obj(text):
         return _unchanged_obj(text)
     name = text
     if name == "grid":
@@ -1010,7 +1018,7 @@ def program_mesh(spec: str | os.PathLike[str]) -> Mesh:
     (load_obj stores ``1 - v`` for this renderer's textures), and the tangent's handedness with
     them. The built-in meshes are the same in both."""
     mesh = make_mesh(spec)
-    if not os.fspath(spec).lower().endswith(".obj"):
+    if not is_obj(spec):
         return mesh
     return Mesh(mesh.name, mesh.positions, mesh.normals, mesh.uvs * (1.0, -1.0) + (0.0, 1.0),
                 mesh.tangents * (1.0, 1.0, 1.0, -1.0), mesh.indices)

@@ -190,7 +190,7 @@ class Scene:
         if self.height is None and self.material is None:
             patterns.check_pattern_name(self.pattern)
         for what, value in (("height map", self.height), ("albedo", self.albedo),
-                            ("mesh", self.mesh if str(self.mesh).lower().endswith(".obj") else None)):
+                            ("mesh", self.mesh if meshes.is_obj(self.mesh) else None)):
             if value is not None and not Path(value).exists():
                 raise ImageError(f"{what} '{value}' does not exist: check the path")
         if not (math.isfinite(self.scale) and self.scale > 0) or not all(math.isfinite(p) for p in self.position):
