@@ -399,14 +399,15 @@ def turntables(job: Job, report: Report) -> None:
         return
     import imageio.v3 as iio
 
-    inside = job.out_dir.resolve()
     for (scene_name, technique), items in _turntable_frames(job).items():
         # as --resume judges them: a frame of another size (an edited job) or cut short is not one
         unusable = [item.path.name for item in items if item_state(item, ()) != "done"]
         for kind in kinds:
-            path = job.out_dir / f"{turntable_stem(scene_name, technique)}.{kind}"
-            if not path.resolve().is_relative_to(inside):   # --gif on the command line, after load_job
-                report.failures.append((str(path), "the scene's name puts it outside the output folder: rename it"))
+            stem = turntable_stem(scene_name, technique)
+            try:   # load_job checked the file's own turntables; --gif on the command line comes after it
+                path = _output_path(job.out_dir, stem, f"--{kind}", f"scene {scene_name}", f".{kind}")
+            except ParameterError as exc:
+                report.failures.append((str(job.out_dir / stem), str(exc)))
                 continue
             if unusable:
                 report.failures.append((str(path), f"{len(unusable)} frame(s) missing, cut short or of another "
