@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import sys
 import threading
 import time
@@ -90,6 +91,23 @@ def _actor_class(ray: object) -> type:
     return ray.remote(max_restarts=0, max_task_retries=0)(RenderActor)
 
 
+def _check_reachable(address: str | None, timeout_s: float = 5.0) -> None:
+    """Refuse a ``host:port`` (or ``ray://host:port``) that nothing answers on: ``ray.init``
+    retries such an address for minutes, printing a warning every 30 s, before it gives up."""
+    if not address or address in ("auto", "local"):
+        return
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        raise ParameterError(f"--ray {address}: not an address: give HOST:PORT (the head node's GCS port, "
+                             "6379 by default), 'auto' for the cluster running here, or --ray alone")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise ParameterError(f"--ray {address}: nothing answers there ({exc.strerror or exc}): start the "
+                             "cluster (`ray start --head`), check the address, or --ray alone for a local "
+                             "one") from None
+
+
 def run_ray_job(job: Job, address: str | None = None, actors: int | None = None, resume: bool = False,
                 quiet: bool = False, chunk: int | None = None, adapter: str | None = None, compiler: str | None = None,
                 on_chunk: Callable[[list[object]], None] | None = None) -> RayReport:
@@ -114,6 +132,7 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
     try:
         if started:   # inside the try: a Ctrl-C while the cluster starts still shuts it down
             sigterm = signal.getsignal(signal.SIGTERM)
+            _check_reachable(address)
             try:
                 ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
                          configure_logging=False)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -254,3 +255,30 @@ def test_no_ray_cluster_at_the_address_is_one_clear_error(tmp_path, monkeypatch)
     monkeypatch.setattr(ray_batch, "_ray", lambda: NoCluster)
     with pytest.raises(ParameterError, match=r"--ray auto: no Ray cluster there \(Could not find .*ray start --head"):
         ray_batch.run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), address="auto", quiet=True)
+
+
+@pytest.mark.parametrize("address, message", [
+    ("127.0.0.1:{port}", r"--ray 127.0.0.1:\d+: nothing answers there \(.*\): start the cluster"),
+    ("ray://127.0.0.1:{port}", r"nothing answers there"),
+    ("headnode", r"--ray headnode: not an address: give HOST:PORT"),
+])
+def test_an_address_nothing_answers_on_is_refused_at_once(tmp_path, monkeypatch, address, message):
+    """ray.init retried an address with no cluster behind it for minutes (a warning every 30 s)."""
+    from relief_wgpu import ray_batch
+
+    class Unreached:
+        @staticmethod
+        def is_initialized() -> bool:
+            return False
+
+        @staticmethod
+        def init(**options: object) -> None:
+            raise AssertionError("ray.init was reached")
+
+    with socket.socket() as probe:   # a port that was free a moment ago: nothing listens on it
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    monkeypatch.setattr(ray_batch, "_ray", lambda: Unreached)
+    with pytest.raises(ParameterError, match=message):
+        ray_batch.run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), address=address.format(port=port),
+                              quiet=True)
