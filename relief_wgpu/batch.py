@@ -5,9 +5,9 @@ validated, before anything renders: a mistake is one ParameterError naming ``fil
 One Renderer serves the whole job, so the device, shaders, pipelines and maps are made once.
 Rendering and readback run on the calling thread while PNG encoding runs on worker threads.
 An item is complete when all its files are: its npz is written before its PNG, each atomically,
-so ``--resume`` (which skips items whose files all exist, of the job's size and aux buffers)
-repairs an interrupted run; stale
-temporary files are removed when a run starts. A failing item is reported at the end and makes
+so ``--resume`` (which skips items whose files all exist, of the job's size, aux buffers and
+item digest) repairs an interrupted run or an edited job; stale temporary files are removed when
+a run starts. A failing item is reported at the end and makes
 the exit status 1 without stopping the others.
 
 ``--shard I/N`` renders one of N deterministic, disjoint parts of the job (any scheduler can fan
@@ -17,6 +17,7 @@ out with it); ``--assemble`` writes the turntables from the PNGs on disk once ev
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import re
@@ -30,12 +31,13 @@ from typing import TypeVar
 
 import numpy as np
 
-from . import images
+from . import __version__, images
 from .camera import Camera, parse_size
 from .errors import ParameterError, ReliefError
 from .material import Light
+from .material_set import MAP_KINDS
 from .progress import Progress
-from .renderer import Renderer, Scene, check_aux
+from .renderer import Renderer, Scene, check_aux, environment_key
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 NUMBER, WHOLE, TEXT, FLAG, TABLE, LIST = "a number", "a whole number", "a string", "true or false", "a table", \
@@ -272,17 +274,19 @@ def load_job(path: str | Path) -> Job:
 SCENE_FILES = ("height", "albedo", "material", "envmap", "mesh")   # fields that may name files
 
 
+def absolute_job_scene(scene: Scene) -> Scene:
+    """``scene`` with its maps, material, environment and mesh absolute where they are files."""
+    def absolute(value: object) -> object:
+        return str(Path(value).absolute()) if isinstance(value, str) and Path(value).exists() else value
+
+    return replace(scene, **{name: absolute(getattr(scene, name)) for name in SCENE_FILES})
+
+
 def absolute_job(job: Job) -> Job:
     """``job`` with every path in it absolute (the output folder and files, and the scenes' maps,
     materials, environments and meshes where they are files): for workers whose working folder is
     another (Ray actors run in the cluster's)."""
-    def absolute(value: object) -> object:
-        return str(Path(value).absolute()) if isinstance(value, str) and Path(value).exists() else value
-
-    def scene(s: Scene) -> Scene:
-        return replace(s, **{name: absolute(getattr(s, name)) for name in SCENE_FILES})
-
-    items = [replace(item, scene=scene(item.scene), path=item.path.absolute()) for item in job.items]
+    items = [replace(item, scene=absolute_job_scene(item.scene), path=item.path.absolute()) for item in job.items]
     return replace(job, items=items, out_dir=job.out_dir.absolute())
 
 
@@ -317,14 +321,34 @@ def _ends_whole(path: Path) -> bool:
         return False
 
 
+DIGEST_KEY = "relief-wgpu item"   # the PNG text chunk holding item_digest
+
+
+def item_digest(item: Item) -> str:
+    """A hash of everything ``item``'s image depends on: the scene with its paths made absolute,
+    the stamps of the files it reads (maps, a material's files, the environment, an OBJ) and the
+    package version. Written into each PNG, so that ``--resume`` renders again an item whose job
+    or input files were edited since (the npz's buffers are checked on their own)."""
+    scene = absolute_job_scene(item.scene)
+    files = [scene.height, scene.albedo, scene.mesh, scene.material]
+    material = scene.material_set()
+    if material is not None:
+        files += [getattr(material, kind) for kind in MAP_KINDS]
+    parts = (__version__, repr(scene), environment_key(scene.envmap),
+             [(str(path), images.file_stamp(path)) for path in files if path is not None])
+    return hashlib.sha256(repr(parts).encode()).hexdigest()
+
+
 def item_state(item: Item, aux: tuple[str, ...]) -> str:
     """"done" when ``item``'s files are all there, whole, and are this job's (its PNG the camera's
-    size and, when the job has aux buffers, its npz holding exactly those); "stale" when its PNG is
-    there but they are not (the job was edited since, or a copy was cut short); else "missing"."""
+    size and of this item's digest and, when the job has aux buffers, its npz holding exactly
+    those); "stale" when its PNG is there but they are not (the job or its input files were edited
+    since, or a copy was cut short); else "missing"."""
     if not item.path.is_file():
         return "missing"
     camera = item.scene.camera
-    if images.image_size(item.path) != (camera.width, camera.height) or not _ends_whole(item.path):
+    if images.image_size(item.path) != (camera.width, camera.height) or not _ends_whole(item.path) \
+            or images.png_text(item.path).get(DIGEST_KEY) != item_digest(item):
         return "stale"
     if not aux:
         return "done"
@@ -426,7 +450,7 @@ def write_item(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> 
     whose PNG exists is complete). The writers make missing folders."""
     if arrays:
         images.save_npz(item.path.with_suffix(".npz"), **arrays)
-    images.save_png(item.path, color)
+    images.save_png(item.path, color, text={DIGEST_KEY: item_digest(item)})
 
 
 def items_to_render(job: Job, report: Report, progress: Progress, resume: bool) -> list[tuple[int, Item]]:

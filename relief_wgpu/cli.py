@@ -721,7 +721,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("batch", help="render a TOML job: scenes x techniques x views")
     p.add_argument("job", help="the job file (TOML; its format is in docs/batch.md)")
-    p.add_argument("--resume", action="store_true", help="skip outputs that exist")
+    p.add_argument("--resume", action="store_true",
+                   help="skip items whose files exist and are this job's (size, aux, parameters, input files)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--no-overlap", action="store_true", help="encode PNGs on the rendering thread (to compare)")
     p.add_argument("--render-only", action="store_true", help="render and read back, write nothing (to compare)")

@@ -483,9 +483,10 @@ def atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> N
         ) from exc
 
 
-def save_png(path: PathLike, image: np.ndarray) -> None:
+def save_png(path: PathLike, image: np.ndarray, text: dict[str, str] | None = None) -> None:
     """Write a uint8 (H, W, 3) RGB, (H, W, 4) RGBA or (H, W) gray image as PNG,
-    atomically (nothing is left at ``path`` unless the write succeeded).
+    atomically (nothing is left at ``path`` unless the write succeeded), with
+    ``text`` as tEXt chunks before the image data (read back by :func:`png_text`).
 
     The data is PNG whatever ``path``'s extension. Raises ParameterError for an
     array of the wrong dtype or shape and ImageError naming ``path`` when it
@@ -502,10 +503,26 @@ def save_png(path: PathLike, image: np.ndarray) -> None:
     # adds to a cold start. Encoded in memory and written with a plain file: a file handle closed
     # late on a full disk would print "Exception ignored ... OSError 28" after the clean message.
     from PIL import Image
+    from PIL.PngImagePlugin import PngInfo
 
+    info = PngInfo()
+    for key, value in (text or {}).items():
+        info.add_text(key, value)
     encoded = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(arr)).save(encoded, format="PNG")
+    Image.fromarray(np.ascontiguousarray(arr)).save(encoded, format="PNG", pnginfo=info)
     atomic_write(path, ".png", lambda tmp: Path(tmp).write_bytes(encoded.getvalue()))
+
+
+def png_text(path: PathLike) -> dict[str, str]:
+    """The tEXt chunks before a PNG's image data (nothing decoded); empty where there are none or
+    the file is not a PNG Pillow can open."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as image:
+            return {k: v for k, v in image.info.items() if isinstance(v, str)}
+    except (OSError, UnidentifiedImageError, ValueError):
+        return {}
 
 
 def save_npz(path: PathLike, **arrays: np.ndarray) -> None:

@@ -84,6 +84,28 @@ def test_resume_renders_again_what_an_edited_job_asks_for_differently(tmp_path, 
     assert iio.imread(cut).shape == (40, 40, 4)
 
 
+def test_resume_renders_again_an_item_whose_parameters_or_maps_were_edited(tmp_path, renderer):
+    """--resume kept the old images of an edited depth_scale or a height map rewritten in place:
+    the PNG was the right size, so it counted as done."""
+    out, height = tmp_path / "out", tmp_path / "h.png"
+    iio.imwrite(height, np.tile(np.linspace(0, 255, 16, dtype=np.uint8), (16, 1)))
+    text = (JOB.format(out=out).replace("gif = true", "gif = false")
+            .replace('pattern = "bricks"', f'height = "{height}"\ndepth_scale = 0.08'))
+    run_job(load_job(write_job(tmp_path, text)), renderer, quiet=True)
+    report = run_job(load_job(write_job(tmp_path, text)), renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped) == (0, 6)
+    before = iio.imread(out / "bricks-relief-000.png")
+    deeper = load_job(write_job(tmp_path, text.replace("depth_scale = 0.08", "depth_scale = 0.12")))
+    report = run_job(deeper, renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped, report.stale) == (6, 0, 6)
+    assert not np.array_equal(iio.imread(out / "bricks-relief-000.png"), before)
+    iio.imwrite(height, np.tile(np.linspace(0, 255, 16, dtype=np.uint8), (16, 1)).T)   # rewritten in place
+    report = run_job(deeper, renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped, report.stale) == (6, 0, 6)
+    report = run_job(deeper, renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped) == (0, 6)
+
+
 def test_a_scene_s_clip_planes_are_its_own(tmp_path):
     """A mesh in centimetres needs a far plane past 100: the [[scene]] says so, as --far does."""
     text = (BASE.replace('name = "s"', 'name = "s"\nfar = 500.0\nnear = 0.5')
