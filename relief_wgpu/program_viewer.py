@@ -176,7 +176,10 @@ def run_viewer(given: ProgramArgs, camera: Camera, options: ProgramOptions, adap
         raise ReliefError(f"--frames must be at least 1 (got {frames})")
     if not (math.isfinite(poll) and poll > 0):
         raise ReliefError(f"--poll must be a positive number of seconds (got {poll})")
-    canvas, loop = open_window(camera.width, camera.height, continuous=True)
+    # Redrawn all the time (the program may animate with its time uniform), but at a display's
+    # rate: uncapped, a light program ran at ~470 fps on lavapipe and kept both cores busy.
+    canvas, loop = open_window(camera.width, camera.height, continuous=True,
+                               max_fps=1000 if frames is not None else 60)
     viewer = ProgramViewer(given, camera, options, adapter, canvas, poll)
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     signals = Signals(canvas, loop)

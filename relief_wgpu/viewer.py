@@ -294,8 +294,9 @@ class Hud:
         return self.view, 0, 0, *self.upload.size
 
 
-def open_window(width: int, height: int, continuous: bool) -> tuple[object, object]:
-    """(canvas, loop) of a glfw window; DeviceError saying what to do when none can be opened."""
+def open_window(width: int, height: int, continuous: bool, max_fps: int = 1000) -> tuple[object, object]:
+    """(canvas, loop) of a glfw window drawing at most ``max_fps`` frames a second; DeviceError
+    saying what to do when none can be opened."""
     if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
         raise DeviceError("no display to open a window on: render offscreen instead (-o FILE.png or "
                           "`relief-wgpu render`), or run under Xvfb (`xvfb-run relief-wgpu ...`)")
@@ -305,7 +306,7 @@ def open_window(width: int, height: int, continuous: bool) -> tuple[object, obje
         raise DeviceError(f"cannot open a glfw window ({exc}): render offscreen instead") from exc
     try:
         canvas = RenderCanvas(size=(width, height), title="relief-wgpu",
-                              update_mode="continuous" if continuous else "ondemand", max_fps=1000, vsync=False)
+                              update_mode="continuous" if continuous else "ondemand", max_fps=max_fps, vsync=False)
     except Exception as exc:
         raise DeviceError(f"cannot open a window on display {os.environ.get('DISPLAY')!r} ({exc}): "
                           "render offscreen, or run under Xvfb") from exc
