@@ -57,19 +57,45 @@ def _read_deep_png(path: Path) -> np.ndarray:
 _FOREIGN_COLOUR_MODELS = {"CMYK": "CMYK", "LAB": "CIELAB", "HSV": "HSV", "YCbCr": "YCbCr"}
 
 
-def check_colour_model(path: Path, label: str) -> None:
-    """ImageError for an image stored in another colour model than RGB or grey (read from its header
-    by Pillow; files Pillow cannot open are left to the reader)."""
+def _pillow_header(path: Path) -> tuple[str, int] | None:
+    """(Pillow mode, EXIF orientation 1 to 8) of an image from its header; None where Pillow cannot
+    open it. The orientation is a camera's or a phone's rotated JPEG's, 1 (as stored) if none."""
     try:
         from PIL import Image
 
         with Image.open(path) as image:
             mode = image.mode
+            try:
+                orientation = int(image.getexif().get(0x0112, 1))
+            except Exception:   # an unreadable EXIF block: shown as stored, as viewers do
+                orientation = 1
     except Exception:
-        return
+        return None
+    return mode, orientation if 1 <= orientation <= 8 else 1
+
+
+def check_colour_model(path: Path, label: str) -> int:
+    """ImageError for an image stored in another colour model than RGB or grey (files Pillow cannot
+    open are left to the reader). Returns its EXIF orientation (1 where it has none)."""
+    header = _pillow_header(path)
+    if header is None:
+        return 1
+    mode, orientation = header
     if mode in _FOREIGN_COLOUR_MODELS:
         raise ImageError(f"{label} is stored as {_FOREIGN_COLOUR_MODELS[mode]}, not RGB or grey: converting it "
                          "needs its colour profile, which only an image editor applies; save it as RGB (sRGB)")
+    return orientation
+
+
+def _oriented(arr: np.ndarray, orientation: int) -> np.ndarray:
+    """The stored pixels turned as EXIF ``orientation`` says they are to be shown (as image viewers
+    and PIL.ImageOps.exif_transpose show them): 2 mirrored, 3 turned half round, 4 flipped, 5
+    transposed, 6 turned a quarter clockwise, 7 transversed, 8 a quarter counter-clockwise."""
+    if orientation in (5, 6, 7, 8):
+        arr = np.swapaxes(arr, 0, 1)   # 5 is the transpose; 6, 7, 8 the transpose then a flip
+    flip_rows = orientation in (3, 4, 7, 8)
+    flip_cols = orientation in (2, 3, 6, 7)
+    return np.ascontiguousarray(arr[::-1 if flip_rows else 1, ::-1 if flip_cols else 1])
 
 
 def _is_exr(path: Path) -> bool:
@@ -124,12 +150,14 @@ def read_image(path: PathLike, what: str, max_size: int = DEFAULT_MAX_SIZE) -> n
             elif _is_deep_colour_png(p):
                 data = _read_deep_png(p)
             else:
-                check_colour_model(p, label)
+                orientation = check_colour_model(p, label)
                 # imported here, not above: imageio is 40 ms of every cold start, and a render of the
                 # built-in maps reads no image
                 import imageio.v3 as iio
 
                 data = iio.imread(p)
+                if orientation != 1:
+                    data = _oriented(np.asarray(data)[0] if np.ndim(data) == 4 else np.asarray(data), orientation)
     except ImageError:
         raise
     except PermissionError as exc:
@@ -181,15 +209,13 @@ def _to_unit(arr: np.ndarray, label: str) -> np.ndarray:
     if arr.dtype == np.uint16:
         return arr.astype(np.float32) / np.float32(65535)
     if np.issubdtype(arr.dtype, np.integer):
-        # Some readers widen 16-bit data to int32; beyond 16 bits the scale is
-        # unknowable, so refuse rather than guess.
+        # A signed or 32-bit image's white is not its type's maximum (a 16-bit signed TIFF holds
+        # 0..32767, a 32-bit one 0..255 or a DEM's metres): the scale is unknowable, so refuse it.
         lo, hi = int(arr.min()), int(arr.max())
-        if lo < 0 or hi > 65535:
-            raise ImageError(
-                f"{label} has {arr.dtype} values in [{lo}, {hi}]; only 8- and "
-                f"16-bit images are supported: save it as an 8- or 16-bit PNG"
-            )
-        return arr.astype(np.float32) / np.float32(65535)
+        raise ImageError(
+            f"{label} holds {arr.dtype} values in [{lo}, {hi}], whose white level is unknown: only 8- and "
+            f"16-bit unsigned (or floating-point) images are read: save it as an 8- or 16-bit PNG"
+        )
     if np.issubdtype(arr.dtype, np.floating):
         values = arr.astype(np.float32)
         if not np.all(np.isfinite(values)):
@@ -223,7 +249,11 @@ def image_size(path: PathLike) -> tuple[int, int] | None:
     except Exception:  # any reader error: the full read reports it properly
         return None
     shape = shape[1:] if len(shape) == 4 else shape
-    return (int(shape[1]), int(shape[0])) if len(shape) >= 2 else None
+    if len(shape) < 2:
+        return None
+    header = _pillow_header(Path(path))
+    turned = header is not None and header[1] in (5, 6, 7, 8)   # shown a quarter turn from how it is stored
+    return (int(shape[0]), int(shape[1])) if turned else (int(shape[1]), int(shape[0]))
 
 
 def load_height(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:

@@ -503,3 +503,36 @@ def test_an_exr_size_comes_from_its_header(tmp_path: Path) -> None:
     """imageio handed an EXR to a plugin that read its header as 28613 x 896198212 pixels."""
     path = write_exr(tmp_path / "disp.exr", {"Y": np.zeros((20, 30), np.float32)})
     assert images.image_size(path) == (30, 20)
+
+
+@pytest.mark.parametrize("orientation", range(1, 9))
+@pytest.mark.parametrize("suffix", [".jpg", ".png"])
+def test_an_exif_orientation_is_applied_as_viewers_apply_it(tmp_path: Path, orientation: int, suffix: str) -> None:
+    """A phone's or a camera's rotated photo of a wall was read as stored: its albedo turned a
+    quarter against its height map."""
+    from PIL import Image, ImageOps
+
+    stored = np.zeros((24, 40, 3), np.uint8)
+    stored[:12, :20] = (255, 0, 0)      # a red quarter, top left as stored
+    stored[:, 30:] = (0, 0, 255)        # a blue band on the right
+    image = Image.fromarray(stored)
+    exif = image.getexif()
+    exif[0x0112] = orientation
+    path = tmp_path / f"photo{suffix}"
+    image.save(path, exif=exif.tobytes(), **({"quality": 95} if suffix == ".jpg" else {}))
+    with Image.open(path) as shown:
+        want = np.asarray(ImageOps.exif_transpose(shown))
+    got = images.read_image(path, "albedo")
+    assert got.shape == want.shape and np.abs(got.astype(int) - want).max() <= (0 if suffix == ".png" else 8)
+    assert images.image_size(path) == (want.shape[1], want.shape[0])
+
+
+@pytest.mark.filterwarnings("ignore:ImageIO's vendored tifffile:DeprecationWarning")
+@pytest.mark.parametrize("dtype, values", [(np.int16, (0, 32767)), (np.uint32, (0, 255)), (np.int32, (0, 1000))])
+def test_signed_and_32_bit_images_are_refused(tmp_path: Path, dtype: type, values: tuple[int, int]) -> None:
+    """An int16 TIFF of 0..32767 loaded as heights 0..0.5, a uint32 one of 0..255 as nearly flat:
+    scaled by 65535, which is not their white."""
+    path = tmp_path / "h.tif"
+    iio.imwrite(path, np.linspace(*values, 64).astype(dtype).reshape(8, 8))
+    with pytest.raises(ImageError, match=r"h\.tif.* values in \[0, \d+\], whose white level is unknown.*16-bit PNG"):
+        load_height(path)
