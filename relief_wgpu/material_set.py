@@ -27,7 +27,7 @@ from .errors import ImageError, ParameterError
 
 MAP_KINDS = ("albedo", "height", "normal", "roughness", "ao", "metallic")
 NORMAL_CONVENTIONS = ("gl", "dx")
-IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".bmp", ".tga", ".exr"}
+IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".jfif", ".tif", ".tiff", ".webp", ".bmp", ".tga", ".exr"}
 
 # The last word (or two) of a file name and the map it names. "depth" names a depth map
 # (white = deep); "disp"/"displacement"/"height" name heights (white = high), as asset
@@ -54,7 +54,13 @@ _PACKED_LETTERS = {"a": "ao", "o": "ao", "r": "roughness", "m": "metallic"}
 CHANNEL_NAMES = ("red", "green", "blue", "alpha")
 PACKED = "packed"   # classify()'s kind for a file that holds several maps
 # Words that say nothing about the map: resolutions and file-format tags (ambientCG's "1K-PNG").
-_NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|png|jpg|jpeg|exr|tif|tiff)$")
+_NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|\d+bits?|\d+bpc|png|jpg|jpeg|exr|tif|tiff)$")
+# A word before a map word that makes it another map than ours: glTF's and Blender's
+# "specular_color", "emission_color", "clearcoat_normal", "sheen_roughness".
+_QUALIFIERS = {"specular", "sheen", "subsurface", "sss", "emission", "emissive", "clearcoat", "coat",
+               "transmission", "iridescence", "anisotropy"}
+# Image formats seen in texture sets that are not read here: a map in one is said, not dropped.
+UNREAD_IMAGE_SUFFIXES = {".dds", ".ktx", ".ktx2", ".psd", ".jxl", ".avif", ".heic", ".basis", ".sbsar"}
 _TOML_KEYS = {*MAP_KINDS, "invert", "normal_convention"}
 
 
@@ -109,7 +115,7 @@ def classify(path: Path, base: tuple[str, ...] = ()) -> tuple[str, str | None] |
             return None  # "_gl" after anything but a normal map's word
         convention = convention[0]
     last = _kind_at_end(words)
-    if last is None:
+    if last is None or (len(words) > last[1] and words[-last[1] - 1] in _QUALIFIERS):
         return None
     before = _kind_at_end(words[:-last[1]])
     if before is not None and before[0] != last[0] and {before[0], last[0]} <= _SURFACE_KINDS:
@@ -117,18 +123,42 @@ def classify(path: Path, base: tuple[str, ...] = ()) -> tuple[str, str | None] |
     return last[0], convention   # "sheet_metal_color" is the colour of sheet metal
 
 
+def _map_words_start(path: Path) -> int:
+    """How many of ``path``'s name tokens (_tokens, trailing noise dropped) come before its map
+    words (a kind, a packed map's name, a normal map's convention): the set's name and number."""
+    words = _tokens(path.stem)
+    while words and _NOISE.match(words[-1]):
+        words.pop()
+    end = len(words)
+    convention = _named_at_end(words, _CONVENTION_WORDS)
+    if convention is not None:
+        end -= convention[1]
+    if end and words[end - 1] in _PACKED_WORDS:
+        return end - 1
+    layout = packed_channels(path)
+    if layout is not None:   # glTF's camelCase names: a word per map
+        return max(end - len(layout), 0)
+    kind = _kind_at_end(words[:end])
+    return end - kind[1] if kind else end
+
+
 def set_words(paths: list[Path]) -> tuple[str, ...]:
-    """The words every one of several files' names begins with, short of the last word of the
-    shortest (a set's name: "rusty_metal" of rusty_metal_diff_2k.jpg, rusty_metal_arm_2k.jpg)."""
-    names = [_tokens(p.stem) for p in paths]
-    if len(names) < 2:
+    """The words every one of several map files' names begins with, short of their map words (a
+    set's name: "rusty_metal" of rusty_metal_diff_2k.jpg, rusty_metal_arm_2k.jpg)."""
+    if len(paths) < 2:
         return ()
+    names = [_tokens(p.stem)[:_map_words_start(p)] for p in paths]
     common = []
     for words in zip(*names, strict=False):   # as far as the shortest name
         if len(set(words)) > 1:
             break
         common.append(words[0])
-    return tuple(common[:min(len(n) for n in names) - 1])
+    return tuple(common)
+
+
+def _base_words(path: Path) -> tuple[str, ...]:
+    """A map file's name without its map words and noise: what its set is called."""
+    return tuple(w for w in _tokens(path.stem)[:_map_words_start(path)] if not _NOISE.match(w))
 
 
 def packed_channels(path: Path) -> dict[str, int] | None:
@@ -221,16 +251,22 @@ def _find(path: Path, cwd: Path, stamp: int | None, invert: bool, normal_convent
         return _from_toml(path, invert, normal_convention)
     if not path.exists():
         raise ImageError(f"material '{path}' does not exist: give a texture-set folder or a material .toml")
+    unpack = "; unpack the archive first and give its folder" if path.suffix.lower() in (".zip", ".7z", ".rar") \
+        or path.name.lower().endswith((".tar.gz", ".tgz", ".tar")) else ""
     raise ParameterError(f"material '{path}' is neither a folder nor a .toml file: give the folder of the "
-                         "texture set, or a .toml naming its maps (docs/materials.md)")
+                         f"texture set, or a .toml naming its maps (docs/materials.md){unpack}")
 
 
 def _from_folder(folder: Path, invert: bool, convention: str | None) -> MaterialSet:
     found: dict[str, list[tuple[Path, str | None]]] = {}
     unnamed, packed = [], []
-    files = [p for p in sorted(folder.iterdir()) if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES]
-    base = set_words(files)
-    for path in files:
+    # Hidden files are not the set's: macOS's "._name" companions, editors' backups.
+    entries = [p for p in sorted(folder.iterdir()) if p.is_file() and not p.name.startswith(".")]
+    files = [p for p in entries if p.suffix.lower() in IMAGE_SUFFIXES]
+    bare = _bare_name(files)
+    named = [p for p in files if p != bare]
+    base = set_words([p for p in named if classify(p) is not None])
+    for path in named:
         kind = classify(path, base)
         if kind is None:
             unnamed.append(path)
@@ -238,12 +274,25 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
             packed.append(path)
         else:
             found.setdefault(kind[0], []).append((path, kind[1]))
+    _check_one_set(folder, [path for candidates in found.values() for path, _ in candidates])
     notes = []
-    bare = _bare_albedo(found, unnamed) if "albedo" not in found else None
     if bare is not None:
-        found["albedo"] = [(bare, None)]
-        unnamed.remove(bare)
-        notes.append(f"(the albedo is {bare.name}: the set's name alone, the others' without their map word)")
+        # A preview or thumbnail is named after the set too (ambientCG's "Bricks076.png"): the
+        # albedo is the size of one of the maps, and the set has no other.
+        sizes = {images.image_size(path) for candidates in found.values() for path, _ in candidates}
+        if "albedo" not in found and images.image_size(bare) in sizes - {None}:
+            found["albedo"] = [(bare, None)]
+            notes.append(f"(the albedo is {bare.name}: the set's name alone, the others' without their map word)")
+        else:
+            unnamed.append(bare)
+    for path in entries:
+        kind = classify(path, base) if path.suffix.lower() in UNREAD_IMAGE_SUFFIXES else None
+        if kind is not None and kind[0] != PACKED and kind[0] not in found:
+            raise ImageError(f"material '{folder}': '{path.name}' would be its {kind[0]} map, but "
+                             f"{path.suffix.lower()} images are not read here: convert it to PNG (16-bit for "
+                             "heights), EXR or TIFF in the same folder")
+        if kind is not None:
+            notes.append(f"ignored: {path.name} ({path.suffix.lower()} images are not read here)")
     chosen: dict[str, Path] = {}
     normal_convention = None
     for kind, candidates in found.items():
@@ -279,6 +328,20 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
                                 channels=channels, notes=tuple(notes), **chosen))
 
 
+def _check_one_set(folder: Path, maps: list[Path]) -> None:
+    """ParameterError when the map files are named after two sets ("bricks_diff" and
+    "stone_nor_gl" in one download folder): merged, the render would be neither."""
+    sets: dict[str, list[str]] = {}
+    for path in maps:
+        words = _base_words(path)
+        if words:
+            sets.setdefault(words[0], []).append(path.name)
+    if len(sets) > 1:
+        listed = "; ".join(f"{name}: {', '.join(files)}" for name, files in sets.items())
+        raise ParameterError(f"material '{folder}' holds the maps of {len(sets)} sets ({listed}): give each set a "
+                             "folder of its own, or name the files in a material .toml (docs/materials.md)")
+
+
 def _packed_maps(folder: Path, packed: list[Path], chosen: dict[str, Path],
                  notes: list[str]) -> tuple[tuple[str, int], ...]:
     """Add to ``chosen`` the maps the packed images give that no single file does; their channels."""
@@ -304,29 +367,18 @@ def _packed_maps(folder: Path, packed: list[Path], chosen: dict[str, Path],
     return tuple(sorted(channels.items()))
 
 
-def _base_words(path: Path) -> tuple[str, ...]:
-    """A classified file's name without its map word(s) and convention: what its set is called."""
-    words = name_words(path.stem)
-    convention = _named_at_end(words, _CONVENTION_WORDS)
-    if convention is not None:
-        words = words[:-convention[1]]
-    kind = _kind_at_end(words)
-    return tuple(words[:-kind[1]] if kind else words)
-
-
-def _bare_albedo(found: dict[str, list[tuple[Path, str | None]]], unnamed: list[Path]) -> Path | None:
-    """The one unnamed image whose name is the set's own (LearnOpenGL's ``bricks2.jpg`` beside
-    ``bricks2_disp.jpg`` and ``bricks2_normal.jpg``): what the others are named after, or None."""
-    bases = {_base_words(path) for candidates in found.values() for path, _ in candidates}
-    if len(bases) != 1 or not next(iter(bases)):
-        return None
-    matches = [p for p in unnamed if tuple(name_words(p.stem)) in bases]
-    if len(matches) != 1:
-        return None
-    # A preview or thumbnail is named after the set too (ambientCG's "Bricks076.png"): the albedo
-    # is the size of one of the maps.
-    sizes = {images.image_size(path) for candidates in found.values() for path, _ in candidates}
-    return matches[0] if images.image_size(matches[0]) in sizes - {None} else None
+def _bare_name(files: list[Path]) -> Path | None:
+    """The one image whose name is the set's own (LearnOpenGL's ``bricks2.jpg`` beside
+    ``bricks2_disp.jpg``; ``sheet_metal.jpg`` beside ``sheet_metal_disp.png``, which as a name alone
+    says "metal"): what every other map file is named after, or None. Found before the names are
+    read as maps."""
+    bare = []
+    for path in files:
+        words = tuple(name_words(path.stem))
+        others = [p for p in files if p != path and classify(p) is not None]
+        if words and others and all(_base_words(p) == words for p in others):
+            bare.append(path)
+    return bare[0] if len(bare) == 1 else None
 
 
 def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
@@ -356,6 +408,10 @@ def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
         if data.get(key) not in (None, False) and kind not in maps:
             raise ParameterError(f"material file '{path}': {key} is about the {kind} map, and it names none: "
                                  f"add {kind} = \"FILE\" or leave {key} out")
+    if "height" in maps and "invert" not in data and not invert and name_words(maps["height"].stem)[-1:] == ["depth"]:
+        # A folder reads *_depth as a depth map; named here as the height, which it is not said.
+        raise ParameterError(f"material file '{path}': the height file '{data['height']}' is named as a depth map: "
+                             "say which it is, invert = true (white = deep) or invert = false (white = high)")
     normal_convention = convention or named
     if "normal" in maps and normal_convention is None:
         classified = classify(maps["normal"])
@@ -373,10 +429,22 @@ def _from_toml(path: Path, invert: bool, convention: str | None) -> MaterialSet:
 
 
 def _checked(material: MaterialSet) -> MaterialSet:
+    shapes: dict[str, tuple[int, int]] = {}
     for kind in MAP_KINDS:
         path = getattr(material, kind)
         if path is not None and not path.is_file():
             raise ImageError(f"material '{material.source}': {kind} map '{path}' does not exist: check the path")
+        size = images.image_size(path) if path is not None else None
+        if size is not None:
+            shapes[kind] = size
+    # Maps of another size are resampled onto the tile; of another shape, one is stretched: two
+    # sets' files, or a crop, almost always.
+    for kind, (width, height) in shapes.items():
+        first, (w0, h0) = next(iter(shapes.items()))
+        if abs(width * h0 - w0 * height) > 0.01 * w0 * height:
+            raise ParameterError(f"material '{material.source}': the {kind} map '{getattr(material, kind).name}' is "
+                                 f"{width}x{height} and the {first} map '{getattr(material, first).name}' {w0}x{h0}: "
+                                 "every map covers the same tile, so one would be stretched: use maps of one shape")
     if material.normal is not None and material.normal_convention is None:
         raise ParameterError(f"material '{material.source}': the normal map '{material.normal.name}' does not say "
                              "its convention (no _gl or _dx in its name): pass --normal-convention gl (OpenGL, "

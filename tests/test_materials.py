@@ -129,6 +129,10 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("Wall_BaseColor_OpenGL.png", None),
     ("notes_gl.png", None),                  # a convention word after something that is no normal map
     ("bricks2.jpg", None),
+    ("x_specular_color.png", None),          # another map's colour or normals: glTF's, Blender's
+    ("x_emission_color.png", None),
+    ("x_clearcoat_normal_gl.png", None),
+    ("x_disp_16bit.png", ("height", None)),  # a bit depth says nothing about the map
 ])
 def test_file_names_decide_the_map(name, expected):
     assert classify(Path(name)) == expected
@@ -237,6 +241,89 @@ def test_a_preview_named_after_the_set_is_not_taken_for_its_albedo(tmp_path):
         found = find_material(folder)
         assert (found.albedo.name if found.albedo else None) == albedo
         assert albedo or "ignored: Bricks076.png" in found.describe()
+
+
+def test_a_set_named_metal_takes_its_bare_name_for_the_albedo_not_the_metallic_map(tmp_path):
+    """sheet_metal.jpg beside sheet_metal_disp.png: with the set's first word taken off, the bare
+    name read "metal", a metallic map, and the set had no albedo (a red sheet rendered grey)."""
+    folder = write_set(tmp_path / "set", {"albedo": "sheet_metal.png", "height": "sheet_metal_disp.png"})
+    found = find_material(folder)
+    assert found.albedo.name == "sheet_metal.png" and found.metallic is None
+
+
+def test_a_preview_of_another_name_does_not_make_the_set_s_surface_maps_packed(tmp_path):
+    """A thumbnail.jpg beside brushed_metal_*: the set's name was not found, so _rough and _ao read
+    as "metal" + map word, packed maps whose channels are unknown, and were dropped."""
+    names = {"albedo": "brushed_metal_diff_1k.png", "height": "brushed_metal_disp_1k.png",
+             "roughness": "brushed_metal_rough_1k.png", "ao": "brushed_metal_ao_1k.png"}
+    folder = write_set(tmp_path / "set", names)
+    iio.imwrite(folder / "thumbnail.jpg", np.zeros((8, 8, 3), np.uint8))
+    found = find_material(folder)
+    assert {kind: getattr(found, kind).name for kind in names} == names and not found.channels
+
+
+def test_two_resolutions_of_one_map_named_alike_are_two_candidates(tmp_path):
+    """wall_disp_1k and wall_disp_2k alone: "wall_disp" was taken for the set's name, and the folder
+    had "no map named as asset libraries name them"."""
+    folder = write_set(tmp_path / "set", {"height": "wall_disp_1k.png"})
+    write_set(folder, {"height": "wall_disp_2k.png"})
+    with pytest.raises(ParameterError, match=r"2 files could be the height map \(wall_disp_1k.png, wall_disp_2k"):
+        find_material(folder)
+
+
+def test_the_maps_of_two_sets_in_one_folder_are_refused(tmp_path):
+    """bricks_diff, bricks_disp, stone_nor_gl, stone_rough: merged into one material, silently."""
+    folder = write_set(tmp_path / "downloads", {"albedo": "bricks_diff_2k.png", "height": "bricks_disp_2k.png",
+                                                "normal": "stone_nor_gl_2k.png", "roughness": "stone_rough_2k.png"})
+    with pytest.raises(ParameterError, match=r"holds the maps of 2 sets \(bricks: .*; stone: .*\): give each set"):
+        find_material(folder)
+
+
+def test_hidden_files_are_not_maps(tmp_path):
+    """macOS's AppleDouble "._x_nor_gl.png" was a candidate, and taken over the real DX map."""
+    folder = write_set(tmp_path / "set", {"height": "x_disp.png", "normal": "x_nor_dx.png"}, convention="dx")
+    (folder / "._x_nor_gl.png").write_bytes(b"\x00\x05\x16\x07 AppleDouble")
+    found = find_material(folder)
+    assert found.normal.name == "x_nor_dx.png" and found.normal_convention == "dx"
+
+
+def test_a_map_in_a_format_not_read_stops_instead_of_rendering_flat(tmp_path):
+    folder = write_set(tmp_path / "set", {"albedo": "wave_diff_1k.png"})
+    (folder / "wave_disp_1k.dds").write_bytes(b"DDS ")
+    with pytest.raises(ImageError, match=r"'wave_disp_1k.dds' would be its height map, but .dds images are not read"):
+        find_material(folder)
+    write_set(folder, {"height": "wave_disp_1k.png"})
+    assert "ignored: wave_disp_1k.dds" in find_material(folder).describe()
+
+
+def test_maps_of_different_shapes_are_refused(tmp_path):
+    folder = write_set(tmp_path / "set", {"height": "x_disp.png"})
+    iio.imwrite(folder / "x_diff.png", np.zeros((SIZE // 2, SIZE, 3), np.uint8))
+    with pytest.raises(ParameterError, match=r"the height map 'x_disp.png' is 64x64 and the albedo map 'x_diff.png' "
+                                             r"64x32: .* stretched"):
+        find_material(folder)
+
+
+def test_a_toml_height_named_as_a_depth_map_must_say_which_it_is(tmp_path):
+    """A folder reads stone_depth.png as a depth map; the same file named in a TOML was read as
+    heights, the relief inside out."""
+    write_set(tmp_path, {"depth": "stone_depth.png"})
+    toml = tmp_path / "m.toml"
+    toml.write_text('height = "stone_depth.png"\n')
+    with pytest.raises(ParameterError, match=r"'stone_depth.png' is named as a depth map: say which it is, "
+                                             r"invert = true"):
+        find_material(toml)
+    toml.write_text('height = "stone_depth.png"\ninvert = true\n')
+    assert find_material(toml).invert
+    toml.write_text('height = "stone_depth.png"\ninvert = false\n')
+    assert not find_material(toml).invert
+
+
+def test_an_archive_is_said_to_be_unpacked_first(tmp_path):
+    archive = tmp_path / "bricks_2k.zip"
+    archive.write_bytes(b"PK\x03\x04")
+    with pytest.raises(ParameterError, match="unpack the archive first"):
+        find_material(archive)
 
 
 def test_a_set_without_a_height_map_is_flat_and_says_so(renderer, tmp_path):
