@@ -476,11 +476,16 @@ def check_normal_convention(material: MaterialSet, height: np.ndarray, normal: n
     agreement = float(np.corrcoef(green.ravel(), slope.ravel())[0, 1])   # a right map: about -1
     if agreement > 0.5:
         stated, other = material.normal_convention, {"gl": "dx", "dx": "gl"}[material.normal_convention]
-        invert = "leave out --height-invert" if material.invert else "pass --height-invert"
+        if material.source.suffix.lower() == ".toml":   # said in the file: corrected there
+            convention = f'set normal_convention = "{other}" in {material.source.name}'
+            invert = f"set invert = {str(not material.invert).lower()} there"
+        else:
+            convention = f"pass --normal-convention {other}"
+            invert = "leave out --height-invert" if material.invert else "pass --height-invert"
         raise ParameterError(
             f"material '{material.source}': the normal map '{material.normal.name}' read as "
             f"{stated.upper()} tilts against the height map's slopes (correlation {-agreement:+.2f}): either it is "
-            f"stored {other.upper()} (pass --normal-convention {other}) or the height file is "
+            f"stored {other.upper()} ({convention}) or the height file is "
             f"{'a height map, white = high' if material.invert else 'a depth map, white = deep'} ({invert}). "
             "LearnOpenGL's maps are both: normals stored DX (its OpenGL code shows the images upside down), "
             "*_disp depth maps")

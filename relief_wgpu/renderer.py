@@ -160,8 +160,9 @@ class Scene:
             raise ParameterError(f"Scene height_invert must be true or false (got {self.height_invert!r})")
         if self.material is not None:
             if self.height is not None or self.albedo is not None:
-                raise ParameterError("--material brings its own height and albedo maps: give --material, or "
-                                     "--height/--albedo, not both")
+                raise ParameterError("--material takes its maps from its files: give --material or --height/"
+                                     "--albedo, not both; to add or replace one of a set's maps, name the files in a "
+                                     "material .toml (height = \"FILE\", albedo = \"FILE\": docs/materials.md)")
             material = self.material_set()   # the files must be there and decided
             if material.height is None and self.height_invert:
                 raise ParameterError(f"--height-invert: the material '{self.material}' has no height map to invert")

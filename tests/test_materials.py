@@ -670,3 +670,13 @@ def test_a_relative_material_path_is_found_again_after_a_chdir(tmp_path, monkeyp
     assert find_material("set").albedo is None
     monkeypatch.chdir(tmp_path / "b")
     assert find_material("set").albedo is not None
+
+
+def test_a_toml_s_wrong_convention_is_to_be_corrected_in_the_toml(renderer, tmp_path):
+    """The message said "pass --normal-convention gl" for a convention the TOML itself states."""
+    write_set(tmp_path, {"height": "s_h.png", "normal": "s_n.png"})
+    toml = tmp_path / "m.toml"
+    toml.write_text('height = "s_h.png"\nnormal = "s_n.png"\nnormal_convention = "dx"\n')
+    with pytest.raises(ParameterError, match=r'tilts against .*\(set normal_convention = "gl" in m\.toml\) or .*'
+                                             r"\(set invert = true there\)"):
+        render(renderer, material=str(toml))
