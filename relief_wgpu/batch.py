@@ -33,9 +33,11 @@ import numpy as np
 
 from . import __version__, images
 from .camera import Camera, parse_size
+from .environment import PROCEDURAL
 from .errors import ParameterError, ReliefError
 from .material import Light
 from .material_set import MAP_KINDS
+from .mesh import is_obj
 from .progress import Progress
 from .renderer import Renderer, Scene, check_aux, environment_key
 from .techniques import PARAMETERS, REGISTRY, get_technique
@@ -275,11 +277,15 @@ SCENE_FILES = ("height", "albedo", "material", "envmap", "mesh")   # fields that
 
 
 def absolute_job_scene(scene: Scene) -> Scene:
-    """``scene`` with its maps, material, environment and mesh absolute where they are files."""
-    def absolute(value: object) -> object:
-        return str(Path(value).absolute()) if isinstance(value, str) and Path(value).exists() else value
+    """``scene`` with its maps, material, environment and mesh absolute where they are files (not
+    the built-in environments and meshes, whatever the working folder holds of their names)."""
+    def absolute(name: str, value: object) -> object:
+        builtin = (name == "envmap" and value in PROCEDURAL) or (name == "mesh" and not is_obj(str(value)))
+        if builtin or not isinstance(value, str) or not Path(value).exists():
+            return value
+        return str(Path(value).absolute())
 
-    return replace(scene, **{name: absolute(getattr(scene, name)) for name in SCENE_FILES})
+    return replace(scene, **{name: absolute(name, getattr(scene, name)) for name in SCENE_FILES})
 
 
 def absolute_job(job: Job) -> Job:

@@ -142,11 +142,14 @@ def test_a_job_for_other_workers_names_its_files_absolutely(tmp_path, monkeypatc
 
     monkeypatch.chdir(tmp_path)
     iio.imwrite(tmp_path / "h.png", np.zeros((8, 8), np.uint8))
-    text = BASE.replace('dir = "{out}"', 'dir = "rel"').replace('name = "s"', 'name = "s"\nheight = "h.png"')
+    (tmp_path / "plane").mkdir()   # built-in names stay names, whatever the folder holds (it made an
+    (tmp_path / "sky").mkdir()     # actor look for a mesh file '/.../plane', a cube map folder '/.../sky')
+    text = BASE.replace('dir = "{out}"', 'dir = "rel"').replace('name = "s"', 'name = "s"\nheight = "h.png"\n'
+                                                                              'envmap = "sky"')
     job = absolute_job(load_job(write_job(tmp_path, text)))
     assert job.out_dir == tmp_path / "rel" and all(item.path.is_absolute() for item in job.items)
     assert {item.scene.height for item in job.items} == {str(tmp_path / "h.png")}
-    assert {item.scene.mesh for item in job.items} == {"plane"}   # names that are no files stay names
+    assert {(item.scene.mesh, item.scene.envmap) for item in job.items} == {("plane", "sky")}
 
 
 def test_one_failing_item_does_not_stop_the_others(tmp_path, capsys):
