@@ -232,8 +232,8 @@ def load_job(path: str | Path) -> Job:
             raise _fail(source, f"scene[{index}].name", f"{name!r} is also scene[{names[name]}]'s name")
         names[name] = str(index)
         for key in table:
-            users = [t.name for t in REGISTRY if key in t.parameters]
-            if key in PARAMETERS and not set(users) & set(techniques):
+            users = [t.name for t in REGISTRY if t.uses(key)]
+            if key in (*PARAMETERS, "shadows") and not set(users) & set(techniques):
                 raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it (it is a parameter of "
                                                              f"{', '.join(users)}): remove it or add one of those")
         fields = {k: v for k, v in table.items() if k not in ("name", "fov", "near", "far", "light")}

@@ -190,6 +190,22 @@ def scene_from_args(args: argparse.Namespace) -> object:
     return scene
 
 
+def _check_options_used(args: argparse.Namespace) -> None:
+    """ParameterError for an option the one technique rendered ignores (``--subdiv`` with relief,
+    ``--shadows`` with normal mapping): the image would not show it."""
+    from .errors import ParameterError
+    from .techniques import PARAMETERS, REGISTRY, get_technique
+
+    technique = get_technique(args.technique)
+    given = [name for name in PARAMETERS if getattr(args, name) is not None]
+    given += ["shadows"] if args.shadows != "none" else []
+    for name in given:
+        if not technique.uses(name):
+            users = ", ".join(t.name for t in REGISTRY if t.uses(name))
+            raise ParameterError(f"--{name.replace('_', '-')} changes nothing in {technique.name}: leave it out, or "
+                                 f"render a technique that uses it ({users})")
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     """Render one image (and aux buffers) to files."""
     from . import images
@@ -197,6 +213,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     aux = check_aux(tuple(a for a in (args.aux or "").split(",") if a))
     scene = scene_from_args(args)
+    _check_options_used(args)
     output = args.output
     images.check_png_output(output)
     if Path(output).parent.is_dir():   # what a render killed mid-write (kill -9) left there

@@ -81,6 +81,11 @@ class Technique:
         """Whether the technique moves vertices (and so wants a dense mesh: the plane becomes a grid)."""
         return self.vertex != "mesh.vert"
 
+    def uses(self, name: str) -> bool:
+        """Whether scene setting ``name`` (a parameter, or "shadows") can change this technique's
+        image: self-shadows are traced from the hit point by the parallax and search techniques."""
+        return name in self.parameters or (name == "shadows" and self.family in ("parallax", "search"))
+
     def default(self, name: str) -> float:
         """This technique's default for parameter ``name``."""
         return self.defaults.get(name, PARAMETERS[name].default)

@@ -264,6 +264,8 @@ BAD_JOBS = [
         ('techniques = ["relief", "relief"]\n' + BASE, r"\[techniques\] lists 'relief' twice: list each once"),
         ('techniques = ["relief"]\n' + BASE.replace('name = "s"', 'name = "s"\nsubdiv = 64'),
          r"\[scene\[0\]\.subdiv\] no technique of this job uses it \(it is a parameter of displacement\)"),
+        ('techniques = ["normal", "displacement"]\n' + BASE.replace('name = "s"', 'name = "s"\nshadows = "soft"'),
+         r"\[scene\[0\]\.shadows\] no technique of this job uses it \(it is a parameter of parallax, "),
 ]
 
 

@@ -51,6 +51,9 @@ def test_render_writes_png_and_aux(tmp_path):
         (["--mesh", "blob"], "blob"),
         (["--aux", "colour"], "unknown aux buffer 'colour'"),
         (["--eye", "0,0,0"], "eye and target coincide"),
+        (["-t", "relief", "--subdiv", "64"], "--subdiv changes nothing in relief: leave it out, or render a "
+                                             "technique that uses it (displacement)"),   # was silently ignored
+        (["-t", "normal", "--shadows", "soft"], "--shadows changes nothing in normal"),
     ],
 )
 def test_bad_input_exits_2_with_a_clear_message_and_no_output(tmp_path, capsys, args, message):
