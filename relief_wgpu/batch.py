@@ -107,13 +107,17 @@ class Job:
     out_dir: Path
 
 
+VIEW_FLAGS = {"eye": "[views] eyes or orbit", "target": "[views] target", "size": "[output] size"}
+
+
 def in_job_terms(problem: str) -> str:
     """A scene's error as a job file's author reads it: it names command-line options
     (``--normal-convention dx``), which in a job are the [[scene]] keys; say which."""
     keys = {flag: flag.replace("-", "_") for flag in re.findall(r"--([a-z][a-z-]*)", problem)}
-    named = [f"--{flag} is {key}" + (" = true" if SCENE_KEYS[key] == FLAG else "")
+    named = [f"--{flag} is [[scene]] {key}" + (" = true" if SCENE_KEYS[key] == FLAG else "")
              for flag, key in keys.items() if key in SCENE_KEYS]
-    return f"{problem} (in a job file's [[scene]]: {', '.join(named)})" if named else problem
+    named += [f"--{flag} is {VIEW_FLAGS[flag]}" for flag in keys if flag in VIEW_FLAGS]
+    return f"{problem} (in a job file: {', '.join(named)})" if named else problem
 
 
 def failure_lines(failures: list[tuple[str, str]], shown: int = 3) -> list[str]:
@@ -146,7 +150,8 @@ def _vec3(value: object, source: str, key: str) -> tuple[float, float, float]:
     raise _fail(source, key, f"must be three numbers [x, y, z] (got {value!r})")
 
 
-def _views(table: dict, source: str) -> list[tuple[float, float, float]]:
+def _views(table: dict, source: str, target: tuple[float, float, float]) -> list[tuple[float, float, float]]:
+    """The eyes: the explicit ones, then the orbit's, which circles ``target`` at ``height`` above it."""
     eyes = [_vec3(e, source, "views.eyes") for e in table.get("eyes", [])]
     orbit = table.get("orbit")
     if orbit is not None:
@@ -157,7 +162,8 @@ def _views(table: dict, source: str) -> list[tuple[float, float, float]]:
         if radius <= 0:
             raise _fail(source, "views.orbit.radius", f"must be > 0 (got {radius!r})")
         angles = [2 * math.pi * k / count for k in range(count)]
-        eyes += [(radius * math.sin(a), float(height), radius * math.cos(a)) for a in angles]
+        eyes += [(target[0] + radius * math.sin(a), target[1] + float(height), target[2] + radius * math.cos(a))
+                 for a in angles]
     if not eyes:
         raise _fail(source, "views", "give eyes = [[x, y, z], ...] and/or orbit = {count, radius, height}")
     return eyes
@@ -167,7 +173,8 @@ NAME_MAX = 255   # bytes in one file name on the usual file systems (ext4, XFS, 
 
 
 def _output_path(out_dir: Path, stem: str, source: str, key: str = "output.name", suffix: str = ".png") -> Path:
-    path = out_dir / f"{stem}{suffix}"
+    # Normalised, so that "sub/../x" and "x" are seen to be one file (two images written there)
+    path = out_dir / os.path.normpath(f"{stem}{suffix}")
     inside = out_dir.resolve()
     if Path(stem).is_absolute() or not path.resolve().is_relative_to(inside):
         raise _fail(source, key, f"puts {stem + suffix!r} outside the output folder")
@@ -221,12 +228,13 @@ def load_job(path: str | Path) -> Job:
     scenes = data.get("scene")
     if not isinstance(scenes, list) or not scenes or not all(isinstance(t, dict) for t in scenes):
         raise _fail(source, "scene", "give at least one [[scene]] table")
-    eyes = _views(views, source)
+    for index, table in enumerate(scenes):   # a [scene.views] is the scene's unknown key, not [views] missing
+        _table(table, SCENE_KEYS, source, f"scene[{index}]")
     target = _vec3(views.get("target", [0.0, 0.0, 0.0]), source, "views.target")
+    eyes = _views(views, source, target)
     job = Job([], aux, output.get("gif", False), output.get("mp4", False), out_dir)
     names: dict[str, str] = {}
     for index, table in enumerate(scenes):
-        _table(table, SCENE_KEYS, source, f"scene[{index}]")
         name = table.get("name", f"scene{index}")
         if name in names:
             raise _fail(source, f"scene[{index}].name", f"{name!r} is also scene[{names[name]}]'s name")
@@ -244,15 +252,22 @@ def load_job(path: str | Path) -> Job:
             raise _fail(source, f"scene[{index}]", f"gives {' and '.join(sources)}: give one of them")
         if sources and sources[0] != "pattern":
             fields["pattern"] = None
+        cameras = []
+        for view, eye in enumerate(eyes):
+            try:
+                cameras.append(Camera(eye=eye, target=target, fov=float(table.get("fov", 45.0)), width=width,
+                                      height=height, near=float(table.get("near", Camera.near)),
+                                      far=float(table.get("far", Camera.far))))
+            except ReliefError as exc:
+                given = len(views.get("eyes", []))
+                where = f"views.eyes[{view}]" if view < given else f"views.orbit, view {view - given}"
+                raise _fail(source, f"scene[{index}] at {where}", in_job_terms(str(exc))) from None
         for technique in techniques:
-            for view, eye in enumerate(eyes):
+            for view, camera in enumerate(cameras):
                 try:
-                    camera = Camera(eye=eye, target=target, fov=float(table.get("fov", 45.0)), width=width,
-                                    height=height, near=float(table.get("near", Camera.near)),
-                                    far=float(table.get("far", Camera.far)))
                     scene = Scene(technique=technique, camera=camera, **fields).validated()
                 except ReliefError as exc:
-                    raise _fail(source, f"scene[{index}]", str(exc)) from None
+                    raise _fail(source, f"scene[{index}]", in_job_terms(str(exc))) from None
                 try:
                     stem = template.format(scene=name, technique=technique, view=view)
                 except (KeyError, ValueError, IndexError, AttributeError) as exc:
@@ -266,10 +281,15 @@ def load_job(path: str | Path) -> Job:
                         f"({first.scene_name}, {first.technique}, view {first.view} and {item.scene_name}, "
                         f"{item.technique}, view {item.view}): use {{scene}}, {{technique}} and {{view}}")
         seen[item.path] = item
+    turntable_of: dict[Path, str] = {}
     for scene_name, technique in _turntable_frames(job) if job.gif or job.mp4 else ():
         for kind in turntable_kinds(job):
-            _output_path(out_dir, turntable_stem(scene_name, technique), source, f"scene[{names[scene_name]}].name",
-                         f".{kind}")
+            path = _output_path(out_dir, turntable_stem(scene_name, technique), source,
+                                f"scene[{names[scene_name]}].name", f".{kind}")
+            if path in turntable_of:
+                raise _fail(source, f"scene[{names[scene_name]}].name", f"gives the turntable {path.name!r} of "
+                                                                        f"scene {turntable_of[path]!r} too: rename it")
+            turntable_of[path] = scene_name
     return job
 
 
@@ -307,10 +327,27 @@ def turntable_stem(scene_name: str, technique: str) -> str:
 
 
 def prepare_output(job: Job) -> None:
-    """Create the output folder and remove temporary files an interrupted run left in it."""
+    """Create the output folder, check that every folder the job writes in can be written (and an
+    MP4 turntable's writer is there) before anything renders, and remove temporary files an
+    interrupted run left."""
     images.make_folder(job.out_dir, "output folder", "choose another [output] dir", ParameterError)
+    for path in {item.path.parent: item.path for item in job.items}.values():
+        try:
+            images.check_writable(path)
+        except images.ImageError as exc:
+            raise ParameterError(f"{exc} (nothing was rendered)") from None
+    if job.mp4:
+        _check_mp4_writer()
     for folder in {item.path.parent for item in job.items if item.path.parent.is_dir()} | {job.out_dir}:
         images.remove_stale_temporaries(folder)
+
+
+def _check_mp4_writer() -> None:
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise ParameterError("MP4 turntables need imageio-ffmpeg: pip install 'relief-wgpu[mp4]', or ask for "
+                             "gif instead") from None
 
 
 PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"   # a PNG's last chunk, empty IEND with its CRC
@@ -534,9 +571,9 @@ def save_turntable(path: Path, frames: list[np.ndarray], fps: int = 12) -> None:
 
     if path.suffix == ".mp4":
         try:
-            import imageio_ffmpeg  # noqa: F401
-        except ImportError:
-            raise images.ImageError(f"'{path}': MP4 needs imageio-ffmpeg: pip install 'relief-wgpu[mp4]'") from None
+            _check_mp4_writer()
+        except ParameterError as exc:
+            raise images.ImageError(f"'{path}': {exc}") from None
 
     def write(tmp: str) -> None:
         if path.suffix == ".mp4":

@@ -106,6 +106,17 @@ def test_resume_renders_again_an_item_whose_parameters_or_maps_were_edited(tmp_p
     assert (report.written, report.skipped) == (0, 6)
 
 
+def test_an_orbit_circles_the_views_target(tmp_path):
+    """The orbit circled the origin whatever the target: a turntable of an off-centre target zoomed
+    in and out (1.14 to 2.10 units away)."""
+    text = BASE.replace("eyes = [[0.0, 0.9, 1.1]]", "orbit = { count = 4, radius = 1.3, height = 0.9 }\n"
+                                                    "target = [0.6, 0.0, -0.2]")
+    job = load_job(write_job(tmp_path, text.replace("{out}", str(tmp_path / "out"))))
+    target = np.array([0.6, 0.0, -0.2])
+    eyes = np.array([item.scene.camera.eye for item in job.items if item.technique == "relief"])
+    assert np.allclose(eyes[:, 1], 0.9) and np.allclose(np.hypot(*(eyes - target)[:, [0, 2]].T), 1.3)
+
+
 def test_a_scene_s_clip_planes_are_its_own(tmp_path):
     """A mesh in centimetres needs a far plane past 100: the [[scene]] says so, as --far does."""
     text = (BASE.replace('name = "s"', 'name = "s"\nfar = 500.0\nnear = 0.5')
@@ -185,8 +196,8 @@ def test_a_bad_material_is_read_once_and_reported_once_in_the_job_files_terms(tm
     err = capsys.readouterr().err
     assert len(decoded) == 1
     assert err.count("FAILED") == 1 and f"and {len(load_job(job).items) - 3} more" in err   # 3 of them named
-    assert "(in a job file's [[scene]]: --normal-convention is normal_convention" in err
-    assert "--height-invert is height_invert = true" in err
+    assert "(in a job file: --normal-convention is [[scene]] normal_convention" in err
+    assert "--height-invert is [[scene]] height_invert = true" in err
 
 
 @pytest.mark.parametrize(
@@ -218,10 +229,21 @@ def test_mp4_without_imageio_ffmpeg_is_a_clear_failure(tmp_path, renderer):
         pass
     out = tmp_path / "out"
     job = load_job(write_job(tmp_path, JOB.format(out=out).replace("gif = true", "mp4 = true")))
-    report = run_job(job, renderer, quiet=True)
-    assert report.written == 6                                            # the stills still land
-    assert any("imageio-ffmpeg" in problem for _, problem in report.failures)
-    assert not list(out.glob("*.mp4"))
+    with pytest.raises(ParameterError, match=r"MP4 turntables need imageio-ffmpeg"):   # before rendering, which
+        run_job(job, renderer, quiet=True)                                              # it came after
+    assert not list(out.glob("*.png")) and not list(out.glob("*.mp4"))
+
+
+def test_an_output_folder_that_cannot_be_written_stops_the_job_before_it_renders(tmp_path, renderer):
+    """A read-only output folder (a read-only mount; root passes permission bits) was found only
+    after every item had rendered, one FAILED line per item."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "sub").write_text("a file where the template wants a folder")
+    job = load_job(write_job(tmp_path, JOB.format(out=out).replace("gif = true", "gif = false")
+                             .replace("[output]", '[output]\nname = "sub/{scene}-{technique}-{view}"')))
+    with pytest.raises(ParameterError, match=r"'.*sub' is not a directory.*\(nothing was rendered\)"):
+        run_job(job, renderer, quiet=True)
 
 
 BASE = '[output]\ndir = "{out}"\nsize = 16\n[[scene]]\nname = "s"\n[views]\neyes = [[0.0, 0.9, 1.1]]\n'
@@ -264,6 +286,12 @@ BAD_JOBS = [
         ('techniques = ["relief", "relief"]\n' + BASE, r"\[techniques\] lists 'relief' twice: list each once"),
         ('techniques = ["relief"]\n' + BASE.replace('name = "s"', 'name = "s"\nsubdiv = 64'),
          r"\[scene\[0\]\.subdiv\] no technique of this job uses it \(it is a parameter of displacement\)"),
+        # "sub/../s" is "s": two images written to one file, silently
+        (BASE + '[[scene]]\nname = "sub/../s"\n', r"\[output\.name\] .* gives 's-texture-000\.png' to two images"),
+        # the eye is the views', and a job file has no --eye
+        (BASE.replace("[[0.0, 0.9, 1.1]]", "[[0.0, 0.9, 1.1], [0.0, 2.0, 0.0]]"),
+         r"\[scene\[0\] at views\.eyes\[1\]\] the view direction is parallel .* --eye is \[views\] eyes"),
+        (BASE.replace('name = "s"\n', 'name = "s"\n[scene.views]\neyes = []\n'), r"\[scene\[0\]\.views\] unknown key"),
         ('techniques = ["normal", "displacement"]\n' + BASE.replace('name = "s"', 'name = "s"\nshadows = "soft"'),
          r"\[scene\[0\]\.shadows\] no technique of this job uses it \(it is a parameter of parallax, "),
 ]
