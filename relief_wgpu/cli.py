@@ -574,8 +574,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
               f"{report.seconds:.1f} s: {report.rate:.1f} images/s ({mode}){part}"
               + ("" if args.render_only else f"; in {job.out_dir.resolve()}"))
         if report.stale:
-            print(f"  {report.stale} rendered again: their files were cut short, or of another size or set of aux "
-                  "buffers (the job was edited since)")
+            print(f"  {report.stale} rendered again: their files were cut short, or made for other settings or "
+                  "input files (the job or its maps were edited since)")
         for node, count in sorted(getattr(report, "nodes", {}).items()):
             print(f"  {count} rendered on {node}")
     for line in failure_lines(report.failures):
