@@ -316,6 +316,8 @@ def test_preprocessor_conditionals_take_desktop_gls_branches(gpu):
     x, y = pixel_centres(SIZE)
     expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, abs(np.sin(1.0)) * 255)], -1)
     assert_close(draw(gpu, "glslviewer_gl_es.frag", time=1.0), np.round(expected))
+    assert_close(draw(gpu, "conditionals_c_rules.frag", size=8), np.array([255, 33, 0, 255]))   # 0.13 * 255
+    assert_close(draw(gpu, "conditionals_es.frag", size=8), np.array([0, 255, 77, 255]))          # 0.3 * 255
 
 
 def test_shadertoy_inputs_are_declared_when_a_program_leaves_them_out(gpu):
