@@ -230,11 +230,14 @@ class Stage:
         if word in ("version", "extension", "line", "pragma", ""):
             return []
         if word == "define":
-            match = re.match(r"(#\s*define\s+\w+(?:\([^)]*\))?)(.*)$", text)
-            head, body = match.group(1), match.group(2)
+            match = re.match(r"(#\s*define\s+\w+(?:\(([^)]*)\))?)(.*)$", text)
+            head, parameters, body = match.group(1), match.group(2), match.group(3)
             if body.strip():
                 body_tokens = tokenize([(token.file, token.line, body)])
-                rewritten = self._code(body_tokens, self.samplers)
+                # A parameter named as a sampler is the argument, not that sampler: SAMPLE(tex, p)
+                # called with another sampler must sample that one.
+                shadowed = {name.strip() for name in (parameters or "").split(",")}
+                rewritten = self._code(body_tokens, {k: v for k, v in self.samplers.items() if k not in shadowed})
                 body = " ".join(t.text for t in rewritten)
             return [token.becomes(f"{head} {body}".rstrip())]
         return [token]

@@ -216,6 +216,14 @@ def test_self_checking_programs(gpu, program):
                  textures=textures) == GREEN).all()
 
 
+def test_a_macro_parameter_named_as_a_sampler_is_the_argument(gpu, tmp_path):
+    for name, colour in (("red", RED), ("green", GREEN)):
+        iio.imwrite(tmp_path / f"{name}.png", np.broadcast_to(colour[:3].astype(np.uint8), (4, 4, 3)).copy())
+    image = draw(gpu, "macro_sampler_parameter.frag", size=8,
+                 textures={"tex": str(tmp_path / "red.png"), "other": str(tmp_path / "green.png")})
+    assert (image == GREEN).all()
+
+
 def test_gl_fragdata_const_arrays_and_out_parameters(gpu):
     assert (draw(gpu, "gl_fragdata.frag") == RED).all()
 
