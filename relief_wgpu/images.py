@@ -356,16 +356,17 @@ def load_albedo(path: PathLike, *, max_size: int = DEFAULT_MAX_SIZE, what: str =
 # writing
 
 
-def file_stamp(path: PathLike | None) -> tuple[int, int] | None:
-    """(change time in ns, size) of a file, None without one: part of a cache key, so that a file
-    rewritten in place is read again."""
+def file_stamp(path: PathLike | None) -> tuple[int, int, int, int] | None:
+    """(modification and status-change times in ns, size, inode) of a file, None without one: part
+    of a cache key, so that a file rewritten in place is read again. The status-change time and
+    inode catch a rewrite that restored the old modification time (``cp -p``, ``tar x``, rsync)."""
     if path is None:
         return None
     try:
         status = os.stat(path)
     except OSError:
         return None
-    return status.st_mtime_ns, status.st_size
+    return status.st_mtime_ns, status.st_ctime_ns, status.st_size, status.st_ino
 
 
 def check_png_output(path: PathLike, option: str = "-o/--output") -> None:

@@ -39,6 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from relief_wgpu.errors import MeshError
+from relief_wgpu.images import file_stamp
 
 __all__ = [
     "MESH_NAMES",
@@ -944,18 +945,21 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         raise MeshError(f"{path}: {exc}") from None
 
 
+def obj_key(path: str) -> tuple[str, tuple[int, int, int, int] | None]:
+    """An OBJ file's cache key: its real path and file stamp (images.file_stamp), so that a file
+    rewritten in place, or another of the same relative name after a chdir, is read again."""
+    return os.path.realpath(path), file_stamp(path)
+
+
 def _unchanged_obj(path: str) -> Mesh:
-    """load_obj's mesh, parsed once while the file keeps its size and change time (a Scene asks
-    whether its uvs repeat, the renderer for its buffers)."""
-    try:
-        status = os.stat(path)
-    except OSError:
-        return load_obj(path)   # which says what is wrong with the path
-    return _parsed_obj(path, os.path.realpath(path), status.st_size, status.st_mtime_ns)
+    """load_obj's mesh, parsed once while the file is unchanged (a Scene asks whether its uvs
+    repeat, the renderer for its buffers)."""
+    key = obj_key(path)
+    return load_obj(path) if key[1] is None else _parsed_obj(path, key)   # load_obj says what is wrong
 
 
 @functools.lru_cache(maxsize=4)
-def _parsed_obj(path: str, real: str, size: int, stamp: int) -> Mesh:
+def _parsed_obj(path: str, key: tuple) -> Mesh:
     return load_obj(path)   # by the name given, which its messages show
 
 

@@ -490,7 +490,7 @@ class Renderer:
     # -- resources ---------------------------------------------------------------------------
 
     def _mesh(self, spec: str, subdiv: int) -> GpuMesh:
-        key = (spec, subdiv)
+        key = (meshes.obj_key(spec) if meshes.is_obj(spec) else spec, subdiv)
         if key not in self._meshes:
             self._meshes[key] = GpuMesh(self.gpu, meshes.make_mesh(spec, subdiv))
         return self._meshes[key]

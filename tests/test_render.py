@@ -108,3 +108,35 @@ def test_a_map_rewritten_in_place_is_read_again(renderer, tmp_path):
         after = renderer.render(scene).color
         assert not np.array_equal(before, after)
         assert np.array_equal(after, Renderer().render(scene).color)
+
+
+def test_an_obj_and_a_map_rewritten_with_their_old_time_and_size_are_read_again(renderer, tmp_path):
+    """The mesh cache kept an OBJ by its name alone (a quad rewritten smaller drew the old one all
+    session), and file stamps were (mtime, size), which ``cp -p``, ``tar x`` and rsync restore."""
+    import os
+
+    from PIL import Image
+
+    from relief_wgpu.renderer import Renderer
+
+    def quad(half: float) -> str:
+        return (f"v {-half} 0 {-half}\nv {half} 0 {-half}\nv {half} 0 {half}\nv {-half} 0 {half}\n"
+                "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nf 1/1/1 4/4/1 3/3/1 2/2/1\n")
+
+    rng = np.random.default_rng(7)
+    obj, height = tmp_path / "m.obj", tmp_path / "h.png"
+    obj.write_text(quad(0.5))
+    Image.fromarray((rng.random((32, 32)) * 255).astype(np.uint8)).save(height, compress_level=0)
+    camera = Camera(width=48, height=48)
+    for scene, path, rewrite in (
+            (Scene(technique="relief", mesh=str(obj), camera=camera), obj, lambda: obj.write_text(quad(0.3))),
+            (Scene(technique="relief", height=str(height), pattern=None, camera=camera), height,
+             lambda: Image.fromarray((rng.random((32, 32)) * 255).astype(np.uint8)).save(height, compress_level=0))):
+        before = renderer.render(scene).color
+        old = os.stat(path)
+        rewrite()
+        os.utime(path, ns=(old.st_atime_ns, old.st_mtime_ns))
+        assert os.stat(path).st_size == old.st_size and os.stat(path).st_mtime_ns == old.st_mtime_ns
+        after = renderer.render(scene).color
+        assert not np.array_equal(before, after)
+        assert np.array_equal(after, Renderer().render(scene).color)
