@@ -113,6 +113,8 @@ class MapCache:
         try:
             with np.load(path, allow_pickle=False) as stored:
                 arrays = {name: stored[name] for name in stored.files}
+            if str(arrays.pop("key", "")) != path.name:   # a file copied over another entry's
+                raise ValueError("it does not name itself as this entry (another's, or an older version's)")
             for name, shape in shapes.items():
                 if name not in arrays or (shape is not None and arrays[name].shape != shape):
                     raise ValueError(f"{name} is missing or of the wrong shape")
@@ -122,7 +124,8 @@ class MapCache:
         except Exception as exc:  # zipfile, EOF, pickle and value errors alike mean "damaged"
             print(f"relief-wgpu: warning: damaged map cache entry {path.name} ({type(exc).__name__}: {exc}); "
                   "rebuilding it", file=sys.stderr)
-            path.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):   # a read-only cache: rebuilt in memory, every time
+                path.unlink(missing_ok=True)
             return None
 
     def relaxed(self, height: np.ndarray, height_texture: object, wrap: bool) -> object:
@@ -180,7 +183,7 @@ class MapCache:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             with open(tmp, "wb") as f:
-                np.savez(f, **arrays)
+                np.savez(f, key=np.array(path.name), **arrays)
             os.replace(tmp, path)
             self.write_error = None
         except BaseException as exc:   # Ctrl-C and SIGTERM too: a 2048² distance map's leftover is 256 MB

@@ -317,7 +317,21 @@ def discard_spirv(source: Source, why: str) -> None:
     if path is not None and path.is_file():
         print(f"relief-wgpu: warning: damaged SPIR-V cache entry for {source.name} ({why}); rebuilding it",
               file=sys.stderr)
-        path.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):   # a read-only cache: rebuilt in memory, every time
+            path.unlink(missing_ok=True)
+
+
+def _seal(path: Path, code: bytes) -> bytes:
+    """A cache entry: the SPIR-V, then the SHA-256 of the entry's name and the code. A valid-looking
+    file altered, or another entry's copied over it, fails the check; the magic number alone passed."""
+    return code + hashlib.sha256(path.name.encode() + code).digest()
+
+
+def _unsealed(path: Path, entry: bytes) -> bytes | None:
+    """The SPIR-V of a cache entry written by _seal, or None if it is not one."""
+    code, digest = entry[:-32], entry[-32:]
+    valid = len(code) >= 20 and len(code) % 4 == 0 and code[:4] in (SPIRV_MAGIC, SPIRV_MAGIC[::-1])
+    return code if valid and hashlib.sha256(path.name.encode() + code).digest() == digest else None
 
 
 def _glslang(source: Source) -> tuple[bytes | None, str]:
@@ -343,17 +357,17 @@ def spirv(source: Source) -> bytes:
             "glslangValidator not found: install it (`sudo apt-get install glslang-tools`) or use --compiler naga"
         )
     if cached.is_file():
-        code = cached.read_bytes()
-        if len(code) >= 20 and len(code) % 4 == 0 and code[:4] in (SPIRV_MAGIC, SPIRV_MAGIC[::-1]):
+        code = _unsealed(cached, cached.read_bytes())
+        if code is not None:
             return code
-        discard_spirv(source, "not SPIR-V")
+        discard_spirv(source, "its checksum does not match")
     code, output = _glslang(source)
     if code is None:
         raise glslang_error(source, output)
     tmp_path = cached.with_suffix(f".{os.getpid()}.tmp")
     try:
         cached.parent.mkdir(parents=True, exist_ok=True)
-        tmp_path.write_bytes(code)
+        tmp_path.write_bytes(_seal(cached, code))
         os.replace(tmp_path, cached)
     except BaseException as exc:   # Ctrl-C and SIGTERM too: no temporary file stays in the cache
         with contextlib.suppress(OSError):
@@ -403,7 +417,8 @@ def create_module(device: object, source: Source, compiler: str) -> object:
     except Exception as exc:
         refusal = exc
     if from_cache:   # a cached file may be damaged: built afresh once, and called damaged only if that helps
-        cached.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            cached.unlink(missing_ok=True)
         code = spirv(source)
         try:
             module = device.create_shader_module(label=source.name, code=code)

@@ -14,9 +14,9 @@ import pytest
 from relief_wgpu import Light, Scene, render
 from relief_wgpu.cli import main
 from relief_wgpu.errors import ImageError, ParameterError, ShaderError
-from relief_wgpu.mapcache import MapCache
+from relief_wgpu.mapcache import MapCache, cone_maps_key
 from relief_wgpu.patterns import make_pattern
-from relief_wgpu.textures import upload_height
+from relief_wgpu.textures import height_format, upload_height
 
 # (what, command line, what the one-line message must say): run by test_bad_command_lines and
 # listed in docs/bad-input.md
@@ -121,6 +121,60 @@ def test_a_damaged_spirv_cache_entry_is_rebuilt(gpu, capsys):
         shaders.create_module(gpu.device, source, "glslang")
         assert "damaged SPIR-V cache entry" in capsys.readouterr().err
         assert cached.read_bytes() == good
+
+
+def test_an_altered_or_swapped_spirv_entry_is_rebuilt_and_a_read_only_cache_only_costs_time(gpu, capsys,
+                                                                                             monkeypatch):
+    """Only the length and magic number were checked: one float constant changed (valid SPIR-V)
+    rendered another image silently, two entries swapped failed every later run, and a damaged entry
+    in a read-only cache crashed with the unlink's OSError."""
+    from relief_wgpu import shaders
+
+    sources = [shaders.preprocess(name) for name in ("texture.frag", "normal.frag")]
+    for source in sources:
+        shaders.create_module(gpu.device, source, "glslang")
+    paths = [shaders._spirv_path(source) for source in sources]
+    good = [path.read_bytes() for path in paths]
+    altered = bytearray(good[0])
+    altered[len(altered) // 2] ^= 0x01   # a bit of an operand: still SPIR-V
+    paths[0].write_bytes(bytes(altered))
+    paths[1].write_bytes(good[0])        # another entry's file
+    for source, path, code in zip(sources, paths, good, strict=True):
+        assert shaders.spirv(source) == code[:-32]
+        assert "damaged SPIR-V cache entry" in capsys.readouterr().err and path.read_bytes() == code
+
+    def read_only(self, missing_ok=False):
+        raise OSError(30, "Read-only file system")
+
+    paths[0].write_bytes(good[1])
+    monkeypatch.setattr(Path, "unlink", read_only)
+    monkeypatch.setattr(Path, "write_bytes", lambda self, data: read_only(self))
+    assert shaders.spirv(sources[0]) == good[0][:-32]   # built in memory
+    assert "damaged" in capsys.readouterr().err
+
+
+def test_a_map_cache_entry_copied_over_another_is_rebuilt_and_a_read_only_cache_only_costs_time(gpu, tmp_path,
+                                                                                                capsys, monkeypatch):
+    heights = [make_pattern(name, 32).height for name in ("bricks", "bumps")]
+    textures = [upload_height(gpu, height) for height in heights]
+    cache = MapCache(gpu, tmp_path)
+    for height, texture in zip(heights, textures, strict=True):
+        cache.cones(height, texture, False)
+    first, second = (cache.path(cone_maps_key(height, False, height_format(gpu))) for height in heights)
+    good = first.read_bytes()
+    first.write_bytes(second.read_bytes())   # of the same shape: it passed every check
+    fresh = MapCache(gpu, tmp_path)
+    fresh.cones(heights[0], textures[0], False)
+    assert fresh.built == 1 and "another's" in capsys.readouterr().err and first.read_bytes() == good
+    first.write_bytes(good[:100])
+
+    def read_only(self, missing_ok=False):
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr(Path, "unlink", read_only)
+    fresh = MapCache(gpu, tmp_path)
+    fresh.cones(heights[0], textures[0], False)   # rebuilt, not a traceback
+    assert fresh.built == 1 and "damaged map cache entry" in capsys.readouterr().err
 
 
 def test_spirv_that_naga_refuses_is_not_called_a_damaged_cache_entry(gpu, capsys):
