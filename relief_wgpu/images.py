@@ -12,6 +12,7 @@ import contextlib
 import io
 import os
 import re
+import shutil
 import socket
 import tempfile
 import time
@@ -475,7 +476,10 @@ def remove_stale_temporaries(folder: PathLike, stopped: Collection[tuple[str, in
         owner = _TEMP_OWNER.search(stale.name)
         if (owner and (owner["host"], int(owner["pid"])) in stopped) or _left_over(stale):
             with contextlib.suppress(OSError):
-                stale.unlink()
+                if stale.is_dir() and not stale.is_symlink():   # a page's build folder (web_export)
+                    shutil.rmtree(stale)
+                else:
+                    stale.unlink()
                 count += 1
     return count
 

@@ -39,7 +39,7 @@ import numpy as np
 from . import images, shaders
 from . import mesh as meshes
 from .camera import Camera
-from .errors import ParameterError, ShaderError
+from .errors import ImageError, ParameterError, ShaderError
 from .glsl_command import ProgramArgs
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, read_texture
 from .mapcache import read_volume
@@ -212,15 +212,18 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
         raise ParameterError(f"-o {out}: '{blocking}' is a file, not a folder: give a path below a folder")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        building = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+        images.remove_stale_temporaries(out.parent)   # the build folders of exports killed here
+        building = Path(tempfile.mkdtemp(prefix=_temporary_prefix(out), suffix=".tmp.d", dir=out.parent))
         building.chmod(images.new_mode(folder=True))   # a page to serve: readable as any folder
     except OSError as exc:
         raise ParameterError(f"-o {out}: cannot create a folder there ({exc.strerror or exc})") from None
     try:
-        _export(building, scene, techniques, renderer, program, program_options)
-        if out.exists():
-            shutil.rmtree(out)
-        building.rename(out)
+        try:
+            _export(building, scene, techniques, renderer, program, program_options)
+        except OSError as exc:   # a full disk, say: one message, as render gives
+            raise ImageError(f"-o {out}: cannot write the page ({exc.strerror or exc}): check the disk has "
+                             "space and the folder is writable") from None
+        _move_into_place(building, out)
     except BaseException:
         shutil.rmtree(building, ignore_errors=True)
         for folder in made:   # deepest first: the folders this export made for itself
@@ -228,6 +231,31 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
                 folder.rmdir()
         raise
     return out
+
+
+def _temporary_prefix(out: Path) -> str:
+    """The start of this process's temporary folders beside ``out``: hidden, and named as
+    images.atomic_write names its files, so a killed export's are swept by the next one."""
+    host, pid = images.temp_owner()
+    return f".{out.name}.{host}-{pid}."
+
+
+def _move_into_place(building: Path, out: Path) -> None:
+    """Rename the built page onto ``out``, an earlier page first renamed aside and then removed: a
+    kill leaves either page whole (and temporaries the next export sweeps), never half of one.
+    Another export finishing meanwhile (the same -o) is moved aside in turn."""
+    for _ in range(8):
+        aside = Path(tempfile.mkdtemp(prefix=_temporary_prefix(out), suffix=".tmp.d", dir=out.parent))
+        with contextlib.suppress(FileNotFoundError):   # another export moved it first
+            os.replace(out, aside)
+        try:
+            building.rename(out)
+            return
+        except OSError:   # another export's page landed between the two renames
+            continue
+        finally:
+            shutil.rmtree(aside, ignore_errors=True)
+    raise ImageError(f"-o {out}: other exports kept replacing the page: run one export at a time")
 
 
 def _check_replaceable(out: Path) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from pathlib import Path
 
 import imageio.v3 as iio
@@ -294,4 +295,33 @@ def test_the_page_replaces_an_earlier_page_but_no_other_folder(renderer, tmp_pat
     page = tmp_path / "page"
     export_web(page, scene, ["texture"], renderer=renderer)
     export_web(page, scene, ["normal"], renderer=renderer)          # an earlier page is replaced
+    assert [t["name"] for t in json.loads((page / "manifest.json").read_text())["techniques"]] == ["normal"]
+
+
+def test_a_full_disk_and_a_killed_export_leave_one_clear_error_and_nothing_for_the_next(renderer, tmp_path,
+                                                                                      monkeypatch):
+    """A full disk ended in an OSError traceback; a SIGKILL left hidden build folders nothing swept,
+    and one while the old page was being deleted left a folder every later export refused."""
+    from relief_wgpu import images, web_export
+
+    scene = Scene(camera=small_camera(32))
+    page = tmp_path / "page"
+    export_web(page, scene, ["texture"], renderer=renderer)
+
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(web_export, "_write_texture", full)
+        with pytest.raises(web_export.ImageError, match=r"-o .*page: cannot write the page \(No space left on device"):
+            export_web(page, scene, ["normal"], renderer=renderer)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["page"]   # the earlier page, whole
+    # What a kill between the two renames leaves: no page, the old one aside, the new one built.
+    host, _ = images.temp_owner()
+    dead = 2 ** 22 + 17   # no such process
+    for kind in ("aside", "built"):
+        shutil.copytree(page, tmp_path / f".page.{host}-{dead}.{kind}.tmp.d")
+    shutil.rmtree(page)
+    export_web(page, scene, ["normal"], renderer=renderer)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["page"]
     assert [t["name"] for t in json.loads((page / "manifest.json").read_text())["techniques"]] == ["normal"]
