@@ -512,6 +512,7 @@ class Renderer:
             kind, message = self._source_failures[key]
             raise kind(message)   # a new exception: a kept one would keep its traceback's arrays alive
         if key not in self._source_cache:
+            self._forget_older_versions(key)
             try:
                 with Building(f"the maps of {scene.material or scene.height or scene.pattern}"):
                     self._source_cache[key] = self._load_sources(key, scene)
@@ -520,6 +521,20 @@ class Renderer:
                     self._source_failures[key] = (type(exc), str(exc))
                 raise
         return self._source_cache[key]
+
+    def _forget_older_versions(self, key: tuple) -> None:
+        """Drop the maps of the files of ``key`` as they were before a rewrite (another stamp), and
+        what was made from them: they can never be asked for again, and a session that rewrites a
+        map over and over kept every version (15 MB each at 512²) until the budgets filled."""
+        def files(k: tuple) -> tuple:   # the key without its file stamps
+            height_key, invert, albedo, _ = k
+            return (height_key[:-1] if height_key[0] in ("file", "material") else height_key), invert, albedo
+
+        for old in [k for k in self._source_cache.keys() if k != key and files(k) == files(key)]:
+            self._source_cache.discard(old)
+            for cache in (self._shared_maps, self._materials):
+                for derived in [k for k in cache.keys() if k[0] == old]:
+                    cache.discard(derived)
 
     @contextlib.contextmanager
     def remembering_failures(self) -> Iterator[None]:

@@ -140,3 +140,21 @@ def test_an_obj_and_a_map_rewritten_with_their_old_time_and_size_are_read_again(
         after = renderer.render(scene).color
         assert not np.array_equal(before, after)
         assert np.array_equal(after, Renderer().render(scene).color)
+
+
+def test_a_map_rewritten_again_and_again_keeps_one_version_in_memory(tmp_path):
+    """Each rewrite added a source and its derived maps that could never be asked for again: RSS
+    grew by about 15 MB per rewrite of a 512² map until the 2 GB budget."""
+    from PIL import Image
+
+    from relief_wgpu.renderer import Renderer
+
+    renderer = Renderer()
+    path = tmp_path / "h.png"
+    scene = Scene(technique="cone", height=str(path), pattern=None, camera=Camera(width=32, height=32))
+    for seed in range(4):
+        Image.fromarray((np.random.default_rng(seed).random((32, 32)) * 255).astype(np.uint8)).save(path)
+        renderer.render(scene)
+    other = Scene(technique="cone", pattern="bumps", camera=Camera(width=32, height=32))
+    renderer.render(other)
+    assert len(renderer._source_cache) == 2 and len(renderer._shared_maps) == 2 and len(renderer._materials) == 2
