@@ -576,10 +576,8 @@ class Stage:
                               "target)")
         elif self.stage == "frag" and name == "gl_FragCoord":
             out.append(t.becomes("relief_FragCoord"))
-        elif name == "gl_VertexID":
-            out.append(t.becomes("gl_VertexIndex"))
-        elif name == "gl_InstanceID":
-            out.append(t.becomes("gl_InstanceIndex"))
+        elif name in ("gl_VertexID", "gl_InstanceID"):   # GL's are int; naga types Vulkan's as uint
+            out.append(t.becomes(f"int({'gl_VertexIndex' if name == 'gl_VertexID' else 'gl_InstanceIndex'})"))
         elif name in COMPAT_UNIFORMS:
             self._compat(name, t)
             out.append(t.becomes(f"relief_{name}"))

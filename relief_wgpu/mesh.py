@@ -1020,9 +1020,12 @@ def program_mesh(spec: str | os.PathLike[str]) -> Mesh:
     """The mesh a user's GLSL program draws (``relief-wgpu glsl --mesh``): :func:`make_mesh`'s,
     with an OBJ's texture coordinates as its file gives them, as GL hands them to a program
     (load_obj stores ``1 - v`` for this renderer's textures), and the tangent's handedness with
-    them. The built-in meshes are the same in both."""
+    them. Each triangle's corners are rotated to start at its last, (a, b, c) -> (c, a, b): the same
+    winding, and its flat varyings take the last corner's value, GL's provoking vertex, where
+    WebGPU's is the first."""
     mesh = make_mesh(spec)
+    provoking_last = mesh.indices[:, [2, 0, 1]]
     if not is_obj(spec):
-        return mesh
+        return Mesh(mesh.name, mesh.positions, mesh.normals, mesh.uvs, mesh.tangents, provoking_last)
     return Mesh(mesh.name, mesh.positions, mesh.normals, mesh.uvs * (1.0, -1.0) + (0.0, 1.0),
-                mesh.tangents * (1.0, 1.0, 1.0, -1.0), mesh.indices)
+                mesh.tangents * (1.0, 1.0, 1.0, -1.0), provoking_last)

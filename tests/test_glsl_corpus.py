@@ -224,6 +224,14 @@ def test_a_macro_parameter_named_as_a_sampler_is_the_argument(gpu, tmp_path):
     assert (image == GREEN).all()
 
 
+def test_a_flat_varying_is_the_last_vertexs_as_in_gl(gpu):
+    """The plane's triangles are (0, 3, 1) and (0, 2, 3): GL shows 1 and 3 (both showed 0)."""
+    image = draw(gpu, "flat_provoking.vert", "flat_provoking.frag", size=16,
+                 camera=Camera(eye=(0.0, 2.0, 1e-4), width=16, height=16))
+    inside = image[4:12, 4:12, 0]
+    assert set(np.unique(inside)) == {1, 3} and (inside == 1).sum() > 20 and (inside == 3).sum() > 20
+
+
 def test_gl_fragdata_const_arrays_and_out_parameters(gpu):
     assert (draw(gpu, "gl_fragdata.frag") == RED).all()
 
