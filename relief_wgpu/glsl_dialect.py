@@ -230,9 +230,18 @@ def _copy(name: str, stored: str, convert: str, array: int | None) -> str:
 
 
 # A rectangle texture is read as GL reads one: in texels, clamped to its edge, one level.
+# A rectangle texture as GL samples it by default: LINEAR at texel coordinates, CLAMP_TO_EDGE,
+# one level. Filtered here from four texel fetches, as the program's sampler may repeat.
 RECT_HELPERS = """vec4 relief_rect(texture2D t, sampler s, vec2 p) {
     ivec2 last = textureSize(sampler2D(t, s), 0) - 1;
-    return texelFetch(sampler2D(t, s), clamp(ivec2(floor(p)), ivec2(0), last), 0);
+    vec2 q = p - 0.5;
+    ivec2 c = ivec2(floor(q));
+    vec2 f = q - vec2(c);
+    vec4 a = texelFetch(sampler2D(t, s), clamp(c, ivec2(0), last), 0);
+    vec4 b = texelFetch(sampler2D(t, s), clamp(c + ivec2(1, 0), ivec2(0), last), 0);
+    vec4 d = texelFetch(sampler2D(t, s), clamp(c + ivec2(0, 1), ivec2(0), last), 0);
+    vec4 e = texelFetch(sampler2D(t, s), clamp(c + ivec2(1, 1), ivec2(0), last), 0);
+    return mix(mix(a, b, f.x), mix(d, e, f.x), f.y);
 }
 vec4 relief_rect(texture2D t, sampler s, vec2 p, float bias) { return relief_rect(t, s, p); }
 vec4 relief_rect_proj(texture2D t, sampler s, vec3 p) { return relief_rect(t, s, p.xy / p.z); }

@@ -174,11 +174,19 @@ def test_texturecube_mirror_shows_the_predicted_faces(gpu):
     assert (np.abs(top.astype(int) - FACE_COLOURS[2]).max(-1) <= 1).any()   # the top of the ball sees +y
 
 
-def test_rectangle_texture_in_texels(gpu):
-    albedo = make_pattern("bricks", 256).albedo
+def test_rectangle_texture_in_texels_filtered_linearly_as_gl_does_by_default(gpu):
+    """Texel coordinates, GL's default LINEAR filter (it was the nearest texel) and clamp to edge."""
+    albedo = make_pattern("bricks", 256).albedo.astype(np.float64)
     x, y = pixel_centres(SIZE)
-    rows, columns = np.floor(y / SIZE * 256).astype(int), np.floor(x / SIZE * 256).astype(int)
-    assert np.array_equal(draw(gpu, "rect_texture.frag"), albedo[rows, columns])
+    p = np.stack([x / SIZE * 256, y / SIZE * 256], -1) - 0.5   # from texel centres
+    c, f = np.floor(p).astype(int), p - np.floor(p)
+
+    def texel(dx: int, dy: int) -> np.ndarray:
+        return albedo[np.clip(c[..., 1] + dy, 0, 255), np.clip(c[..., 0] + dx, 0, 255)]
+
+    fx, fy = f[..., :1], f[..., 1:]
+    expected = (texel(0, 0) * (1 - fx) + texel(1, 0) * fx) * (1 - fy) + (texel(0, 1) * (1 - fx) + texel(1, 1) * fx) * fy
+    assert_close(draw(gpu, "rect_texture.frag"), np.round(expected), tolerance=1)
 
 
 @pytest.mark.parametrize("values", [TYPES, {**TYPES, "mask": 4}, {**TYPES, "shear": [1, 2, 3, 4, 5, 7]}],
