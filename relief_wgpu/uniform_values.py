@@ -146,7 +146,7 @@ class _Packer:
             if not matches:
                 raise ParameterError(f"{path}: {what} has no member {path!r} (its parts: "
                                      f"{', '.join(leaf.path for leaf in layout)})")
-            out.update(self._split_leaves(matches, value, f"{path} (of {what})"))
+            out.update(self._split_leaves(matches, value, f"{path} (of {what})", path))
         missing = [leaf for leaf in layout if leaf.path not in out]
         if missing and uniform.default is not None:
             default = _evaluate(uniform.default, f.type, self.structs, what)
@@ -158,7 +158,7 @@ class _Packer:
                 inner = [leaf for leaf in layout if leaf.path.startswith(f"{prefix}.{member.name}")]
                 known = self._well_known(member, uniform.where) if set(inner) & set(missing) else None
                 if known is not None:
-                    for path, numbers in self._split_leaves(inner, known, what).items():
+                    for path, numbers in self._split_leaves(inner, known, what, f"{prefix}.{member.name}").items():
                         out.setdefault(path, numbers)
             missing = [leaf for leaf in layout if leaf.path not in out]
         if missing:
@@ -183,18 +183,19 @@ class _Packer:
 
     def _split(self, f: Field, value: object, what: str) -> dict[str, list[float]]:
         layout, _ = leaves([f], self.structs)
-        return self._split_leaves(layout, value, what)
+        return self._split_leaves(layout, value, what, f.name)
 
-    def _split_leaves(self, layout: list[Leaf], value: object, what: str) -> dict[str, list[float]]:
-        if len(layout) > 1 and isinstance(value, dict):
+    def _split_leaves(self, layout: list[Leaf], value: object, what: str, base: str) -> dict[str, list[float]]:
+        """The numbers of each of ``layout``'s leaves, all under the path ``base``, from ``value``: a
+        table by member name (a struct), a list per element (an array), or the numbers in order."""
+        if isinstance(value, dict):
             out: dict[str, list[float]] = {}
-            base = layout[0].path.rsplit(".", 1)[0]
             for key, inner in value.items():
                 matches = [leaf for leaf in layout if leaf.path == f"{base}.{key}"
                            or leaf.path.startswith((f"{base}.{key}[", f"{base}.{key}."))]
                 if not matches:
                     raise ParameterError(f"{what}: no member {key!r}")
-                out.update(self._split_leaves(matches, inner, f"{what}.{key}"))
+                out.update(self._split_leaves(matches, inner, f"{what}.{key}", f"{base}.{key}"))
             return out
         nested = isinstance(value, (list, tuple)) and any(isinstance(v, (list, tuple, dict)) for v in value)
         if len(layout) > 1 and nested:  # one entry per array element
@@ -203,7 +204,7 @@ class _Packer:
             group = len(layout) // len(value)
             out = {}
             for k, inner in enumerate(value):
-                out.update(self._split_leaves(layout[k * group:(k + 1) * group], inner, f"{what}[{k}]"))
+                out.update(self._split_leaves(layout[k * group:(k + 1) * group], inner, f"{what}[{k}]", f"{base}[{k}]"))
             return out
         numbers = _numbers(value, what)
         need = sum(leaf.count for leaf in layout)

@@ -240,6 +240,17 @@ def test_a_flat_varying_is_the_last_vertexs_as_in_gl(gpu):
     assert set(np.unique(inside)) == {1, 3} and (inside == 1).sum() > 20 and (inside == 3).sum() > 20
 
 
+def test_a_struct_whose_first_member_is_a_struct_takes_its_table_by_its_own_members(gpu):
+    """The table's `k` went to o.a.k (its keys were looked up under the first leaf's parent, o.a),
+    so a valid table was refused and a partial one filled the wrong member."""
+    from relief_wgpu.errors import ShaderError
+
+    tables = {"o": {"k": 0.5, "a": {"k": [0.25, 0.0, 0.0, 0.0]}}}
+    assert (draw(gpu, "nested_structs.frag", uniforms=tables) == GREEN).all()
+    with pytest.raises(ShaderError, match=r"uniform 'o' \(Outer\) has no value: give one with --uniform o\.a\.k="):
+        draw(gpu, "nested_structs.frag", uniforms={"o": {"k": 0.5}})
+
+
 def test_gl_fragdata_const_arrays_and_out_parameters(gpu):
     assert (draw(gpu, "gl_fragdata.frag") == RED).all()
 
