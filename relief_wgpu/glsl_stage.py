@@ -628,7 +628,10 @@ SHADERTOY_INPUTS = {"iResolution": "vec3", "iTime": "float", "iTimeDelta": "floa
 def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
     """A Shadertoy program (one defining mainImage) uses its inputs undeclared: declare those it
     uses and does not declare itself, as Shadertoy's own header does."""
-    ids = [t.text for t in tokens if t.kind == "id"]
+    ids = {t.text for t in tokens if t.kind == "id"}
+    # and those only a macro names: Shadertoy's "#define R iResolution" idiom
+    ids |= {name for t in tokens if t.kind == "pp" and re.match(r"#\s*define\b", t.text)
+            for name in re.findall(r"[A-Za-z_]\w*", t.text)}
     if not any(t.text == "mainImage" and n.text == "(" for t, n in itertools.pairwise(tokens)):
         return tokens
     declared = {tokens[k + 2].text for k in range(len(tokens) - 2) if tokens[k].text == "uniform"}
@@ -640,8 +643,9 @@ def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
         kind, _, array = SHADERTOY_INPUTS[name].partition("[")
         header.append(Token("pp", f"uniform {kind} {name}{'[' + array if array else ''};", "<shadertoy inputs>",
                             k + 1, 1))
-    # after #version (and the other directives at the top), before the program's first declaration
-    first = next((i for i, t in enumerate(tokens) if t.kind != "pp"), len(tokens))
+    # right after #version: before the program's macros too, so that a macro body naming a channel
+    # is read with that channel a sampler
+    first = next((i + 1 for i, t in enumerate(tokens) if t.kind == "pp" and re.match(r"#\s*version\b", t.text)), 0)
     body = []
     for token in header:  # tokenised again so the dialect reads them as declarations
         body += tokenize([(token.file, token.line, token.text)])

@@ -362,6 +362,14 @@ def test_shadertoy_inputs_are_declared_when_a_program_leaves_them_out(gpu):
     assert_close(draw(gpu, "shadertoy_implicit.frag", time=1.5), np.round(expected))
 
 
+def test_shadertoy_inputs_named_only_in_macros_are_declared(gpu, tmp_path):
+    iio.imwrite(tmp_path / "blue.png", np.broadcast_to(np.array([0, 0, 255], np.uint8), (4, 4, 3)).copy())
+    x, y = pixel_centres(SIZE)
+    expected = np.stack([x / SIZE * 255, y / SIZE * 255, np.full_like(x, 255)], -1)
+    assert_close(draw(gpu, "shadertoy_macros.frag", textures={"iChannel0": str(tmp_path / "blue.png")}),
+                 np.round(expected))
+
+
 def test_reserved_words_as_uniform_and_varying_names(gpu):
     image = draw(gpu, "reserved_interface.vert", "reserved_interface.frag", uniforms={"sample": 0.5,
                                                                                      "filter": [1, 0.5, 0]})
