@@ -154,6 +154,10 @@ def cmd_glsl(args: argparse.Namespace) -> int:
         raise ParameterError("-o renders headless and --view opens a window: give one (with --view, "
                              "--screenshot FILE saves the last frame)")
     given = program_args(args)
+    ignored = [option for option, used in (("--mesh", args.mesh != "plane"), ("--cull", args.cull != "none")) if used]
+    if given.vertex is None and ignored:
+        raise ParameterError(f"{ignored[0]}: a fragment stage alone is drawn over the whole image, with no mesh to "
+                             "draw or cull: give the program's .vert too, or leave it out")
     camera = Camera(eye=args.eye, target=args.target, fov=args.fov, width=args.size[0], height=args.size[1])
     compilers = ["naga", "glslang"] if args.compiler == "both" else [args.compiler or default_compiler()]
     if args.output:

@@ -223,6 +223,9 @@ def run_cli(*args: str) -> tuple[int, str]:
     (["ok.vert", "ok.geom", "ok.frag"], [], "ok.geom: geometry shaders are not supported (WebGPU has vertex and "
                                             "fragment stages only)"),
     (["ok.frag"], ["--uniform", "tint=1,2,3", "--uniforms", "missing.toml"], "--uniforms missing.toml: no such"),
+    # a fragment stage alone covers the image: a mesh or culling would be silently dropped
+    (["ok.frag"], ["--uniform", "tint=1,2,3", "--mesh", "sphere"], "--mesh: a fragment stage alone is drawn over"),
+    (["ok.frag"], ["--uniform", "tint=1,2,3", "--cull", "back"], "--cull: a fragment stage alone"),
 ])
 def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, monkeypatch, files, options, expected):
     monkeypatch.chdir(tmp_path)
