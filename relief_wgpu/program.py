@@ -134,6 +134,16 @@ class ProgramDraw:
     textures: list[tuple[int, object, str]]
 
 
+def _with_glslang_hint(error: ShaderError, source: shaders.Source, compiler: str) -> ShaderError:
+    """``error`` of naga, saying so where glslang compiles the same stage: naga's GLSL front end
+    lacks some of GLSL (mat2 members, nested struct layouts, matrixCompMult), which is not the
+    program's fault."""
+    if compiler != "naga" or not shaders.glslang_accepts(source):
+        return error
+    return ShaderError(f"{error}\n    (glslang compiles this stage: naga's GLSL front end lacks it; run it with "
+                       "--compiler glslang)")
+
+
 @dataclass
 class ProgramRunner:
     """Compiles and draws translated programs on one device, keeping modules, textures and meshes."""
@@ -160,7 +170,10 @@ class ProgramRunner:
         for source in (translation.vertex, translation.fragment):
             key = (source.key, compiler)
             if key not in self._modules:
-                self._modules[key] = shaders.create_module(self.gpu.device, source, compiler)
+                try:
+                    self._modules[key] = shaders.create_module(self.gpu.device, source, compiler)
+                except shaders.ShaderError as exc:
+                    raise _with_glslang_hint(exc, source, compiler) from exc.__cause__
             out.append(self._modules[key])
         return out[0], out[1]
 

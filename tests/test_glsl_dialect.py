@@ -261,3 +261,16 @@ def test_program_source_strings_and_paths_are_told_apart(gpu, tmp_path):
     image = run_program(None, "void main() { gl_FragColor = vec4(0.0, 0.0, 1.0, 1.0); }", gpu=gpu,
                         camera=__import__("relief_wgpu").Camera(width=4, height=4)).color
     assert (image == [0, 0, 255, 255]).all() and np.asarray(image).shape == (4, 4, 4)
+
+
+def test_what_only_nagas_front_end_lacks_says_to_use_glslang(gpu):
+    """naga's own words ("Unknown function 'matrixCompMult'") read as the program's mistake."""
+    from relief_wgpu.errors import ShaderError
+    from relief_wgpu.program import run_program
+
+    fragment = "void main() { mat2 a = mat2(1.0); gl_FragColor = vec4(matrixCompMult(a, a)[0], 0.0, 1.0); }\n"
+    with pytest.raises(ShaderError, match=r"matrixCompMult[\s\S]*glslang compiles this stage: .* --compiler glslang"):
+        run_program(None, fragment, compiler="naga", gpu=gpu)
+    with pytest.raises(ShaderError) as refused:   # a real mistake: no such hint
+        run_program(None, "void main() { gl_FragColor = vec4(nope); }\n", compiler="naga", gpu=gpu)
+    assert "glslang compiles" not in str(refused.value)
