@@ -75,7 +75,7 @@ def measure(
     result = renderer.render(scene, aux=("uv", "steps"))
     field = images.load_height(height) if height else patterns.make_pattern(pattern, PATTERN_SIZE).height
     truth = _reference(height or pattern, field, depth_scale, camera)
-    mean, p95, disagree = error_stats(uv_error_texels(result.aux["uv"], truth, field.shape[1]))
+    mean, p95, disagree = error_stats(uv_error_texels(result.aux["uv"], truth, field.shape[::-1]))
     fetches = result.aux["steps"]
     return Accuracy(
         technique=technique,

@@ -218,13 +218,13 @@ def _aux_arrays(targets: tuple[np.ndarray, np.ndarray], names: tuple[str, ...]) 
     return out
 
 
-def uv_error_texels(uv: np.ndarray, reference: np.ndarray, texels: float) -> np.ndarray:
-    """Per-pixel distance in texels between two uv buffers: NaN where both miss, +inf where only
-    one hits."""
+def uv_error_texels(uv: np.ndarray, reference: np.ndarray, texels: tuple[float, float]) -> np.ndarray:
+    """Per-pixel distance in texels between two uv buffers, ``texels`` the (u, v) texels per uv
+    unit (a map's width and height, times its tiling): NaN where both miss, +inf where only one hits."""
     hit, reference_hit = ~np.isnan(uv[..., 0]), ~np.isnan(reference[..., 0])
     error = np.full(uv.shape[:2], np.nan, np.float32)
     both = hit & reference_hit
-    error[both] = np.linalg.norm(uv[both] - reference[both], axis=-1) * texels
+    error[both] = np.linalg.norm((uv[both] - reference[both]) * np.asarray(texels, np.float64), axis=-1)
     error[hit != reference_hit] = np.inf
     return error
 
@@ -902,8 +902,9 @@ class Renderer:
         scene = scenes[0]
         reference = self.render(replace(scene, technique=REFERENCE_TECHNIQUE, steps=None, min_steps=None),
                                 aux=("uv",)).aux["uv"]
-        width = self._sources(scene.validated()).size[0]
-        return uv_error_texels(uv, reference, width * float(scene.value("tiling")))
+        width, height = self._sources(scene.validated()).size
+        tiling = float(scene.value("tiling"))
+        return uv_error_texels(uv, reference, (width * tiling, height * tiling))
 
 
 PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid

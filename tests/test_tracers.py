@@ -84,7 +84,7 @@ def test_tracers_tile_non_square_non_power_of_two_maps_exactly(renderer, odd_map
     scene = Scene(height=odd_map, pattern=None, tiling=2.5, depth_scale=0.1, camera=camera)
     truth = renderer.render(replace(scene, technique="relief_exact", steps=512, min_steps=512), aux=("uv",)).aux["uv"]
     uv = renderer.render(replace(scene, technique=name, iters=256), aux=("uv",)).aux["uv"]
-    error = uv_error_texels(uv, truth, 96 * 2.5)
+    error = uv_error_texels(uv, truth, (96 * 2.5, 96 * 2.5))
     hits = ~np.isnan(error)
     assert hits.mean() > 0.3
     assert np.mean(np.isinf(error[hits])) < 0.002
@@ -150,7 +150,7 @@ def test_tracers_go_on_over_the_clamped_edge_of_a_mesh_face(renderer, name):
     uv = renderer.render(replace(scene, technique=name, iters=256), aux=("uv",)).aux["uv"]
     off = (truth < 0.0) | (truth > 1.0)
     assert off.any(axis=-1).sum() > 100       # hits over the clamped texels beyond a face's edge
-    error = uv_error_texels(uv, truth, 256)
+    error = uv_error_texels(uv, truth, (256, 256))
     finite = error[np.isfinite(error)]
     assert np.mean(np.isinf(error[~np.isnan(error)])) < 0.002
     assert np.percentile(finite, 99) < 0.02, (np.percentile(finite, 99), finite.max())
@@ -198,3 +198,25 @@ def test_linear_safe_stays_exact_where_a_step_is_longer_than_its_patch_walk(rend
     finite = error[np.isfinite(error)]
     assert finite.size > 2000 and np.isinf(error).sum() <= 2
     assert np.percentile(finite, 99.5) < 0.01, (np.percentile(finite, 99.5), np.mean(finite > 0.01))
+
+
+def test_the_error_buffer_counts_v_in_the_maps_own_texels(renderer, tmp_path):
+    """On a 16x8 map the error buffer scaled v by the width, not the height: a v error of 0.16 read
+    2.6 texels where it is 1.3."""
+    from dataclasses import replace
+
+    import imageio.v3 as iio
+
+    from relief_wgpu.renderer import REFERENCE_TECHNIQUE
+
+    rng = np.random.default_rng(3)
+    path = tmp_path / "h.png"
+    iio.imwrite(path, (rng.random((8, 16)) * 255).astype(np.uint8))
+    scene = Scene(technique="parallax", height=str(path), pattern=None, depth_scale=0.1,
+                  camera=Camera(eye=(0.5, 0.4, 0.8), width=48, height=32))
+    aux = renderer.render(scene, aux=("uv", "error")).aux
+    truth = renderer.render(replace(scene, technique=REFERENCE_TECHNIQUE), aux=("uv",)).aux["uv"]
+    both = ~np.isnan(aux["uv"][..., 0]) & ~np.isnan(truth[..., 0])
+    expected = np.hypot(*((aux["uv"] - truth)[both] * (16, 8)).T)
+    assert both.sum() > 300 and np.abs((aux["uv"] - truth)[both][:, 1]).max() > 0.05
+    assert np.allclose(aux["error"][both], expected, atol=1e-4)
