@@ -915,7 +915,14 @@ MIN_GRID = 64           # below this the mortar of a 256² brick map smears even
 def depth_range_problem(scene: Scene) -> str | None:
     """Why nothing of ``scene``'s mesh can be drawn: its box (grown by the relief's depth) wholly
     beyond the camera's far plane, or in front of the eye but nearer than its near plane (a mesh
-    in centimetres seen from afar, a tiny one up close); None when some of it may be in range."""
+    in centimetres seen from afar, a tiny one up close), or the standard plane seen from below,
+    where its back is culled; None when some of it may be drawn."""
+    # The plane's back is culled; displaced triangles below it may still face an eye inside their box.
+    lowest = -float(scene.value("depth_scale")) * scene.scale if get_technique(scene.technique).per_vertex else 0.0
+    eye_height = scene.camera.eye[1] - scene.position[1]
+    if scene.mesh == "plane" and eye_height <= lowest:
+        return (f"the eye is {'on' if eye_height == 0 else 'below'} the plane (y = {scene.camera.eye[1]:g}): the "
+                "standard plane faces +y and its relief is seen from above only: move --eye above it (y > 0)")
     low, high = meshes.bounding_box(scene.mesh)
     margin = float(scene.value("depth_scale"))   # per-pixel relief lies below the surface, displacement moves it
     low, high = low - margin, high + margin

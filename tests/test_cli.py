@@ -54,6 +54,7 @@ def test_render_writes_png_and_aux(tmp_path):
         (["-t", "relief", "--subdiv", "64"], "--subdiv changes nothing in relief: leave it out, or render a "
                                              "technique that uses it (displacement)"),   # was silently ignored
         (["-t", "normal", "--shadows", "soft"], "--shadows changes nothing in normal"),
+        (["--eye=0.3,-0.8,0.9"], "the eye is below the plane (y = -0.8)"),   # an image of background alone
     ],
 )
 def test_bad_input_exits_2_with_a_clear_message_and_no_output(tmp_path, capsys, args, message):
