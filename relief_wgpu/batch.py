@@ -173,16 +173,16 @@ NAME_MAX = 255   # bytes in one file name on the usual file systems (ext4, XFS, 
 
 
 def _output_path(out_dir: Path, stem: str, source: str, key: str = "output.name", suffix: str = ".png") -> Path:
-    # Normalised, so that "sub/../x" and "x" are seen to be one file (two images written there)
-    path = out_dir / os.path.normpath(f"{stem}{suffix}")
-    inside = out_dir.resolve()
-    if Path(stem).is_absolute() or not path.resolve().is_relative_to(inside):
+    # Normalised, so that "sub/../x" and "x" are seen to be one file (two images written there);
+    # checked lexically, as a job of 100,000 items resolved each path twice (most of its load time).
+    relative = os.path.normpath(f"{stem}{suffix}")
+    if os.path.isabs(relative) or relative == os.pardir or relative.startswith(os.pardir + os.sep):
         raise _fail(source, key, f"puts {stem + suffix!r} outside the output folder")
-    long = next((part for part in path.relative_to(out_dir).parts if len(os.fsencode(part)) > NAME_MAX), None)
+    long = next((part for part in relative.split(os.sep) if len(os.fsencode(part)) > NAME_MAX), None)
     if long is not None:
         raise _fail(source, key, f"gives a file name of {len(os.fsencode(long))} bytes ({long[:40]!r}...); file "
                                  f"systems take {NAME_MAX}: shorten it")
-    return path
+    return out_dir / relative
 
 
 def load_job(path: str | Path) -> Job:
@@ -263,11 +263,12 @@ def load_job(path: str | Path) -> Job:
                 where = f"views.eyes[{view}]" if view < given else f"views.orbit, view {view - given}"
                 raise _fail(source, f"scene[{index}] at {where}", in_job_terms(str(exc))) from None
         for technique in techniques:
+            try:   # once: what validated() checks does not depend on the camera, checked on its own above
+                validated = Scene(technique=technique, camera=cameras[0], **fields).validated()
+            except ReliefError as exc:
+                raise _fail(source, f"scene[{index}]", in_job_terms(str(exc))) from None
             for view, camera in enumerate(cameras):
-                try:
-                    scene = Scene(technique=technique, camera=camera, **fields).validated()
-                except ReliefError as exc:
-                    raise _fail(source, f"scene[{index}]", in_job_terms(str(exc))) from None
+                scene = replace(validated, camera=camera)
                 try:
                     stem = template.format(scene=name, technique=technique, view=view)
                 except (KeyError, ValueError, IndexError, AttributeError) as exc:
