@@ -60,8 +60,8 @@ def _is(value: object, kind: str) -> bool:
         return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     if kind == WHOLE:
         return isinstance(value, int) and not isinstance(value, bool)
-    if kind == TEXT:   # names and paths: no NUL or other control character
-        return isinstance(value, str) and not any(ord(c) < 32 or ord(c) == 127 for c in value)
+    if kind == TEXT:   # names and paths: not empty, no NUL or other control character
+        return isinstance(value, str) and value.strip() != "" and not any(ord(c) < 32 or ord(c) == 127 for c in value)
     if kind == FLAG:
         return isinstance(value, bool)
     if kind == TABLE:
@@ -80,7 +80,7 @@ def _table(value: object, keys: dict[str, str], source: str, where: str) -> dict
         if key not in keys:
             raise _fail(source, name, f"unknown key; {where or 'the job'} has {', '.join(keys)}")
         if not _is(item, keys[key]):
-            also = " without control characters" if keys[key] == TEXT and isinstance(item, str) else ""
+            also = ", not empty and without control characters" if keys[key] == TEXT and isinstance(item, str) else ""
             raise _fail(source, name, f"must be {keys[key]}{also} (got {item!r})")
     return value
 
@@ -204,7 +204,7 @@ def load_job(path: str | Path) -> Job:
     _table(data, TOP_KEYS, source, "")
     output = _table(data.get("output", {}), OUTPUT_KEYS, source, "output")
     views = _table(data.get("views", {}), VIEWS_KEYS, source, "views")
-    out_dir = Path(output.get("dir", "out/batch"))
+    out_dir = Path(output.get("dir", "out/batch")).expanduser()   # "~/renders": the shell expands it on a command line
     template = output.get("name", "{scene}-{technique}-{view:03d}")
     width, height = _size(output.get("size", 256), source)
     aux_names = output.get("aux", [])
@@ -244,7 +244,8 @@ def load_job(path: str | Path) -> Job:
             if key in (*PARAMETERS, "shadows") and not set(users) & set(techniques):
                 raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it (it is a parameter of "
                                                              f"{', '.join(users)}): remove it or add one of those")
-        fields = {k: v for k, v in table.items() if k not in ("name", "fov", "near", "far", "light")}
+        fields = {k: os.path.expanduser(v) if k in SCENE_FILES else v
+                  for k, v in table.items() if k not in ("name", "fov", "near", "far", "light")}
         if "light" in table:
             fields["light"] = Light(position=_vec3(table["light"], source, f"scene[{index}].light"))
         sources = [k for k in ("pattern", "height", "material") if k in fields]

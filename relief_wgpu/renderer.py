@@ -239,6 +239,8 @@ def check_aux(names: tuple[str, ...] | list[str]) -> tuple[str, ...]:
     for name in names:
         if name not in AUX_NAMES:
             raise ParameterError(f"unknown aux buffer {name!r}; choose from: {', '.join(AUX_NAMES)}")
+        if list(names).count(name) > 1:
+            raise ParameterError(f"aux buffer {name!r} is named twice: name each once")
     return tuple(names)
 
 

@@ -117,6 +117,17 @@ def test_an_orbit_circles_the_views_target(tmp_path):
     assert np.allclose(eyes[:, 1], 0.9) and np.allclose(np.hypot(*(eyes - target)[:, [0, 2]].T), 1.3)
 
 
+def test_a_home_folder_in_a_job_is_the_users_as_on_a_command_line(tmp_path, monkeypatch):
+    """dir = "~/renders" made a folder named "~" in the working folder; height = "~/h.png" did not exist."""
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    (tmp_path / "home").mkdir()
+    iio.imwrite(tmp_path / "home" / "h.png", np.zeros((8, 8), np.uint8))
+    text = BASE.replace('dir = "{out}"', 'dir = "~/renders"').replace('name = "s"', 'name = "s"\nheight = "~/h.png"')
+    job = load_job(write_job(tmp_path, text))
+    assert job.out_dir == tmp_path / "home" / "renders"
+    assert {item.scene.height for item in job.items} == {str(tmp_path / "home" / "h.png")}
+
+
 def test_a_scene_s_clip_planes_are_its_own(tmp_path):
     """A mesh in centimetres needs a far plane past 100: the [[scene]] says so, as --far does."""
     text = (BASE.replace('name = "s"', 'name = "s"\nfar = 500.0\nnear = 0.5')
@@ -263,7 +274,9 @@ BAD_JOBS = [
          r"\[output\.name\] puts '\.\./s-texture-0\.png' outside the output folder"),
         (BASE.replace("size = 16", 'size = 16\nname = "{technique}-{view}"\ngif = true')
          .replace('name = "s"', 'name = "../../s"'), r"\[scene\[0\]\.name\] puts '\.\./\.\./s-texture\.gif' outside"),
-        (BASE.replace('name = "s"', 'name = "s\\u0000"'), r"\[scene\[0\]\.name\] must be a string without control"),
+        (BASE.replace('name = "s"', 'name = "s\\u0000"'), r"\[scene\[0\]\.name\] must be a string, not empty and without control"),
+        (BASE.replace('name = "s"', 'name = ""'), r"\[scene\[0\]\.name\] must be a string, not empty"),   # "-relief-000.png"
+        (BASE.replace("size = 16", 'size = 16\naux = ["uv", "uv"]'), r"\[output\.aux\] aux buffer 'uv' is named twice"),
         (BASE.replace('name = "s"', f'name = "{"s" * 300}"'), r"\[output\.name\] gives a file name of 31\d bytes"),
         (BASE.replace("eyes = [[0.0, 0.9, 1.1]]", "eyes = [[true, 0.9, 1.1]]"),
          r"\[views\.eyes\] must be three numbers \[x, y, z\] \(got \[True, 0\.9, 1\.1\]\)"),
