@@ -570,8 +570,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
                     ("encode in series" if args.no_overlap else "encode overlapped"))
         done = "rendered" if args.render_only else "written"
         part = f" (shard {args.shard}: {len(job.items)} items)" if args.shard else ""
+        rate = f": {report.rate:.1f} images/s" if report.written else ""   # none rendered: no rate to give
         print(f"{report.written} {done}, {report.skipped} skipped, {len(report.failures)} failed in "
-              f"{report.seconds:.1f} s: {report.rate:.1f} images/s ({mode}){part}"
+              f"{report.seconds:.1f} s{rate} ({mode}){part}"
               + ("" if args.render_only else f"; in {job.out_dir.resolve()}"))
         if report.stale:
             print(f"  {report.stale} rendered again: their files were cut short, or made for other settings or "
