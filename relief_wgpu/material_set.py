@@ -54,7 +54,11 @@ _PACKED_LETTERS = {"a": "ao", "o": "ao", "r": "roughness", "m": "metallic"}
 CHANNEL_NAMES = ("red", "green", "blue", "alpha")
 PACKED = "packed"   # classify()'s kind for a file that holds several maps
 # Words that say nothing about the map: resolutions and file-format tags (ambientCG's "1K-PNG").
-_NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|\d+bits?|\d+bpc|png|jpg|jpeg|exr|tif|tiff)$")
+_NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|\d+bits?|\d+bpc|lod\d*|png|jpg|jpeg|exr|tif|tiff)$")
+# The noise words that say nothing of which set a file is: resolutions, formats, bit depths, LODs
+# (a set's own number, Poly Haven's "brick_wall_001", tells two sets apart).
+_NOT_A_SET = re.compile(r"^(\d+k|\d+px|\d+x\d+|256|512|1024|2048|4096|8192|16384|\d+bits?|\d+bpc|lod\d*|png|jpg|"
+                        r"jpeg|exr|tif|tiff)$")
 # A word before a map word that makes it another map than ours: glTF's and Blender's
 # "specular_color", "emission_color", "clearcoat_normal", "sheen_roughness".
 _QUALIFIERS = {"specular", "sheen", "subsurface", "sss", "emission", "emissive", "clearcoat", "coat",
@@ -95,10 +99,12 @@ def _kind_at_end(words: list[str]) -> tuple[str, int] | None:
 _SURFACE_KINDS = {"roughness", "ao", "metallic"}   # the maps a packed image holds
 
 
-def classify(path: Path, base: tuple[str, ...] = ()) -> tuple[str, str | None] | None:
+def classify(path: Path, base: tuple[str, ...] = (), qualifiers: bool = True) -> tuple[str, str | None] | None:
     """(map kind, normal convention or None) that ``path``'s name ends in, (PACKED, None) for a
     packed map, or None. ``base``: the words every file of its set begins with (set_words()),
-    which are the set's name, not a map's ("rusty_metal_roughness" of the set "rusty_metal")."""
+    which are the set's name, not a map's ("rusty_metal_roughness" of the set "rusty_metal").
+    ``qualifiers``: whether a word such as "specular" before the map word makes it no map of ours
+    (not while the set's name is still to be found: "wool_coat_albedo" is the set "wool_coat")."""
     # Noise stays inside the name, so that a map word only counts as a packed map's when it stands
     # right before another ("metal_roughness"), not across a set number ("rusty_metal_02_diff").
     words = _tokens(path.stem)
@@ -115,7 +121,7 @@ def classify(path: Path, base: tuple[str, ...] = ()) -> tuple[str, str | None] |
             return None  # "_gl" after anything but a normal map's word
         convention = convention[0]
     last = _kind_at_end(words)
-    if last is None or (len(words) > last[1] and words[-last[1] - 1] in _QUALIFIERS):
+    if last is None or (qualifiers and len(words) > last[1] and words[-last[1] - 1] in _QUALIFIERS):
         return None
     before = _kind_at_end(words[:-last[1]])
     if before is not None and before[0] != last[0] and {before[0], last[0]} <= _SURFACE_KINDS:
@@ -265,7 +271,7 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
     files = [p for p in entries if p.suffix.lower() in IMAGE_SUFFIXES]
     bare = _bare_name(files)
     named = [p for p in files if p != bare]
-    base = set_words([p for p in named if classify(p) is not None])
+    base = set_words([p for p in named if classify(p, qualifiers=False) is not None])
     for path in named:
         kind = classify(path, base)
         if kind is None:
@@ -328,16 +334,23 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
                                 channels=channels, notes=tuple(notes), **chosen))
 
 
+def _set_name(path: Path) -> str:
+    """What a map file's name says of its set, its words run together: its name and number
+    ("brickwall001"), without resolution, format or LOD words, case and separators."""
+    return "".join(w for w in _tokens(path.stem)[:_map_words_start(path)] if not _NOT_A_SET.match(w))
+
+
 def _check_one_set(folder: Path, maps: list[Path]) -> None:
     """ParameterError when the map files are named after two sets ("bricks_diff" and
-    "stone_nor_gl" in one download folder): merged, the render would be neither."""
+    "stone_nor_gl", or brick_wall_001 and brick_wall_003, in one download folder): merged, the
+    render would be neither. A set's name may run on in some files (Substance's "Mat_Mixed_AO"
+    beside "Mat_BaseColor"): every name must begin with the shortest."""
     sets: dict[str, list[str]] = {}
     for path in maps:
-        words = _base_words(path)
-        if words:
-            sets.setdefault(words[0], []).append(path.name)
-    if len(sets) > 1:
-        listed = "; ".join(f"{name}: {', '.join(files)}" for name, files in sets.items())
+        sets.setdefault(_set_name(path), []).append(path.name)
+    shortest = min(sets, key=len, default="")
+    if any(not name.startswith(shortest) for name in sets):
+        listed = "; ".join(f"{name or '(none)'}: {', '.join(files)}" for name, files in sets.items())
         raise ParameterError(f"material '{folder}' holds the maps of {len(sets)} sets ({listed}): give each set a "
                              "folder of its own, or name the files in a material .toml (docs/materials.md)")
 
@@ -375,7 +388,7 @@ def _bare_name(files: list[Path]) -> Path | None:
     bare = []
     for path in files:
         words = tuple(name_words(path.stem))
-        others = [p for p in files if p != path and classify(p) is not None]
+        others = [p for p in files if p != path and classify(p, qualifiers=False) is not None]
         if words and others and all(_base_words(p) == words for p in others):
             bare.append(path)
     return bare[0] if len(bare) == 1 else None

@@ -274,8 +274,10 @@ BAD_JOBS = [
          r"\[output\.name\] puts '\.\./s-texture-0\.png' outside the output folder"),
         (BASE.replace("size = 16", 'size = 16\nname = "{technique}-{view}"\ngif = true')
          .replace('name = "s"', 'name = "../../s"'), r"\[scene\[0\]\.name\] puts '\.\./\.\./s-texture\.gif' outside"),
-        (BASE.replace('name = "s"', 'name = "s\\u0000"'), r"\[scene\[0\]\.name\] must be a string, not empty and without control"),
-        (BASE.replace('name = "s"', 'name = ""'), r"\[scene\[0\]\.name\] must be a string, not empty"),   # "-relief-000.png"
+        (BASE.replace('name = "s"', 'name = "s\\u0000"'),
+         r"\[scene\[0\]\.name\] must be a string, not empty and without control"),
+        # it named the files "-relief-000.png"
+        (BASE.replace('name = "s"', 'name = ""'), r"\[scene\[0\]\.name\] must be a string, not empty"),
         (BASE.replace("size = 16", 'size = 16\naux = ["uv", "uv"]'), r"\[output\.aux\] aux buffer 'uv' is named twice"),
         (BASE.replace('name = "s"', f'name = "{"s" * 300}"'), r"\[output\.name\] gives a file name of 31\d bytes"),
         (BASE.replace("eyes = [[0.0, 0.9, 1.1]]", "eyes = [[true, 0.9, 1.1]]"),

@@ -133,6 +133,7 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("x_emission_color.png", None),
     ("x_clearcoat_normal_gl.png", None),
     ("x_disp_16bit.png", ("height", None)),  # a bit depth says nothing about the map
+    ("pjuf2_4K_Normal_LOD0.jpg", ("normal", None)),   # Quixel's level of detail after the map word
 ])
 def test_file_names_decide_the_map(name, expected):
     assert classify(Path(name)) == expected
@@ -277,6 +278,27 @@ def test_the_maps_of_two_sets_in_one_folder_are_refused(tmp_path):
                                                 "normal": "stone_nor_gl_2k.png", "roughness": "stone_rough_2k.png"})
     with pytest.raises(ParameterError, match=r"holds the maps of 2 sets \(bricks: .*; stone: .*\): give each set"):
         find_material(folder)
+
+
+@pytest.mark.parametrize("names", [
+    {"albedo": "wool_coat_albedo.png", "height": "wool_coat_height.png"},     # a qualifier word in the set's name
+    {"albedo": "fabric_sheen_diff.png", "height": "fabric_sheen_disp.png"},
+    {"albedo": "Mat_BaseColor.png", "height": "Mat_Height.png", "ao": "Mat_Mixed_AO.png"},   # Substance's
+    {"albedo": "BrickWall_albedo.png", "height": "Brickwall_height.png"},     # the same name, other case
+])
+def test_one_sets_names_read_as_one_set(tmp_path, names):
+    found = find_material(write_set(tmp_path / "set", names))
+    assert {kind: getattr(found, kind).name for kind in names} == names
+
+
+@pytest.mark.parametrize("names", [
+    {"albedo": "brick_wall_001_diff_1k.png", "height": "brick_wall_003_disp_1k.png"},   # Poly Haven's numbers
+    {"albedo": "brick_wall_diff_1k.png", "height": "brick_floor_disp_1k.png"},
+])
+def test_two_sets_that_share_a_first_word_are_two_sets(tmp_path, names):
+    """Only the first word was compared: brick_wall's albedo rendered with brick_floor's relief."""
+    with pytest.raises(ParameterError, match="holds the maps of 2 sets"):
+        find_material(write_set(tmp_path / "set", names))
 
 
 def test_hidden_files_are_not_maps(tmp_path):
