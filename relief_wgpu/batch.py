@@ -239,8 +239,9 @@ def load_job(path: str | Path) -> Job:
         if name in names:
             raise _fail(source, f"scene[{index}].name", f"{name!r} is also scene[{names[name]}]'s name")
         names[name] = str(index)
+        context = {"shadows": table.get("shadows", "none") != "none", "mesh": table.get("mesh", "plane")}
         for key in table:
-            users = [t.name for t in REGISTRY if t.uses(key)]
+            users = [t.name for t in REGISTRY if t.uses(key, **context)]
             if key in (*PARAMETERS, "shadows") and not set(users) & set(techniques):
                 raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it (it is a parameter of "
                                                              f"{', '.join(users)}): remove it or add one of those")

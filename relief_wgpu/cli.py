@@ -199,11 +199,13 @@ def _check_options_used(args: argparse.Namespace) -> None:
     technique = get_technique(args.technique)
     given = [name for name in PARAMETERS if getattr(args, name) is not None]
     given += ["shadows"] if args.shadows != "none" else []
+    context = {"shadows": args.shadows != "none", "mesh": args.mesh}
     for name in given:
-        if not technique.uses(name):
-            users = ", ".join(t.name for t in REGISTRY if t.uses(name))
-            raise ParameterError(f"--{name.replace('_', '-')} changes nothing in {technique.name}: leave it out, or "
-                                 f"render a technique that uses it ({users})")
+        if not technique.uses(name, **context):
+            users = ", ".join(t.name for t in REGISTRY if t.uses(name, **context))
+            where = f" on this mesh ({args.mesh})" if name == "subdiv" else ""
+            raise ParameterError(f"--{name.replace('_', '-')} changes nothing in {technique.name}{where}: leave it "
+                                 f"out, or render a technique that uses it ({users or 'displacement, on the plane'})")
 
 
 def cmd_render(args: argparse.Namespace) -> int:

@@ -922,9 +922,10 @@ def depth_range_problem(scene: Scene) -> str | None:
     # The plane's back is culled; displaced triangles below it may still face an eye inside their box.
     lowest = -float(scene.value("depth_scale")) * scene.scale if get_technique(scene.technique).per_vertex else 0.0
     eye_height = scene.camera.eye[1] - scene.position[1]
-    if scene.mesh == "plane" and eye_height <= lowest:
+    if scene.mesh in ("plane", "grid") and eye_height <= lowest:
         return (f"the eye is {'on' if eye_height == 0 else 'below'} the plane (y = {scene.camera.eye[1]:g}): the "
-                "standard plane faces +y and its relief is seen from above only: move --eye above it (y > 0)")
+                f"standard plane faces +y and its relief is seen from above only: move --eye above it "
+                f"(y > {scene.position[1]:g})")
     low, high = meshes.bounding_box(scene.mesh)
     margin = float(scene.value("depth_scale"))   # per-pixel relief lies below the surface, displacement moves it
     low, high = low - margin, high + margin

@@ -81,10 +81,17 @@ class Technique:
         """Whether the technique moves vertices (and so wants a dense mesh: the plane becomes a grid)."""
         return self.vertex != "mesh.vert"
 
-    def uses(self, name: str) -> bool:
+    def uses(self, name: str, *, shadows: bool = False, mesh: str = "plane") -> bool:
         """Whether scene setting ``name`` (a parameter, or "shadows") can change this technique's
-        image: self-shadows are traced from the hit point by the parallax and search techniques."""
-        return name in self.parameters or (name == "shadows" and self.family in ("parallax", "search"))
+        image on ``mesh``: the parallax and search techniques trace self-shadows from the hit point,
+        with the steps of their search (``shadows``: they are on); the grid's subdivision is the
+        standard plane's alone."""
+        shadowing = self.family in ("parallax", "search")
+        if name == "shadows":
+            return shadowing
+        if name == "subdiv" and mesh not in ("plane", "grid"):
+            return False
+        return name in self.parameters or (shadows and shadowing and name in ("steps", "min_steps"))
 
     def default(self, name: str) -> float:
         """This technique's default for parameter ``name``."""

@@ -54,6 +54,9 @@ def test_render_writes_png_and_aux(tmp_path):
         (["-t", "relief", "--subdiv", "64"], "--subdiv changes nothing in relief: leave it out, or render a "
                                              "technique that uses it (displacement)"),   # was silently ignored
         (["-t", "normal", "--shadows", "soft"], "--shadows changes nothing in normal"),
+        (["-t", "displacement", "--mesh", "sphere", "--subdiv", "8"], "--subdiv changes nothing in displacement on "
+                                                                     "this mesh (sphere)"),   # only the plane's grid
+        (["--mesh", "grid", "--eye", "0,-0.9,1.1"], "the eye is below the plane"),
         (["--eye=0.3,-0.8,0.9"], "the eye is below the plane (y = -0.8)"),   # an image of background alone
     ],
 )
@@ -63,6 +66,12 @@ def test_bad_input_exits_2_with_a_clear_message_and_no_output(tmp_path, capsys, 
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_search_steps_count_for_a_tracer_s_shadows(tmp_path):
+    """--steps with cone and --shadows hard was refused: the shadow ray marches the search's steps."""
+    out = tmp_path / "x.png"
+    assert main(["render", "-o", str(out), "--size", "16", "-t", "cone", "--shadows", "hard", "--steps", "4"]) == 0
 
 
 def test_unwritable_output_is_refused_before_rendering(tmp_path, capsys):
