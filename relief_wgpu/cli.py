@@ -203,7 +203,7 @@ def _check_options_used(args: argparse.Namespace) -> None:
     for name in given:
         if not technique.uses(name, **context):
             users = ", ".join(t.name for t in REGISTRY if t.uses(name, **context))
-            where = f" on this mesh ({args.mesh})" if name == "subdiv" else ""
+            where = f" on this mesh ({args.mesh})" if name == "subdiv" and args.mesh not in ("plane", "grid") else ""
             raise ParameterError(f"--{name.replace('_', '-')} changes nothing in {technique.name}{where}: leave it "
                                  f"out, or render a technique that uses it ({users or 'displacement, on the plane'})")
 
