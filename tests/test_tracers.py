@@ -220,3 +220,28 @@ def test_the_error_buffer_counts_v_in_the_maps_own_texels(renderer, tmp_path):
     expected = np.hypot(*((aux["uv"] - truth)[both] * (16, 8)).T)
     assert both.sum() > 300 and np.abs((aux["uv"] - truth)[both][:, 1]).max() > 0.05
     assert np.allclose(aux["error"][both], expected, atol=1e-4)
+
+
+def test_a_scaled_objects_hit_lies_at_its_scaled_depth(renderer, tmp_path):
+    """The hit point moved depth_scale world units below a plane scaled by 2 (its floor is 2 x
+    depth_scale below): the depth aux was 6 % off, and a plane truly above that floor lost the
+    depth test to it."""
+    import imageio.v3 as iio
+
+    path = tmp_path / "floor.png"
+    iio.imwrite(path, np.zeros((8, 8), np.uint8))   # H = 0: the whole tile depth_scale below, in uv units
+    camera = Camera(eye=(0.3, 1.5, 1.8), width=48, height=48)
+    scene = Scene(technique="maxmip", height=str(path), pattern=None, depth_scale=0.1, scale=2.0, camera=camera)
+    aux = renderer.render(scene, aux=("uv", "depth")).aux
+    # the pixel rays, met with y = -0.2 (2 x 0.1)
+    j, i = np.mgrid[0:48, 0:48] + 0.5
+    eye, forward = np.array(camera.eye), -np.array(camera.eye) / np.linalg.norm(camera.eye)
+    right = np.cross(forward, (0.0, 1.0, 0.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    half = np.tan(np.radians(camera.fov) / 2)
+    rays = forward + ((i / 24 - 1) * half)[..., None] * right - ((j / 24 - 1) * half)[..., None] * up
+    rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
+    t = (-0.2 - eye[1]) / rays[..., 1]
+    hit = ~np.isnan(aux["uv"][..., 0])
+    assert hit.sum() > 500 and np.allclose(aux["depth"][hit], t[hit], rtol=1e-3)
