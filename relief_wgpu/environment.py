@@ -24,9 +24,11 @@ import numpy as np
 from . import images
 from .errors import ImageError, ParameterError
 from .gpu import Gpu
+from .material_set import IMAGE_SUFFIXES
 from .textures import mip_chain, rgba16, srgb_to_linear, upload_levels
 
 FACE_NAMES = ("px", "nx", "py", "ny", "pz", "nz")
+FACE_SUFFIXES = {*IMAGE_SUFFIXES, ".hdr"}   # .hdr: refused by the reader, with what to do
 ENV_MODES = ("none", "reflect", "refract", "fresnel", "dispersion")
 ENV_PARAMS = ("cube", "sphere", "cylinder")  # the course's three parameterisations
 PLANAR_SIZE = 256
@@ -145,11 +147,19 @@ def load_cube_folder(folder: Path) -> np.ndarray:
     """Six square, equally sized images px, nx, py, ny, pz, nz (any imageio format, or OpenEXR: high
     dynamic range) as linear RGB."""
     faces = []
+    files = [p for p in sorted(folder.iterdir()) if p.is_file() and not p.name.startswith(".")]
     for name in FACE_NAMES:
-        matches = sorted(folder.glob(f"{name}.*"))
+        # px.png, or posx.jpg as many cube-map tools name it; not px.bak.png, a copy beside it
+        spellings = (name, f"{'pos' if name[0] == 'p' else 'neg'}{name[1]}")
+        matches = [p for p in files if p.stem.lower() in spellings and p.suffix.lower() in FACE_SUFFIXES]
         if not matches:
             raise ImageError(f"environment folder '{folder}' has no {name}.* image: it needs "
-                             f"{', '.join(n + '.png' for n in FACE_NAMES)} (+x, -x, +y, -y, +z, -z)")
+                             f"{', '.join(n + '.png' for n in FACE_NAMES)} (+x, -x, +y, -y, +z, -z; posx, negx, ... "
+                             "too). Faces named right, left, top, bottom, front, back: rename them, as tools "
+                             "disagree on which of front and back is +z")
+        if len(matches) > 1:
+            raise ImageError(f"environment folder '{folder}' has {len(matches)} images for the {name} face "
+                             f"({', '.join(p.name for p in matches)}): keep one")
         face = linear_colour(images.as_rgb(images.read_image(matches[0], "cube face")), f"cube face '{matches[0]}'")
         if face.shape[0] != face.shape[1]:
             raise ImageError(f"cube face '{matches[0]}' is {face.shape[1]}x{face.shape[0]}: faces must be square")

@@ -154,6 +154,23 @@ def test_planar_maps_resample_the_cube():
         assert np.allclose(image[clear], faces[face_of(dirs[clear]), 0, 0], atol=1e-9)
 
 
+def test_a_folder_s_faces_are_its_face_names_alone(tmp_path):
+    """px.bak.png beside px.png was taken for +x (the first of px.*, sorted); px.png and px.jpg: one of
+    them, silently. posx, negx, ... are read as px, nx, ..."""
+    from relief_wgpu.environment import FACE_NAMES, load_cube_folder
+
+    for name, colour in zip(FACE_NAMES, FACE_COLOURS, strict=True):
+        long = f"{'pos' if name[0] == 'p' else 'neg'}{name[1]}"
+        iio.imwrite(tmp_path / f"{long}.png", np.broadcast_to(colour, (4, 4, 3)).astype(np.uint8))
+    iio.imwrite(tmp_path / "posx.bak.png", np.zeros((4, 4, 3), np.uint8))
+    (tmp_path / "readme.txt").write_text("faces")
+    faces = load_cube_folder(tmp_path)
+    assert np.allclose(faces[:, 0, 0], load_cube_folder(tmp_path)[:, 0, 0]) and faces[0, 0, 0, 0] > 0.5   # red +x
+    iio.imwrite(tmp_path / "px.jpg", np.zeros((4, 4, 3), np.uint8))
+    with pytest.raises(ImageError, match=r"2 images for the px face \(posx\.png, px\.jpg\): keep one"):
+        load_cube_folder(tmp_path)
+
+
 def test_a_folder_of_six_images_is_a_cube_map(renderer, tmp_path):
     from relief_wgpu.environment import FACE_NAMES
 
