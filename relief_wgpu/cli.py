@@ -155,10 +155,18 @@ def add_scene_options(parser: argparse.ArgumentParser, techniques: str = "one of
     _add_device_options(parser)
 
 
+def scene_env(args: argparse.Namespace) -> object:
+    """The EnvironmentParams of parsed ``render``-style options."""
+    from .environment import EnvironmentParams
+
+    return EnvironmentParams(mode=args.env_mode, reflectivity=args.reflectivity, ior=args.ior,
+                             dispersion=args.dispersion, roughness=args.roughness, rotate=args.env_rotate,
+                             skybox=not args.no_skybox, param=args.env_param)
+
+
 def scene_from_args(args: argparse.Namespace) -> object:
     """A validated Scene from parsed ``render``-style options."""
     from .camera import Camera
-    from .environment import EnvironmentParams
     from .material import Light
     from .renderer import Scene
     from .techniques import PARAMETERS
@@ -179,9 +187,7 @@ def scene_from_args(args: argparse.Namespace) -> object:
         camera=camera,
         light=Light(position=args.light),
         envmap=args.envmap,
-        env=EnvironmentParams(mode=args.env_mode, reflectivity=args.reflectivity, ior=args.ior,
-                              dispersion=args.dispersion, roughness=args.roughness, rotate=args.env_rotate,
-                              skybox=not args.no_skybox, param=args.env_param),
+        env=scene_env(args),
         **params,
     )
     scene = scene.validated()
@@ -196,6 +202,18 @@ def _check_options_used(args: argparse.Namespace) -> None:
     from .errors import ParameterError
     from .techniques import PARAMETERS, REGISTRY, get_technique
 
+    if args.envmap is None:   # the environment's options shape what it adds: without one, nothing
+        from dataclasses import fields
+
+        from .environment import EnvironmentParams
+
+        default, env = EnvironmentParams(), scene_env(args)
+        changed = next((f.name for f in fields(env) if getattr(env, f.name) != getattr(default, f.name)), None)
+        if changed is not None:
+            option = {"mode": "--env-mode", "rotate": "--env-rotate", "param": "--env-param",
+                      "skybox": "--no-skybox"}.get(changed, f"--{changed}")
+            raise ParameterError(f"{option} is about the environment map, and there is none: add --envmap (sky, "
+                                 "faces, a folder of six faces or an image), or leave it out")
     technique = get_technique(args.technique)
     given = [name for name in PARAMETERS if getattr(args, name) is not None]
     given += ["shadows"] if args.shadows != "none" else []

@@ -57,6 +57,8 @@ def test_render_writes_png_and_aux(tmp_path):
         (["-t", "displacement", "--mesh", "sphere", "--subdiv", "8"], "--subdiv changes nothing in displacement on "
                                                                      "this mesh (sphere)"),   # only the plane's grid
         (["--mesh", "grid", "--eye", "0,-0.9,1.1"], "the eye is below the plane"),
+        (["--env-mode", "fresnel"], "--env-mode is about the environment map, and there is none"),   # ignored
+        (["--roughness", "0.7"], "--roughness is about the environment map"),
         (["--eye=0.3,-0.8,0.9"], "the eye is below the plane (y = -0.8)"),   # an image of background alone
     ],
 )
