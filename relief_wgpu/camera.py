@@ -71,8 +71,16 @@ def parse_size(value: object) -> tuple[int, int]:
     return numbers[0], numbers[1]
 
 
+def _is_number(value: object) -> bool:
+    """Whether ``value`` is a real number (numpy's too), not a bool or a string."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 def _vector(name: str, value: object) -> np.ndarray:
-    vec = np.asarray(value, dtype=float).reshape(-1)
+    try:   # a string ("0,1,1") or None is no vector
+        vec = np.asarray(value, dtype=float).reshape(-1) if not isinstance(value, str) else np.zeros(0)
+    except (TypeError, ValueError):
+        vec = np.zeros(0)
     if vec.shape != (3,) or not np.all(np.isfinite(vec)):
         raise ParameterError(f"{name} must be three finite numbers x,y,z (got {value!r})")
     return vec
@@ -101,11 +109,14 @@ class Camera:
         object.__setattr__(self, "eye", tuple(eye))
         object.__setattr__(self, "target", tuple(target))
         object.__setattr__(self, "up", tuple(_vector("up", self.up)))
+        for name in ("fov", "near", "far"):
+            if not _is_number(getattr(self, name)):
+                raise ParameterError(f"camera {name} must be a number (got {getattr(self, name)!r})")
         if not (math.isfinite(self.fov) and 1.0 <= self.fov <= 170.0):
             raise ParameterError(f"fov must be between 1 and 170 degrees (got {self.fov})")
         for name in ("width", "height"):
             value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or not 1 <= value <= MAX_SIDE:
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= MAX_SIDE:
                 raise ParameterError(f"image {name} must be an integer from 1 to {MAX_SIDE} (got {value!r})")
         if not (0 < self.near < self.far and math.isfinite(self.far)):
             raise ParameterError(f"need 0 < near < far (got near={self.near}, far={self.far})")

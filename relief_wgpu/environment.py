@@ -395,7 +395,8 @@ class EnvironmentParams:
         checks = [("--reflectivity", self.reflectivity, 0.0, 1.0), ("--ior", self.ior, 1.0, 4.0),
                   ("--dispersion", self.dispersion, 0.0, 0.5), ("--roughness", self.roughness, 0.0, 1.0)]
         for flag, value, low, high in checks:
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and low <= value <= high):
+            number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+            if not (number and math.isfinite(value) and low <= value <= high):
                 raise ParameterError(f"{flag} must be between {low:g} and {high:g} (got {value!r})")
         if len(self.rotate) != 3 or not all(math.isfinite(float(a)) for a in self.rotate):
             raise ParameterError(f"--env-rotate must be three finite angles x,y,z in degrees (got {self.rotate!r})")

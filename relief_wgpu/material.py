@@ -99,8 +99,8 @@ class Light:
                 raise ParameterError(f"light {name} must be {size} finite numbers (got {value!r})")
         if min(self.color) < 0:
             raise ParameterError(f"light color must not be negative (got {self.color!r})")
-        if isinstance(self.ambient, bool) or not isinstance(self.ambient, (int, float)) or not (
-                math.isfinite(self.ambient) and 0 <= self.ambient <= 1):
+        number = isinstance(self.ambient, (int, float, np.integer, np.floating)) and not isinstance(self.ambient, bool)
+        if not (number and math.isfinite(self.ambient) and 0 <= self.ambient <= 1):
             raise ParameterError(f"light ambient must be a number from 0 to 1 (got {self.ambient!r})")
         return self
 

@@ -14,7 +14,7 @@ import contextlib
 import math
 import os
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import TypeVar
 
@@ -194,8 +194,13 @@ class Scene:
                             ("mesh", self.mesh if meshes.is_obj(self.mesh) else None)):
             if value is not None and not Path(value).exists():
                 raise ImageError(f"{what} '{value}' does not exist: check the path")
-        if not (math.isfinite(self.scale) and self.scale > 0) or not all(math.isfinite(p) for p in self.position):
-            raise ParameterError(f"object scale must be > 0 and position finite (got {self.scale}, {self.position})")
+        position = np.asarray(self.position, dtype=object).reshape(-1)
+        numbers = all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+                      for v in (self.scale, *position))
+        if not (numbers and len(position) == 3 and math.isfinite(self.scale) and self.scale > 0
+                and all(math.isfinite(v) for v in position)):
+            raise ParameterError(f"object scale must be a number > 0 and position three finite numbers (got "
+                                 f"{self.scale!r}, {self.position!r})")
         return self
 
 
@@ -876,6 +881,7 @@ class Renderer:
         scenes = scene if isinstance(scene, list) else [scene]
         if not scenes or not all(isinstance(item, Scene) for item in scenes):
             raise ParameterError(f"render takes a Scene or a non-empty list of Scenes (got {scene!r})")
+        scenes = [item.validated() for item in scenes]   # before the box test reads their model matrices
         outside = [depth_range_problem(replace(item, camera=scenes[0].camera)) for item in scenes]
         skybox = scenes[0].envmap is not None and scenes[0].env.skybox
         if all(outside) and not skybox:   # not one object between the near and far planes: an empty image
@@ -1017,7 +1023,14 @@ def render(scene: Scene | None = None, aux: tuple[str, ...] = (), **changes: obj
     if scene is None:
         scene = Scene()
     if isinstance(scene, Scene):
+        unknown = sorted(set(changes) - {f.name for f in fields(Scene)})
+        if unknown:
+            raise ParameterError(f"render() got {unknown[0]!r}, which is no Scene field: the fields are "
+                                 f"{', '.join(f.name for f in fields(Scene))}")
         scene = replace(scene, **changes)
+    elif changes:   # they were dropped: to which object of the list would they go?
+        raise ParameterError(f"render of a list of Scenes takes no Scene fields ({', '.join(changes)}): change "
+                             "the Scenes themselves (dataclasses.replace)")
     return _default_renderer().render(scene, aux)
 
 

@@ -78,10 +78,30 @@ def test_bad_command_lines(tmp_path, monkeypatch, what, argv, expected):
     ({"light": Light(color=(1, -1, 1))}, "light color must not be negative"),
     ({"light": Light(ambient=2.0)}, "light ambient must be a number from 0 to 1"),
     ({"camera": "front"}, "Scene camera must be a Camera"),
+    ({"position": (0.0, 0.0)}, "position three finite numbers"),        # numpy's broadcast error
+    ({"scale": "2"}, "object scale must be a number > 0"),               # a ufunc error
 ])
 def test_the_api_checks_types(changes, message):
     with pytest.raises(ParameterError, match=message):
         Scene(**changes).validated()
+
+
+def test_numpy_numbers_are_numbers_and_strings_and_bools_are_not(renderer):
+    """np.float32(1.3) was refused as an index of refraction "not between 1 and 4", a string fov
+    raised TypeError, and width=True passed as 1."""
+    from relief_wgpu import Camera
+    from relief_wgpu.environment import EnvironmentParams
+
+    assert EnvironmentParams(ior=np.float32(1.3)).ior == np.float32(1.3)
+    assert Light(ambient=np.float32(0.2)).check().ambient == np.float32(0.2)
+    for bad, message in (({"fov": "45"}, "camera fov must be a number"), ({"width": True}, "image width must be"),
+                         ({"eye": "0,1,1"}, "eye must be three finite numbers")):
+        with pytest.raises(ParameterError, match=message):
+            Camera(**bad)
+    with pytest.raises(ParameterError, match="render of a list of Scenes takes no Scene fields"):
+        render([Scene()], technique="nonsense")
+    with pytest.raises(ParameterError, match="render\\(\\) got 'techniqe', which is no Scene field"):
+        render(techniqe="relief")
 
 
 def test_render_of_no_scenes_is_refused(renderer):
