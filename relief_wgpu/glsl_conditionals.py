@@ -4,14 +4,16 @@ A program often declares things twice under ``#ifdef GL_ES`` / ``#else``, or bra
 ``__VERSION__``. The dialect rewrites declarations, so it must see only the branch GL would
 compile: this pass keeps the tokens of the taken branches and drops the conditional directives
 (the compiler, reading ``#version 450``, would otherwise take other branches). ``__VERSION__`` is the
-program's version; a GLSL ES program (``#version 100`` or ``300 es``) has ``GL_ES`` and
-``GL_FRAGMENT_PRECISION_HIGH`` defined, a desktop one ``GL_core_profile`` from 1.50 on. ``#define
-NAME value`` and ``#undef`` are followed; an identifier that names no macro is 0, and expressions
-are evaluated by C's rules (``&&`` gives 0 or 1, ``/`` truncates toward zero), as in C.
+program's version; a GLSL ES program (``#version 100`` or ``300 es``, or a Shadertoy program
+without a #version) has ``GL_ES`` and ``GL_FRAGMENT_PRECISION_HIGH`` defined, a desktop one
+``GL_core_profile`` (or ``GL_compatibility_profile``) from 1.50 on. ``#define NAME value`` and
+``#undef`` are followed, and expressions evaluated by C's rules: macros replaced by their text, an
+identifier that names no macro 0, ``&&`` 0 or 1, ``/`` toward zero, ``010`` octal.
 """
 
 from __future__ import annotations
 
+import itertools
 import re
 
 from .errors import ShaderError
@@ -22,14 +24,19 @@ _EXPRESSION_TOKEN = re.compile(
     r"\s*(?:(defined)\b|(0[xX][0-9a-fA-F]+|\d+)[uUlL]*|([A-Za-z_]\w*)|(\|\||&&|==|!=|<=|>=|<<|>>|[-+*/%<>!~&|^()]))")
 
 
-def _program_version(tokens: list[Token]) -> tuple[int, bool]:
-    """(the #version's number, whether it is GLSL ES: ``100`` or ``300 es``)."""
+def _program_version(tokens: list[Token]) -> tuple[int, str]:
+    """(the #version's number, its profile: "es" for ``100`` or ``300 es``, "compatibility" or
+    "core"). Without a #version: 1.10, or GLSL ES 3.00 for a Shadertoy program (one defining
+    mainImage), as Shadertoy compiles it."""
     for token in tokens:
         if token.kind == "pp":
             match = re.match(r"#\s*version\s+(\d+)\s*(\w*)", token.text)
             if match:
-                return int(match.group(1)), match.group(1) == "100" or match.group(2) == "es"
-    return 110, False
+                number, profile = int(match.group(1)), match.group(2)
+                return number, "es" if number == 100 or profile == "es" else profile or "core"
+    if any(t.text == "mainImage" and n.text == "(" for t, n in itertools.pairwise(tokens)):
+        return 300, "es"
+    return 110, "core"
 
 
 # Binary operators by precedence, lowest first (C's, which GLSL's preprocessor keeps).
@@ -75,13 +82,11 @@ def _parse(items: list[int | str], pos: int, level: int = 0) -> tuple[int, int]:
     return value, pos
 
 
-def _evaluate(text: str, macros: dict[str, str], where: Token) -> int:
-    """The value of a #if / #elif expression, by C's rules (GLSL's preprocessor is C's)."""
+def _lex(text: str, where: Token) -> list[tuple[str, str]]:
+    """(kind, text) tokens of a #if expression: "defined", "num", "id" or "op"."""
     tokens: list[tuple[str, str]] = []
     pos = 0
-    while pos < len(text):
-        if text[pos:].strip() == "":
-            break
+    while text[pos:].strip():
         match = _EXPRESSION_TOKEN.match(text, pos)
         if match is None:
             raise ShaderError(f"{where.where()}: cannot evaluate `{text.strip()}` in this #if")
@@ -89,12 +94,26 @@ def _evaluate(text: str, macros: dict[str, str], where: Token) -> int:
         if match.group(1):
             tokens.append(("defined", "defined"))
         elif match.group(2):
-            tokens.append(("num", str(int(match.group(2), 0))))
+            tokens.append(("num", match.group(2)))
         elif match.group(3):
             tokens.append(("id", match.group(3)))
         else:
             tokens.append(("op", match.group(4)))
-    # defined X / defined(X), then macros expanded (once, object-like, each to its own value)
+    return tokens
+
+
+def _c_integer(literal: str) -> int:
+    """A C integer literal's value: 0x hexadecimal, a leading 0 octal, else decimal."""
+    if literal[:2].lower() == "0x":
+        return int(literal, 16)
+    return int(literal, 8) if len(literal) > 1 and literal[0] == "0" else int(literal)
+
+
+def _expanded(tokens: list[tuple[str, str]], macros: dict[str, str], where: Token,
+              active: frozenset[str] = frozenset()) -> list[int | str]:
+    """The numbers and operators of ``tokens`` once ``defined`` is read and macros are replaced by
+    their bodies' tokens, as C does (``#define A 1+1`` makes ``A*2`` 3); a name in ``active`` (its
+    own expansion) or naming no macro is 0."""
     items: list[int | str] = []
     i = 0
     while i < len(tokens):
@@ -106,15 +125,27 @@ def _evaluate(text: str, macros: dict[str, str], where: Token) -> int:
                 name, i = tokens[i + 1][1] if i + 1 < len(tokens) else "", i + 2
             items.append(int(name in macros))
             continue
-        if kind == "id":
-            body = macros.get(value, "0").strip() or "0"
-            if i + 1 < len(tokens) and tokens[i + 1][1] == "(":
-                raise ShaderError(f"{where.where()}: a function-like macro ({value}) in #if is not supported")
-            items.append(_evaluate(body, {k: v for k, v in macros.items() if k != value}, where))
-            i += 1
-            continue
-        items.append(int(value) if kind == "num" else value)
         i += 1
+        if kind == "id":
+            if i < len(tokens) and tokens[i][1] == "(" and value in macros:
+                raise ShaderError(f"{where.where()}: a function-like macro ({value}) in #if is not supported")
+            if value in macros and value not in active:
+                items += _expanded(_lex(macros[value], where), macros, where, active | {value})
+            else:
+                items.append(0)
+        elif kind == "num":
+            try:
+                items.append(_c_integer(value))
+            except ValueError:
+                raise ShaderError(f"{where.where()}: {value} is no integer this #if can read") from None
+        else:
+            items.append(value)
+    return items
+
+
+def _evaluate(text: str, macros: dict[str, str], where: Token) -> int:
+    """The value of a #if / #elif expression, by C's rules (GLSL's preprocessor is C's)."""
+    items = _expanded(_lex(text, where), {**macros, "__LINE__": str(where.line)}, where)
     try:
         result, end = _parse(items, 0)
         if end != len(items):
@@ -126,12 +157,12 @@ def _evaluate(text: str, macros: dict[str, str], where: Token) -> int:
 
 def resolve_conditionals(tokens: list[Token]) -> list[Token]:
     """``tokens`` with only the branches GL would compile, and no #if/#ifdef/#else/#endif."""
-    version, es = _program_version(tokens)
+    version, profile = _program_version(tokens)
     macros: dict[str, str] = {"__VERSION__": str(version)}
-    if es:   # GLSL ES defines GL_ES, and fragment shaders' high precision
+    if profile == "es":   # GLSL ES defines GL_ES, and fragment shaders' high precision
         macros.update(GL_ES="1", GL_FRAGMENT_PRECISION_HIGH="1")
     elif version >= 150:
-        macros["GL_core_profile"] = "1"
+        macros[f"GL_{profile}_profile"] = "1"
     out: list[Token] = []
     # per open #if: (this branch is taken, some branch was taken, the enclosing block is live, opener)
     stack: list[tuple[bool, bool, bool, Token]] = []

@@ -353,6 +353,8 @@ def test_preprocessor_conditionals_take_desktop_gls_branches(gpu):
     assert_close(draw(gpu, "glslviewer_gl_es.frag", time=1.0), np.round(expected))
     assert_close(draw(gpu, "conditionals_c_rules.frag", size=8), np.array([255, 33, 0, 255]))   # 0.13 * 255
     assert_close(draw(gpu, "conditionals_es.frag", size=8), np.array([0, 255, 77, 255]))          # 0.3 * 255
+    assert (draw(gpu, "conditionals_text.frag", size=8) == GREEN).all()
+    assert (draw(gpu, "shadertoy_es.frag", size=8) == GREEN).all()
 
 
 def test_shadertoy_inputs_are_declared_when_a_program_leaves_them_out(gpu):
