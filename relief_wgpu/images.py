@@ -148,15 +148,16 @@ def read_image(path: PathLike, what: str, max_size: int = DEFAULT_MAX_SIZE) -> n
             warnings.simplefilter("ignore", DeprecationWarning)
             if _is_exr(p):
                 data = _read_exr(p, label)
-            elif _is_deep_colour_png(p):
-                data = _read_deep_png(p)
             else:
                 orientation = check_colour_model(p, label)
-                # imported here, not above: imageio is 40 ms of every cold start, and a render of the
-                # built-in maps reads no image
-                import imageio.v3 as iio
+                if _is_deep_colour_png(p):
+                    data = _read_deep_png(p)
+                else:
+                    # imported here, not above: imageio is 40 ms of every cold start, and a render of
+                    # the built-in maps reads no image
+                    import imageio.v3 as iio
 
-                data = iio.imread(p)
+                    data = iio.imread(p)
                 if orientation != 1:
                     data = _oriented(np.asarray(data)[0] if np.ndim(data) == 4 else np.asarray(data), orientation)
     except ImageError:

@@ -536,3 +536,26 @@ def test_signed_and_32_bit_images_are_refused(tmp_path: Path, dtype: type, value
     iio.imwrite(path, np.linspace(*values, 64).astype(dtype).reshape(8, 8))
     with pytest.raises(ImageError, match=r"h\.tif.* values in \[0, \d+\], whose white level is unknown.*16-bit PNG"):
         load_height(path)
+
+
+def test_a_16_bit_colour_png_is_turned_by_its_exif_orientation_too(tmp_path: Path) -> None:
+    """16-bit colour PNGs are read by another decoder, which skipped the orientation that
+    image_size applied: a normal map a quarter turn off its heights."""
+    import struct
+    import zlib
+
+    import imagecodecs
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    stored = np.zeros((20, 40, 3), np.uint16)
+    stored[:, :20] = 65535   # the left half white, as stored
+    exif = b"II*\x00" + struct.pack("<IH", 8, 1) + struct.pack("<HHIHH", 0x0112, 3, 1, 6, 0) + struct.pack("<I", 0)
+    png = imagecodecs.png_encode(stored)
+    at = png.index(b"IDAT") - 4
+    path = tmp_path / "n16.png"
+    path.write_bytes(png[:at] + chunk(b"eXIf", exif) + png[at:])
+    got = images.read_image(path, "normal map")
+    assert got.shape == (40, 20, 3) and images.image_size(path) == (20, 40)
+    assert np.array_equal(got, np.rot90(stored, -1))   # orientation 6: a quarter turn clockwise
