@@ -446,7 +446,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     from .renderer import Renderer
 
     scene = scene_from_args(args)
-    keys = [k for k in (args.keys or "").split(",") if k]
+    keys = viewer.scripted_keys(args.keys)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     # a scene that cannot render (a corrupt mesh or map) fails now, not on every frame of the window
     renderer.render(replace(scene, camera=replace(scene.camera, width=8, height=8)))
@@ -728,7 +728,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--compare", metavar="A,B", help="two techniques side by side under one camera; drag the divider")
     p.add_argument("--no-panel", action="store_true",
                    help="start without the parameter panel (shown when the [gui] extra is installed; key g)")
-    p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+): for tests and demos")
+    p.add_argument("--keys", help="key presses to apply, one per frame (e.g. n,n,+,minus,left): for tests and demos")
     p.set_defaults(func=cmd_view)
 
     p = sub.add_parser("compare", help="every technique side by side at a grazing view, labelled")

@@ -14,6 +14,7 @@ import os
 import signal
 import sys
 import time
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -52,6 +53,21 @@ KEYS = {
     "drag": "left: orbit, right or middle: pan, wheel: zoom, shift + left: move the light",
 }
 MOVING_SCALE = 0.5  # frame size factor while the camera moves
+# The key names on_key takes (rendercanvas's), and the spellings --keys takes for them too.
+KEY_NAMES = ("n", "b", "+", "=", "-", "]", "[", "s", "m", "t", "e", "c", "ArrowLeft", "ArrowRight", "ArrowUp",
+             "ArrowDown", "p", "i", "x", "g", "k", "Escape", "q", "r", "h")
+KEY_ALIASES = {"plus": "+", "minus": "-", "left": "ArrowLeft", "right": "ArrowRight", "up": "ArrowUp",
+               "down": "ArrowDown", "esc": "Escape"}
+
+
+def scripted_keys(text: str | None) -> list[str]:
+    """The key names of ``--keys`` (comma-separated; "minus", "left", ... for -, ArrowLeft, ...);
+    ReliefError naming one it does not know, which would be dropped."""
+    keys = [KEY_ALIASES.get(k.strip(), k.strip()) for k in (text or "").split(",") if k.strip()]
+    unknown = next((k for k in keys if k not in KEY_NAMES), None)
+    if unknown is not None:
+        raise ReliefError(f"--keys: no key {unknown!r}: use {', '.join(KEY_NAMES)} (or {', '.join(KEY_ALIASES)})")
+    return keys
 
 
 @dataclass
@@ -301,9 +317,19 @@ def open_window(width: int, height: int, continuous: bool, max_fps: int = 1000) 
         raise DeviceError("no display to open a window on: render offscreen instead (-o FILE.png or "
                           "`relief-wgpu render`), or run under Xvfb (`xvfb-run relief-wgpu ...`)")
     try:
+        import glfw
         from rendercanvas.glfw import RenderCanvas, loop
     except Exception as exc:  # glfw missing or unable to initialise
         raise DeviceError(f"cannot open a glfw window ({exc}): render offscreen instead") from exc
+    with warnings.catch_warnings():   # glfw's own warning says what the message below says
+        warnings.simplefilter("ignore")
+        # Asked first: with no display to reach, rendercanvas goes on with no window and glfw aborts
+        # the process on a C assertion (exit 134).
+        reachable = glfw.init()
+    if not reachable:
+        display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        raise DeviceError(f"cannot open a window on display {display!r} (no display server answers there): render "
+                          "offscreen, or run under Xvfb")
     try:
         canvas = RenderCanvas(size=(width, height), title="relief-wgpu",
                               update_mode="continuous" if continuous else "ondemand", max_fps=max_fps, vsync=False)
@@ -400,18 +426,25 @@ class Viewer:
         if key in ("n", "b"):
             self._set(technique=self._cycle(names, s.technique, 1 if key == "n" else -1))
             self.say(f"technique: {self.scene.technique}")
+        elif key in ("+", "=", "-") and not get_technique(s.technique).uses("depth_scale"):
+            self.say(f"depth scale: {s.technique} draws no relief")
         elif key in ("+", "=", "-"):
-            factor = 1.25 if key != "-" else 0.8
-            value = min(max(s.value("depth_scale") * factor, 0.0), PARAMETERS["depth_scale"].high)
-            self._set(depth_scale=round(value, 5))
+            value = s.value("depth_scale")
+            # from 0, + starts again at a hundredth (a product of 0 stays 0)
+            value = value * (0.8 if key == "-" else 1.25) if value > 0 else (0.0 if key == "-" else 0.01)
+            self._set(depth_scale=round(min(value, PARAMETERS["depth_scale"].high), 5))
             self.say(f"depth scale: {self.scene.value('depth_scale'):g}")
         elif key in ("]", "[") and "steps" not in get_technique(s.technique).parameters:
-            self.say(f"steps: {s.technique} has no linear search (its budget is --iters)")
+            budget = next((p for p in ("iters", "refine") if p in get_technique(s.technique).parameters), None)
+            self.say(f"steps: {s.technique} has no linear search"
+                     + (f" (its budget is --{budget}: the panel sets it)" if budget else ""))
         elif key in ("]", "["):
             steps = int(s.value("steps"))
             steps = min(steps * 2, 1024) if key == "]" else max(steps // 2, 1)
             self._set(steps=steps, min_steps=min(int(s.value("min_steps")), steps))
             self.say(f"steps: {self.scene.value('min_steps')}..{self.scene.value('steps')}")
+        elif key == "s" and not get_technique(s.technique).uses("shadows"):
+            self.say(f"shadows: {s.technique} draws no self-shadows")
         elif key == "s":
             self._set(shadows=self._cycle(SHADOW_MODES, s.shadows))
             self.say(f"shadows: {self.scene.shadows}")
@@ -509,7 +542,7 @@ class Viewer:
             elif mode == "light":
                 self.turn_light(-dx * 0.01)
             else:
-                camera = self.scene.camera
+                camera = self.frame_scene(1, 1).camera   # as orbited now, not as the scene started
                 right = np.linalg.inv(camera.view)[:3, 0]
                 up = np.linalg.inv(camera.view)[:3, 1]
                 self.orbit.target = self.orbit.target + (-dx * right + dy * up) * 0.002 * self.orbit.distance
@@ -557,7 +590,10 @@ class Viewer:
                     self.panel.overlay() if self.panel is not None else None)
         surface = self.context.get_current_texture().create_view()
         if self.compare and not (self.error_mode or self.heat_mode):
-            blit = self.split.encode(source, surface, self.renderer.compiler, self.divider, w, overlays, self.blitter)
+            # the divider in the window's pixels, which the split shader compares, not the (smaller, while
+            # moving) frame's
+            blit = self.split.encode(source, surface, self.renderer.compiler, self.divider, width, overlays,
+                                     self.blitter)
         else:
             blit = self.blitter.encode(source, surface, self.renderer.compiler, overlays)
         device.queue.submit([commands, blit] if commands is not None else [blit])
@@ -674,6 +710,8 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
     if screenshot:
         images.check_png_output(screenshot, "--screenshot")
         frames = frames or 1
+    if frames is not None and keys:   # one key a frame: every key is applied before the last frame
+        frames = max(frames, len(keys))
     if not Path(screenshot_dir).is_dir():
         raise ReliefError(f"--screenshot-dir {screenshot_dir!r} is not a folder: make it first")
     canvas, loop = open_window(scene.camera.width, scene.camera.height, continuous=bool(frames))
@@ -686,6 +724,7 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
             viewer.toggle_panel()
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     pending = list(keys or [])
+    saved: list[str] = []
     signals = Signals(canvas, loop)
 
     def draw() -> None:
@@ -700,6 +739,7 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
         if frames is not None and viewer.frames >= frames:
             if screenshot:
                 viewer.save_screenshot(screenshot)
+                saved.append(screenshot)
             canvas.close()
 
     canvas.request_draw(draw)
@@ -711,6 +751,9 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
         print(f"relief-wgpu view: {'interrupted' if signals.received == signal.SIGINT else 'terminated'}",
               file=sys.stderr)
         return signals.status
+    if screenshot and not saved:
+        raise ReliefError(f"--screenshot {screenshot}: the window closed after {viewer.frames} of {frames} frames "
+                          "(a scripted q or Escape): nothing was written")
     return 0
 
 

@@ -27,13 +27,13 @@ def view(args: list[str], display: str | None) -> subprocess.CompletedProcess:
 
 def test_viewer_draws_takes_keys_and_screenshots_what_render_renders(display, tmp_path, renderer):
     shot = tmp_path / "shot.png"
-    run = view(["--frames", "4", "--screenshot", str(shot), "--size", "96", "--technique", "normal",
+    run = view(["--frames", "4", "--screenshot", str(shot), "--size", "96", "--technique", "secant",
                 "--keys", "n,s"], display)
     assert run.returncode == 0, run.stderr
     # The key presses were applied and said so, one line each.
-    assert "technique: offset" in run.stdout and "shadows: hard" in run.stdout
+    assert "technique: relief" in run.stdout and "shadows: hard" in run.stdout
     assert "4 frames" in run.stdout
-    expected = renderer.render(Scene(technique="offset", shadows="hard", camera=Camera(width=96, height=96))).color
+    expected = renderer.render(Scene(technique="relief", shadows="hard", camera=Camera(width=96, height=96))).color
     worst, mean = image_difference(iio.imread(shot), expected)
     assert worst <= 4 and mean < 0.1   # the orbit re-derives the eye: last-bit camera differences
 
@@ -300,3 +300,71 @@ def test_the_heat_map_and_the_error_view_are_one_at_a_time_and_screenshots_show_
     assert np.array_equal(viewer.screenshot_image(48, 40), heat_image(steps))
     viewer.on_key("k")
     assert np.array_equal(viewer.screenshot_image(48, 40), renderer.render(viewer.frame_scene(48, 40)).color)
+
+
+def test_keys_that_would_change_nothing_drawn_say_so_and_depth_comes_back_from_zero(renderer, capsys):
+    """+ and s on texture printed a new depth scale and shadow mode that the image did not show
+    (render refuses them), ] on binary named --iters for its budget, and + from depth 0 stayed 0."""
+    from relief_wgpu.viewer import Viewer
+
+    viewer = Viewer(Scene(technique="texture", camera=Camera(width=32, height=32)), renderer, _FakeCanvas())
+    for key in ("+", "s"):
+        viewer.on_key(key)
+    assert viewer.scene == viewer.initial
+    out = capsys.readouterr().out
+    assert "depth scale: texture draws no relief" in out and "shadows: texture draws no self-shadows" in out
+    viewer = Viewer(Scene(technique="binary", depth_scale=0.0, camera=Camera(width=32, height=32)), renderer,
+                    _FakeCanvas())
+    viewer.on_key("]")
+    assert "binary has no linear search (its budget is --refine" in capsys.readouterr().out
+    viewer.on_key("+")
+    assert viewer.scene.depth_scale == 0.01
+
+
+def test_a_pan_moves_along_the_camera_as_it_is_orbited_now(renderer):
+    """The pan read the scene's first camera: half an orbit round, a drag moved the view backwards."""
+    import numpy as np
+
+    from relief_wgpu.viewer import Viewer
+
+    viewer = Viewer(Scene(technique="texture", camera=Camera(eye=(0.0, 0.9, 1.1), width=32, height=32)), renderer,
+                    _FakeCanvas())
+    viewer.orbit.yaw += np.pi   # the camera now looks along +z: its right is -x
+    target = np.array(viewer.orbit.target, float)
+    viewer.on_event({"event_type": "pointer_down", "x": 100, "y": 50, "button": 2})
+    viewer.on_event({"event_type": "pointer_move", "x": 150, "y": 50})
+    moved = np.array(viewer.orbit.target) - target
+    assert moved[0] > 0   # dragged right, the scene follows the hand: the target moves to the camera's left, +x
+
+
+@pytest.mark.parametrize(("keys", "message"), [("n,zz", "--keys: no key 'zz'"), ("n, Left", "--keys: no key 'Left'")])
+def test_scripted_keys_it_does_not_know_are_refused(keys, message):
+    """They were dropped without a word (and " n" with its space too)."""
+    from relief_wgpu.errors import ReliefError
+    from relief_wgpu.viewer import scripted_keys
+
+    assert scripted_keys("n, n,minus,left") == ["n", "n", "-", "ArrowLeft"]
+    with pytest.raises(ReliefError, match=message):
+        scripted_keys(keys)
+
+
+def test_every_scripted_key_is_applied_and_a_screenshot_a_q_prevents_is_an_error(display, tmp_path, renderer):
+    """With --screenshot alone one frame was drawn, so n,n,+ applied the first n only; a q before
+    the last frame exited 0 without the screenshot."""
+    shot = tmp_path / "s.png"
+    run = view(["--size", "48", "--keys", "n,n,+", "--screenshot", str(shot), "--no-panel"], display)
+    assert run.returncode == 0, run.stderr
+    expected = renderer.render(Scene(technique="linear_safe", depth_scale=0.1,
+                                     camera=Camera(width=48, height=48))).color
+    worst, _ = image_difference(iio.imread(shot), expected)
+    assert worst <= 4
+    run = view(["--size", "32", "--keys", "n,q", "--frames", "5", "--screenshot", str(tmp_path / "q.png"),
+                "--no-panel"], display)
+    assert run.returncode == 2 and "the window closed after" in run.stderr and not (tmp_path / "q.png").exists()
+
+
+def test_a_display_nothing_answers_on_is_one_clear_error():
+    """glfw aborted the process on a C assertion (exit 134) after rendercanvas made no window."""
+    run = view(["--frames", "1", "--size", "32"], ":1234")
+    assert run.returncode == 2 and "cannot open a window on display ':1234'" in run.stderr
+    assert "Traceback" not in run.stderr and "Assertion" not in run.stderr
