@@ -70,18 +70,24 @@ def json_text(value: object) -> str:
     return json.dumps(clean(value), indent=2, allow_nan=False) + "\n"
 
 
-def technique_list(text: str | None, option: str, default: Sequence[str]) -> list[str]:
-    """The techniques a comma-separated option names (spaces around the commas allowed), each
-    once and known; ``default`` when it is not given."""
-    if not text:
-        return list(default)
+def name_list(text: str, option: str, check: Callable[[str], object], what: str = "technique") -> list[str]:
+    """The names a comma-separated option gives (spaces around the commas allowed), each once and
+    passing ``check``; an empty list is refused (it would mean nothing, or silently everything)."""
     names = [name.strip() for name in text.split(",")]
+    if not any(names):
+        raise ParameterError(f"{option} names no {what}: give one or more, comma-separated")
     for name in names:
-        get_technique(name)
+        check(name)
     twice = next((name for name in names if names.count(name) > 1), None)
     if twice:
-        raise ParameterError(f"{option} names {twice!r} twice: name each technique once")
+        raise ParameterError(f"{option} names {twice!r} twice: name each {what} once")
     return names
+
+
+def technique_list(text: str | None, option: str, default: Sequence[str]) -> list[str]:
+    """The techniques a comma-separated option names (name_list), each known; ``default`` when it
+    is not given."""
+    return list(default) if text is None else name_list(text, option, get_technique)
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -341,14 +347,13 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
     from .renderer import Renderer
 
     names = technique_list(args.techniques, "--techniques", accuracy.accuracy_techniques())
-    for pattern in args.patterns.split(","):   # all checked before the first case renders
-        patterns.check_pattern_name(pattern)
+    pattern_list = name_list(args.patterns, "--patterns", patterns.check_pattern_name, "pattern")   # before any renders
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     if args.json:
         from . import images
 
         images.check_writable(args.json)
-    cases = [(pattern, angle, name) for pattern in args.patterns.split(",") for angle in accuracy.VIEW_ANGLES
+    cases = [(pattern, angle, name) for pattern in pattern_list for angle in accuracy.VIEW_ANGLES
              for name in names]
     progress = Progress(len(cases), "cases")
     rows = []
@@ -777,8 +782,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_batch)
 
     p = sub.add_parser("techniques", help="list the technique registry")
-    p.add_argument("--json", action="store_true", help="as JSON")
-    p.add_argument("--markdown", action="store_true", help="as the Markdown table of docs/techniques.md")
+    form = p.add_mutually_exclusive_group()   # both printed JSON alone
+    form.add_argument("--json", action="store_true", help="as JSON")
+    form.add_argument("--markdown", action="store_true", help="as the Markdown table of docs/techniques.md")
     p.set_defaults(func=cmd_techniques)
 
     p = sub.add_parser("shaders", help="compile every shader")

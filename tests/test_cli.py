@@ -177,6 +177,15 @@ def test_a_technique_list_takes_spaces_after_its_commas():
     assert technique_list(None, "-t", ["cone"]) == ["cone"]
 
 
+@pytest.mark.parametrize(("argv", "message"), [
+    (["compare", "--techniques", "", "-o", "c.png"], "--techniques names no technique"),   # was the whole registry
+    (["accuracy", "--patterns", "bricks, noise,bricks"], "--patterns names 'bricks' twice"),   # rows twice; ' noise'
+])
+def test_lists_of_names_are_read_alike_everywhere(tmp_path, monkeypatch, capsys, argv, message):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2 and message in capsys.readouterr().err and not list(tmp_path.iterdir())
+
+
 def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
     """`relief-wgpu techniques --json | head -1`: the pipe closes under the writer."""
     import os
