@@ -345,6 +345,7 @@ class Viewer:
     def __init__(self, scene: Scene, renderer: Renderer, canvas: object, compare: str | None = None) -> None:
         self.compare = compare      # technique B of the split view (technique A is the scene's)
         self.divider = 0.5          # where the split view divides the window, in window widths
+        self.initial_compiler = renderer.compiler   # what r goes back to
         self.initial = scene
         self.scene = scene
         self.renderer = renderer
@@ -491,10 +492,12 @@ class Viewer:
         elif key == "i":
             self.show_hud = not self.show_hud
             self.say(f"HUD: {'on' if self.show_hud else 'off'}")
-        elif key == "r":
+        elif key == "r":   # everything a key or a drag changes, as the window opened
             self.scene = self.initial
             self.orbit = Orbit.from_camera(self.initial.camera)
             self.light = np.array(self.initial.light.position, float)
+            self.renderer.compiler = self.initial_compiler
+            self.divider, self.error_mode, self.heat_mode = 0.5, False, False
             self.say("reset")
         elif key == "h":
             self.say("\n".join(f"  {k:<8} {v}" for k, v in KEYS.items()))

@@ -368,3 +368,18 @@ def test_a_display_nothing_answers_on_is_one_clear_error():
     run = view(["--frames", "1", "--size", "32"], ":1234")
     assert run.returncode == 2 and "cannot open a window on display ':1234'" in run.stderr
     assert "Traceback" not in run.stderr and "Assertion" not in run.stderr
+
+
+def test_r_resets_what_every_key_and_drag_changes(renderer):
+    """r left the compiler (c), the split divider and the error and heat views as they were."""
+    from relief_wgpu.viewer import Viewer
+
+    viewer = Viewer(Scene(technique="relief", camera=Camera(width=32, height=32)), renderer, _FakeCanvas())
+    compiler = renderer.compiler
+    for key in ("c", "x", "+"):
+        viewer.on_key(key)
+    viewer.divider = 0.2
+    assert renderer.compiler != compiler and viewer.error_mode
+    viewer.on_key("r")
+    assert (renderer.compiler, viewer.divider, viewer.error_mode, viewer.heat_mode) == (compiler, 0.5, False, False)
+    assert viewer.scene == viewer.initial
