@@ -467,6 +467,10 @@ class Stage:
                                                    f"sampler {sampler_name(pname)}"))
             else:
                 params.extend(self._code(part, {}))
+                names = [t.text for t in part[:next((k for k, t in enumerate(part) if t.text == "["), len(part))]
+                         if t.kind == "id"]
+                if len(names) > 1:   # (qualifiers, type, name): a parameter named as a sampler hides it
+                    local.pop(names[-1], None)
             if n < len(parameter_parts) - 1:
                 params.append(tokens[close].becomes(",", "op"))
         head = self._code(tokens[:open_paren], {})
@@ -475,9 +479,43 @@ class Stage:
         body = self._code(tokens[close + 1:], local)
         return [*head, tokens[open_paren], *params, tokens[close], *body]
 
+    def _sampler_uses(self, tokens: list[Token], samplers: dict[str, str]) -> set[int]:
+        """The indices of ``tokens`` that name one of ``samplers``: not a member (``s.tex``), and not
+        where a variable, parameter or struct member of the same name declared in an enclosing
+        block hides it (``float tex = 0.5;``, ``float f(float tex)``), as GLSL's scopes have it."""
+        def is_type(text: str) -> bool:
+            return basic(text) is not None or text in self.structs or text in ("void", "struct")
+
+        scopes: list[set[str]] = [set()]
+        parameters: set[str] = set()   # of a function header: in scope from its body's {
+        parens = 0
+        uses = set()
+        for i, t in enumerate(tokens):
+            previous = tokens[i - 1] if i else None
+            if t.text == "(":
+                parens += 1
+            elif t.text == ")":
+                parens -= 1
+            elif t.text == "{":
+                scopes.append(parameters)
+                parameters = set()
+            elif t.text == "}" and len(scopes) > 1:
+                scopes.pop()
+            elif t.text == ";" and not parens:
+                parameters = set()   # a prototype's
+            elif t.kind == "id" and t.text in samplers:
+                if previous is not None and previous.text == ".":
+                    continue
+                if previous is not None and previous.kind == "id" and is_type(previous.text):
+                    (parameters if parens and len(scopes) == 1 else scopes[-1]).add(t.text)
+                elif not any(t.text in scope for scope in scopes):
+                    uses.add(i)
+        return uses
+
     def _code(self, tokens: list[Token], samplers: dict[str, str]) -> list[Token]:
         out: list[Token] = []
         stack: list[tuple[str | None, list[Token]]] = []
+        uses = self._sampler_uses(tokens, samplers)
         i = 0
         while i < len(tokens):
             t = tokens[i]
@@ -497,10 +535,10 @@ class Stage:
                     out.extend(stack.pop()[1])
                 out.append(t)
             elif (after is not None and after.text == "(" and t.text in RECT_CALLS and i + 3 < len(tokens)
-                  and samplers.get(tokens[i + 2].text) == "rect" and tokens[i + 3].text in (",", ")")):
+                  and i + 2 in uses and samplers[tokens[i + 2].text] == "rect" and tokens[i + 3].text in (",", ")")):
                 i = self._rect_call(tokens, i, out, stack)
                 continue
-            elif t.text in samplers:
+            elif i in uses:
                 kind = samplers[t.text]
                 callee = stack[-1][0] if stack else None
                 whole = i > 0 and tokens[i - 1].text in ("(", ",") and after is not None and after.text in (",", ")")
