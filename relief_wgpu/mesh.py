@@ -779,6 +779,33 @@ def _obj_index(where: str, tok: str, count: int, kind: str) -> int:
     return resolved
 
 
+def _smoothing_groups(rows: np.ndarray) -> np.ndarray:
+    """A group id per row, equal rows alike (_equal_row_groups)."""
+    same = _equal_row_groups(rows)
+    return same[0] if same is not None else np.arange(len(rows))
+
+
+def _split_corners(tri: np.ndarray, classes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(triangles, the old corner each new corner copies): a corner that triangles use with
+    different ``classes`` (one per triangle corner) becomes one corner per class. Without such a
+    corner, the corners and their order are kept."""
+    keys = np.c_[tri.ravel(), classes.ravel()]
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    return inverse.reshape(tri.shape), unique[:, 0]
+
+
+def _check_convex(where: str, polygon: np.ndarray) -> None:
+    """MeshError for a polygon a fan from its first corner would draw wrong: one whose fan
+    triangles do not all wind as the polygon does (its Newell normal): a concave or twisted one."""
+    normal = np.cross(polygon, np.roll(polygon, -1, axis=0)).sum(axis=0)   # Newell's
+    fan = np.cross(polygon[1:-1] - polygon[0], polygon[2:] - polygon[0])
+    scale = np.linalg.norm(normal) * np.linalg.norm(fan, axis=1)
+    if np.any(fan @ normal < -1e-9 * scale):
+        raise MeshError(f"{where}: this {len(polygon)}-sided face is not convex (or not flat), and it is drawn as "
+                        "a fan from its first corner, which would cover what it does not: split it into "
+                        "triangles or convex faces")
+
+
 def _check_winding(path: object, tri: np.ndarray, face_n: np.ndarray, normals: np.ndarray, given: np.ndarray,
                    lines: list[int]) -> None:
     """MeshError when faces wind clockwise seen from the side their own normals (vn) face: culled as
@@ -804,9 +831,9 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     ``vt u [v [w]]``, ``vn x y z`` and ``f`` with corners ``v``, ``v/vt``,
     ``v//vn`` or ``v/vt/vn``; indices are 1-based, or negative to count
     back from the last element defined before that line.  An index must
-    refer to an element defined earlier in the file.  Polygons are
-    fan-triangulated (a convex-polygon assumption) keeping the file's
-    counter-clockwise winding.  ``s`` sets the smoothing group of the faces
+    refer to an element defined earlier in the file.  Convex polygons are
+    fan-triangulated keeping the file's counter-clockwise winding; a concave
+    (or twisted) one, which a fan would draw wrong, is refused.  ``s`` sets the smoothing group of the faces
     after it.  All other statements (``o``, ``g``, ``usemtl``, ``mtllib``,
     ``l``, ...), comments and blank lines are ignored; a UTF-8 byte-order
     mark is skipped.
@@ -814,8 +841,10 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     Vertices are de-duplicated per unique (v, vt, vn, smoothing group).
     Corners without a normal (or whose normal has zero length) get the
     area-weighted average of the normals of the faces around their position
-    in their smoothing group (all faces before any ``s``), or their face's
-    own normal under ``s off`` / ``s 0``; corners without a texture
+    (however many ``v`` lines give it) in their smoothing group (all faces
+    before any ``s``) and facing their way (a card drawn both ways round keeps
+    two sides), or their face's own normal under ``s off`` / ``s 0``; a corner
+    that triangles with mirrored uvs share is split, one tangent frame each; corners without a texture
     coordinate get uv (0, 0), so their tangents fall back to an arbitrary
     perpendicular.  Faces whose winding runs against their own ``vn``
     normals are refused (they would be culled as back faces, or lit from
@@ -890,6 +919,8 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
                     corner_ids[key] = len(corners)
                     corners.append(key)
                 face.append(corner_ids[key])
+            if len(face) > 3:
+                _check_convex(where, np.array([verts[corners[c][0]] for c in face]))
             for k in range(1, len(face) - 1):
                 triangles.append((face[0], face[k], face[k + 1]))
                 triangle_lines.append(lineno)
@@ -900,16 +931,26 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     key_arr = np.array(corners, dtype=np.intp)
     tri = np.array(triangles, dtype=np.intp)
     pos_all = np.array(verts, dtype=np.float64)
-    positions = pos_all[key_arr[:, 0]]
 
-    # Smooth normals are accumulated per (position, smoothing group) rather
-    # than per corner, so corners split only by their uv still share one normal.
     pos_tri = key_arr[:, 0][tri]
     p0, p1, p2 = pos_all[pos_tri[:, 0]], pos_all[pos_tri[:, 1]], pos_all[pos_tri[:, 2]]
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught as non-finite normals below
         face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
-    same = _equal_row_groups(key_arr[:, [0, 3]].astype(np.float64))   # (position, smoothing group) pairs
-    smoothing = same[0] if same is not None else np.arange(len(corners))
+    # Smooth normals are accumulated per place and smoothing group, not per corner or `v` line
+    # (corners split by their uv, or positions written twice, share one normal), and per side: a
+    # card drawn both ways round has faces that would cancel, so those facing more than 120
+    # degrees away from a place's first face are a group of their own.
+    smoothing = _smoothing_groups(np.c_[pos_all[key_arr[:, 0]], key_arr[:, 3]])
+    first = np.full(int(smoothing.max()) + 1, len(tri))
+    np.minimum.at(first, smoothing[tri].ravel(), np.repeat(np.arange(len(tri)), 3))   # each place's first face
+    with np.errstate(over="ignore", invalid="ignore"):
+        unit = face_n / np.linalg.norm(face_n, axis=1, keepdims=True)
+        backs = np.einsum("tj,tkj->tk", unit, unit[first[smoothing[tri]]]) < -0.5
+    tri, source = _split_corners(tri, backs)
+    key_arr, positions = key_arr[source], pos_all[key_arr[source, 0]]
+    side = np.zeros(len(source))
+    side[tri.ravel()] = backs.ravel()
+    smoothing = _smoothing_groups(np.c_[positions, key_arr[:, 3], side])
     smooth_tri = smoothing[tri]
     smooth = sum(_scatter_add(smooth_tri[:, k], face_n, int(smoothing.max()) + 1) for k in range(3))
     normals = smooth[smoothing]
@@ -931,12 +972,18 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         length[length == 0.0] = 1.0
         normals /= length[:, None]
 
-    uvs = np.zeros((len(corners), 2))
+    uvs = np.zeros((len(key_arr), 2))
     if texcoords:
         tex = np.array(texcoords, dtype=np.float64)
         has_t = key_arr[:, 1] >= 0
         uvs[has_t] = tex[key_arr[has_t, 1]]
         uvs[has_t, 1] = 1.0 - uvs[has_t, 1]
+    # A corner shared by triangles whose uvs wind opposite ways (a mirrored half welded at its seam,
+    # Blender's mirror modifier) has no one tangent: their dP/du cancel. Split, as MikkTSpace does.
+    u0, u1, u2 = uvs[tri[:, 0]], uvs[tri[:, 1]], uvs[tri[:, 2]]
+    mirrored = ((u1 - u0)[:, 0] * (u2 - u0)[:, 1] - (u2 - u0)[:, 0] * (u1 - u0)[:, 1] < 0)[:, None].repeat(3, 1)
+    tri, source = _split_corners(tri, mirrored)
+    positions, normals, uvs = positions[source], normals[source], uvs[source]
 
     try:
         tangents = compute_tangents(positions, normals, uvs, tri)

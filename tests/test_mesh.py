@@ -675,3 +675,57 @@ def test_make_mesh_loads_obj_paths(tmp_path: Path) -> None:
     assert m.vertex_count == 4
     with pytest.raises(MeshError, match=r"missing\.obj"):
         make_mesh(str(tmp_path / "missing.obj"))
+
+
+@pytest.mark.parametrize("normals", ["", "vn 0 1 0\n"])
+def test_a_concave_face_is_refused_not_drawn_as_a_wrong_fan(tmp_path, normals):
+    """An L-shaped hexagon, fanned from a corner that cannot see all of it, covered its notch
+    (without vn), or was refused as wound against its normals (with them)."""
+    corner = "//1" if normals else ""
+    path = tmp_path / "l.obj"
+    path.write_text("v 0 0 -1\nv -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 0\nv 0 0 0\n" + normals
+                    + "f " + " ".join(f"{k}{corner}" for k in (1, 2, 3, 4, 5, 6)) + "\n")
+    with pytest.raises(MeshError, match=r"l\.obj:\d+: this 6-sided face is not convex"):
+        load_obj(path)
+    path.write_text("v 0 0 -1\nv -1 0 -1\nv -1 0 1\nv 1 0 1\nf 1 2 3 4\n")   # a convex quad: fine
+    assert load_obj(path).indices.shape == (2, 3)
+
+
+def test_a_mirrored_half_welded_at_its_seam_keeps_a_tangent_frame_per_side(tmp_path):
+    """Blender's mirror modifier shares the seam's vt: the two halves' dP/du cancelled there, and
+    the tangent fell back to an arbitrary one (w 0.6 reached the shaders, bumps lit from the wrong side)."""
+    path = tmp_path / "mirror.obj"
+    path.write_text("v -1 0 -1\nv 0 0 -1\nv 0 0 1\nv -1 0 1\nv 1 0 -1\nv 1 0 1\n"
+                    "vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\n"
+                    "f 1/1 4/4 3/3 2/2\nf 2/2 3/3 6/4 5/1\n")   # the right half's u runs back from the seam
+    mesh = load_obj(path)
+    for triangle in mesh.indices:
+        t = mesh.tangents[triangle]
+        assert np.allclose(np.abs(t[:, 0]), 1.0) and len(set(t[:, 3])) == 1   # one frame per side, T = +-x
+    sides = {float(np.sign(mesh.positions[tr].mean(axis=0)[0])): mesh.tangents[tr[0]] for tr in mesh.indices}
+    assert sides[-1.0][0] == -sides[1.0][0]   # dP/du runs +x on the left, -x on the right
+
+
+def test_a_card_drawn_both_ways_round_keeps_each_side_s_normal(tmp_path):
+    """The two sides' face normals summed at shared positions: they cancelled to alternating signs."""
+    path = tmp_path / "card.obj"
+    path.write_text("v -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\nf 1 2 3 4\nf 4 3 2 1\n")
+    mesh = load_obj(path)
+    for triangle, facing in zip(mesh.indices, (1, 1, -1, -1), strict=True):
+        assert np.allclose(mesh.normals[triangle], (0.0, 0.0, facing))
+
+
+def test_a_position_written_twice_is_smoothed_as_one(tmp_path):
+    """Smoothing grouped corners by their v line: a sphere written a triangle at a time (each its
+    own three v lines) came out faceted."""
+    top, ring = (0.0, 1.0, 0.0), [(np.cos(a), 0.0, np.sin(a)) for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
+    lines, faces = [], []
+    for k in range(6):   # a pyramid, each triangle with its own copies of its corners
+        for corner in (top, ring[(k + 1) % 6], ring[k]):
+            lines.append("v {} {} {}".format(*corner))
+        faces.append(f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}")
+    path = tmp_path / "apart.obj"
+    path.write_text("\n".join(lines + faces) + "\n")
+    mesh = load_obj(path)
+    apex = np.flatnonzero(np.all(np.isclose(mesh.positions, top), axis=1))
+    assert len(apex) == 6 and np.allclose(mesh.normals[apex], (0.0, 1.0, 0.0), atol=1e-6)
