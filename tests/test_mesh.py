@@ -604,7 +604,7 @@ BAD_OBJ = [
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\n\n# c\nf 1 2\n", 6, "at least 3"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 three\n", 4, "bad vertex index"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n", 5, "texture coordinate index 2 out of range"),
-    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n", 4, "normal index 1 out of range"),
+    ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n", 4, "names a normal (1), and no 'vn' line comes before it"),
     ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n", 4, "bad face vertex"),
     ("v 0 0 0\nvt nan 0\n", 2, "non-finite"),
 ]
