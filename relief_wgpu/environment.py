@@ -24,11 +24,9 @@ import numpy as np
 from . import images
 from .errors import ImageError, ParameterError
 from .gpu import Gpu
-from .material_set import IMAGE_SUFFIXES
 from .textures import mip_chain, rgba16, srgb_to_linear, upload_levels
 
 FACE_NAMES = ("px", "nx", "py", "ny", "pz", "nz")
-FACE_SUFFIXES = {*IMAGE_SUFFIXES, ".hdr"}   # .hdr: refused by the reader, with what to do
 ENV_MODES = ("none", "reflect", "refract", "fresnel", "dispersion")
 ENV_PARAMS = ("cube", "sphere", "cylinder")  # the course's three parameterisations
 PLANAR_SIZE = 256
@@ -151,7 +149,7 @@ def load_cube_folder(folder: Path) -> np.ndarray:
     for name in FACE_NAMES:
         # px.png, or posx.jpg as many cube-map tools name it; not px.bak.png, a copy beside it
         spellings = (name, f"{'pos' if name[0] == 'p' else 'neg'}{name[1]}")
-        matches = [p for p in files if p.stem.lower() in spellings and p.suffix.lower() in FACE_SUFFIXES]
+        matches = [p for p in files if p.stem.lower() in spellings]   # any format the reader reads
         if not matches:
             raise ImageError(f"environment folder '{folder}' has no {name}.* image: it needs "
                              f"{', '.join(n + '.png' for n in FACE_NAMES)} (+x, -x, +y, -y, +z, -z; posx, negx, ... "

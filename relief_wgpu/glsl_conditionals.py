@@ -6,9 +6,10 @@ compile: this pass keeps the tokens of the taken branches and drops the conditio
 (the compiler, reading ``#version 450``, would otherwise take other branches). ``__VERSION__`` is the
 program's version; a GLSL ES program (``#version 100`` or ``300 es``, or a Shadertoy program
 without a #version) has ``GL_ES`` and ``GL_FRAGMENT_PRECISION_HIGH`` defined, a desktop one
-``GL_core_profile`` (or ``GL_compatibility_profile``) from 1.50 on. ``#define NAME value`` and
-``#undef`` are followed, and expressions evaluated by C's rules: macros replaced by their text, an
-identifier that names no macro 0, ``&&`` 0 or 1, ``/`` toward zero, ``010`` octal.
+``GL_core_profile`` (and ``GL_compatibility_profile`` for that profile) from 1.50 on.
+``#define NAME value``, ``#undef`` and ``#line`` are followed, and expressions evaluated by C's
+rules: macros replaced by their text, an identifier that names no macro 0, ``&&`` 0 or 1, ``/``
+toward zero, ``010`` octal.
 """
 
 from __future__ import annotations
@@ -143,9 +144,10 @@ def _expanded(tokens: list[tuple[str, str]], macros: dict[str, str], where: Toke
     return items
 
 
-def _evaluate(text: str, macros: dict[str, str], where: Token) -> int:
-    """The value of a #if / #elif expression, by C's rules (GLSL's preprocessor is C's)."""
-    items = _expanded(_lex(text, where), {**macros, "__LINE__": str(where.line)}, where)
+def _evaluate(text: str, macros: dict[str, str], where: Token, line_offset: int = 0) -> int:
+    """The value of a #if / #elif expression, by C's rules (GLSL's preprocessor is C's);
+    ``line_offset``: what #line moved the line numbers by."""
+    items = _expanded(_lex(text, where), {**macros, "__LINE__": str(where.line + line_offset)}, where)
     try:
         result, end = _parse(items, 0)
         if end != len(items):
@@ -161,11 +163,12 @@ def resolve_conditionals(tokens: list[Token]) -> list[Token]:
     macros: dict[str, str] = {"__VERSION__": str(version)}
     if profile == "es":   # GLSL ES defines GL_ES, and fragment shaders' high precision
         macros.update(GL_ES="1", GL_FRAGMENT_PRECISION_HIGH="1")
-    elif version >= 150:
-        macros[f"GL_{profile}_profile"] = "1"
+    elif version >= 150:   # every desktop profile defines GL_core_profile; compatibility adds its own
+        macros.update({"GL_core_profile": "1", f"GL_{profile}_profile": "1"})
     out: list[Token] = []
     # per open #if: (this branch is taken, some branch was taken, the enclosing block is live, opener)
     stack: list[tuple[bool, bool, bool, Token]] = []
+    line_offset = 0
 
     def live() -> bool:
         return all(taken for taken, _, _, _ in stack)
@@ -181,7 +184,7 @@ def resolve_conditionals(tokens: list[Token]) -> list[Token]:
         if word in ("if", "ifdef", "ifndef"):
             enclosing = live()
             if word == "if":
-                value = enclosing and bool(_evaluate(rest, macros, token))
+                value = enclosing and bool(_evaluate(rest, macros, token, line_offset))
             else:
                 name = rest.split()[0] if rest.split() else ""
                 value = enclosing and ((name in macros) == (word == "ifdef"))
@@ -190,13 +193,15 @@ def resolve_conditionals(tokens: list[Token]) -> list[Token]:
             if not stack:
                 raise ShaderError(f"{token.where()}: #{word} without #if")
             _, done, enclosing, opener = stack.pop()
-            value = enclosing and not done and (word == "else" or bool(_evaluate(rest, macros, token)))
+            value = enclosing and not done and (word == "else" or bool(_evaluate(rest, macros, token, line_offset)))
             stack.append((value, done or value, enclosing, opener))
         elif word == "endif":
             if not stack:
                 raise ShaderError(f"{token.where()}: #endif without #if")
             stack.pop()
         elif live():
+            if word == "line" and rest.split() and rest.split()[0].isdigit():   # the next line is that number
+                line_offset = int(rest.split()[0]) - (token.line + 1)
             if word == "define":
                 definition = re.match(r"(\w+)(\([^)]*\))?\s*(.*)$", rest)
                 if definition and not definition.group(2):

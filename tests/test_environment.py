@@ -161,7 +161,8 @@ def test_a_folder_s_faces_are_its_face_names_alone(tmp_path):
 
     for name, colour in zip(FACE_NAMES, FACE_COLOURS, strict=True):
         long = f"{'pos' if name[0] == 'p' else 'neg'}{name[1]}"
-        iio.imwrite(tmp_path / f"{long}.png", np.broadcast_to(colour, (4, 4, 3)).astype(np.uint8))
+        suffix = ".ppm" if name == "nx" else ".png"   # any format the reader reads
+        iio.imwrite(tmp_path / f"{long}{suffix}", np.broadcast_to(colour, (4, 4, 3)).astype(np.uint8))
     iio.imwrite(tmp_path / "posx.bak.png", np.zeros((4, 4, 3), np.uint8))
     (tmp_path / "readme.txt").write_text("faces")
     faces = load_cube_folder(tmp_path)
