@@ -71,16 +71,18 @@ def parse_size(value: object) -> tuple[int, int]:
     return numbers[0], numbers[1]
 
 
-def _is_number(value: object) -> bool:
-    """Whether ``value`` is a real number (numpy's too), not a bool or a string."""
+def is_number(value: object) -> bool:
+    """Whether ``value`` is a real number: Python's, numpy's (a 0-d array too), not a bool or a string."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
 def _vector(name: str, value: object) -> np.ndarray:
-    try:   # a string ("0,1,1") or None is no vector
-        vec = np.asarray(value, dtype=float).reshape(-1) if not isinstance(value, str) else np.zeros(0)
-    except (TypeError, ValueError):
-        vec = np.zeros(0)
+    # three numbers: not a string ("0,1,1"), None, bools or a nested list
+    items = np.asarray(value, dtype=object) if not isinstance(value, str) else np.zeros(0)
+    numbers = items.shape == (3,) and all(is_number(v) for v in items)
+    vec = items.astype(float) if numbers else np.zeros(0)
     if vec.shape != (3,) or not np.all(np.isfinite(vec)):
         raise ParameterError(f"{name} must be three finite numbers x,y,z (got {value!r})")
     return vec
@@ -110,7 +112,7 @@ class Camera:
         object.__setattr__(self, "target", tuple(target))
         object.__setattr__(self, "up", tuple(_vector("up", self.up)))
         for name in ("fov", "near", "far"):
-            if not _is_number(getattr(self, name)):
+            if not is_number(getattr(self, name)):
                 raise ParameterError(f"camera {name} must be a number (got {getattr(self, name)!r})")
         if not (math.isfinite(self.fov) and 1.0 <= self.fov <= 170.0):
             raise ParameterError(f"fov must be between 1 and 170 degrees (got {self.fov})")

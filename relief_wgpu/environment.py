@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import images
+from .camera import is_number
 from .errors import ImageError, ParameterError
 from .gpu import Gpu
 from .textures import mip_chain, rgba16, srgb_to_linear, upload_levels
@@ -393,8 +394,7 @@ class EnvironmentParams:
         checks = [("--reflectivity", self.reflectivity, 0.0, 1.0), ("--ior", self.ior, 1.0, 4.0),
                   ("--dispersion", self.dispersion, 0.0, 0.5), ("--roughness", self.roughness, 0.0, 1.0)]
         for flag, value, low, high in checks:
-            number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-            if not (number and math.isfinite(value) and low <= value <= high):
+            if not (is_number(value) and math.isfinite(value) and low <= value <= high):
                 raise ParameterError(f"{flag} must be between {low:g} and {high:g} (got {value!r})")
         if len(self.rotate) != 3 or not all(math.isfinite(float(a)) for a in self.rotate):
             raise ParameterError(f"--env-rotate must be three finite angles x,y,z in degrees (got {self.rotate!r})")

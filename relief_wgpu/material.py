@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import Camera, gpu_matrix
+from .camera import Camera, gpu_matrix, is_number
 from .environment import ENV_MODES, ENV_PARAMS, EnvironmentParams, rotation
 from .errors import ParameterError
 from .gpu import Gpu
@@ -99,8 +99,7 @@ class Light:
                 raise ParameterError(f"light {name} must be {size} finite numbers (got {value!r})")
         if min(self.color) < 0:
             raise ParameterError(f"light color must not be negative (got {self.color!r})")
-        number = isinstance(self.ambient, (int, float, np.integer, np.floating)) and not isinstance(self.ambient, bool)
-        if not (number and math.isfinite(self.ambient) and 0 <= self.ambient <= 1):
+        if not (is_number(self.ambient) and math.isfinite(self.ambient) and 0 <= self.ambient <= 1):
             raise ParameterError(f"light ambient must be a number from 0 to 1 (got {self.ambient!r})")
         return self
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import images, memory, patterns, shaders
 from . import mesh as meshes
-from .camera import Camera, gpu_matrix
+from .camera import Camera, gpu_matrix, is_number
 from .environment import (
     CUBE_FACE_VIEWS,
     ENV_PARAMS,
@@ -194,11 +194,9 @@ class Scene:
                             ("mesh", self.mesh if meshes.is_obj(self.mesh) else None)):
             if value is not None and not Path(value).exists():
                 raise ImageError(f"{what} '{value}' does not exist: check the path")
-        position = np.asarray(self.position, dtype=object).reshape(-1)
-        numbers = all(isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-                      for v in (self.scale, *position))
-        if not (numbers and len(position) == 3 and math.isfinite(self.scale) and self.scale > 0
-                and all(math.isfinite(v) for v in position)):
+        position = np.asarray(self.position, dtype=object)
+        numbers = position.shape == (3,) and all(is_number(v) for v in (self.scale, *position))
+        if not (numbers and math.isfinite(self.scale) and self.scale > 0 and all(math.isfinite(v) for v in position)):
             raise ParameterError(f"object scale must be a number > 0 and position three finite numbers (got "
                                  f"{self.scale!r}, {self.position!r})")
         return self

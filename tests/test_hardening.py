@@ -79,6 +79,7 @@ def test_bad_command_lines(tmp_path, monkeypatch, what, argv, expected):
     ({"light": Light(ambient=2.0)}, "light ambient must be a number from 0 to 1"),
     ({"camera": "front"}, "Scene camera must be a Camera"),
     ({"position": (0.0, 0.0)}, "position three finite numbers"),        # numpy's broadcast error
+    ({"position": ((0.0, 0.2, 0.0),)}, "position three finite numbers"),  # passed, then an IndexError
     ({"scale": "2"}, "object scale must be a number > 0"),               # a ufunc error
 ])
 def test_the_api_checks_types(changes, message):
@@ -94,8 +95,10 @@ def test_numpy_numbers_are_numbers_and_strings_and_bools_are_not(renderer):
 
     assert EnvironmentParams(ior=np.float32(1.3)).ior == np.float32(1.3)
     assert Light(ambient=np.float32(0.2)).check().ambient == np.float32(0.2)
+    assert Camera(fov=np.array(50.0)).fov == 50.0   # a 0-d array is a number
     for bad, message in (({"fov": "45"}, "camera fov must be a number"), ({"width": True}, "image width must be"),
-                         ({"eye": "0,1,1"}, "eye must be three finite numbers")):
+                         ({"eye": "0,1,1"}, "eye must be three finite numbers"),
+                         ({"eye": (True, 1, 1)}, "eye must be three finite numbers")):
         with pytest.raises(ParameterError, match=message):
             Camera(**bad)
     with pytest.raises(ParameterError, match="render of a list of Scenes takes no Scene fields"):
