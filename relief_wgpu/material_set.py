@@ -57,12 +57,13 @@ PACKED = "packed"   # classify()'s kind for a file that holds several maps
 _NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|\d+bits?|\d+bpc|lod\d*|png|jpg|jpeg|exr|tif|tiff)$")
 # The noise words that say nothing of which set a file is: resolutions, formats, bit depths, LODs
 # (a set's own number, Poly Haven's "brick_wall_001", tells two sets apart).
-_NOT_A_SET = re.compile(r"^(\d+k|\d+px|\d+x\d+|256|512|1024|2048|4096|8192|16384|\d+bits?|\d+bpc|lod\d*|png|jpg|"
+_NOT_A_SET = re.compile(r"^(\d+k|\d+px|\d+x\d+|64|128|256|512|1024|2048|4096|8192|16384|\d+bits?|\d+bpc|lod\d*|png|jpg|"
                         r"jpeg|exr|tif|tiff)$")
 # A word before a map word that makes it another map than ours: glTF's and Blender's
 # "specular_color", "emission_color", "clearcoat_normal", "sheen_roughness".
 _QUALIFIERS = {"specular", "sheen", "subsurface", "sss", "emission", "emissive", "clearcoat", "coat",
                "transmission", "iridescence", "anisotropy"}
+_QUALIFIED_KINDS = {"albedo", "normal", "roughness"}   # the maps those words qualify (a "coat_height" is a height)
 # Image formats seen in texture sets that are not read here: a map in one is said, not dropped.
 UNREAD_IMAGE_SUFFIXES = {".dds", ".ktx", ".ktx2", ".psd", ".jxl", ".avif", ".heic", ".basis", ".sbsar"}
 _TOML_KEYS = {*MAP_KINDS, "invert", "normal_convention"}
@@ -121,7 +122,9 @@ def classify(path: Path, base: tuple[str, ...] = (), qualifiers: bool = True) ->
             return None  # "_gl" after anything but a normal map's word
         convention = convention[0]
     last = _kind_at_end(words)
-    if last is None or (qualifiers and len(words) > last[1] and words[-last[1] - 1] in _QUALIFIERS):
+    qualified = qualifiers and last is not None and last[0] in _QUALIFIED_KINDS and len(words) > last[1] \
+        and words[-last[1] - 1] in _QUALIFIERS
+    if last is None or qualified:
         return None
     before = _kind_at_end(words[:-last[1]])
     if before is not None and before[0] != last[0] and {before[0], last[0]} <= _SURFACE_KINDS:
@@ -334,23 +337,29 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
                                 channels=channels, notes=tuple(notes), **chosen))
 
 
-def _set_name(path: Path) -> str:
-    """What a map file's name says of its set, its words run together: its name and number
-    ("brickwall001"), without resolution, format or LOD words, case and separators."""
-    return "".join(w for w in _tokens(path.stem)[:_map_words_start(path)] if not _NOT_A_SET.match(w))
+def _set_name(path: Path) -> tuple[str, ...]:
+    """What a map file's name says of its set: its name's and number's words ("brick", "wall",
+    "001"), without resolution, format or LOD words."""
+    return tuple(w for w in _tokens(path.stem)[:_map_words_start(path)] if not _NOT_A_SET.match(w))
+
+
+def _same_set(short: tuple[str, ...], long: tuple[str, ...]) -> bool:
+    """Whether two files' set names are one set's: the shorter's words begin the longer's
+    (Substance's "Mat_Mixed_AO" beside "Mat_BaseColor"), or they are one name apart from case
+    and separators ("BrickWall", "Brickwall")."""
+    return long[:len(short)] == short or "".join(long) == "".join(short)
 
 
 def _check_one_set(folder: Path, maps: list[Path]) -> None:
     """ParameterError when the map files are named after two sets ("bricks_diff" and
-    "stone_nor_gl", or brick_wall_001 and brick_wall_003, in one download folder): merged, the
-    render would be neither. A set's name may run on in some files (Substance's "Mat_Mixed_AO"
-    beside "Mat_BaseColor"): every name must begin with the shortest."""
-    sets: dict[str, list[str]] = {}
+    "stone_nor_gl", brick_wall_001 and brick_wall_003, rock_1 and rock_12, in one download
+    folder): merged, the render would be neither."""
+    sets: dict[tuple[str, ...], list[str]] = {}
     for path in maps:
         sets.setdefault(_set_name(path), []).append(path.name)
-    shortest = min(sets, key=len, default="")
-    if any(not name.startswith(shortest) for name in sets):
-        listed = "; ".join(f"{name or '(none)'}: {', '.join(files)}" for name, files in sets.items())
+    shortest = min(sets, key=len, default=())
+    if any(not _same_set(shortest, name) for name in sets):
+        listed = "; ".join(f"{'_'.join(name) or '(none)'}: {', '.join(files)}" for name, files in sets.items())
         raise ParameterError(f"material '{folder}' holds the maps of {len(sets)} sets ({listed}): give each set a "
                              "folder of its own, or name the files in a material .toml (docs/materials.md)")
 

@@ -285,6 +285,7 @@ def test_the_maps_of_two_sets_in_one_folder_are_refused(tmp_path):
     {"albedo": "fabric_sheen_diff.png", "height": "fabric_sheen_disp.png"},
     {"albedo": "Mat_BaseColor.png", "height": "Mat_Height.png", "ao": "Mat_Mixed_AO.png"},   # Substance's
     {"albedo": "BrickWall_albedo.png", "height": "Brickwall_height.png"},     # the same name, other case
+    {"height": "wool_coat_height.png"},                                         # alone: no set name to find
 ])
 def test_one_sets_names_read_as_one_set(tmp_path, names):
     found = find_material(write_set(tmp_path / "set", names))
@@ -294,6 +295,7 @@ def test_one_sets_names_read_as_one_set(tmp_path, names):
 @pytest.mark.parametrize("names", [
     {"albedo": "brick_wall_001_diff_1k.png", "height": "brick_wall_003_disp_1k.png"},   # Poly Haven's numbers
     {"albedo": "brick_wall_diff_1k.png", "height": "brick_floor_disp_1k.png"},
+    {"albedo": "rock_1_diff.png", "height": "rock_12_disp.png"},     # "rock1" began "rock12" as characters
 ])
 def test_two_sets_that_share_a_first_word_are_two_sets(tmp_path, names):
     """Only the first word was compared: brick_wall's albedo rendered with brick_floor's relief."""
