@@ -59,6 +59,9 @@ def test_render_writes_png_and_aux(tmp_path):
         (["--mesh", "grid", "--eye", "0,-0.9,1.1"], "the eye is below the plane"),
         (["--env-mode", "fresnel"], "--env-mode is about the environment map, and there is none"),   # ignored
         (["--roughness", "0.7"], "--roughness is about the environment map"),
+        (["--envmap", "sky", "--ior", "1.2"], "--ior changes nothing with --env-mode none"),   # the default mode
+        (["--envmap", "sky", "--env-mode", "fresnel", "--reflectivity", "0.5"], "--reflectivity changes nothing "
+                                                                                  "with --env-mode fresnel"),
         (["--eye=0.3,-0.8,0.9"], "the eye is below the plane (y = -0.8)"),   # an image of background alone
     ],
 )
