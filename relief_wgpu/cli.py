@@ -487,6 +487,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .techniques import REGISTRY
 
     names = technique_list(args.techniques, "--techniques", [t.name for t in REGISTRY])
+    if args.shadows != "none" and not any(get_technique(name).uses("shadows") for name in names):
+        raise ParameterError(f"--shadows changes none of {', '.join(names)}: leave it out, or compare techniques "
+                             "that trace self-shadows (the parallax and search families)")
     images.check_png_output(args.output)
     if args.eye is not None and not any(args.eye):
         raise ParameterError("--eye 0,0,0 is the point compare looks at: put the eye somewhere else")
