@@ -790,25 +790,49 @@ def _smoothing_groups(rows: np.ndarray) -> np.ndarray:
     return same[0] if same is not None else np.arange(len(rows))
 
 
-def _split_corners(tri: np.ndarray, classes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _split_corners(tri: np.ndarray, classes: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
     """(triangles, the old corner each new corner copies): a corner that triangles use with
     different ``classes`` (one per triangle corner) becomes one corner per class. Without such a
     corner, the corners and their order are kept."""
-    keys = np.c_[tri.ravel(), classes.ravel()]
-    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
-    return inverse.reshape(tri.shape), unique[:, 0]
+    classes = np.asarray(classes, bool)
+    if not classes.any():   # the usual mesh: nothing to split, and no sort of a million corners
+        return tri, np.arange(count)
+    unique, inverse = np.unique(tri.ravel() * 2 + classes.ravel(), return_inverse=True)
+    return inverse.reshape(tri.shape), unique // 2
 
 
-def _check_convex(where: str, polygon: np.ndarray) -> None:
-    """MeshError for a polygon a fan from its first corner would draw wrong: one whose fan
-    triangles do not all wind as the polygon does (its Newell normal): a concave or twisted one."""
-    normal = np.cross(polygon, np.roll(polygon, -1, axis=0)).sum(axis=0)   # Newell's
-    fan = np.cross(polygon[1:-1] - polygon[0], polygon[2:] - polygon[0])
-    scale = np.linalg.norm(normal) * np.linalg.norm(fan, axis=1)
-    if np.any(fan @ normal < -1e-9 * scale):
-        raise MeshError(f"{where}: this {len(polygon)}-sided face is not convex (or not flat), and it is drawn as "
-                        "a fan from its first corner, which would cover what it does not: split it into "
-                        "triangles or convex faces")
+def _back_faces(path: object, positions: np.ndarray, polygons: list[tuple[int, list[int], int]],
+                count: int) -> np.ndarray:
+    """Per triangle (``count`` of them), whether its face is the back of an earlier face over the
+    same ``v`` (the other way round). MeshError for a polygon that a fan from its first corner would
+    draw wrong: one whose fan triangles do not all wind as the polygon does (its Newell normal), a
+    concave or twisted one; checked per polygon size, as whole arrays (a mesh has ~10^5 faces)."""
+    normals = np.zeros((len(polygons), 3))
+    by_size: dict[int, list[int]] = {}
+    for k, (_, corners, _) in enumerate(polygons):
+        by_size.setdefault(len(corners), []).append(k)
+    for size, members in by_size.items():
+        polygon = positions[np.array([polygons[k][1] for k in members])]            # (P, size, 3)
+        with np.errstate(over="ignore", invalid="ignore"):
+            normal = np.cross(polygon, np.roll(polygon, -1, axis=1)).sum(axis=1)   # Newell's
+            normals[members] = normal
+            if size == 3:
+                continue
+            fan = np.cross(polygon[:, 1:-1] - polygon[:, :1], polygon[:, 2:] - polygon[:, :1])
+            # against the polygon's own size: a point on an edge makes a sliver whose direction is noise
+            bad = np.einsum("pkj,pj->pk", fan, normal) < -1e-6 * np.einsum("pj,pj->p", normal, normal)[:, None]
+        if bad.any():
+            line = polygons[members[int(np.flatnonzero(bad.any(axis=1))[0])]][0]
+            raise MeshError(f"{path}:{line}: this {size}-sided face is not convex (or not flat), and it is drawn as "
+                            "a fan from its first corner, which would cover what it does not: split it into "
+                            "triangles or convex faces")
+    backs = np.zeros(count, bool)
+    seen: dict[tuple[int, ...], int] = {}
+    for k, (_, corners, start) in enumerate(polygons):
+        first = seen.setdefault(tuple(sorted(corners)), k)
+        if first != k and normals[k] @ normals[first] < 0:
+            backs[start:start + len(corners) - 2] = True
+    return backs
 
 
 def _check_winding(path: object, tri: np.ndarray, face_n: np.ndarray, normals: np.ndarray, given: np.ndarray,
@@ -845,10 +869,11 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
 
     Vertices are de-duplicated per unique (v, vt, vn, smoothing group).
     Corners without a normal (or whose normal has zero length) get the
-    area-weighted average of the normals of the faces around their position
-    (however many ``v`` lines give it) in their smoothing group (all faces
-    before any ``s``) and facing their way (a card drawn both ways round keeps
-    two sides), or their face's own normal under ``s off`` / ``s 0``; a corner
+    area-weighted average of the normals of the faces around their vertex
+    (their ``v``: a position written twice is a hard edge) in their smoothing
+    group (all faces before any ``s``) and on their side (a card drawn both
+    ways round keeps two), or their face's own normal under ``s off`` /
+    ``s 0``; a corner
     that triangles with mirrored uvs share is split, one tangent frame each; corners without a texture
     coordinate get uv (0, 0), so their tangents fall back to an arbitrary
     perpendicular.  Faces whose winding runs against their own ``vn``
@@ -876,6 +901,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     corners: list[tuple[int, int, int, int]] = []   # (v, vt, vn, smoothing group)
     triangles: list[tuple[int, int, int]] = []
     triangle_lines: list[int] = []
+    polygons: list[tuple[int, list[int], int]] = []   # (line, its v indices, its first triangle)
     groups: dict[str, int] = {}
     group = 1   # before any `s`, every face smooths with its neighbours; `s off` faces: -(face + 1)
 
@@ -924,8 +950,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
                     corner_ids[key] = len(corners)
                     corners.append(key)
                 face.append(corner_ids[key])
-            if len(face) > 3:
-                _check_convex(where, np.array([verts[corners[c][0]] for c in face]))
+            polygons.append((lineno, [corners[c][0] for c in face], len(triangles)))
             for k in range(1, len(face) - 1):
                 triangles.append((face[0], face[k], face[k + 1]))
                 triangle_lines.append(lineno)
@@ -936,26 +961,21 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     key_arr = np.array(corners, dtype=np.intp)
     tri = np.array(triangles, dtype=np.intp)
     pos_all = np.array(verts, dtype=np.float64)
+    backs = _back_faces(path, pos_all, polygons, len(tri))
 
     pos_tri = key_arr[:, 0][tri]
     p0, p1, p2 = pos_all[pos_tri[:, 0]], pos_all[pos_tri[:, 1]], pos_all[pos_tri[:, 2]]
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is caught as non-finite normals below
         face_n = np.cross(p1 - p0, p2 - p0)  # length = 2 * area: area weighting
-    # Smooth normals are accumulated per place and smoothing group, not per corner or `v` line
-    # (corners split by their uv, or positions written twice, share one normal), and per side: a
-    # card drawn both ways round has faces that would cancel, so those facing more than 120
-    # degrees away from a place's first face are a group of their own.
-    smoothing = _smoothing_groups(np.c_[pos_all[key_arr[:, 0]], key_arr[:, 3]])
-    first = np.full(int(smoothing.max()) + 1, len(tri))
-    np.minimum.at(first, smoothing[tri].ravel(), np.repeat(np.arange(len(tri)), 3))   # each place's first face
-    with np.errstate(over="ignore", invalid="ignore"):
-        unit = face_n / np.linalg.norm(face_n, axis=1, keepdims=True)
-        backs = np.einsum("tj,tkj->tk", unit, unit[first[smoothing[tri]]]) < -0.5
-    tri, source = _split_corners(tri, backs)
+    # Smooth normals are accumulated per `v` and smoothing group, not per corner (corners split by
+    # their uv share one normal; positions written twice are OBJ's hard edge), and per side: the
+    # back of a card drawn both ways round (a face over the same v as an earlier one, facing the
+    # other way) is a group of its own, or the two sides' normals would cancel.
+    tri, source = _split_corners(tri, np.repeat(backs[:, None], 3, axis=1), len(key_arr))
     key_arr, positions = key_arr[source], pos_all[key_arr[source, 0]]
     side = np.zeros(len(source))
-    side[tri.ravel()] = backs.ravel()
-    smoothing = _smoothing_groups(np.c_[positions, key_arr[:, 3], side])
+    side[tri.ravel()] = np.repeat(backs, 3)
+    smoothing = _smoothing_groups(np.c_[key_arr[:, [0, 3]], side])
     smooth_tri = smoothing[tri]
     smooth = sum(_scatter_add(smooth_tri[:, k], face_n, int(smoothing.max()) + 1) for k in range(3))
     normals = smooth[smoothing]
@@ -987,7 +1007,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     # Blender's mirror modifier) has no one tangent: their dP/du cancel. Split, as MikkTSpace does.
     u0, u1, u2 = uvs[tri[:, 0]], uvs[tri[:, 1]], uvs[tri[:, 2]]
     mirrored = ((u1 - u0)[:, 0] * (u2 - u0)[:, 1] - (u2 - u0)[:, 0] * (u1 - u0)[:, 1] < 0)[:, None].repeat(3, 1)
-    tri, source = _split_corners(tri, mirrored)
+    tri, source = _split_corners(tri, mirrored, len(positions))
     positions, normals, uvs = positions[source], normals[source], uvs[source]
 
     try:

@@ -715,17 +715,37 @@ def test_a_card_drawn_both_ways_round_keeps_each_side_s_normal(tmp_path):
         assert np.allclose(mesh.normals[triangle], (0.0, 0.0, facing))
 
 
-def test_a_position_written_twice_is_smoothed_as_one(tmp_path):
-    """Smoothing grouped corners by their v line: a sphere written a triangle at a time (each its
-    own three v lines) came out faceted."""
+def test_a_position_written_twice_is_a_hard_edge_and_face_order_does_not_matter(tmp_path):
+    """OBJ's vertices are its v lines: a pyramid written a triangle at a time (each its own copies
+    of its corners, as an edge-split export writes them) keeps each face's own normal; a cone's
+    apex is one smooth normal whatever the order its faces are listed in."""
     top, ring = (0.0, 1.0, 0.0), [(np.cos(a), 0.0, np.sin(a)) for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
     lines, faces = [], []
-    for k in range(6):   # a pyramid, each triangle with its own copies of its corners
+    for k in range(6):
         for corner in (top, ring[(k + 1) % 6], ring[k]):
             lines.append("v {} {} {}".format(*corner))
         faces.append(f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}")
     path = tmp_path / "apart.obj"
     path.write_text("\n".join(lines + faces) + "\n")
     mesh = load_obj(path)
-    apex = np.flatnonzero(np.all(np.isclose(mesh.positions, top), axis=1))
-    assert len(apex) == 6 and np.allclose(mesh.normals[apex], (0.0, 1.0, 0.0), atol=1e-6)
+    for triangle in mesh.indices:   # flat: the three corners of each face share its normal
+        assert np.allclose(mesh.normals[triangle], mesh.normals[triangle[0]])
+    shared = ["v 0 3 0", *("v {} 0 {}".format(*corner[::2]) for corner in ring)]
+    sides = [f"f 1 {(k + 1) % 6 + 2} {k + 2}" for k in range(6)]
+    for order in (sides, sides[3:] + sides[:3]):   # a tall cone: its faces more than 120 degrees apart
+        path.write_text("\n".join(shared + order) + "\n")
+        cone = load_obj(path)
+        apex = np.flatnonzero(np.isclose(cone.positions[:, 1], 3.0))
+        assert len(apex) == 1 and np.allclose(cone.normals[apex[0]], (0.0, 1.0, 0.0), atol=1e-6)
+
+
+def test_a_point_on_a_polygons_edge_is_no_concavity(tmp_path):
+    """A rectangle with a point on its first edge, written at float precision: its sliver of a
+    fan triangle has a direction made of rounding, and 9 in 20 such faces were refused."""
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        rotation = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        corners = np.array([[0, 0, 0], [0.3, 0, 0], [1, 0, 0], [1, 0, 0.7], [0, 0, 0.7]]) @ rotation.T
+        path = tmp_path / "edge.obj"
+        path.write_text("".join("v {!r} {!r} {!r}\n".format(*map(float, c)) for c in corners) + "f 1 2 3 4 5\n")
+        assert load_obj(path).indices.shape == (3, 3)
