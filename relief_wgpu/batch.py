@@ -243,8 +243,9 @@ def load_job(path: str | Path) -> Job:
         for key in table:
             users = [t.name for t in REGISTRY if t.uses(key, **context)]
             if key in (*PARAMETERS, "shadows") and not set(users) & set(techniques):
-                raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it (it is a parameter of "
-                                                             f"{', '.join(users)}): remove it or add one of those")
+                used_by = (f"it is a parameter of {', '.join(users)}): remove it or add one of those" if users else
+                           f"on a {context['mesh']}, no technique uses it): remove it")
+                raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it ({used_by}")
         fields = {k: os.path.expanduser(v) if k in SCENE_FILES else v
                   for k, v in table.items() if k not in ("name", "fov", "near", "far", "light")}
         if "light" in table:

@@ -132,8 +132,9 @@ def add_scene_options(parser: argparse.ArgumentParser, techniques: str = "one of
     for name, p in PARAMETERS.items():
         kind = int if p.integer else float
         own = ", ".join(f"{t.name} {t.defaults[name]:g}" for t in REGISTRY if name in t.defaults)
+        default = p.automatic or f"{p.default:g}"   # the footprint grid: 256 is its cap, not what it draws
         parser.add_argument("--" + name.replace("_", "-"), type=kind,
-                            help=f"{p.help} (default {p.default:g}{'; ' + own if own else ''})")
+                            help=f"{p.help} (default {default}{'; ' + own if own else ''})")
     parser.add_argument("--shadows", default="none", choices=SHADOW_MODES, help="self-shadowing")
     parser.add_argument("--eye", type=_vector, default=cam.eye, help="camera position x,y,z")
     parser.add_argument("--target", type=_vector, default=cam.target, help="point looked at x,y,z")
@@ -297,7 +298,8 @@ def cmd_shaders(args: argparse.Namespace) -> int:
     if not args.check:
         raise ParameterError("say what to do: `relief-wgpu shaders --check [--compiler naga|glslang|both]`")
     gpu = get_gpu(args.adapter)
-    compilers = shaders.COMPILERS if args.compiler == "both" else (shaders.check_compiler(args.compiler),)
+    compilers = shaders.COMPILERS if args.compiler == "both" else \
+        (shaders.check_compiler(args.compiler) if args.compiler else shaders.default_compiler(),)
     root = shaders.glsl_root()
     failures = 0
     for compiler in compilers:
@@ -802,7 +804,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("shaders", help="compile every shader")
     p.add_argument("--check", action="store_true", help="compile and report one line per shader")
-    p.add_argument("--compiler", default="naga", choices=("naga", "glslang", "both"))
+    p.add_argument("--compiler", choices=("naga", "glslang", "both"),
+                   help="default: RELIEF_WGPU_COMPILER, else naga, as for every command")
     p.add_argument("--adapter", help="adapter name substring")
     p.set_defaults(func=cmd_shaders)
 
@@ -816,7 +819,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_device_options(p)
     p.set_defaults(func=cmd_accuracy)
 
-    p = sub.add_parser("precompute", help="build the cone and max-mip maps of a height map into the cache")
+    p = sub.add_parser("precompute", help="build a height map's cone, max-mip and relaxed cone maps (and, untiled, "
+                                          "its distance map) into the cache")
     source = p.add_mutually_exclusive_group()
     source.add_argument("--height", help="height map image")
     source.add_argument("--pattern", help="procedural pattern name (default bricks)")

@@ -113,8 +113,12 @@ class MapCache:
         try:
             with np.load(path, allow_pickle=False) as stored:
                 arrays = {name: stored[name] for name in stored.files}
-            if str(arrays.pop("key", "")) != path.name:   # a file copied over another entry's
-                raise ValueError("it does not name itself as this entry (another's, or an older version's)")
+            if "key" not in arrays:   # an older version's entry: rebuilt without a word
+                with contextlib.suppress(OSError):
+                    path.unlink(missing_ok=True)
+                return None
+            if str(arrays.pop("key")) != path.name:   # a file copied over another entry's
+                raise ValueError("it names itself as another entry")
             for name, shape in shapes.items():
                 if name not in arrays or (shape is not None and arrays[name].shape != shape):
                     raise ValueError(f"{name} is missing or of the wrong shape")

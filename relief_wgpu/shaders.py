@@ -362,10 +362,14 @@ def spirv(source: Source) -> bytes:
             "glslangValidator not found: install it (`sudo apt-get install glslang-tools`) or use --compiler naga"
         )
     if cached.is_file():
-        code = _unsealed(cached, cached.read_bytes())
+        entry = cached.read_bytes()
+        code = _unsealed(cached, entry)
         if code is not None:
             return code
-        discard_spirv(source, "its checksum does not match")
+        if _unsealed(cached, _seal(cached, entry)) is None:   # not even SPIR-V: say so
+            discard_spirv(source, "not SPIR-V")
+        # else SPIR-V without this entry's checksum: an older version's entry (or one altered or
+        # copied here), rebuilt without a warning each upgrade would print for every shader
     code, output = _glslang(source)
     if code is None:
         raise glslang_error(source, output)

@@ -139,10 +139,13 @@ def test_a_damaged_spirv_cache_entry_is_rebuilt(gpu, capsys):
     cached = shaders._spirv_path(source)
     assert cached.is_file()
     good = cached.read_bytes()
-    for damage in (good[:-8], b"\x03\x02\x23\x07" + bytes(len(good) - 4)):  # truncated; a zeroed body
+    # truncated, a zeroed body (rebuilt quietly: SPIR-V without its checksum may be an older
+    # version's entry), not SPIR-V at all (said)
+    for damage, said in ((good[:-8], False), (b"\x03\x02\x23\x07" + bytes(len(good) - 4), False),
+                         (b"not spir-v" * 8, True)):
         cached.write_bytes(damage)
         shaders.create_module(gpu.device, source, "glslang")
-        assert "damaged SPIR-V cache entry" in capsys.readouterr().err
+        assert ("damaged SPIR-V cache entry" in capsys.readouterr().err) == said
         assert cached.read_bytes() == good
 
 
@@ -163,13 +166,13 @@ def test_an_altered_or_swapped_spirv_entry_is_rebuilt_and_a_read_only_cache_only
     paths[0].write_bytes(bytes(altered))
     paths[1].write_bytes(good[0])        # another entry's file
     for source, path, code in zip(sources, paths, good, strict=True):
-        assert shaders.spirv(source) == code[:-32]
-        assert "damaged SPIR-V cache entry" in capsys.readouterr().err and path.read_bytes() == code
+        assert shaders.spirv(source) == code[:-32] and path.read_bytes() == code   # rebuilt (quietly: valid SPIR-V,
+    capsys.readouterr()                                                             # perhaps an older version's)
 
     def read_only(self, missing_ok=False):
         raise OSError(30, "Read-only file system")
 
-    paths[0].write_bytes(good[1])
+    paths[0].write_bytes(b"garbage!" * 8)
     monkeypatch.setattr(Path, "unlink", read_only)
     monkeypatch.setattr(Path, "write_bytes", lambda self, data: read_only(self))
     assert shaders.spirv(sources[0]) == good[0][:-32]   # built in memory
@@ -188,7 +191,8 @@ def test_a_map_cache_entry_copied_over_another_is_rebuilt_and_a_read_only_cache_
     first.write_bytes(second.read_bytes())   # of the same shape: it passed every check
     fresh = MapCache(gpu, tmp_path)
     fresh.cones(heights[0], textures[0], False)
-    assert fresh.built == 1 and "another's" in capsys.readouterr().err and first.read_bytes() == good
+    assert fresh.built == 1 and "names itself as another entry" in capsys.readouterr().err
+    assert first.read_bytes() == good
     first.write_bytes(good[:100])
 
     def read_only(self, missing_ok=False):
