@@ -177,7 +177,11 @@ def resolve_conditionals(tokens: list[Token]) -> list[Token]:
         if token.kind != "pp":
             if live():
                 # the program's version, not the one the dialect compiles it as (450)
-                out.append(token.becomes(str(version), "num") if token.text == "__VERSION__" else token)
+                if token.text == "__VERSION__":
+                    token = token.becomes(str(version), "num")
+                elif token.text == "__LINE__":   # the program's line (as #line sets it), not the dialect's
+                    token = token.becomes(str(token.line + line_offset), "num")
+                out.append(token)
             continue
         match = _DIRECTIVE.match(token.text)
         word, rest = (match.group(1), match.group(2)) if match else ("", "")

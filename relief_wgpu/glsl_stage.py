@@ -467,8 +467,11 @@ class Stage:
                                                    f"sampler {sampler_name(pname)}"))
             else:
                 params.extend(self._code(part, {}))
-                names = [t.text for t in part[:next((k for k, t in enumerate(part) if t.text == "["), len(part))]
-                         if t.kind == "id"]
+                depth, names = 0, []
+                for t in part:   # the identifiers outside [...]: qualifiers, type, name
+                    depth += (t.text == "[") - (t.text == "]")
+                    if t.kind == "id" and depth == 0:
+                        names.append(t.text)
                 if len(names) > 1:   # (qualifiers, type, name): a parameter named as a sampler hides it
                     local.pop(names[-1], None)
             if n < len(parameter_parts) - 1:
@@ -482,34 +485,48 @@ class Stage:
     def _sampler_uses(self, tokens: list[Token], samplers: dict[str, str]) -> set[int]:
         """The indices of ``tokens`` that name one of ``samplers``: not a member (``s.tex``), and not
         where a variable, parameter or struct member of the same name declared in an enclosing
-        block hides it (``float tex = 0.5;``, ``float f(float tex)``), as GLSL's scopes have it."""
+        block hides it (``float tex = 0.5;``, ``float a, tex;``, ``float[2] tex``, ``float f(float
+        tex)``, ``for (int tex = 0; ...)``), as GLSL's scopes have it."""
         def is_type(text: str) -> bool:
             return basic(text) is not None or text in self.structs or text in ("void", "struct")
 
+        def declares(i: int) -> bool:   # tokens[i] is a name declared by the type before it
+            before = tokens[i - 1] if i else None
+            if before is not None and before.text == "]":   # float[2] tex
+                opening = next((k for k in range(i - 2, -1, -1) if tokens[k].text == "["), 0)
+                before = tokens[opening - 1] if opening else None
+            return before is not None and before.kind == "id" and is_type(before.text)
+
         scopes: list[set[str]] = [set()]
-        parameters: set[str] = set()   # of a function header: in scope from its body's {
-        parens = 0
+        pending: set[str] = set()   # a function header's parameters, a for's declarations: in its body's scope
+        openers: list[str] = []     # what each open ( follows
+        declaring = False           # inside a declaration statement: a name after a comma is declared too
         uses = set()
         for i, t in enumerate(tokens):
             previous = tokens[i - 1] if i else None
             if t.text == "(":
-                parens += 1
+                openers.append(previous.text if previous is not None else "")
             elif t.text == ")":
-                parens -= 1
+                openers = openers[:-1]
             elif t.text == "{":
-                scopes.append(parameters)
-                parameters = set()
+                scopes.append(pending)
+                pending, declaring = set(), False
             elif t.text == "}" and len(scopes) > 1:
                 scopes.pop()
-            elif t.text == ";" and not parens:
-                parameters = set()   # a prototype's
+            elif t.text == ";" and not openers:
+                pending, declaring = (set() if len(scopes) == 1 else pending), False
             elif t.kind == "id" and t.text in samplers:
                 if previous is not None and previous.text == ".":
                     continue
-                if previous is not None and previous.kind == "id" and is_type(previous.text):
-                    (parameters if parens and len(scopes) == 1 else scopes[-1]).add(t.text)
-                elif not any(t.text in scope for scope in scopes):
+                comma_listed = declaring and not openers and previous is not None and previous.text == ","
+                if declares(i) or comma_listed:
+                    in_header = bool(openers) and (len(scopes) == 1 or "for" in openers)
+                    (pending if in_header else scopes[-1]).add(t.text)
+                    declaring = declaring or not openers
+                elif not any(t.text in scope for scope in scopes) and not ("for" in openers and t.text in pending):
                     uses.add(i)
+            elif t.kind == "id" and declares(i) and not openers:
+                declaring = True
         return uses
 
     def _code(self, tokens: list[Token], samplers: dict[str, str]) -> list[Token]:

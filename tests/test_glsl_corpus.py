@@ -253,6 +253,7 @@ def test_a_struct_whose_first_member_is_a_struct_takes_its_table_by_its_own_memb
 
 def test_a_sampler_name_hidden_by_a_member_a_parameter_or_a_local_is_theirs(gpu):
     assert_close(draw(gpu, "sampler_names_hidden.frag", size=8), np.array([64, 128, 128, 255]))
+    assert_close(draw(gpu, "sampler_names_hidden_more.frag", size=8), np.array([128, 128, 191, 255]))
 
 
 def test_gl_fragdata_const_arrays_and_out_parameters(gpu):
