@@ -461,7 +461,11 @@ def cmd_view(args: argparse.Namespace) -> int:
 
     from . import viewer
     from .renderer import Renderer
+    from .techniques import DEFAULT_TECHNIQUE
 
+    if args.compare and args.technique is not None:   # A of the split is --compare's first: -t would be dropped
+        raise ParameterError("--compare A,B names both techniques of the split view: leave out -t/--technique")
+    args.technique = args.technique or DEFAULT_TECHNIQUE
     scene = scene_from_args(args)
     keys = viewer.scripted_keys(args.keys)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
@@ -742,6 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
     keys = "\n".join(f"  {k:<8} {v}" for k, v in KEYS.items())
     p = sub.add_parser("view", help="an interactive window (glfw); h lists the keys", epilog=f"keys:\n{keys}")
     add_scene_options(p)
+    p.set_defaults(technique=None)   # given or not: --compare refuses it (cmd_view)
     p.add_argument("--frames", type=_count, help="draw this many frames, then exit")
     p.add_argument("--screenshot", help="write the last frame to this PNG (alone: the first frame, then exit)")
     p.add_argument("--screenshot-dir", default=".", help="where the p key writes its screenshots")

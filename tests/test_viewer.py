@@ -383,3 +383,9 @@ def test_r_resets_what_every_key_and_drag_changes(renderer):
     viewer.on_key("r")
     assert (renderer.compiler, viewer.divider, viewer.error_mode, viewer.heat_mode) == (compiler, 0.5, False, False)
     assert viewer.scene == viewer.initial
+
+
+def test_a_technique_beside_compare_is_refused(display):
+    """view -t cone --compare relief,texture drew relief and texture: -t was dropped silently."""
+    run = view(["-t", "cone", "--compare", "relief,texture", "--frames", "1", "--size", "32", "--no-panel"], display)
+    assert run.returncode == 2 and "--compare A,B names both techniques" in run.stderr
