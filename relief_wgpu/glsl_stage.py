@@ -329,6 +329,10 @@ class Stage:
         qualifier = interpolation[0] if interpolation else ""
         aux = [q.text for q in decl.qualifiers if q.text in ("centroid", "sample")]
         type_name = self._type_name(decl.type)
+        if type_name in self.structs:   # glslang's own words were "overlapping use of location"
+            raise ShaderError(f"{decl.type.where()}: a varying of the struct type {type_name} is not supported (naga "
+                              "passes scalars, vectors and matrices between the stages): make its members varyings "
+                              "of their own, or an interface block (out Name { ... } instance;)")
         out = []
         for part in decl.declarators:
             name, array, _ = declarator(part)

@@ -274,3 +274,15 @@ def test_what_only_nagas_front_end_lacks_says_to_use_glslang(gpu):
     with pytest.raises(ShaderError) as refused:   # a real mistake: no such hint
         run_program(None, "void main() { gl_FragColor = vec4(nope); }\n", compiler="naga", gpu=gpu)
     assert "glslang compiles" not in str(refused.value)
+
+
+def test_a_struct_varying_is_refused_in_words_of_its_own(gpu):
+    """glslang said "'location' : overlapping use of location 1", on a line with no location."""
+    from relief_wgpu.errors import ShaderError
+    from relief_wgpu.program import run_program
+
+    vertex = "struct V { vec2 uv; float k; };\nout V vo;\nvoid main() { vo.k = 0.5; gl_Position = vec4(0.0); }\n"
+    fragment = "struct V { vec2 uv; float k; };\nin V vo;\nout vec4 c;\nvoid main() { c = vec4(vo.k); }\n"
+    for compiler in ("naga", "glslang"):
+        with pytest.raises(ShaderError, match=r"a varying of the struct type V is not supported .* interface block"):
+            run_program(vertex, fragment, compiler=compiler, gpu=gpu)

@@ -205,16 +205,15 @@ def test_a_map_cache_entry_copied_over_another_is_rebuilt_and_a_read_only_cache_
 
 
 def test_spirv_that_naga_refuses_is_not_called_a_damaged_cache_entry(gpu, capsys):
-    """glslang takes a struct varying and naga's SPIR-V reader does not: the program's fault, whose
-    cached SPIR-V is fine, however many times it is run."""
+    """glslang takes gl_PrimitiveID and naga's SPIR-V reader does not (a device feature): the
+    program's fault, whose cached SPIR-V is fine, however many times it is run."""
     from relief_wgpu.errors import ShaderError
     from relief_wgpu.program import run_program
 
-    vertex = "struct S { float a; };\nout S s;\nvoid main() { s.a = 0.5; gl_Position = vec4(0.0); }\n"
-    fragment = "struct S { float a; };\nin S s;\nout vec4 c;\nvoid main() { c = vec4(s.a); }\n"
+    fragment = "out vec4 c;\nvoid main() { c = vec4(float(gl_PrimitiveID)); }\n"
     for _ in range(2):
         with pytest.raises(ShaderError, match="naga rejected glslang's SPIR-V"):
-            run_program(vertex, fragment, compiler="glslang", gpu=gpu)
+            run_program(None, fragment, compiler="glslang", gpu=gpu)
         assert "damaged" not in capsys.readouterr().err
 
 
