@@ -149,15 +149,42 @@ def declarator(tokens: list[Token]) -> tuple[Token, list[Token] | None, list[Tok
 
 
 def constant_value(tokens: list[Token], name: Token, structs: set[str]) -> object:
-    """The numbers of a uniform's initialiser: a number, true/false, or constructors of them."""
+    """The numbers of a uniform's initialiser: a number (or arithmetic of numbers), true/false, or
+    constructors of them."""
     text = " ".join(t.text for t in tokens)
     position = 0
 
     def fail() -> ShaderError:
-        return ShaderError(f"{name.where()}: the initialiser of uniform {name.text!r} ({text}) must be numbers, "
-                           "true/false or constructors of them (vec3(1.0, 0.5, 0.0))")
+        return ShaderError(f"{name.where()}: the initialiser of uniform {name.text!r} ({text}) must be numbers "
+                           "(1.0 / 4.0 too), true/false or constructors of them (vec3(1.0, 0.5, 0.0))")
 
     def parse() -> object:
+        """A sum of products of numbers (1.0 / 4.0), or one constructor: what a GLSL constant
+        expression of literals is; arithmetic on constructors is not taken."""
+        nonlocal position
+        value = product()
+        while position < len(tokens) and tokens[position].text in ("+", "-"):
+            op = tokens[position].text
+            position += 1
+            right = product()
+            if not (isinstance(value, float) and isinstance(right, float)):
+                raise fail()
+            value = value + right if op == "+" else value - right
+        return value
+
+    def product() -> object:
+        nonlocal position
+        value = term()
+        while position < len(tokens) and tokens[position].text in ("*", "/"):
+            op = tokens[position].text
+            position += 1
+            right = term()
+            if not (isinstance(value, float) and isinstance(right, float)) or (op == "/" and right == 0.0):
+                raise fail()
+            value = value * right if op == "*" else value / right
+        return value
+
+    def term() -> object:
         nonlocal position
         if position >= len(tokens):
             raise fail()
@@ -177,6 +204,14 @@ def constant_value(tokens: list[Token], name: Token, structs: set[str]) -> objec
         if t.text in ("true", "false"):
             position += 1
             return 1.0 if t.text == "true" else 0.0
+        if t.text == "(":   # a parenthesised expression
+            close = matching(tokens, position)
+            position += 1
+            value = parse()
+            if position != close or not isinstance(value, float):
+                raise fail()
+            position = close + 1
+            return sign * value
         if t.kind == "id" and position + 1 < len(tokens) and tokens[position + 1].text in ("(", "["):
             constructor = DOUBLE_TYPES.get(t.text, t.text)
             if basic(constructor) is None and constructor not in structs:

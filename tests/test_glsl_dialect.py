@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from relief_wgpu import RenderResult
+from relief_wgpu import Camera, RenderResult
 from relief_wgpu.cli import main
 from relief_wgpu.errors import ImageError, ParameterError, ShaderError
 from relief_wgpu.glsl_dialect import translate
@@ -286,3 +286,13 @@ def test_a_struct_varying_is_refused_in_words_of_its_own(gpu):
     for compiler in ("naga", "glslang"):
         with pytest.raises(ShaderError, match=r"a varying of the struct type V is not supported .* interface block"):
             run_program(vertex, fragment, compiler=compiler, gpu=gpu)
+
+
+def test_a_uniform_initialiser_may_be_arithmetic_of_numbers(gpu):
+    """`uniform float a = 1.0/4.0;` is a constant expression GL takes; it was refused."""
+    from relief_wgpu.program import run_program
+
+    fragment = ("uniform float a = 1.0/4.0;\nuniform vec3 b = vec3(0.5 * 2.0, (1.0 + 1.0) / 4.0, 1.0 - 0.75);\n"
+                "void main() { gl_FragColor = vec4(a, b); }\n")
+    pixel = run_program(None, fragment, camera=Camera(width=4, height=4), gpu=gpu).color[2, 2]
+    assert np.abs(pixel.astype(int) - [64, 255, 128, 64]).max() <= 1
