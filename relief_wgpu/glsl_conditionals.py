@@ -15,6 +15,7 @@ toward zero, ``010`` octal.
 from __future__ import annotations
 
 import itertools
+import operator
 import re
 
 from .errors import ShaderError
@@ -45,6 +46,11 @@ _BINARY = [("||",), ("&&",), ("|",), ("^",), ("&",), ("==", "!="), ("<", ">", "<
            ("+", "-"), ("*", "/", "%")]
 
 
+_OPERATORS = {"|": operator.or_, "^": operator.xor, "&": operator.and_, "<<": operator.lshift, ">>": operator.rshift,
+              "+": operator.add, "-": operator.sub, "*": operator.mul, "==": operator.eq, "!=": operator.ne,
+              "<": operator.lt, ">": operator.gt, "<=": operator.le, ">=": operator.ge}
+
+
 def _apply(op: str, a: int, b: int) -> int:
     """C's value of ``a op b`` on integers: logical results 0 or 1, division toward zero."""
     if op in ("/", "%"):
@@ -52,11 +58,9 @@ def _apply(op: str, a: int, b: int) -> int:
             raise ZeroDivisionError("division by zero")
         quotient = abs(a) // abs(b) * (1 if (a < 0) == (b < 0) else -1)
         return quotient if op == "/" else a - quotient * b
-    return {"||": lambda: int(bool(a) or bool(b)), "&&": lambda: int(bool(a) and bool(b)),
-            "|": lambda: a | b, "^": lambda: a ^ b, "&": lambda: a & b, "==": lambda: int(a == b),
-            "!=": lambda: int(a != b), "<": lambda: int(a < b), ">": lambda: int(a > b),
-            "<=": lambda: int(a <= b), ">=": lambda: int(a >= b), "<<": lambda: a << b, ">>": lambda: a >> b,
-            "+": lambda: a + b, "-": lambda: a - b, "*": lambda: a * b}[op]()
+    if op in ("||", "&&"):
+        return int(bool(a) or bool(b)) if op == "||" else int(bool(a) and bool(b))
+    return int(_OPERATORS[op](a, b))
 
 
 def _parse(items: list[int | str], pos: int, level: int = 0) -> tuple[int, int]:

@@ -3,6 +3,7 @@ declarations taken apart into qualifiers, type and declarators; uniform initiali
 
 from __future__ import annotations
 
+import operator
 import re
 from dataclasses import dataclass
 
@@ -148,6 +149,10 @@ def declarator(tokens: list[Token]) -> tuple[Token, list[Token] | None, list[Tok
     return name, array, init
 
 
+# The arithmetic a uniform's initialiser may hold, loosest-binding first.
+ARITHMETIC = ({"+": operator.add, "-": operator.sub}, {"*": operator.mul, "/": operator.truediv})
+
+
 def constant_value(tokens: list[Token], name: Token, structs: set[str]) -> object:
     """The numbers of a uniform's initialiser: a number (or arithmetic of numbers), true/false, or
     constructors of them."""
@@ -158,30 +163,20 @@ def constant_value(tokens: list[Token], name: Token, structs: set[str]) -> objec
         return ShaderError(f"{name.where()}: the initialiser of uniform {name.text!r} ({text}) must be numbers "
                            "(1.0 / 4.0 too), true/false or constructors of them (vec3(1.0, 0.5, 0.0))")
 
-    def parse() -> object:
-        """A sum of products of numbers (1.0 / 4.0), or one constructor: what a GLSL constant
+    def parse(level: int = 0) -> object:
+        """Sums of products of numbers (1.0 / 4.0), or one constructor: what a GLSL constant
         expression of literals is; arithmetic on constructors is not taken."""
         nonlocal position
-        value = product()
-        while position < len(tokens) and tokens[position].text in ("+", "-"):
-            op = tokens[position].text
+        if level == len(ARITHMETIC):
+            return term()
+        value = parse(level + 1)
+        while position < len(tokens) and tokens[position].text in ARITHMETIC[level]:
+            apply = ARITHMETIC[level][tokens[position].text]
             position += 1
-            right = product()
-            if not (isinstance(value, float) and isinstance(right, float)):
+            right = parse(level + 1)
+            if not (isinstance(value, float) and isinstance(right, float)) or (apply is operator.truediv and not right):
                 raise fail()
-            value = value + right if op == "+" else value - right
-        return value
-
-    def product() -> object:
-        nonlocal position
-        value = term()
-        while position < len(tokens) and tokens[position].text in ("*", "/"):
-            op = tokens[position].text
-            position += 1
-            right = term()
-            if not (isinstance(value, float) and isinstance(right, float)) or (op == "/" and right == 0.0):
-                raise fail()
-            value = value * right if op == "*" else value / right
+            value = apply(value, right)
         return value
 
     def term() -> object:

@@ -790,15 +790,16 @@ def _smoothing_groups(rows: np.ndarray) -> np.ndarray:
     return same[0] if same is not None else np.arange(len(rows))
 
 
-def _split_corners(tri: np.ndarray, classes: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """(triangles, the old corner each new corner copies): a corner that triangles use with
-    different ``classes`` (one per triangle corner) becomes one corner per class. Without such a
-    corner, the corners and their order are kept."""
+def _split_corners(tri: np.ndarray, classes: np.ndarray,
+                   count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(triangles, the old corner each new corner copies, each new corner's class): a corner that
+    triangles use with both ``classes`` (a bool per triangle corner) becomes one corner per class.
+    Without such a corner, the ``count`` corners and their order are kept."""
     classes = np.asarray(classes, bool)
     if not classes.any():   # the usual mesh: nothing to split, and no sort of a million corners
-        return tri, np.arange(count)
+        return tri, np.arange(count), np.zeros(count, bool)
     unique, inverse = np.unique(tri.ravel() * 2 + classes.ravel(), return_inverse=True)
-    return inverse.reshape(tri.shape), unique // 2
+    return inverse.reshape(tri.shape), unique // 2, unique % 2 == 1
 
 
 def _back_faces(path: object, positions: np.ndarray, polygons: list[tuple[int, list[int], int]],
@@ -862,10 +863,10 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     back from the last element defined before that line.  An index must
     refer to an element defined earlier in the file.  Convex polygons are
     fan-triangulated keeping the file's counter-clockwise winding; a concave
-    (or twisted) one, which a fan would draw wrong, is refused.  ``s`` sets the smoothing group of the faces
-    after it.  All other statements (``o``, ``g``, ``usemtl``, ``mtllib``,
-    ``l``, ...), comments and blank lines are ignored; a UTF-8 byte-order
-    mark is skipped.
+    (or twisted) one, which a fan would draw wrong, is refused.  ``s`` sets
+    the smoothing group of the faces after it.  All other statements (``o``,
+    ``g``, ``usemtl``, ``mtllib``, ``l``, ...), comments and blank lines are
+    ignored; a UTF-8 byte-order mark is skipped.
 
     Vertices are de-duplicated per unique (v, vt, vn, smoothing group).
     Corners without a normal (or whose normal has zero length) get the
@@ -873,12 +874,11 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     (their ``v``: a position written twice is a hard edge) in their smoothing
     group (all faces before any ``s``) and on their side (a card drawn both
     ways round keeps two), or their face's own normal under ``s off`` /
-    ``s 0``; a corner
-    that triangles with mirrored uvs share is split, one tangent frame each; corners without a texture
-    coordinate get uv (0, 0), so their tangents fall back to an arbitrary
-    perpendicular.  Faces whose winding runs against their own ``vn``
-    normals are refused (they would be culled as back faces, or lit from
-    behind).  OBJ's vt has v pointing up with image row 0
+    ``s 0``.  A corner that triangles with mirrored uvs share is split, one
+    tangent frame each; corners without a texture coordinate get uv (0, 0),
+    so their tangents fall back to an arbitrary perpendicular.  Faces whose
+    winding runs against their own ``vn`` normals are refused (they would be
+    culled as back faces, or lit from behind).  OBJ's vt has v pointing up with image row 0
     at v = 1, whereas our textures have row 0 at v = 0, so the stored
     coordinate is ``v' = 1 - v``.
 
@@ -971,11 +971,9 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     # their uv share one normal; positions written twice are OBJ's hard edge), and per side: the
     # back of a card drawn both ways round (a face over the same v as an earlier one, facing the
     # other way) is a group of its own, or the two sides' normals would cancel.
-    tri, source = _split_corners(tri, np.repeat(backs[:, None], 3, axis=1), len(key_arr))
+    tri, source, back = _split_corners(tri, np.repeat(backs[:, None], 3, axis=1), len(key_arr))
     key_arr, positions = key_arr[source], pos_all[key_arr[source, 0]]
-    side = np.zeros(len(source))
-    side[tri.ravel()] = np.repeat(backs, 3)
-    smoothing = _smoothing_groups(np.c_[key_arr[:, [0, 3]], side])
+    smoothing = _smoothing_groups(np.c_[key_arr[:, [0, 3]], back])
     smooth_tri = smoothing[tri]
     smooth = sum(_scatter_add(smooth_tri[:, k], face_n, int(smoothing.max()) + 1) for k in range(3))
     normals = smooth[smoothing]
@@ -986,7 +984,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         ok = np.linalg.norm(from_file, axis=1) > 0.0
         sel = np.flatnonzero(has_n)[ok]
         normals[sel] = from_file[ok]
-        from_vn = np.zeros(len(corners), bool)
+        from_vn = np.zeros(len(key_arr), bool)   # the corners after the split of back faces
         from_vn[sel] = True
         _check_winding(path, tri, face_n, normals, from_vn, triangle_lines)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -1007,7 +1005,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     # Blender's mirror modifier) has no one tangent: their dP/du cancel. Split, as MikkTSpace does.
     u0, u1, u2 = uvs[tri[:, 0]], uvs[tri[:, 1]], uvs[tri[:, 2]]
     mirrored = ((u1 - u0)[:, 0] * (u2 - u0)[:, 1] - (u2 - u0)[:, 0] * (u1 - u0)[:, 1] < 0)[:, None].repeat(3, 1)
-    tri, source = _split_corners(tri, mirrored, len(positions))
+    tri, source, _ = _split_corners(tri, mirrored, len(positions))
     positions, normals, uvs = positions[source], normals[source], uvs[source]
 
     try:

@@ -749,3 +749,14 @@ def test_a_point_on_a_polygons_edge_is_no_concavity(tmp_path):
         path = tmp_path / "edge.obj"
         path.write_text("".join("v {!r} {!r} {!r}\n".format(*map(float, c)) for c in corners) + "f 1 2 3 4 5\n")
         assert load_obj(path).indices.shape == (3, 3)
+
+
+def test_a_card_drawn_both_ways_round_in_a_file_with_normals_elsewhere(tmp_path):
+    """The winding check sized its mask by the corners before the back faces were split off: an
+    IndexError when another face of the file had vn."""
+    path = tmp_path / "mixed.obj"
+    path.write_text("v -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\nv 2 0 0\nv 3 0 0\nv 2 1 0\nvn 0 0 1\n"
+                    "f 1 2 3 4\nf 4 3 2 1\nf 5//1 6//1 7//1\n")
+    mesh = load_obj(path)
+    for triangle, facing in zip(mesh.indices, (1, 1, -1, -1, 1), strict=True):
+        assert np.allclose(mesh.normals[triangle], (0.0, 0.0, facing))
