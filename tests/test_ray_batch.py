@@ -234,25 +234,32 @@ def test_a_signal_caught_while_ray_waits_ends_the_run_as_that_signal():
         _wait(Waiting(), ["job"])
 
 
-def test_no_ray_cluster_at_the_address_is_one_clear_error(tmp_path, monkeypatch):
-    """--ray auto with no cluster running ended in ray.init's ConnectionError traceback, exit
-    status 1. (Ray itself is stood in for: the suite's own cluster would be found.)"""
-    from relief_wgpu import ray_batch
-
-    class NoCluster:
+def ray_with_no_cluster(refusal: BaseException) -> object:
+    """A stand-in for the ray module whose init raises ``refusal`` (the suite's own cluster would
+    otherwise be found); nothing may be shut down, as nothing was started."""
+    class Ray:
         @staticmethod
         def is_initialized() -> bool:
             return False
 
         @staticmethod
         def init(**options: object) -> None:
-            raise ConnectionError("Could not find any running Ray instance.")
+            raise refusal
 
         @staticmethod
         def shutdown() -> None:
             raise AssertionError("nothing was started")
 
-    monkeypatch.setattr(ray_batch, "_ray", lambda: NoCluster)
+    return Ray
+
+
+def test_no_ray_cluster_at_the_address_is_one_clear_error(tmp_path, monkeypatch):
+    """--ray auto with no cluster running ended in ray.init's ConnectionError traceback, exit
+    status 1. (Ray itself is stood in for: the suite's own cluster would be found.)"""
+    from relief_wgpu import ray_batch
+
+    monkeypatch.setattr(ray_batch, "_ray", lambda: ray_with_no_cluster(ConnectionError("Could not find any running "
+                                                                                       "Ray instance.")))
     with pytest.raises(ParameterError, match=r"--ray auto: no Ray cluster there \(Could not find .*ray start --head"):
         ray_batch.run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), address="auto", quiet=True)
 
@@ -266,19 +273,10 @@ def test_an_address_nothing_answers_on_is_refused_at_once(tmp_path, monkeypatch,
     """ray.init retried an address with no cluster behind it for minutes (a warning every 30 s)."""
     from relief_wgpu import ray_batch
 
-    class Unreached:
-        @staticmethod
-        def is_initialized() -> bool:
-            return False
-
-        @staticmethod
-        def init(**options: object) -> None:
-            raise AssertionError("ray.init was reached")
-
     with socket.socket() as probe:   # a port that was free a moment ago: nothing listens on it
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    monkeypatch.setattr(ray_batch, "_ray", lambda: Unreached)
+    monkeypatch.setattr(ray_batch, "_ray", lambda: ray_with_no_cluster(AssertionError("ray.init was reached")))
     with pytest.raises(ParameterError, match=message):
         ray_batch.run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), address=address.format(port=port),
                               quiet=True)
