@@ -28,7 +28,7 @@ from __future__ import annotations
 import functools
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -854,6 +854,23 @@ def _check_winding(path: object, tri: np.ndarray, face_n: np.ndarray, normals: n
                         "face or lit from behind: reverse its corner order or flip its normals in the modeller")
 
 
+def _obj_statements(lines: list[str]) -> Iterator[tuple[int, str]]:
+    """(line number, statement) of an OBJ file's lines, a line ending in a backslash joined with
+    the next (the format's line continuation); the number is the statement's first line."""
+    start, parts = 0, []
+    for lineno, raw in enumerate(lines, start=1):
+        text = raw.rstrip("\r\n")
+        if not parts:
+            start = lineno
+        if text.endswith("\\") and "#" not in text:
+            parts.append(text[:-1] + " ")
+            continue
+        yield start, "".join(parts) + text
+        parts = []
+    if parts:
+        yield start, "".join(parts)
+
+
 def load_obj(path: str | os.PathLike[str]) -> Mesh:
     """Read a Wavefront OBJ file into a :class:`Mesh`.
 
@@ -866,7 +883,8 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
     (or twisted) one, which a fan would draw wrong, is refused.  ``s`` sets
     the smoothing group of the faces after it.  All other statements (``o``,
     ``g``, ``usemtl``, ``mtllib``, ``l``, ...), comments and blank lines are
-    ignored; a UTF-8 byte-order mark is skipped.
+    ignored; a UTF-8 byte-order mark is skipped, and a line ending in a
+    backslash goes on on the next.
 
     Vertices are de-duplicated per unique (v, vt, vn, smoothing group).
     Corners without a normal (or whose normal has zero length) get the
@@ -914,7 +932,7 @@ def load_obj(path: str | os.PathLike[str]) -> Mesh:
         reason = exc.strerror or str(exc)
         raise MeshError(f"{path}: cannot read mesh file: {reason}") from None
 
-    for lineno, raw in enumerate(lines, start=1):
+    for lineno, raw in _obj_statements(lines):
         tokens = raw.split("#", 1)[0].split()
         if not tokens:
             continue

@@ -570,6 +570,15 @@ def test_obj_after_a_byte_order_mark_reads_its_first_line(tmp_path: Path) -> Non
     assert load_obj(path).vertex_count == 4
 
 
+def test_obj_lines_ending_in_a_backslash_go_on_on_the_next(tmp_path: Path) -> None:
+    joined = load_obj(_write(tmp_path, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 \\\n1 0\nf 1 2 \\\n  3 4\n", "split.obj"))
+    whole = load_obj(_write(tmp_path, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n", "whole.obj"))
+    assert joined.triangle_count == 2
+    np.testing.assert_array_equal(joined.positions, whole.positions)
+    with pytest.raises(MeshError, match=r"split\.obj:5: "):   # an error names the statement's first line
+        load_obj(_write(tmp_path, "v 0 0 0\nv 1 0 0\nv 1 1 0\n\nf 1 \\\n2 x\n", "split.obj"))
+
+
 def test_an_obj_tiled_by_its_own_uvs_repeats_its_maps(tmp_path: Path) -> None:
     from relief_wgpu.renderer import Scene
 
