@@ -8,11 +8,24 @@ Typical use::
     result.color                              # (H, W, 4) uint8, sRGB
 """
 
-from .camera import Camera
+import sys
+
 from .errors import ReliefError
-from .material import Light
-from .renderer import Renderer, RenderResult, Scene, render
-from .techniques import REGISTRY, get_technique
+
+# The public names are imported on first use (PEP 562), so that the command line's entry point
+# can catch a Ctrl-C that lands while numpy and wgpu load; `from relief_wgpu import Renderer`
+# reads the same as before.
+_LAZY = {
+    "Camera": "camera",
+    "Light": "material",
+    "Renderer": "renderer",
+    "RenderResult": "renderer",
+    "Scene": "renderer",
+    "render": "renderer",
+    "REGISTRY": "techniques",
+    "get_technique": "techniques",
+    "run_program": "program",
+}
 
 __all__ = [
     "REGISTRY",
@@ -30,9 +43,25 @@ __version__ = "0.1.0"
 
 
 def __getattr__(name: str) -> object:
-    # run_program is imported on first use: the GLSL dialect is not needed to render
-    if name == "run_program":
-        from .program import run_program
+    if name in _LAZY:
+        import importlib
 
-        return run_program
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
     raise AttributeError(f"module 'relief_wgpu' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+def run_cli() -> int:
+    """The ``relief-wgpu`` command (cli.main), with a Ctrl-C while its modules load reported as
+    one during the command is: a line and status 130, not a traceback."""
+    try:
+        from .cli import main
+    except KeyboardInterrupt:
+        print("relief-wgpu: interrupted", file=sys.stderr)
+        return 130
+    return main()

@@ -1,5 +1,5 @@
 """``python -m relief_wgpu`` is the ``relief-wgpu`` command."""
 
-from .cli import main
+from . import run_cli
 
-raise SystemExit(main())
+raise SystemExit(run_cli())

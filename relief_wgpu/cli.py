@@ -925,8 +925,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     global _running, _deferred, _previous_handler
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:   # the parser imports what its choices list
+        print("relief-wgpu: interrupted", file=sys.stderr)
+        return 130
     previous = None
     if threading.current_thread() is threading.main_thread():
         _running, _deferred = True, 0

@@ -204,3 +204,28 @@ def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
     finally:
         os.close(write)
     assert run.returncode == 141 and "Traceback" not in run.stderr, run.stderr
+
+
+# A Ctrl-C that lands while the command's modules load: the import of the command line itself,
+# or one its parser makes (the viewer's key list).
+CTRL_C_WHILE_LOADING = r"""
+import sys
+import relief_wgpu
+assert "numpy" not in sys.modules, "import relief_wgpu loads numpy: a Ctrl-C there is a traceback"
+class Interrupt:
+    def find_spec(self, name, path, target=None):
+        if name == sys.argv[1]:
+            raise KeyboardInterrupt
+sys.meta_path.insert(0, Interrupt())
+sys.exit(relief_wgpu.run_cli())
+"""
+
+
+@pytest.mark.parametrize("module", ["relief_wgpu.cli", "relief_wgpu.viewer"])
+def test_a_ctrl_c_while_the_command_loads_is_a_line_and_status_130(module):
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", CTRL_C_WHILE_LOADING, module, "techniques"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 130 and run.stderr == "relief-wgpu: interrupted\n", run.stderr
