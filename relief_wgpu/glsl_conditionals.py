@@ -26,7 +26,7 @@ _EXPRESSION_TOKEN = re.compile(
     r"\s*(?:(defined)\b|(0[xX][0-9a-fA-F]+|\d+)[uUlL]*|([A-Za-z_]\w*)|(\|\||&&|==|!=|<=|>=|<<|>>|[-+*/%<>!~&|^()]))")
 
 
-def _program_version(tokens: list[Token]) -> tuple[int, str]:
+def program_version(tokens: list[Token]) -> tuple[int, str]:
     """(the #version's number, its profile: "es" for ``100`` or ``300 es``, "compatibility" or
     "core"). Without a #version: 1.10, or GLSL ES 3.00 for a Shadertoy program (one defining
     mainImage), as Shadertoy compiles it."""
@@ -163,7 +163,7 @@ def _evaluate(text: str, macros: dict[str, str], where: Token, line_offset: int 
 
 def resolve_conditionals(tokens: list[Token]) -> list[Token]:
     """``tokens`` with only the branches GL would compile, and no #if/#ifdef/#else/#endif."""
-    version, profile = _program_version(tokens)
+    version, profile = program_version(tokens)
     macros: dict[str, str] = {"__VERSION__": str(version)}
     if profile == "es":   # GLSL ES defines GL_ES, and fragment shaders' high precision
         macros.update(GL_ES="1", GL_FRAGMENT_PRECISION_HIGH="1")

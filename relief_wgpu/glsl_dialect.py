@@ -37,6 +37,7 @@ from pathlib import Path
 
 from . import mesh as meshes
 from .errors import ShaderError
+from .glsl_conditionals import program_version
 from .glsl_declarations import parse_decl
 from .glsl_interface import Interface, ProgramState, Subroutine, Texture, Translation, Uniform
 from .glsl_lexer import Token, layout_lines, split_top_level
@@ -115,14 +116,40 @@ def translate(vertex: str | Path | None, fragment: str | Path,
         if not stage.has_main and not (stage is frag and stage.has_main_image):
             also = " (nor mainImage)" if stage is frag else ""
             raise ShaderError(f"{stage.display}: no `void main()` found{also}: is this a GLSL program of that stage?")
-    program.interface.shadertoy = not frag.has_main
+    # Shadertoy and glslViewer load images flipped (vflip): row 0 at the top of the uv square
+    program.interface.flip_images = not frag.has_main or vertex is None
     vert_tokens = vert.rewrite()
     frag_tokens = frag.rewrite()
+    _check_colour_output(frag)
     _choose_subroutines(program.interface, subroutines or {})
     locations = _match_varyings(vert, frag)
     vertex_source = _assemble(vert, vert_tokens, locations, program)
     fragment_source = _assemble(frag, frag_tokens, locations, program)
     return Translation(vertex_source, fragment_source, program.interface)
+
+
+def _check_colour_output(frag: Stage) -> None:
+    """Refuse what GL refuses of a fragment stage's colour: gl_FragColor with gl_FragData, either
+    with an ``out`` of the program's own, either in GLSL ES 3.00 (which has neither), and a
+    Shadertoy program declaring an output of its own beside mainImage's."""
+    used = frag.colour_builtins
+    if len(used) == 2:
+        raise ShaderError(f"{used['gl_FragData'].where()}: gl_FragData and gl_FragColor "
+                          f"({used['gl_FragColor'].where()}) in one program: GL refuses the mix: write one of them")
+    builtin = next(iter(used.values()), None)
+    if builtin is not None and frag.outputs:
+        _, name, token = frag.outputs[0]
+        raise ShaderError(f"{builtin.where()}: {builtin.text} in a program that declares its own output {name!r} "
+                          f"({token.where()}): GL refuses the mix: write {name} instead")
+    version, profile = program_version(frag.tokens)
+    if builtin is not None and profile == "es" and version >= 300:
+        raise ShaderError(f"{builtin.where()}: {builtin.text} is not in GLSL ES {version / 100:.2f}: declare "
+                          "`out vec4 fragColor;` and write that")
+    if not frag.has_main and frag.outputs:
+        _, name, token = frag.outputs[0]
+        raise ShaderError(f"{token.where()}: output {name!r} beside mainImage: Shadertoy declares the image's "
+                          "output itself and mainImage writes its first argument: remove this declaration, or "
+                          "give the program a main() that calls mainImage")
 
 
 def _fullscreen_vertex(frag: Stage) -> str:
@@ -386,6 +413,8 @@ def _wrapper(stage: Stage, copies: list[str]) -> str:
         if stage.outputs:
             type_name, name, _ = stage.outputs[0]
             lines.append(f"    relief_out = {_widen(safe(name), type_name, 'vec4')};")
+        elif not stage.has_main:   # Shadertoy's canvas has no alpha: its image is opaque, whatever mainImage wrote
+            lines.append("    relief_out = vec4(relief_FragColor.rgb, 1.0);")
         else:
             lines.append("    relief_out = relief_FragColor;")
     lines.append("}")

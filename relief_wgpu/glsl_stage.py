@@ -47,7 +47,7 @@ class Stage:
         self.stage = stage
         self.display = display
         self.program = program
-        self.tokens = resolve_conditionals(tokenize(lines))
+        self.tokens = _texel_fetch_offsets(resolve_conditionals(tokenize(lines)))
         if stage == "frag":
             self.tokens = _shadertoy_inputs(self.tokens)
         files: dict[str, list[str]] = {}
@@ -65,6 +65,7 @@ class Stage:
         self.structs: dict[str, list[Field]] = {}
         self.uses_doubles = False
         self.outputs: list[tuple[str, str, Token]] = []    # fragment outputs: (type, name, token)
+        self.colour_builtins: dict[str, Token] = {}   # gl_FragColor, gl_FragData: the first use of each
         # (interpolation qualifier, or the mesh attribute of a vertex input; type; name; array; token)
         self.inputs: list[tuple[str, str, str, int | None, Token]] = []
         self.varyings: list[tuple[str, str, str, int | None, Token]] = []  # outputs of the vertex stage
@@ -403,6 +404,14 @@ class Stage:
             if array is not None or info is None or info[0] != "f" or info[1] != 1:
                 raise ShaderError(f"{name.where()}: fragment output {name.text!r} must be a float or vecN "
                                   f"(the target is RGBA colour), not {type_name}{'[]' if array else ''}")
+            layout = [t.text for t in decl.layout]
+            for word in ("location", "index"):
+                at = layout.index(word) if word in layout else -1
+                value = layout[at + 2] if 0 <= at < len(layout) - 2 and layout[at + 1] == "=" else "0"
+                if value.rstrip("uU") not in ("0", "0x0"):
+                    raise ShaderError(f"{name.where()}: fragment output {name.text!r} at layout({word} = {value}): "
+                                      f"the program renders one colour target, which is location 0, index 0 "
+                                      f"(GL's default draw buffer): {word} {value} would not reach the image")
             self.outputs.append((type_name, name.text, name))
             if len(self.outputs) > 1:
                 first = self.outputs[0][2]
@@ -624,6 +633,8 @@ class Stage:
     def _builtin(self, tokens: list[Token], i: int, out: list[Token]) -> int:
         t = tokens[i]
         name = t.text
+        if self.stage == "frag" and name in ("gl_FragColor", "gl_FragData"):
+            self.colour_builtins.setdefault(name, t)
         if self.stage == "frag" and name == "gl_FragColor":
             out.append(t.becomes("relief_FragColor"))
         elif self.stage == "frag" and name == "gl_FragData":
@@ -709,3 +720,33 @@ def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
     for token in header:  # tokenised again so the dialect reads them as declarations
         body += tokenize([(token.file, token.line, token.text)])
     return tokens[:first] + body + tokens[first:]
+
+
+def _texel_fetch_offsets(tokens: list[Token]) -> list[Token]:
+    """``texelFetchOffset(s, P, lod, offset)`` as ``texelFetch(s, (P) + (offset), lod)`` (a
+    rectangle's has no lod): both compilers' routes drop the offset of an image load, reading
+    the texel at P."""
+    out: list[Token] = []
+    i = 0
+    while i < len(tokens):
+        t = tokens[i]
+        if t.text != "texelFetchOffset" or i + 1 >= len(tokens) or tokens[i + 1].text != "(":
+            out.append(t)
+            i += 1
+            continue
+        close = matching(tokens, i + 1)
+        args = [_texel_fetch_offsets(a) for a in split_top_level(tokens[i + 2:close])]
+        if len(args) not in (3, 4) or not all(args):
+            raise ShaderError(f"{t.where()}: texelFetchOffset takes (sampler, P, lod, offset), or "
+                              "(sampler2DRect, P, offset)")
+        sampler, point, *lod, offset = args
+
+        def op(text: str) -> Token:
+            return t.becomes(text, "op")
+
+        out += [t.becomes("texelFetch"), op("("), *sampler, op(","), op("("), *point, op(")"), op("+"), op("("),
+                *offset, op(")")]
+        out += [op(","), *lod[0]] if lod else []
+        out.append(tokens[close])
+        i = close + 1
+    return out

@@ -332,7 +332,7 @@ class ProgramRunner:
             if name not in names:
                 raise ParameterError(f"--texture {name}: the program has no sampler {name!r} (its samplers: "
                                      f"{', '.join(sorted(names)) or 'none'})")
-        bound = {t.name: self.texture(t.name, t.kind, textures.get(t.name), options.srgb, flip=interface.shadertoy)
+        bound = {t.name: self.texture(t.name, t.kind, textures.get(t.name), options.srgb, flip=interface.flip_images)
                  for t in interface.textures}
         info = Frame(camera=camera, light=tuple(light), time=time, frame=frame, mouse=mouse,
                      texture_sizes={name: b.size for name, b in bound.items()})

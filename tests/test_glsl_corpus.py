@@ -175,8 +175,9 @@ def test_texturecube_mirror_shows_the_predicted_faces(gpu):
 
 
 def test_rectangle_texture_in_texels_filtered_linearly_as_gl_does_by_default(gpu):
-    """Texel coordinates, GL's default LINEAR filter (it was the nearest texel) and clamp to edge."""
-    albedo = make_pattern("bricks", 256).albedo.astype(np.float64)
+    """Texel coordinates, GL's default LINEAR filter (it was the nearest texel) and clamp to edge
+    (a full-screen program: the image loaded flipped, as glslViewer loads it)."""
+    albedo = make_pattern("bricks", 256).albedo[::-1].astype(np.float64)
     x, y = pixel_centres(SIZE)
     p = np.stack([x / SIZE * 256, y / SIZE * 256], -1) - 0.5   # from texel centres
     c, f = np.floor(p).astype(int), p - np.floor(p)
@@ -397,7 +398,7 @@ def test_an_unbound_sampler_gets_the_bricks_map_its_name_asks_for(gpu):
     from relief_wgpu.techniques import PARAMETERS
 
     def sampled(name: str) -> np.ndarray:
-        return draw(gpu, SAMPLE_AT_TEXELS.format(name=name), size=256)[::-1].astype(int)   # texture row 0 at v = 0
+        return draw(gpu, SAMPLE_AT_TEXELS.format(name=name), size=256).astype(int)   # full screen: upright
 
     height = make_pattern("bricks").height
     normals = normal_map_reference(height, PARAMETERS["depth_scale"].default, wrap=True)
@@ -422,9 +423,10 @@ def test_the_cli_says_what_an_unbound_sampler_reads(gpu, tmp_path, capsys, monke
     assert "'diffuse'" not in err
 
 
-def test_a_shadertoy_image_is_upright_as_shadertoy_shows_it(gpu, tmp_path):
-    """Shadertoy loads a channel's image flipped ("vflip", on by default), so texture(iChannel0,
-    fragCoord / iResolution.xy) shows it upright; a GL program's texture keeps row 0 at v = 0."""
+def test_a_full_screen_program_s_image_is_upright_as_shadertoy_and_glslviewer_show_it(gpu, tmp_path):
+    """Shadertoy loads a channel's image flipped ("vflip", on by default), and glslViewer its
+    textures, so texture(iChannel0, fragCoord / iResolution.xy) shows it upright; a program with a
+    vertex stage keeps GL's row 0 at v = 0."""
     rng = np.random.default_rng(5)
     albedo = rng.integers(0, 256, (SIZE, SIZE, 4), dtype=np.uint8)
     albedo[..., 3] = 255
@@ -432,8 +434,13 @@ def test_a_shadertoy_image_is_upright_as_shadertoy_shows_it(gpu, tmp_path):
     shadertoy = "void mainImage(out vec4 c, in vec2 p) { c = texture(iChannel0, p / iResolution.xy); }\n"
     assert np.array_equal(draw(gpu, shadertoy, textures={"iChannel0": str(tmp_path / "albedo.png")}), albedo)
     assert np.array_equal(draw(gpu, shadertoy, textures={"iChannel0": albedo}), albedo)
-    gl = "uniform sampler2D iChannel0;\nvoid main() { gl_FragColor = texture2D(iChannel0, gl_FragCoord.xy / 64.0); }\n"
-    assert np.array_equal(draw(gpu, gl, textures={"iChannel0": str(tmp_path / "albedo.png")}), albedo[::-1])
+    glslviewer = ("uniform sampler2D u_tex0;\nuniform vec2 u_resolution;\n"
+                  "void main() { gl_FragColor = texture2D(u_tex0, gl_FragCoord.xy / u_resolution); }\n")
+    assert np.array_equal(draw(gpu, glslviewer, textures={"u_tex0": str(tmp_path / "albedo.png")}), albedo)
+    vertex = "attribute vec3 vp;\nvoid main() { gl_Position = vec4(vp.xz * 2.0, 0.0, 1.0); }\n"   # the plane: the view
+    quad = "uniform sampler2D u_tex0;\nvoid main() { gl_FragColor = texture2D(u_tex0, gl_FragCoord.xy / 64.0); }\n"
+    image = draw(gpu, vertex, quad, mesh="plane", textures={"u_tex0": str(tmp_path / "albedo.png")})
+    assert np.array_equal(image, albedo[::-1])
 
 
 def test_a_one_row_height_map_is_filtered_on_a_device_that_cannot_filter_32_bit_floats(gpu, tmp_path):
@@ -453,3 +460,25 @@ def test_a_one_row_height_map_is_filtered_on_a_device_that_cannot_filter_32_bit_
         assert run.returncode == 0, run.stderr
         images.append(iio.imread(out).astype(int))
     assert np.abs(images[0] - images[1]).max() <= 1 and images[0][..., 0].std() > 10
+
+
+@pytest.mark.parametrize(("sampler", "lod"), [("sampler2D", ", 0"), ("sampler2DRect", "")])
+def test_texel_fetch_offset_reads_the_texel_at_its_offset(gpu, sampler, lod):
+    """Both compilers' routes dropped the offset of texelFetchOffset and read the texel at P."""
+    rng = np.random.default_rng(3)
+    texture = rng.integers(0, 256, (8, 8, 4), dtype=np.uint8)
+    program = ("#version 330\nuniform {sampler} t;\nout vec4 c;\n"
+               "void main() {{ c = {call}; }}\n")
+    at = "ivec2(gl_FragCoord.xy)"
+    offset = draw(gpu, program.format(sampler=sampler, call=f"texelFetchOffset(t, {at}{lod}, ivec2(3, 1))"), size=4,
+                  textures={"t": texture})
+    moved = draw(gpu, program.format(sampler=sampler, call=f"texelFetch(t, {at} + ivec2(3, 1){lod})"), size=4,
+                 textures={"t": texture})
+    still = draw(gpu, program.format(sampler=sampler, call=f"texelFetch(t, {at}{lod})"), size=4, textures={"t": texture})
+    assert np.array_equal(offset, moved) and not np.array_equal(offset, still)
+
+
+def test_a_shadertoy_image_is_opaque_whatever_alpha_mainimage_writes(gpu):
+    """Shadertoy's canvas has no alpha channel: a program leaving alpha at 0 shows its colour."""
+    image = draw(gpu, "void mainImage(out vec4 c, in vec2 p) { c = vec4(1.0, 0.5, 0.25, 0.0); }\n", size=4)
+    assert (image == [255, 128, 64, 255]).all()

@@ -116,6 +116,16 @@ def test_a_texture_error_names_the_sampler_and_a_cube_map_for_a_2d_sampler_says_
     (None, "void main() { gl_FragColor = gl_TexCoord[0]; }", r"f\.frag:2:30: gl_TexCoord is a fixed-function built-in"),
     (None, "void main() { gl_FragData[1] = vec4(1.0); }", r"f\.frag:2:15: only gl_FragData\[0\] is supported"),
     (None, "out vec4 a;\nout vec4 b;\nvoid main() { a = b = vec4(1.0); }", r"f\.frag:3:10: a second fragment output"),
+    (None, "out vec4 c;\nvoid main() { gl_FragColor = vec4(1.0); }",
+     r"f\.frag:3:15: gl_FragColor in a program that declares its own output 'c' \(.*f\.frag:2:10\): GL refuses"),
+    (None, "void main() { gl_FragColor = vec4(1.0); gl_FragData[0] = vec4(0.5); }",
+     r"f\.frag:2:41: gl_FragData and gl_FragColor \(.*f\.frag:2:15\) in one program"),
+    (None, "layout(location = 1) out vec4 c;\nvoid main() { c = vec4(1.0); }",
+     r"f\.frag:2:31: .*layout\(location = 1\).*location 1 would not reach the image"),
+    (None, "layout(location = 0, index = 1) out vec4 c;\nvoid main() { c = vec4(1.0); }",
+     r"f\.frag:2:42: .*layout\(index = 1\)"),
+    (None, "out vec4 c;\nvoid mainImage(out vec4 o, in vec2 p) { o = vec4(1.0); }",
+     r"f\.frag:2:10: output 'c' beside mainImage: Shadertoy declares the image's output itself"),
     (None, "void helper() {}", r"no `void main\(\)` found"),
     (None, "uniform float x[N];\nvoid main() {}", r"f\.frag:2:15: array length 'N' of 'x' must be a number"),
     (None, "uniform float x = sin(1.0);\nvoid main() {}", r"f\.frag:2:15: the initialiser of uniform 'x'"),
@@ -296,3 +306,15 @@ def test_a_uniform_initialiser_may_be_arithmetic_of_numbers(gpu):
                 "void main() { gl_FragColor = vec4(a, b); }\n")
     pixel = run_program(None, fragment, camera=Camera(width=4, height=4), gpu=gpu).color[2, 2]
     assert np.abs(pixel.astype(int) - [64, 255, 128, 64]).max() <= 1
+
+
+@pytest.mark.parametrize("version", ["#version 300 es\n", "#version 310 es\n", ""])
+def test_gl_fragcolor_is_refused_where_glsl_es_3_lacks_it(tmp_path, version):
+    """GLSL ES 3.00 has no gl_FragColor; a Shadertoy program without a #version is compiled as
+    3.00 ES (by Shadertoy too); GLSL ES 1.00 and desktop GLSL have it."""
+    body = "void mainImage(out vec4 o, in vec2 p) { gl_FragColor = vec4(1.0); }" if not version else \
+        "precision mediump float;\nvoid main() { gl_FragColor = vec4(1.0); }"
+    with pytest.raises(ShaderError, match=r"gl_FragColor is not in GLSL ES 3\.\d0: declare `out vec4 fragColor;`"):
+        translate(None, write(tmp_path, "f.frag", version + body))
+    translate(None, write(tmp_path, "g.frag", "#version 100\nprecision mediump float;\n"
+                          "void main() { gl_FragColor = vec4(1.0); }"))
