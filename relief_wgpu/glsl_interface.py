@@ -51,7 +51,7 @@ class Interface:
     subroutines: list[Subroutine] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
     fullscreen: bool = False
-    flip_images: bool = False   # a mainImage or full-screen program: 2-D images flipped, as Shadertoy and glslViewer load them
+    flip_images: bool = False   # mainImage or full screen: 2-D images flipped, as Shadertoy and glslViewer load them
 
     def texture_binding(self, name: str) -> int:
         """Binding of texture ``name`` in set 1 (its sampler is the next binding)."""

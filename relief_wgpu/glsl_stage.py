@@ -3,6 +3,7 @@ inputs, outputs, varyings, structs, subroutines), then its code rewritten token 
 
 from __future__ import annotations
 
+import functools
 import itertools
 import re
 
@@ -741,9 +742,7 @@ def _texel_fetch_offsets(tokens: list[Token]) -> list[Token]:
                               "(sampler2DRect, P, offset)")
         sampler, point, *lod, offset = args
 
-        def op(text: str) -> Token:
-            return t.becomes(text, "op")
-
+        op = functools.partial(t.becomes, kind="op")
         out += [t.becomes("texelFetch"), op("("), *sampler, op(","), op("("), *point, op(")"), op("+"), op("("),
                 *offset, op(")")]
         out += [op(","), *lod[0]] if lod else []

@@ -474,7 +474,8 @@ def test_texel_fetch_offset_reads_the_texel_at_its_offset(gpu, sampler, lod):
                   textures={"t": texture})
     moved = draw(gpu, program.format(sampler=sampler, call=f"texelFetch(t, {at} + ivec2(3, 1){lod})"), size=4,
                  textures={"t": texture})
-    still = draw(gpu, program.format(sampler=sampler, call=f"texelFetch(t, {at}{lod})"), size=4, textures={"t": texture})
+    still = draw(gpu, program.format(sampler=sampler, call=f"texelFetch(t, {at}{lod})"), size=4,
+                 textures={"t": texture})
     assert np.array_equal(offset, moved) and not np.array_equal(offset, still)
 
 
