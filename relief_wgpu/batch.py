@@ -369,6 +369,7 @@ def _ends_whole(path: Path) -> bool:
 
 
 DIGEST_KEY = "relief-wgpu item"   # the PNG text chunk holding item_digest
+AUX_KEY = "relief-wgpu aux"       # and the one holding the SHA-256 of the npz written with it
 
 
 def item_digest(item: Item) -> str:
@@ -399,8 +400,12 @@ def item_state(item: Item, aux: tuple[str, ...]) -> str:
         return "stale"
     if not aux:
         return "done"
+    npz = item.path.with_suffix(".npz")
     try:
-        with np.load(item.path.with_suffix(".npz")) as saved:   # the archive's directory, not its arrays
+        # the npz written with this PNG (not one an earlier run left), holding the job's buffers
+        if hashlib.sha256(npz.read_bytes()).hexdigest() != images.png_text(item.path).get(AUX_KEY):
+            return "stale"
+        with np.load(npz) as saved:   # the archive's directory, not its arrays
             return "done" if set(saved.files) == set(aux) else "stale"
     except Exception:   # missing, cut short or not an npz: rendered again
         return "stale"
@@ -492,12 +497,14 @@ def turntables(job: Job, report: Report) -> None:
                 report.failures.append((str(path), str(exc)))
 
 
-def write_item(item: Item, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
+def write_item(item: Item, digest: str, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
     """Write an item's files, each atomically: the npz of its aux buffers, then its PNG (so an item
-    whose PNG exists is complete). The writers make missing folders."""
+    whose PNG exists is complete), holding ``digest`` (item_digest, taken before the render read
+    the files it stamps) and the npz's hash. The writers make missing folders."""
+    text = {DIGEST_KEY: digest}
     if arrays:
-        images.save_npz(item.path.with_suffix(".npz"), **arrays)
-    images.save_png(item.path, color, text={DIGEST_KEY: item_digest(item)})
+        text[AUX_KEY] = images.save_npz(item.path.with_suffix(".npz"), **arrays)
+    images.save_png(item.path, color, text=text)
 
 
 def items_to_render(job: Job, report: Report, progress: Progress, resume: bool) -> list[tuple[int, Item]]:
@@ -544,6 +551,7 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
     with ThreadPoolExecutor(max_workers=workers) as pool, renderer.remembering_failures():
         for _, item in items_to_render(job, report, progress, resume):
             try:
+                digest = item_digest(item)   # before the render reads the files: an edit since is seen
                 result = renderer.render(item.scene, job.aux)
             except ReliefError as exc:
                 report.failures.append((str(item.path), str(exc)))
@@ -552,12 +560,12 @@ def run_job(job: Job, renderer: Renderer, resume: bool = False, quiet: bool = Fa
             if not encode:
                 report.written += 1
             elif overlap:
-                pending.append((item, pool.submit(write_item, item, result.color, result.aux)))
+                pending.append((item, pool.submit(write_item, item, digest, result.color, result.aux)))
                 while pending and pending[0][1].done():
                     done_item, future = pending.pop(0)
                     attempt(done_item, future.result)
             else:
-                attempt(item, partial(write_item, item, result.color, result.aux))
+                attempt(item, partial(write_item, item, digest, result.color, result.aux))
             progress.step(item.path.name)
         for item, future in pending:
             attempt(item, future.result)

@@ -9,6 +9,7 @@ into place, so a failed or interrupted write never leaves a partial output.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 import os
 import re
@@ -561,17 +562,20 @@ def png_text(path: PathLike) -> dict[str, str]:
         return {}
 
 
-def save_npz(path: PathLike, **arrays: np.ndarray) -> None:
+def save_npz(path: PathLike, **arrays: np.ndarray) -> str:
     """Write ``arrays`` to a compressed ``.npz`` archive at exactly ``path``
-    (no ``.npz`` is appended), atomically. Raises ImageError naming ``path``
-    when it cannot be written."""
+    (no ``.npz`` is appended), atomically; returns the SHA-256 of the bytes
+    written. Raises ImageError naming ``path`` when it cannot be written."""
+    buffer = io.BytesIO()   # a file object, not a name: np.savez would append ".npz" to a name
+    np.savez_compressed(buffer, **arrays)
+    data = buffer.getvalue()
 
     def write(tmp: str) -> None:
-        # A file object, not a name: np.savez would append ".npz" to a name.
         with open(tmp, "wb") as f:
-            np.savez_compressed(f, **arrays)
+            f.write(data)
 
     atomic_write(path, ".npz", write)
+    return hashlib.sha256(data).hexdigest()
 
 
 def save_text(path: PathLike, text: str) -> None:

@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from . import images
-from .batch import Item, Job, Report, absolute_job, finish_job, item_state, items_to_render, write_item
+from .batch import Item, Job, Report, absolute_job, finish_job, item_digest, item_state, items_to_render, write_item
 from .errors import ParameterError, ReliefError
 from .progress import Progress
 
@@ -76,8 +76,10 @@ def _actor_class(ray: object) -> type:
             with self.renderer.remembering_failures():   # a bad material read once a chunk
                 for index, item in chunk:
                     try:
+                        digest = item_digest(item)   # before the render reads the files it stamps
                         result = self.renderer.render(item.scene, aux)
-                        writing.append((index, self.writers.submit(write_item, item, result.color, result.aux)))
+                        writing.append((index, self.writers.submit(write_item, item, digest, result.color,
+                                                                   result.aux)))
                     except ReliefError as exc:
                         done.append((index, str(exc)))
             for index, future in writing:

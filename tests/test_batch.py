@@ -106,6 +106,47 @@ def test_resume_renders_again_an_item_whose_parameters_or_maps_were_edited(tmp_p
     assert (report.written, report.skipped) == (0, 6)
 
 
+def test_resume_renders_again_an_item_whose_npz_an_earlier_run_left(tmp_path, renderer):
+    """A run without aux re-rendered the PNGs and left the npz of an earlier run with aux: turning
+    aux back on, --resume kept those buffers (of another size, or of old maps) as this job's."""
+    out = tmp_path / "out"
+    text = JOB.format(out=out).replace("gif = true", "gif = false")
+    run_job(load_job(write_job(tmp_path, text)), renderer, quiet=True)
+    bigger = text.replace("size = 32", "size = 40")
+    run_job(load_job(write_job(tmp_path, bigger.replace('aux = ["uv"]', "aux = []"))), renderer, quiet=True)
+    report = run_job(load_job(write_job(tmp_path, bigger)), renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped, report.stale) == (6, 0, 6)
+    assert np.load(out / "bricks-relief-000.npz")["uv"].shape == (40, 40, 2)
+    report = run_job(load_job(write_job(tmp_path, bigger)), renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped) == (0, 6)
+
+
+def test_an_item_s_digest_is_of_the_files_as_its_render_read_them(tmp_path, renderer, monkeypatch):
+    """The digest was taken when the PNG was written, on the encoder thread: a map rewritten while
+    items were waiting to be written gave their old images the new map's digest, and --resume
+    kept them."""
+    import relief_wgpu.batch as batch
+
+    out, height = tmp_path / "out", tmp_path / "h.png"
+    iio.imwrite(height, np.tile(np.linspace(0, 255, 16, dtype=np.uint8), (16, 1)))
+    text = (JOB.format(out=out).replace("gif = true", "gif = false").replace('aux = ["uv"]', "aux = []")
+            .replace('pattern = "bricks"', f'height = "{height}"'))
+    job = load_job(write_job(tmp_path, text))
+    real_write = batch.write_item
+
+    def write_after_an_edit(*args):   # the map is rewritten between the first render and its write
+        if not out.is_dir() or not any(out.iterdir()):
+            time.sleep(0.01)
+            iio.imwrite(height, np.tile(np.linspace(0, 255, 16, dtype=np.uint8), (16, 1)).T)
+        real_write(*args)
+
+    monkeypatch.setattr(batch, "write_item", write_after_an_edit)
+    run_job(job, renderer, quiet=True, overlap=False)
+    monkeypatch.setattr(batch, "write_item", real_write)
+    report = run_job(load_job(write_job(tmp_path, text)), renderer, resume=True, quiet=True)
+    assert (report.stale, report.written, report.skipped) == (1, 1, 5)   # the first image is of the old map
+
+
 def test_an_orbit_circles_the_views_target(tmp_path):
     """The orbit circled the origin whatever the target: a turntable of an off-centre target zoomed
     in and out (1.14 to 2.10 units away)."""
