@@ -105,6 +105,7 @@ class Job:
     gif: bool
     mp4: bool
     out_dir: Path
+    file_turntables: bool = False   # the job file's own [output] gif or mp4 (not --gif/--mp4)
 
 
 VIEW_FLAGS = {"eye": "[views] eyes or orbit", "target": "[views] target", "size": "[output] size"}
@@ -185,8 +186,9 @@ def _output_path(out_dir: Path, stem: str, source: str, key: str = "output.name"
     return out_dir / relative
 
 
-def load_job(path: str | Path) -> Job:
+def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
     """Parse and check a job file; every mistake is a ParameterError naming the key or line.
+    ``gif`` and ``mp4`` add turntables as the command line's --gif and --mp4 do.
 
     Every item is built and validated here, so a job that loads renders nothing it should refuse."""
     import tomllib
@@ -232,7 +234,8 @@ def load_job(path: str | Path) -> Job:
         _table(table, SCENE_KEYS, source, f"scene[{index}]")
     target = _vec3(views.get("target", [0.0, 0.0, 0.0]), source, "views.target")
     eyes = _views(views, source, target)
-    job = Job([], aux, output.get("gif", False), output.get("mp4", False), out_dir)
+    own = output.get("gif", False), output.get("mp4", False)
+    job = Job([], aux, own[0] or gif, own[1] or mp4, out_dir, file_turntables=any(own))
     names: dict[str, str] = {}
     for index, table in enumerate(scenes):
         name = table.get("name", f"scene{index}")
@@ -432,10 +435,10 @@ R = TypeVar("R", bound=Report)
 
 def parse_shard(text: str) -> tuple[int, int]:
     """``"I/N"`` as (I, N), 0 <= I < N (ParameterError otherwise)."""
-    try:
-        index, count = (int(part) for part in text.split("/"))
-    except ValueError:
-        raise ParameterError(f"--shard must be I/N, e.g. 0/4 (got {text!r})") from None
+    match = re.fullmatch(r"([0-9]+)/([0-9]+)", text)   # not int()'s "1_0" or other scripts' digits
+    if match is None:
+        raise ParameterError(f"--shard must be I/N, e.g. 0/4 (got {text!r})")
+    index, count = int(match[1]), int(match[2])
     if count < 1:
         raise ParameterError(f"--shard {text}: N is the number of shards, at least 1")
     if not 0 <= index < count:
@@ -447,7 +450,7 @@ def item_groups(job: Job) -> list[list[Item]]:
     """The job's items in the units a split keeps together, in job order: one turntable (a scene x
     technique, all its views) each when the job file asks for turntables, else one item each. It
     depends on the job file alone, so every shard of every run splits alike."""
-    if not (job.gif or job.mp4):
+    if not job.file_turntables:
         return [[item] for item in job.items]
     return list(_turntable_frames(job).values())
 
@@ -480,11 +483,7 @@ def turntables(job: Job, report: Report) -> None:
         unusable = [item.path.name for item in items if item_state(item, ()) != "done"]
         for kind in kinds:
             stem = turntable_stem(scene_name, technique)
-            try:   # load_job checked the file's own turntables; --gif on the command line comes after it
-                path = _output_path(job.out_dir, stem, f"--{kind}", f"scene {scene_name}", f".{kind}")
-            except ParameterError as exc:
-                report.failures.append((str(job.out_dir / stem), str(exc)))
-                continue
+            path = _output_path(job.out_dir, stem, f"--{kind}", f"scene {scene_name}", f".{kind}")   # checked
             if unusable:
                 report.failures.append((str(path), f"{len(unusable)} frame(s) missing, cut short or of another "
                                                    f"size ({', '.join(unusable[:3])}"

@@ -577,19 +577,17 @@ def cmd_batch(args: argparse.Namespace) -> int:
     from .batch import Report, failure_lines, load_job, parse_shard, prepare_output, run_job, shard, turntables
     from .renderer import Renderer
 
-    job = load_job(args.job)
+    job = load_job(args.job, gif=args.gif, mp4=args.mp4)
     if args.ray is not None and (args.render_only or args.no_overlap):
         raise ParameterError("--render-only and --no-overlap measure the local run: drop them with --ray")
     if args.actors and args.ray is None:
         raise ParameterError("--actors counts Ray actors: add --ray")
-    if args.assemble and (args.shard or args.ray is not None or args.resume):
+    if args.assemble and (args.shard is not None or args.ray is not None or args.resume):
         raise ParameterError("--assemble renders nothing: give it alone, after every shard has run")
-    if args.shard and (args.gif or args.mp4) and not (job.gif or job.mp4):
+    if args.shard is not None and (args.gif or args.mp4) and not job.file_turntables:
         raise ParameterError("--gif/--mp4 with --shard: ask for turntables in the job file ([output] gif = true) "
                              "so every shard keeps a turntable's views together, or render the shards and then "
                              "run --assemble")
-    job.gif = job.gif or args.gif
-    job.mp4 = job.mp4 or args.mp4
     if args.assemble:
         if not (job.gif or job.mp4):
             raise ParameterError("--assemble writes turntables: the job file asks for none; add --gif or --mp4")
@@ -597,7 +595,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         turntables(job, report)
         print(f"assembled the turntables of {args.job} from {job.out_dir}: {len(report.failures)} failed")
     else:
-        if args.shard:
+        if args.shard is not None:
             job = shard(job, *parse_shard(args.shard))
         prepare_output(job)   # a folder that cannot be made fails now, before the device starts
         if args.ray is not None:
@@ -613,7 +611,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
             mode = ("render only" if args.render_only else
                     ("encode in series" if args.no_overlap else "encode overlapped"))
         done = "rendered" if args.render_only else "written"
-        part = f" (shard {args.shard}: {len(job.items)} items)" if args.shard else ""
+        part = f" (shard {args.shard}: {len(job.items)} items)" if args.shard is not None else ""
         rate = f": {report.rate:.1f} images/s" if report.written else ""   # none rendered: no rate to give
         print(f"{report.written} {done}, {report.skipped} skipped, {len(report.failures)} failed in "
               f"{report.seconds:.1f} s{rate} ({mode}){part}"

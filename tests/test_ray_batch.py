@@ -62,7 +62,7 @@ def test_shards_are_disjoint_stable_and_whole(tmp_path, extra):
 
 
 def test_bad_shards_are_refused():
-    for text in ("3/3", "-1/2", "1", "a/b"):
+    for text in ("3/3", "-1/2", "1", "a/b", "", "1_0/20", "\uff10/2", " 0/2"):   # int() takes "1_0" and "\uff10"
         with pytest.raises(ParameterError, match="--shard"):
             parse_shard(text)
     with pytest.raises(ParameterError, match="N is the number of shards, at least 1"):
@@ -81,6 +81,22 @@ def test_shards_then_assemble_equal_one_run(tmp_path, renderer, capsys):
     assert files(parts) == files(whole)
     assert main(["batch", str(parted), "--shard", "0/3", "--gif"]) == 2
     assert "--assemble" in capsys.readouterr().err
+    assert main(["batch", str(parted), "--shard", "", "--quiet"]) == 2   # an empty $TASK: not the whole job
+    assert "--shard must be I/N" in capsys.readouterr().err
+
+
+def test_turntables_asked_for_on_the_command_line_get_files_of_their_own(tmp_path, capsys):
+    """--gif skipped load_job's check that each turntable has a file of its own: scenes "w" and
+    "./w" wrote one GIF over the other."""
+    from relief_wgpu.cli import main
+
+    text = job_file(tmp_path, tmp_path / "out").read_text()
+    two = (text.replace('name = "bricks"', 'name = "w"').replace('name = "noise"', 'name = "./w"')
+           .replace("size = 32", 'size = 32\nname = "{scene:.1}{view}-{technique}"'))   # images apart: w0, .0
+    path = tmp_path / "two.toml"
+    path.write_text(two)
+    assert main(["batch", str(path), "--gif"]) == 2
+    assert "gives the turntable 'w-" in capsys.readouterr().err and not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("extra, message", [(["--ray", "--render-only"], "drop them with --ray"),
