@@ -180,8 +180,6 @@ def test_a_scene_s_clip_planes_are_its_own(tmp_path):
 def test_turntables_are_not_made_of_frames_another_job_left_or_outside_the_output_folder(tmp_path, renderer):
     """--assemble after a size edit crashed on frames of two sizes (or wrote old-size GIFs without
     a word), and --gif given on the command line skipped the name check the job file's gets."""
-    from dataclasses import replace
-
     from relief_wgpu.batch import Report, turntables
 
     out = tmp_path / "out"
@@ -191,10 +189,11 @@ def test_turntables_are_not_made_of_frames_another_job_left_or_outside_the_outpu
     report = Report()
     turntables(bigger, report)
     assert len(report.failures) == 2 and all("of another size" in problem for _, problem in report.failures)
-    renamed = replace(job, items=[replace(item, scene_name="../../away") for item in job.items])
-    report = Report()
-    turntables(renamed, report)
-    assert report.failures and "outside the output folder" in report.failures[0][1]
+    away = write_job(tmp_path, JOB.format(out=out).replace("gif = true", "gif = false")
+                     .replace('name = "bricks"', 'name = "../../away"')
+                     .replace("[output]", '[output]\nname = "{technique}{view}"'))
+    with pytest.raises(ParameterError, match=r"puts '\.\./\.\./away-normal\.gif' outside the output folder"):
+        load_job(away, gif=True)
     assert not list(tmp_path.glob("away*"))
 
 
