@@ -245,3 +245,21 @@ def test_a_scaled_objects_hit_lies_at_its_scaled_depth(renderer, tmp_path):
     t = (-0.2 - eye[1]) / rays[..., 1]
     hit = ~np.isnan(aux["uv"][..., 0])
     assert hit.sum() > 500 and np.allclose(aux["depth"][hit], t[hit], rtol=1e-3)
+
+
+@pytest.mark.parametrize("name", ["maxmip", "relief"])
+def test_the_hit_on_a_mesh_of_two_uv_units_per_world_unit_is_at_its_uv_s_depth(renderer, tmp_path, name):
+    """depth_scale is in uv units (DESIGN §3): a quad whose uv runs 0..2 over one world unit is the
+    plane tiled twice at half the depth. The hit's uv was right there and its depth (and
+    gl_FragDepth) twice as far below the polygon: the world offset assumed one uv per world unit."""
+    quad = tmp_path / "quad2.obj"
+    quad.write_text("v -0.5 0 -0.5\nv 0.5 0 -0.5\nv 0.5 0 0.5\nv -0.5 0 0.5\nvt 0 1\nvt 2 1\nvt 2 -1\nvt 0 -1\n"
+                    "vn 0 1 0\nf 1/1/1 4/4/1 3/3/1 2/2/1\n")
+    camera = Camera(eye=(0.0, 0.9, 1.1), width=64, height=64)
+    on_quad = renderer.render(Scene(technique=name, mesh=str(quad), depth_scale=0.08, camera=camera),
+                              aux=("uv", "depth"))
+    tiled = renderer.render(Scene(technique=name, tiling=2.0, depth_scale=0.04, camera=camera), aux=("uv", "depth"))
+    both = np.isfinite(on_quad.aux["depth"]) & np.isfinite(tiled.aux["depth"])
+    assert both.mean() > 0.5
+    np.testing.assert_allclose(on_quad.aux["uv"][both], 2.0 * tiled.aux["uv"][both], atol=2e-4)
+    np.testing.assert_allclose(on_quad.aux["depth"][both], tiled.aux["depth"][both], atol=2e-5)

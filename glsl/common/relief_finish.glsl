@@ -9,10 +9,9 @@ void finishRelief(TangentFrame f, ReliefRay ray, float t) {
         discard;
     }
     vec2 travel = uv - ray.uv0;
-    // T, B, N are unit vectors: a uv unit (and depthScale) is the object's scale in world units
-    // (uniform, Scene.scale); the search itself, in tangent space, does not depend on it.
-    float worldPerUv = length(object.modelMatrix[0].xyz);
-    vec3 hitWorld = posWorld + worldPerUv * (travel.x * f.T + travel.y * f.B - t * material.depthScale * f.N);
+    // T, B, N are unit vectors and the search measures in uv units (depthScale among them): the
+    // hit is that offset times the world length of a uv unit, on the eye ray whatever that is.
+    vec3 hitWorld = posWorld + ray.worldPerUv * (travel.x * f.T + travel.y * f.B - t * material.depthScale * f.N);
     vec4 clip = frame.projectionMatrix * frame.viewMatrix * vec4(hitWorld, 1.0);
     gl_FragDepth = clip.z / clip.w;
     float visibility = selfShadow(f, uv, t, hitWorld);

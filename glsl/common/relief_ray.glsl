@@ -13,13 +13,21 @@ struct ReliefRay {
     vec2 uv0;     // entry point, mesh uv
     vec2 delta;   // mesh-uv travel from depth 0 to depth 1
     vec3 V;       // unit view vector in tangent space, toward the eye
+    float worldPerUv;   // world length of one uv unit here (depthScale is in uv units, DESIGN §3)
 };
 
 // Height fetches, counted for --aux steps (the iteration heat map).
 int reliefFetches = 0;
 
+// Called at the top of main(), in uniform control flow: it takes derivatives.
 ReliefRay reliefRay(TangentFrame f) {
     ReliefRay ray;
+    // The triangle's world area per uv area: one uv unit is one world unit on the standard plane
+    // (times the object's scale), about 3 along a UV sphere's equator, 0.5 on a mesh tiled twice.
+    vec2 ux = dFdx(texCoordOut), uy = dFdy(texCoordOut);
+    float uvArea = abs(ux.x * uy.y - ux.y * uy.x);
+    float worldArea = length(cross(dFdx(posWorld), dFdy(posWorld)));
+    ray.worldPerUv = uvArea > 0.0 ? sqrt(worldArea / uvArea) : length(object.modelMatrix[0].xyz);
     ray.V = normalize(toTangent(f, frame.eyeWorld.xyz - posWorld));
     // At exactly grazing incidence the slab is infinitely long; clamp to a finite ray.
     float vz = max(ray.V.z, 1e-3);
