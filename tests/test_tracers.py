@@ -263,3 +263,24 @@ def test_the_hit_on_a_mesh_of_two_uv_units_per_world_unit_is_at_its_uv_s_depth(r
     assert both.mean() > 0.5
     np.testing.assert_allclose(on_quad.aux["uv"][both], 2.0 * tiled.aux["uv"][both], atol=2e-4)
     np.testing.assert_allclose(on_quad.aux["depth"][both], tiled.aux["depth"][both], atol=2e-5)
+
+
+def test_linear_safe_s_shadows_are_max_mip_s(renderer, tmp_path):
+    """linear_safe's shadow march took its search's 6 and 3 steps as samples of the light ray,
+    and missed most of thin walls' shadows (1397 of maxmip's 3757 shadowed pixels on one view)."""
+    from relief_wgpu.material import Light
+
+    walls = np.zeros((128, 128), np.uint8)
+    walls[:, 40:44] = walls[:, 80:84] = 255   # two thin walls, lit from the side
+    iio.imwrite(tmp_path / "walls.png", walls)
+    scene = Scene(height=str(tmp_path / "walls.png"), depth_scale=0.1, light=Light(position=(-1.2, 0.5, 0.0)),
+                  camera=Camera(eye=(0.0, 1.2, 0.6), width=96, height=96))
+
+    def shadowed(name: str) -> np.ndarray:
+        lit = renderer.render(replace(scene, technique=name)).color.astype(int)
+        dark = renderer.render(replace(scene, technique=name, shadows="hard")).color.astype(int)
+        return (lit - dark).sum(axis=-1) > 30
+
+    reference, safe = shadowed("maxmip"), shadowed("linear_safe")
+    assert reference.sum() > 400
+    assert (reference != safe).sum() < 0.02 * reference.sum(), ((reference != safe).sum(), reference.sum())

@@ -10,6 +10,13 @@ const float SOFT_SHADOW_SHARPNESS = 8.0;
 // occluders and stripe lit slopes with "shadow acne".
 const float SHADOW_BIAS = 0.03;
 
+// Samples of the light ray at grazing and at normal incidence: the search's steps, unless the
+// technique's steps are not samples (linear_safe's bound whole windows, and would miss walls).
+#ifndef SHADOW_MAX_STEPS
+#define SHADOW_MAX_STEPS material.maxSteps
+#define SHADOW_MIN_STEPS material.minSteps
+#endif
+
 // The mode: the pipeline constant RELIEF_SHADOWS, which the renderer always gives (an untaken
 // uniform branch costs on lavapipe: 6-16 % of the parallax family's frames), else the Material
 // block's field.
@@ -27,7 +34,7 @@ float selfShadow(TangentFrame f, vec2 hitUv, float hitT, vec3 hitWorld) {
     }
     // Moving up by one slab depth moves uv by L.xy / L.z * depthScale.
     vec2 upDelta = L.xy / max(L.z, 1e-3) * material.depthScale;
-    int steps = int(round(mix(float(material.maxSteps), float(material.minSteps), L.z)));
+    int steps = int(round(mix(float(SHADOW_MAX_STEPS), float(SHADOW_MIN_STEPS), L.z)));
     float occlusion = 0.0;
     for (int i = 1; i <= steps; i++) {
         float fraction = float(i) / float(steps);
