@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import os
+import shlex
 import statistics
 import sys
 import time
@@ -212,9 +213,10 @@ ENV_MODE_USES = {"none": {"mode", "rotate", "skybox"},   # the skybox: the cube,
                  "dispersion": {"mode", "rotate", "param", "skybox", "ior", "dispersion", "roughness"}}
 
 
-def _check_options_used(args: argparse.Namespace) -> None:
-    """ParameterError for an option the one technique rendered ignores (``--subdiv`` with relief,
-    ``--shadows`` with normal mapping): the image would not show it."""
+def _check_options_used(args: argparse.Namespace, names: list[str] | None = None) -> None:
+    """ParameterError for an option the technique rendered ignores (``--subdiv`` with relief,
+    ``--shadows`` with normal mapping), or every one of ``names`` does (a page's): the image would
+    not show it."""
     from dataclasses import fields
 
     from .environment import EnvironmentParams
@@ -231,16 +233,17 @@ def _check_options_used(args: argparse.Namespace) -> None:
     if args.envmap is not None and unused is not None:
         raise ParameterError(f"--{unused} changes nothing with --env-mode {env.mode}: leave it out, or choose a mode "
                              f"that uses it ({', '.join(m for m, uses in ENV_MODE_USES.items() if unused in uses)})")
-    technique = get_technique(args.technique)
+    techniques = [get_technique(name) for name in names or [args.technique]]
     given = [name for name in PARAMETERS if getattr(args, name) is not None]
     given += ["shadows"] if args.shadows != "none" else []
     context = {"shadows": args.shadows != "none", "mesh": args.mesh}
     for name in given:
-        if not technique.uses(name, **context):
+        if not any(technique.uses(name, **context) for technique in techniques):
             users = ", ".join(t.name for t in REGISTRY if t.uses(name, **context))
             where = f" on this mesh ({args.mesh})" if name == "subdiv" and args.mesh not in ("plane", "grid") else ""
-            raise ParameterError(f"--{name.replace('_', '-')} changes nothing in {technique.name}{where}: leave it "
-                                 f"out, or render a technique that uses it ({users or 'displacement, on the plane'})")
+            named = ", ".join(t.name for t in techniques)
+            raise ParameterError(f"--{name.replace('_', '-')} changes nothing in {named}{where}: leave it out, or "
+                                 f"render a technique that uses it ({users or 'displacement, on the plane'})")
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -641,7 +644,10 @@ def _refuse_program_options(args: argparse.Namespace) -> None:
 
 def cmd_web(args: argparse.Namespace) -> int:
     """Write the browser page of a scene."""
+    from dataclasses import replace
+
     from .material import Light
+    from .renderer import depth_range_problem
     from .techniques import REGISTRY
     from .web_export import export_web
 
@@ -649,10 +655,12 @@ def cmd_web(args: argparse.Namespace) -> int:
     args.technique = names[0]
     given_light, args.light = args.light, args.light or Light().position   # None: not given
     scene = scene_from_args(args)
+    _check_options_used(args, names)
+    problems = [depth_range_problem(replace(scene, technique=name).validated()) for name in names]
+    if all(problems):   # as render refuses it: a page of background only
+        raise ParameterError(problems[0])
     program, options = None, None
     if args.program:
-        from dataclasses import replace
-
         from .glsl_command import program_args, program_options
         from .glsl_dialect import translate
         from .program import default_notes
@@ -672,7 +680,7 @@ def cmd_web(args: argparse.Namespace) -> int:
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)   # the maps are built on that device
     out = export_web(args.output, scene, names, renderer=renderer, program=program, program_options=options)
     count = f"{len(names)} technique{'s' if len(names) != 1 else ''}"
-    print(f"{out}/index.html: {count}; serve the folder (python -m http.server -d {out}) and "
+    print(f"{out}/index.html: {count}; serve the folder (python -m http.server -d {shlex.quote(str(out))}) and "
           "open it in a browser with WebGPU")
     return 0
 

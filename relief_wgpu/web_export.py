@@ -258,6 +258,9 @@ def _move_into_place(building: Path, out: Path) -> None:
     raise ImageError(f"-o {out}: other exports kept replacing the page: run one export at a time")
 
 
+PAGE_ENTRIES = frozenset({"index.html", "relief.js", "manifest.json", "maps", "shaders"})   # what an export writes
+
+
 def _check_replaceable(out: Path) -> None:
     """ParameterError unless ``out`` may be replaced by a page: missing, empty, or an earlier page
     (its manifest says so), and neither the working directory nor one above it."""
@@ -273,6 +276,14 @@ def _check_replaceable(out: Path) -> None:
     if not earlier and any(out.iterdir()):
         raise ParameterError(f"-o {out}: holds other files, which the page would replace; give a new or empty "
                              "folder (or one an earlier `relief-wgpu web` wrote)")
+    # An earlier page is replaced whole: so nothing else may have been put in its folder since.
+    added = sorted(p.name + ("/" if p.is_dir() else "") for p in out.iterdir() if p.name not in PAGE_ENTRIES)
+    added += sorted(f"{folder}/{p.name}" for folder in ("maps", "shaders") if (out / folder).is_dir()
+                    for p in (out / folder).iterdir() if not p.is_file())
+    if added:
+        raise ParameterError(f"-o {out}: an earlier page, but it holds {', '.join(added[:3])}"
+                             f"{', ...' if len(added) > 3 else ''} too, which replacing the page would delete: "
+                             "move them out, or give a new folder")
 
 
 def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Renderer | None,

@@ -206,6 +206,21 @@ def test_program_options_without_a_program_are_refused(tmp_path, capsys):
     assert "1 technique;" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize(("options", "message"), [
+    (["-t", "relief", "--env-mode", "fresnel"], "--env-mode is about the environment map, and there is none"),
+    (["-t", "normal,texture", "--shadows", "hard"], "--shadows changes nothing in normal, texture"),
+    (["-t", "relief", "--subdiv", "20"], "--subdiv changes nothing in relief"),
+    (["-t", "relief", "--far", "0.5"], "all beyond the far plane at 0.5"),
+])
+def test_a_page_is_refused_what_render_refuses(tmp_path, capsys, options, message):
+    """web took every scene option and wrote a page that ignored it, or showed only background."""
+    from relief_wgpu.cli import main
+
+    out = tmp_path / "page"
+    assert main(["web", "-o", str(out), "--size", "32", *options]) == 2
+    assert message in capsys.readouterr().err and not out.exists()
+
+
 def test_a_program_the_browser_refuses_is_reported_and_the_techniques_still_run(renderer, root, chrome):
     """A program naga translated but the browser will not compile (here its WGSL spoilt after the
     export) took the whole page down: the page now says why and draws the techniques."""
@@ -222,6 +237,8 @@ def test_a_program_the_browser_refuses_is_reported_and_the_techniques_still_run(
     errors = opened.evaluate("window.relief.errors")
     assert len(errors) == 1, errors
     assert "program: bump cannot run in this browser (the techniques still do)" in errors[0], errors
+    status = opened.evaluate("document.getElementById('status').textContent")   # the device line wrote over it
+    assert status.startswith("1 techniques on ") and errors[0] in status, status
     assert opened.evaluate("[...document.getElementById('technique').options].map(o => o.value)") == ["texture"]
     difference_to_render = difference(page_image(opened, "texture"),
                                       renderer.render(Scene(technique="texture", camera=CAMERA)).color)
@@ -296,6 +313,11 @@ def test_the_page_replaces_an_earlier_page_but_no_other_folder(renderer, tmp_pat
     export_web(page, scene, ["texture"], renderer=renderer)
     export_web(page, scene, ["normal"], renderer=renderer)          # an earlier page is replaced
     assert [t["name"] for t in json.loads((page / "manifest.json").read_text())["techniques"]] == ["normal"]
+    (page / "NOTES.txt").write_text("keep me")   # put in an earlier page's folder: replacing it deleted them
+    (page / "maps" / "mine").mkdir()
+    with pytest.raises(ParameterError, match=r"an earlier page, but it holds NOTES\.txt, maps/mine too"):
+        export_web(page, scene, ["texture"], renderer=renderer)
+    assert (page / "NOTES.txt").read_text() == "keep me"
 
 
 def test_a_full_disk_and_a_killed_export_leave_one_clear_error_and_nothing_for_the_next(renderer, tmp_path,

@@ -520,5 +520,7 @@ const info = adapter.info ?? {};
 Object.assign(window.relief, { manifest, show, readPixels, time,
                                adapter: { vendor: info.vendor, architecture: info.architecture, device: info.device } });
 show(current);
-say(`${manifest.techniques.length} techniques on ${info.vendor ?? "?"} ${info.architecture ?? ""}`);
+// what failed on the way (a program the browser refused) stays in the status, after the device line
+say([`${manifest.techniques.length} techniques on ${info.vendor ?? "?"} ${info.architecture ?? ""}`,
+     ...window.relief.errors].join("\n"));
 window.relief.ready = true;
