@@ -923,6 +923,14 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise Terminated
 
 
+def _empty_option(args: argparse.Namespace) -> str | None:
+    """The first option (or argument) given as an empty or blank string, as ``--name``."""
+    for name, value in vars(args).items():
+        if any(isinstance(v, str) and not v.strip() for v in (value if isinstance(value, list) else [value])):
+            return f"--{name.replace('_', '-')}"
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``relief-wgpu``; returns the exit status (2 for a user error, 130 after
     Ctrl-C, 143 after SIGTERM)."""
@@ -936,6 +944,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:   # the parser imports what its choices list
         print("relief-wgpu: interrupted", file=sys.stderr)
         return 130
+    empty = _empty_option(args)
+    if empty is not None:   # an unset $VAR: read as "not given", it fell back to a default without a word
+        print(f"relief-wgpu: error: {empty} is empty: give a value, or leave the option out", file=sys.stderr)
+        return 2
     previous = None
     if threading.current_thread() is threading.main_thread():
         _running, _deferred = True, 0

@@ -566,16 +566,17 @@ def save_npz(path: PathLike, **arrays: np.ndarray) -> str:
     """Write ``arrays`` to a compressed ``.npz`` archive at exactly ``path``
     (no ``.npz`` is appended), atomically; returns the SHA-256 of the bytes
     written. Raises ImageError naming ``path`` when it cannot be written."""
-    buffer = io.BytesIO()   # a file object, not a name: np.savez would append ".npz" to a name
-    np.savez_compressed(buffer, **arrays)
-    data = buffer.getvalue()
+    digest = hashlib.sha256()
 
     def write(tmp: str) -> None:
+        buffer = io.BytesIO()   # a file object, not a name: np.savez would append ".npz" to a name
+        np.savez_compressed(buffer, **arrays)
+        digest.update(buffer.getvalue())
         with open(tmp, "wb") as f:
-            f.write(data)
+            f.write(buffer.getvalue())
 
     atomic_write(path, ".npz", write)
-    return hashlib.sha256(data).hexdigest()
+    return digest.hexdigest()
 
 
 def save_text(path: PathLike, text: str) -> None:

@@ -153,6 +153,10 @@ class Scene:
         for name in ("pattern", "height", "albedo", "material", "envmap"):
             if getattr(self, name) is not None and not isinstance(getattr(self, name), (str, os.PathLike)):
                 raise ParameterError(f"Scene {name} must be a string or a path (got {getattr(self, name)!r})")
+        for name in ("technique", "mesh", "pattern", "height", "albedo", "material", "envmap"):
+            if getattr(self, name) is not None and not str(getattr(self, name)).strip():   # an empty $VAR
+                what = "name" if name in ("technique", "pattern") else "file or name"
+                raise ParameterError(f"--{name} is empty: give a {what}, or leave the option out")
         for name, kind in (("camera", Camera), ("light", Light), ("env", EnvironmentParams)):
             if not isinstance(getattr(self, name), kind):
                 raise ParameterError(f"Scene {name} must be a {kind.__name__} (got {getattr(self, name)!r})")
@@ -194,12 +198,29 @@ class Scene:
                             ("mesh", self.mesh if meshes.is_obj(self.mesh) else None)):
             if value is not None and not Path(value).exists():
                 raise ImageError(f"{what} '{value}' does not exist: check the path")
+        self._check_albedo_shape()
         position = np.asarray(self.position, dtype=object)
         numbers = position.shape == (3,) and all(is_number(v) for v in (self.scale, *position))
         if not (numbers and math.isfinite(self.scale) and self.scale > 0 and all(math.isfinite(v) for v in position)):
             raise ParameterError(f"object scale must be a number > 0 and position three finite numbers (got "
                                  f"{self.scale!r}, {self.position!r})")
         return self
+
+
+    def _check_albedo_shape(self) -> None:
+        """ParameterError for an --albedo of another shape than the height map (or the square
+        pattern) it covers: the one tile would stretch it (a material set's maps are checked alike)."""
+        if self.albedo is None or self.material is not None:
+            return
+        albedo = images.image_size(self.albedo)
+        heights = images.image_size(self.height) if self.height is not None else (self.pattern_size,) * 2
+        if albedo is None or heights is None:
+            return
+        (w, h), (w0, h0) = albedo, heights
+        if abs(w * h0 - w0 * h) > 0.01 * w0 * h:
+            covered = f"the height map '{self.height}'" if self.height is not None else f"the pattern {self.pattern!r}"
+            raise ParameterError(f"--albedo '{self.albedo}' is {w}x{h} and {covered} {w0}x{h0}: both cover the "
+                                 "same tile, so the albedo would be stretched: give maps of one shape")
 
 
 @dataclass

@@ -181,7 +181,8 @@ def test_a_technique_list_takes_spaces_after_its_commas():
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["compare", "--techniques", "", "-o", "c.png"], "--techniques names no technique"),   # was the whole registry
+    (["compare", "--techniques", "", "-o", "c.png"], "--techniques is empty"),   # was the whole registry
+    (["compare", "--techniques", ",", "-o", "c.png"], "--techniques names no technique"),
     (["accuracy", "--patterns", "bricks, noise,bricks"], "--patterns names 'bricks' twice"),   # rows twice; ' noise'
     (["compare", "--techniques", "texture,normal", "--shadows", "hard", "-o", "c.png"], "--shadows changes none of"),
 ])
@@ -229,3 +230,34 @@ def test_a_ctrl_c_while_the_command_loads_is_a_line_and_status_130(module):
     run = subprocess.run([sys.executable, "-c", CTRL_C_WHILE_LOADING, module, "techniques"],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 130 and run.stderr == "relief-wgpu: interrupted\n", run.stderr
+
+
+@pytest.mark.parametrize("argv", [["render", "--height", "", "-o", "x.png"], ["precompute", "--pattern", ""],
+                                  ["accuracy", "--json", " "], ["course", "-o", ""], ["batch", ""]])
+def test_an_empty_option_is_refused_not_taken_as_not_given(tmp_path, monkeypatch, capsys, argv):
+    """An unset $VAR in a script: --height "" rendered bricks, --json "" wrote nothing, course -o ""
+    wrote into the working folder, each with exit status 0."""
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    assert "is empty: give a value, or leave the option out" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_an_albedo_of_another_shape_than_its_heights_is_refused(tmp_path):
+    """--height 80x48 with --albedo 64x64 stretched the albedo over the tile (a material .toml of
+    the same two files was refused)."""
+    import imageio.v3 as iio
+
+    from relief_wgpu.errors import ParameterError
+    from relief_wgpu.renderer import Scene
+
+    iio.imwrite(tmp_path / "h.png", np.zeros((48, 80), np.uint8))
+    iio.imwrite(tmp_path / "a.png", np.zeros((64, 64, 3), np.uint8))
+    iio.imwrite(tmp_path / "wide.png", np.zeros((24, 40, 3), np.uint8))
+    with pytest.raises(ParameterError, match=r"--albedo '.*a\.png' is 64x64 and the height map '.*h\.png' 80x48"):
+        Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "a.png")).validated()
+    with pytest.raises(ParameterError, match=r"and the pattern 'bricks' 256x256"):
+        Scene(albedo=str(tmp_path / "wide.png")).validated()
+    Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "wide.png")).validated()   # half the size: resampled
+    with pytest.raises(ParameterError, match=r"--height is empty"):
+        Scene(height="").validated()
