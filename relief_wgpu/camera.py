@@ -78,6 +78,9 @@ def is_number(value: object) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
 
 
+MAX_COORDINATE = 1e6   # a float32 step is 0.125 there: coarser than any relief
+
+
 def _vector(name: str, value: object) -> np.ndarray:
     # three numbers: not a string ("0,1,1"), None, bools or a nested list
     items = np.asarray(value, dtype=object) if not isinstance(value, str) else np.zeros(0)
@@ -85,6 +88,9 @@ def _vector(name: str, value: object) -> np.ndarray:
     vec = items.astype(float) if numbers else np.zeros(0)
     if vec.shape != (3,) or not np.all(np.isfinite(vec)):
         raise ParameterError(f"{name} must be three finite numbers x,y,z (got {value!r})")
+    if np.abs(vec).max() > MAX_COORDINATE:
+        raise ParameterError(f"{name} {value!r} lies beyond {MAX_COORDINATE:g} units of the origin, where the GPU's "
+                             "32-bit floats cannot place the relief: scale the scene down")
     return vec
 
 
@@ -119,7 +125,7 @@ class Camera:
         for name in ("width", "height"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= MAX_SIDE:
-                raise ParameterError(f"image {name} must be an integer from 1 to {MAX_SIDE} (got {value!r})")
+                raise ParameterError(f"image {name} (--size) must be an integer from 1 to {MAX_SIDE} (got {value!r})")
         if not (0 < self.near < self.far and math.isfinite(self.far)):
             raise ParameterError(f"need 0 < near < far (got near={self.near}, far={self.far})")
         look_at(eye, target, np.array(self.up))  # validates the direction

@@ -356,6 +356,16 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_steps_used(steps: int | None, names: list[str]) -> None:
+    """ParameterError for --steps when none of ``names`` has a search it would set."""
+    from .techniques import REGISTRY, get_technique
+
+    if steps is not None and not any(get_technique(name).uses("steps") for name in names):
+        users = ", ".join(t.name for t in REGISTRY if t.uses("steps"))
+        raise ParameterError(f"--steps changes nothing in {', '.join(names)}: leave it out, or add a technique "
+                             f"with a linear search ({users})")
+
+
 def cmd_accuracy(args: argparse.Namespace) -> int:
     """Per-technique uv error against the CPU reference, at three views on two patterns."""
     from . import accuracy, patterns
@@ -363,6 +373,7 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
 
     names = technique_list(args.techniques, "--techniques", accuracy.accuracy_techniques())
     pattern_list = name_list(args.patterns, "--patterns", patterns.check_pattern_name, "pattern")   # before any renders
+    _check_steps_used(args.steps, names)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     if args.json:
         from . import images
@@ -401,10 +412,12 @@ def cmd_precompute(args: argparse.Namespace) -> int:
     gpu = get_gpu(args.adapter)
     max_size = gpu.device.limits["max-texture-dimension-2d"]
     if args.height:
+        if args.pattern_size is not None:
+            raise ParameterError("--pattern-size sizes a --pattern: a --height map has its own size")
         height, name = images.load_height(args.height, max_size=max_size), args.height
     else:
         name = args.pattern or "bricks"
-        height = patterns.make_pattern(name, args.pattern_size).height
+        height = patterns.make_pattern(name, args.pattern_size or 256).height
     texture = upload_height(gpu, height)
     cache = MapCache(gpu)
 
@@ -502,7 +515,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     images.check_png_output(args.output)
     if args.eye is not None and not any(args.eye):
         raise ParameterError("--eye 0,0,0 is the point compare looks at: put the eye somewhere else")
-    camera = Camera(eye=args.eye or GRAZING_EYE, target=GRAZING_TARGET if args.eye is None else (0, 0, 0))
+    camera = Camera(eye=args.eye or GRAZING_EYE, target=GRAZING_TARGET if args.eye is None else (0, 0, 0),
+                    near=args.near, far=args.far)
     base = Scene(pattern=args.pattern, shadows=args.shadows, camera=camera).validated()
     grid, timings = compare_grid(Renderer(adapter=args.adapter, compiler=args.compiler), names, base, args.size)
     images.save_png(args.output, grid)
@@ -528,7 +542,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         images.check_writable(args.json)
     if args.plot:
         images.check_png_output(args.plot, "--plot")
+        if args.json and Path(args.json).resolve() == Path(args.plot).resolve():
+            raise ParameterError(f"--json and --plot both name '{args.plot}': the plot would replace the table")
     names = technique_list(args.techniques, "--techniques", [t.name for t in REGISTRY])
+    _check_steps_used(args.steps, names)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     camera = accuracy.view_camera(args.angle, args.size)
     floor = Floor(renderer)
@@ -550,27 +567,28 @@ def cmd_bench(args: argparse.Namespace) -> int:
                                     height=args.height, albedo=args.albedo)
         rows.append({"technique": name, "ms": ms, "mean_texels": measured.mean_texels,
                      "p95_texels": measured.p95_texels, "disagree": measured.disagree,
-                     "mean_steps": measured.mean_steps})
+                     "mean_steps": measured.mean_steps, "steps": measured.steps})
         progress.step(name)
     floor_ms = statistics.median(floors)
     for row in rows:
         row["x_floor"] = row["ms"] / floor_ms
-    print(f"{renderer.gpu.name}; {args.size}x{args.size}, {args.height or args.pattern}, {args.angle:g} deg from the "
-          f"normal, median of {args.repeats} frames; floor (full-screen trivial shader, median over the run) "
-          f"{floor_ms:.2f} ms")
+    maps = args.height or args.pattern
+    budget = f", --steps {args.steps}" if args.steps is not None else ""
+    print(f"{renderer.gpu.name}; {args.size}x{args.size}, {maps}{budget}, {args.angle:g} deg from the normal, median "
+          f"of {args.repeats} frames; floor (full-screen trivial shader, median over the run) {floor_ms:.2f} ms")
     print(f"{'technique':<15}{'ms/frame':>9}{'x floor':>8}{'mean steps':>11}{'mean texel':>11}{'p95 texel':>10}"
           f"{'disagree':>9}")
     for r in rows:
         print(f"{r['technique']:<15}{r['ms']:>9.2f}{r['x_floor']:>8.1f}{r['mean_steps']:>11.1f}"
               f"{r['mean_texels']:>11.3f}{r['p95_texels']:>10.3f}{r['disagree']:>9.2%}")
-    result = {"device": renderer.gpu.name, "size": args.size, "pattern": args.height or args.pattern,
-              "angle": args.angle,
-              "repeats": args.repeats, "floor_ms": floor_ms, "techniques": rows}
+    result = {"device": renderer.gpu.name, "size": args.size, "pattern": maps, "albedo": args.albedo,
+              "angle": args.angle, "steps": args.steps, "repeats": args.repeats, "floor_ms": floor_ms,
+              "techniques": rows}
     if args.json:
         images.save_text(args.json, json_text(result))
         print(args.json)
     if args.plot:
-        pareto_plot(rows, args.plot, f"{renderer.gpu.name}, {args.size}², {args.pattern}, {args.angle:g}°")
+        pareto_plot(rows, args.plot, f"{renderer.gpu.name}, {args.size}², {maps}{budget}, {args.angle:g}°")
         print(args.plot)
     return 0
 
@@ -713,6 +731,7 @@ def _finish(parser: argparse.ArgumentParser) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every sub-command."""
     from . import __version__
+    from .camera import Camera
     from .viewer import KEYS
 
     parser = argparse.ArgumentParser(prog="relief-wgpu", formatter_class=_Help,
@@ -769,6 +788,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=_count, default=256, help="tile side in pixels")
     p.add_argument("--eye", type=_vector, help="camera position x,y,z, looking at the origin (default: a grazing "
                                                "view of the plane's near half)")
+    p.add_argument("--near", type=float, default=Camera().near, help="near clipping plane, units in front of the eye")
+    p.add_argument("--far", type=float, default=Camera().far, help="far clipping plane, units in front of the eye")
     p.add_argument("--shadows", default="none", choices=("none", "hard", "soft"))
     _add_device_options(p)
     p.set_defaults(func=cmd_compare)
@@ -835,7 +856,7 @@ def build_parser() -> argparse.ArgumentParser:
     source = p.add_mutually_exclusive_group()
     source.add_argument("--height", help="height map image")
     source.add_argument("--pattern", help="procedural pattern name (default bricks)")
-    p.add_argument("--pattern-size", type=_count, default=256, help="texels per side of a pattern")
+    p.add_argument("--pattern-size", type=_count, help="texels per side of a --pattern (default 256)")
     p.add_argument("--tiled", action="store_true", help="also build the maps for tiled (repeating) use")
     p.add_argument("--depth-scale", type=float, default=0.08, help="depth scale of the distance map (uv units)")
     p.add_argument("--slices", type=_count, default=16, help="depth slices of the distance map")

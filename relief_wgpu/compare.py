@@ -9,7 +9,6 @@ from dataclasses import replace
 import numpy as np
 
 from .bench import scene_ms
-from .camera import Camera
 from .font import GLYPH_H, draw_text, text_mask
 from .progress import Progress
 from .renderer import Renderer, Scene
@@ -28,7 +27,7 @@ def label_scale(techniques: Sequence[str], size: int) -> int:
 def compare_grid(renderer: Renderer, techniques: Sequence[str], base: Scene, size: int = 256,
                  columns: int | None = None, repeats: int = 5) -> tuple[np.ndarray, dict[str, float]]:
     """The labelled grid (sRGB uint8) and each technique's ms/frame, in the given order."""
-    camera = Camera(eye=base.camera.eye, target=base.camera.target, fov=base.camera.fov, width=size, height=size)
+    camera = replace(base.camera, width=size, height=size)
     columns = columns or min(len(techniques), max(1, math.ceil(math.sqrt(len(techniques)))))
     rows = math.ceil(len(techniques) / columns)
     scale = label_scale(techniques, size)

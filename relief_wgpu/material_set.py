@@ -455,7 +455,8 @@ def _checked(material: MaterialSet) -> MaterialSet:
     for kind in MAP_KINDS:
         path = getattr(material, kind)
         if path is not None and not path.is_file():
-            raise ImageError(f"material '{material.source}': {kind} map '{path}' does not exist: check the path")
+            what = "is a folder, not an image" if path.is_dir() else "does not exist"
+            raise ImageError(f"material '{material.source}': {kind} map '{path}' {what}: check the path")
         size = images.image_size(path) if path is not None else None
         if size is not None:
             shapes[kind] = size

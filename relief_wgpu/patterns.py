@@ -56,7 +56,7 @@ def _check_size(size: int) -> int:
     except TypeError:
         raise ParameterError(f"pattern size must be an integer, got {size!r}") from None
     if not MIN_SIZE <= n <= MAX_SIZE:
-        raise ParameterError(f"pattern size {n} is out of range: use {MIN_SIZE} to {MAX_SIZE}")
+        raise ParameterError(f"pattern size {n} (--pattern-size) is out of range: use {MIN_SIZE} to {MAX_SIZE}")
     return n
 
 

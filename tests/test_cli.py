@@ -261,3 +261,41 @@ def test_an_albedo_of_another_shape_than_its_heights_is_refused(tmp_path):
     Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "wide.png")).validated()   # half the size: resampled
     with pytest.raises(ParameterError, match=r"--height is empty"):
         Scene(height="").validated()
+
+
+def test_bench_records_its_budget_and_refuses_one_no_technique_takes(tmp_path, capsys):
+    """bench --steps 4 wrote no steps into its JSON (a result that could not be told from the
+    default budget's), and --steps with cone alone was ignored where render refuses it."""
+    out = tmp_path / "b.json"
+    assert main(["bench", "--steps", "4", "--techniques", "relief,cone", "--size", "16", "--repeats", "1",
+                 "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["steps"] == 4 and [(r["technique"], r["steps"]) for r in result["techniques"]] == [
+        ("relief", 4), ("cone", None)]
+    capsys.readouterr()
+    for command in (["bench", "--repeats", "1"], ["accuracy", "--patterns", "bumps", "--no-timing"]):
+        assert main([*command, "--techniques", "cone,parallax", "--steps", "4", "--size", "16"]) == 2
+        assert "--steps changes nothing in cone, parallax" in capsys.readouterr().err
+
+
+def test_precompute_refuses_a_pattern_size_for_a_height_file(tmp_path, capsys):
+    import imageio.v3 as iio
+
+    iio.imwrite(tmp_path / "h.png", np.zeros((16, 16), np.uint8))
+    assert main(["precompute", "--height", str(tmp_path / "h.png"), "--pattern-size", "32"]) == 2
+    assert "--pattern-size sizes a --pattern" in capsys.readouterr().err
+
+
+def test_compare_takes_the_far_plane_its_advice_names(tmp_path, capsys):
+    """compare told a distant --eye to pass --far, which it did not take."""
+    out = tmp_path / "c.png"
+    assert main(["compare", "--eye", "0,80,80", "--techniques", "texture", "--size", "16", "-o", str(out)]) == 2
+    assert "pass --far 125" in capsys.readouterr().err
+    assert main(["compare", "--eye", "0,80,80", "--far", "125", "--techniques", "texture", "--size", "16",
+                 "-o", str(out)]) == 0 and out.is_file()
+
+
+def test_an_eye_too_far_for_32_bit_floats_is_refused_by_name(tmp_path, capsys):
+    """--eye 1e300,1,1 overflowed numpy and was called a view parallel to +y."""
+    assert main(["render", "--eye", "1e300,1,1", "-o", str(tmp_path / "x.png")]) == 2
+    assert "eye (1e+300, 1.0, 1.0) lies beyond 1e+06 units of the origin" in capsys.readouterr().err
