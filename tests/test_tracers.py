@@ -284,3 +284,16 @@ def test_linear_safe_s_shadows_are_max_mip_s(renderer, tmp_path):
     reference, safe = shadowed("maxmip"), shadowed("linear_safe")
     assert reference.sum() > 400
     assert (reference != safe).sum() < 0.02 * reference.sum(), ((reference != safe).sum(), reference.sum())
+
+
+@pytest.mark.parametrize("name", ["sphere", "cone"])
+def test_a_tracer_out_of_iterations_walks_the_rest_of_its_ray(renderer, name):
+    """sphere and cone returned where their 64 iterations ran out, above the surface: on deep
+    relief tens of texels off, and hits where the ray left the tile (sphere: 127 pixels more than
+    a texel off at depth scale 1)."""
+    scene = Scene(pattern="bricks", depth_scale=1.0, camera=Camera(eye=(0.9, 0.3, 0.9), width=64, height=64))
+    truth = renderer.render(replace(scene, technique="maxmip"), aux=("uv",)).aux["uv"]
+    uv = renderer.render(replace(scene, technique=name), aux=("uv",)).aux["uv"]
+    assert np.array_equal(np.isnan(uv[..., 0]), np.isnan(truth[..., 0]))
+    error = uv_error_texels(uv, truth, 256)
+    assert np.nanmax(error) < 0.02, (np.nanmax(error), np.sum(error > 1.0))

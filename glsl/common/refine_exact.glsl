@@ -28,6 +28,27 @@ float walkPatches(TexelRay r, float ta, float tb) {
     return -1.0;
 }
 
+// The rest of a ray from t (above the surface) walked patch by patch, in pieces the walk covers
+// whole: where a conservative tracer's iteration budget ran out, the exact answer instead of the
+// point it stopped at (which lies above the surface: a false hit, tens of texels off). OFF_TILE
+// where a piece starts off a clamped tile.
+float walkRest(TexelRay r, float t) {
+    float travel = max(abs(r.dx.x), abs(r.dx.y)) * (1.0 - t);
+    int pieces = max(1, int(ceil(travel / float(MAX_BRACKET_PATCHES / 2 - 1))));
+    float dt = (1.0 - t) / float(pieces);
+    for (int k = 0; k < pieces; k++) {
+        float a = t + float(k) * dt;
+        if (leftTile(ivec2(floor(r.x0 + a * r.dx)), r.size)) {
+            return OFF_TILE;
+        }
+        float hit = walkPatches(r, a, k == pieces - 1 ? 1.0 : a + dt);
+        if (hit >= 0.0) {
+            return hit;
+        }
+    }
+    return 1.0;
+}
+
 float exactRefine(ReliefRay ray, Bracket b) {
     if (b.below <= b.above) {
         return b.below;  // the ray starts on the surface

@@ -4,7 +4,7 @@
 // while the ray is above the footprint's own maximum. Where the ray is below that maximum the
 // footprint is tested exactly (ray x bilinear patch), so the search never overshoots; when the
 // step budget runs out it stops short of the surface, as cone stepping does.
-#include "common/texel_ray.glsl"
+#include "common/refine_exact.glsl"
 
 float coneSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
@@ -56,5 +56,6 @@ float coneSearch(ReliefRay ray, int budget) {
             return t;
         }
     }
-    return min(t, 1.0);
+    // The budget ran out above the surface (long grazing rays, deep relief): walk the rest exactly.
+    return t < 1.0 ? walkRest(r, t) : 1.0;
 }

@@ -4,7 +4,7 @@
 // test at level 0. Exact: it returns the first hit of the bilinear surface.
 // Oh, Ki, Lee, "Pyramidal displacement mapping", VRST 2006; Tevs, Ihrke, Seidel,
 // "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering", I3D 2008.
-#include "common/texel_ray.glsl"
+#include "common/refine_exact.glsl"
 
 float maxmipSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
@@ -79,5 +79,6 @@ float maxmipSearch(ReliefRay ray, int budget) {
         }
         level = min(1, top);
     }
-    return min(t, 1.0);
+    // The budget ran out above the surface (long grazing rays, deep relief): walk the rest exactly.
+    return t < 1.0 ? walkRest(r, t) : 1.0;
 }

@@ -4,7 +4,7 @@
 // under half a texel the ray is next to a column of the surface: sphere steps would shrink
 // toward nothing there (the classic stall of rays grazing a surface), so that footprint is
 // tested exactly instead and the ray moves on to its wall.
-#include "common/texel_ray.glsl"
+#include "common/refine_exact.glsl"
 
 float sphereSearch(ReliefRay ray, int budget) {
     TexelRay r = texelRay(ray);
@@ -47,5 +47,6 @@ float sphereSearch(ReliefRay ray, int budget) {
             return t;
         }
     }
-    return min(t, 1.0);
+    // The budget ran out above the surface (long grazing rays, deep relief): walk the rest exactly.
+    return t < 1.0 ? walkRest(r, t) : 1.0;
 }
