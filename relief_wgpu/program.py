@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import shutil
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -144,6 +145,20 @@ def _with_glslang_hint(error: ShaderError, source: shaders.Source, compiler: str
                        "--compiler glslang)")
 
 
+def _check_with_glslang(source: shaders.Source) -> None:
+    """ShaderError where glslang, the reference compiler, refuses a stage naga compiled: naga's
+    front end takes some GL errors (``vec4(0.5, v3, 1.0)``: it drops the argument too many) and
+    renders them. Its SPIR-V is cached, so a program is checked once; without glslangValidator,
+    naga's word stands."""
+    if shutil.which("glslangValidator") is None:
+        return
+    try:
+        shaders.spirv(source)
+    except shaders.ShaderError as exc:
+        raise shaders.ShaderError(f"{exc}\n    (glslang, the reference GLSL compiler, refuses this, and so "
+                                  "would GL; naga would have drawn it)") from None
+
+
 @dataclass
 class ProgramRunner:
     """Compiles and draws translated programs on one device, keeping modules, textures and meshes."""
@@ -174,6 +189,8 @@ class ProgramRunner:
                     self._modules[key] = shaders.create_module(self.gpu.device, source, compiler)
                 except shaders.ShaderError as exc:
                     raise _with_glslang_hint(exc, source, compiler) from exc.__cause__
+                if compiler == "naga":
+                    _check_with_glslang(source)
             out.append(self._modules[key])
         return out[0], out[1]
 

@@ -3,6 +3,7 @@ compilers and for the dialect itself; std140 layout; the ``glsl`` command's bad 
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -318,3 +319,13 @@ def test_gl_fragcolor_is_refused_where_glsl_es_3_lacks_it(tmp_path, version):
         translate(None, write(tmp_path, "f.frag", version + body))
     translate(None, write(tmp_path, "g.frag", "#version 100\nprecision mediump float;\n"
                           "void main() { gl_FragColor = vec4(1.0); }"))
+
+
+@pytest.mark.skipif(shutil.which("glslangValidator") is None, reason="needs glslangValidator")
+def test_what_glslang_refuses_is_refused_though_naga_would_draw_it(gpu):
+    """naga's front end takes vec4(0.5, v3, 1.0), five components, and drops the last: an image
+    GL would never draw (GL: "constructor: too many arguments")."""
+    program = "#version 330\nuniform vec3 v;\nout vec4 o;\nvoid main() { o = vec4(0.5, v, 1.0); }\n"
+    with pytest.raises(ShaderError, match=r"<fragment>:4: glslang: 'constructor' : too many arguments(.|\n)*"
+                                          r"the reference GLSL compiler, refuses this"):
+        run_program(None, program, uniforms={"v": [0.25, 0.5, 0.75]}, camera=Camera(width=4, height=4), gpu=gpu)
