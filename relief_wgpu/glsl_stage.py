@@ -655,8 +655,7 @@ class Stage:
         elif name in COMPAT_ATTRIBUTES and self.stage == "vert":
             self._compat(name, t)
             out.append(t.becomes(f"relief_{name}"))
-        elif name in ("gl_TexCoord", "gl_Color", "gl_FrontColor", "gl_SecondaryColor", "gl_LightSource",
-                      "gl_FrontMaterial", "gl_Fog", "gl_ClipVertex", "gl_FogCoord", "gl_MultiTexCoord1"):
+        elif name in FIXED_FUNCTION or re.fullmatch(r"gl_(MultiTexCoord[1-7]|TextureMatrix\w*)", name):
             raise ShaderError(f"{t.where()}: {name} is a fixed-function built-in the dialect does not provide: "
                               "declare your own varying or uniform instead")
         else:
@@ -673,6 +672,18 @@ class Stage:
             attribute, type_name = COMPAT_ATTRIBUTES[name]
             self.inputs.append((attribute, type_name, f"relief_{name}", None, token))
             self.program.interface.attributes.add(meshes.VERTEX_ATTRIBUTES[attribute][0])
+
+
+# GLSL 1.x's fixed-function state the dialect does not provide: each an error naming it (naga's
+# own words were UnknownVariable).
+FIXED_FUNCTION = frozenset({
+    "gl_TexCoord", "gl_Color", "gl_FrontColor", "gl_BackColor", "gl_SecondaryColor", "gl_FrontSecondaryColor",
+    "gl_BackSecondaryColor", "gl_LightSource", "gl_LightModel", "gl_FrontLightModelProduct",
+    "gl_BackLightModelProduct", "gl_FrontLightProduct", "gl_BackLightProduct", "gl_FrontMaterial",
+    "gl_BackMaterial", "gl_Fog", "gl_FogCoord", "gl_FogFragCoord", "gl_ClipVertex", "gl_ClipPlane",
+    "gl_DepthRange", "gl_NormalScale", "gl_Point", "gl_TextureEnvColor", "gl_EdgeFlag",
+    *(f"gl_{kind}Plane{axis}" for kind in ("Eye", "Object") for axis in "STRQ"),
+})
 
 
 def split_slots(name: str, type_name: str, array: int | None) -> list[tuple[str, str, str]]:
@@ -693,6 +704,7 @@ def split_slots(name: str, type_name: str, array: int | None) -> list[tuple[str,
 
 SHADERTOY_INPUTS = {"iResolution": "vec3", "iTime": "float", "iTimeDelta": "float", "iFrame": "int",
                     "iFrameRate": "float", "iMouse": "vec4", "iDate": "vec4", "iChannelResolution": "vec3[4]",
+                    "iSampleRate": "float",
                     **{f"iChannel{k}": "sampler2D" for k in range(4)}}
 
 
@@ -706,6 +718,10 @@ def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
     if not any(t.text == "mainImage" and n.text == "(" for t, n in itertools.pairwise(tokens)):
         return tokens
     declared = {tokens[k + 2].text for k in range(len(tokens) - 2) if tokens[k].text == "uniform"}
+    if "iChannelTime" in ids and "iChannelTime" not in declared:
+        where = next(t for t in tokens if t.text == "iChannelTime" or "iChannelTime" in t.text).where()
+        raise ShaderError(f"{where}: iChannelTime is the playback time of Shadertoy's video and sound channels: "
+                          "the channels here are images, which have none")
     missing = [name for name in SHADERTOY_INPUTS if name in ids and name not in declared]
     if not missing:
         return tokens

@@ -121,11 +121,14 @@ WELL_KNOWN: dict[str, Entry] = {
     "iResolution": _fixed("vec3", lambda f: (f.camera.width, f.camera.height, 1.0)),
     "iMouse": _fixed("vec4", lambda f: f.mouse),
     "iDate": _fixed("vec4", lambda f: (2000.0, 0.0, 1.0, f.time)),
+    "iSampleRate": _fixed("float", lambda f: 44100.0),   # Shadertoy's sound rate
     # the GLSL 1.10 fixed-function matrices, as the dialect names them
-    "relief_gl_ModelViewMatrix": _matrix(lambda f: f.model_view),
-    "relief_gl_ProjectionMatrix": _matrix(lambda f: f.gl_projection),
-    "relief_gl_ModelViewProjectionMatrix": _matrix(lambda f: f.gl_projection @ f.model_view),
-    "relief_gl_ModelViewMatrixInverse": _matrix(lambda f: np.linalg.inv(f.model_view)),
+    **{f"relief_{name}{variant}": _matrix(lambda f, get=get, apply=apply: apply(get(f)))
+       for name, get in (("gl_ModelViewMatrix", lambda f: f.model_view),
+                         ("gl_ProjectionMatrix", lambda f: f.gl_projection),
+                         ("gl_ModelViewProjectionMatrix", lambda f: f.gl_projection @ f.model_view))
+       for variant, apply in (("", lambda m: m), ("Inverse", np.linalg.inv), ("Transpose", np.transpose),
+                              ("InverseTranspose", lambda m: np.linalg.inv(m).T))},
     "relief_gl_NormalMatrix": _matrix(_normal_matrix),
     "relief_viewport": _fixed("vec2", lambda f: (f.camera.width, f.camera.height)),
 }

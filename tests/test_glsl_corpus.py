@@ -483,3 +483,23 @@ def test_a_shadertoy_image_is_opaque_whatever_alpha_mainimage_writes(gpu):
     """Shadertoy's canvas has no alpha channel: a program leaving alpha at 0 shows its colour."""
     image = draw(gpu, "void mainImage(out vec4 c, in vec2 p) { c = vec4(1.0, 0.5, 0.25, 0.0); }\n", size=4)
     assert (image == [255, 128, 64, 255]).all()
+
+
+def test_every_fixed_function_matrix_and_its_inverse_and_transpose_arrive(gpu):
+    """gl_ProjectionMatrixInverse and the other variants GLSL 1.10 has were naga UnknownVariable errors."""
+    checks = ["gl_ProjectionMatrixInverse * gl_ProjectionMatrix",
+              "gl_ModelViewProjectionMatrix * gl_ModelViewProjectionMatrixInverse",
+              "transpose(gl_ModelViewMatrixTranspose) * gl_ModelViewMatrixInverse",
+              "gl_ProjectionMatrixInverseTranspose * transpose(gl_ProjectionMatrix)"]
+    near = " && ".join(f"all(lessThan(abs(({c})[{k}] - mat4(1.0)[{k}]), vec4(1e-4)))" for c in checks for k in range(4))
+    program = f"void main() {{ gl_FragColor = ({near}) ? vec4(0.0, 1.0, 0.0, 1.0) : vec4(1.0, 0.0, 0.0, 1.0); }}\n"
+    assert (draw(gpu, program, size=4) == GREEN).all()
+
+
+def test_shadertoy_s_sample_rate_arrives_and_channel_time_is_refused(gpu):
+    rate = "void mainImage(out vec4 c, in vec2 p) { c = vec4(iSampleRate == 44100.0 ? 1.0 : 0.0); }\n"
+    assert (draw(gpu, rate, size=4) == 255).all()
+    from relief_wgpu.errors import ShaderError
+
+    with pytest.raises(ShaderError, match="iChannelTime is the playback time"):
+        draw(gpu, "void mainImage(out vec4 c, in vec2 p) { c = vec4(iChannelTime[0]); }\n", size=4)
