@@ -199,7 +199,11 @@ class Stage:
                 words = [q.text for q in decl.qualifiers]
                 if first.text == "subroutine":
                     self._subroutine_decl(item.tokens, pending_subroutines)
-                    out = [t for t in out if t.text != DISPATCH] + [first.becomes(DISPATCH, "pp")]
+                    out = [t for t in out if t.text != DISPATCH]
+                    if item.tokens[1].text == "uniform" and block_at is None:   # its selector is in the block
+                        block_at = len(out)
+                        out.append(first.becomes(BLOCK, "pp"))
+                    out.append(first.becomes(DISPATCH, "pp"))
                 elif "uniform" in words:
                     if block_at is None:
                         block_at = len(out)

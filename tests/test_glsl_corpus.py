@@ -503,3 +503,12 @@ def test_shadertoy_s_sample_rate_arrives_and_channel_time_is_refused(gpu):
 
     with pytest.raises(ShaderError, match="iChannelTime is the playback time"):
         draw(gpu, "void mainImage(out vec4 c, in vec2 p) { c = vec4(iChannelTime[0]); }\n", size=4)
+
+
+def test_a_uniform_declared_after_a_subroutine_uniform(gpu):
+    """The uniform block went where the first plain uniform was, after the subroutine's dispatcher
+    that reads its selector from it: naga's UnknownVariable("relief_sub_shade")."""
+    program = ("#version 400\nsubroutine vec4 Shade();\nsubroutine(Shade) vec4 red() { return vec4(1, 0, 0, 1); }\n"
+               "subroutine(Shade) vec4 blue() { return vec4(0, 0, 1, 1); }\nsubroutine uniform Shade shade;\n"
+               "uniform float k = 1.0;\nout vec4 result;\nvoid main() { result = k * shade(); }\n")
+    assert (draw(gpu, program, size=4, subroutines={"shade": "blue"}) == [0, 0, 255, 255]).all()
