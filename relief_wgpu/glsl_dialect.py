@@ -23,7 +23,7 @@ What a desktop GL program has and WebGPU lacks, and what becomes of it:
   mapped from GL's [-1, 1] to WebGPU's [0, 1] after the user's ``main``; ``texture2D``-style
   calls become ``texture``.
 * ``double``/``dvec``/``dmat`` are computed in float (with a warning); ``subroutine`` types become
-  a switch on a selector uniform; Shadertoy's ``mainImage`` gets a ``main``.
+  a dispatcher on a selector uniform; Shadertoy's ``mainImage`` gets a ``main``.
 
 The rewrite keeps one output line per original line (tokens carry their origin), so both
 compilers' messages are mapped to the user's file:line:col by :mod:`relief_wgpu.shaders`.
@@ -379,12 +379,13 @@ def _dispatcher(sub: Subroutine, ret: list[Token], params: list[Token]) -> str:
             declared.append(" ".join(words) + f" relief_a{n}")
     ret_text = " ".join(t.text for t in ret)
     args = ", ".join(names)
-    cases = " ".join(
-        f"case {k}: {'return ' if ret_text != 'void' else ''}{fn}({args}); {'break; ' if ret_text == 'void' else ''}"
-        for k, fn in enumerate(sub.functions))
+    # an if chain, not a switch: naga's WGSL back end (the web page's) takes a case that returns
+    # for one that falls through, and refuses it
+    give = "return " if ret_text != "void" else ""
+    chain = " else ".join(f"if (relief_sub_{sub.name} == {k}) {{ {give}{fn}({args}); }}"
+                          for k, fn in enumerate(sub.functions))
     fallback = "" if ret_text == "void" else f" return {sub.functions[0]}({args});"
-    return (f"{ret_text} {sub.name}({', '.join(declared)}) {{ switch (relief_sub_{sub.name}) {{ {cases}}}"
-            f"{fallback} }}")
+    return f"{ret_text} {sub.name}({', '.join(declared)}) {{ {chain}{fallback} }}"
 
 
 def _wrapper(stage: Stage, copies: list[str]) -> str:

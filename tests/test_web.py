@@ -153,6 +153,18 @@ def test_a_glsl_program_runs_in_the_page_as_relief_wgpu_glsl_runs_it(renderer, r
     assert web[..., :3].std() > 5
 
 
+def test_a_program_with_subroutines_runs_in_the_page(renderer, root, chrome):
+    """naga's WGSL back end refused the dispatcher's switch ("fall-through switch case block"):
+    no program with subroutines could be exported."""
+    from relief_wgpu.glsl_command import ProgramArgs
+
+    fragment = Path(__file__).parent / "glsl_corpus" / "subroutines.frag"
+    given = ProgramArgs(None, fragment, subroutines={"shade": "blue"})
+    export_web(root / "subroutines", Scene(camera=CAMERA), ["texture"], renderer=renderer, program=given)
+    opened = chrome.open("subroutines")
+    assert (page_image(opened, opened.evaluate("window.relief.manifest.program.name"))[..., :3] == [0, 0, 255]).all()
+
+
 def test_a_failed_export_leaves_no_half_written_page(renderer, tmp_path, monkeypatch):
     from relief_wgpu import web_export
 
