@@ -25,8 +25,10 @@ they are fixed at export (export again to change them).
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -183,9 +185,13 @@ def _features(textures: dict[str, dict], program_entry: dict | None) -> list[str
 def _mesh_files(out: Path, key: str, mesh: meshes.Mesh) -> dict:
     vertices = np.ascontiguousarray(mesh.interleaved, np.float32)
     indices = np.ascontiguousarray(mesh.indices, np.uint32).reshape(-1)
-    (out / "maps" / f"mesh-{key}.vertices.bin").write_bytes(vertices.tobytes())
-    (out / "maps" / f"mesh-{key}.indices.bin").write_bytes(indices.tobytes())
-    return {"key": key, "vertices": f"maps/mesh-{key}.vertices.bin", "indices": f"maps/mesh-{key}.indices.bin",
+    # The page fetches them by URL: an OBJ's name with "#", "?" or "%" would end or escape it.
+    name = re.sub(r"[^A-Za-z0-9._-]", "_", key)
+    if name != key:
+        name += "-" + hashlib.sha256(key.encode()).hexdigest()[:8]   # "a#1" and "a_1" stay apart
+    (out / "maps" / f"mesh-{name}.vertices.bin").write_bytes(vertices.tobytes())
+    (out / "maps" / f"mesh-{name}.indices.bin").write_bytes(indices.tobytes())
+    return {"key": key, "vertices": f"maps/mesh-{name}.vertices.bin", "indices": f"maps/mesh-{name}.indices.bin",
             "indexCount": int(indices.size)}
 
 
@@ -203,6 +209,8 @@ def export_web(out: str | Path, scene: Scene, techniques: list[str] | None = Non
     built beside ``out`` and moved into place whole (replacing an earlier export), so a failure
     leaves no half-written page."""
     out = Path(out)
+    if out.is_symlink() and out.is_dir():   # the page goes into the folder it names; the link stays
+        out = out.resolve()
     if out.exists() and not out.is_dir():
         raise ParameterError(f"-o {out}: is a file; give a folder for the page")
     _check_replaceable(out)

@@ -332,6 +332,24 @@ def test_the_page_replaces_an_earlier_page_but_no_other_folder(renderer, tmp_pat
     assert (page / "NOTES.txt").read_text() == "keep me"
 
 
+def test_a_page_goes_through_a_link_to_its_folder_and_an_obj_name_needs_no_escaping(renderer, tmp_path):
+    """-o on a symbolic link to a folder ended in an IsADirectoryError traceback and a temporary
+    folder left behind; an OBJ named part#1.obj wrote maps/mesh-part#1-0.*.bin, which the page's
+    fetch reads as a URL with a fragment (404)."""
+    real, link = tmp_path / "real", tmp_path / "link"
+    real.mkdir()
+    link.symlink_to(real)
+    obj = tmp_path / "part#1.obj"
+    obj.write_text("v -0.5 0 -0.5\nv 0.5 0 -0.5\nv 0.5 0 0.5\nv -0.5 0 0.5\nvt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\n"
+                   "vn 0 1 0\nf 1/1/1 4/4/1 3/3/1 2/2/1\n")
+    export_web(link, Scene(mesh=str(obj), camera=small_camera(32)), ["texture"], renderer=renderer)
+    assert link.is_symlink() and (real / "manifest.json").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "part#1.obj", "real"]
+    mesh = json.loads((real / "manifest.json").read_text())["meshes"]
+    files = [entry[kind] for entry in mesh.values() for kind in ("vertices", "indices")]
+    assert files and all(re.fullmatch(r"maps/[\w.-]+", f) and (real / f).is_file() for f in files), files
+
+
 def test_a_full_disk_and_a_killed_export_leave_one_clear_error_and_nothing_for_the_next(renderer, tmp_path,
                                                                                       monkeypatch):
     """A full disk ended in an OSError traceback; a SIGKILL left hidden build folders nothing swept,
