@@ -33,7 +33,7 @@ import numpy as np
 
 from . import __version__, images
 from .camera import Camera, parse_size
-from .environment import PROCEDURAL
+from .environment import PROCEDURAL, EnvironmentParams, unused_environment_setting
 from .errors import ParameterError, ReliefError
 from .material import Light
 from .material_set import MAP_KINDS
@@ -48,7 +48,12 @@ SCENE_KEYS = {"name": TEXT, "pattern": TEXT, "height": TEXT, "albedo": TEXT, "me
               "tiling": NUMBER, "steps": WHOLE, "min_steps": WHOLE, "refine": WHOLE, "iters": WHOLE, "subdiv": WHOLE,
               "slices": WHOLE, "shadows": TEXT, "envmap": TEXT, "fov": NUMBER, "near": NUMBER, "far": NUMBER,
               "light": LIST, "height_invert": FLAG,
-              "material": TEXT, "normal_convention": TEXT}
+              "material": TEXT, "normal_convention": TEXT,
+              "env_mode": TEXT, "reflectivity": NUMBER, "ior": NUMBER, "dispersion": NUMBER, "roughness": NUMBER,
+              "env_rotate": LIST, "env_param": TEXT, "skybox": FLAG}
+# [[scene]] keys of the environment (as render's --env-mode ...), by EnvironmentParams field
+ENV_KEYS = {"env_mode": "mode", "reflectivity": "reflectivity", "ior": "ior", "dispersion": "dispersion",
+            "roughness": "roughness", "env_rotate": "rotate", "env_param": "param", "skybox": "skybox"}
 OUTPUT_KEYS = {"dir": TEXT, "name": TEXT, "size": "N or \"WxH\"", "aux": LIST, "gif": FLAG, "mp4": FLAG}
 VIEWS_KEYS = {"eyes": LIST, "orbit": TABLE, "target": LIST}
 ORBIT_KEYS = {"count": WHOLE, "radius": NUMBER, "height": NUMBER}
@@ -250,9 +255,10 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
                            f"on a {context['mesh']}, no technique uses it): remove it")
                 raise _fail(source, f"scene[{index}].{key}", f"no technique of this job uses it ({used_by}")
         fields = {k: os.path.expanduser(v) if k in SCENE_FILES else v
-                  for k, v in table.items() if k not in ("name", "fov", "near", "far", "light")}
+                  for k, v in table.items() if k not in ("name", "fov", "near", "far", "light", *ENV_KEYS)}
         if "light" in table:
             fields["light"] = Light(position=_vec3(table["light"], source, f"scene[{index}].light"))
+        fields["env"] = _environment(table, source, f"scene[{index}]")
         sources = [k for k in ("pattern", "height", "material") if k in fields]
         if len(sources) > 1:
             raise _fail(source, f"scene[{index}]", f"gives {' and '.join(sources)}: give one of them")
@@ -298,6 +304,23 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
                                                                         f"scene {turntable_of[path]!r} too: rename it")
             turntable_of[path] = scene_name
     return job
+
+
+def _environment(table: dict, source: str, where: str) -> EnvironmentParams:
+    """A [[scene]]'s environment settings, each refused where the image would not show it (no
+    envmap, or a mode that does not read it), as render refuses its options."""
+    given = {ENV_KEYS[key]: value for key, value in table.items() if key in ENV_KEYS}
+    if "rotate" in given:
+        given["rotate"] = tuple(_vec3(given["rotate"], source, f"{where}.env_rotate"))
+    try:
+        env = EnvironmentParams(**given)
+    except ReliefError as exc:
+        raise _fail(source, where, in_job_terms(str(exc))) from None
+    problem = unused_environment_setting(env, "envmap" in table, "envmap", "env_mode")
+    if problem is not None:
+        name, why = problem
+        raise _fail(source, f"{where}.{next(k for k, f in ENV_KEYS.items() if f == name)}", why)
+    return env
 
 
 SCENE_FILES = ("height", "albedo", "material", "envmap", "mesh")   # fields that may name files

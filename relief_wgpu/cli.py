@@ -206,33 +206,19 @@ def scene_from_args(args: argparse.Namespace) -> object:
 
 # What each --env-mode reads of the environment's options besides the map, its rotation and
 # parameterisation and the skybox (glsl/common/environment.glsl applyEnvironment).
-ENV_MODE_USES = {"none": {"mode", "rotate", "skybox"},   # the skybox: the cube, whatever --env-param
-                 "reflect": {"mode", "rotate", "param", "skybox", "reflectivity", "roughness"},
-                 "refract": {"mode", "rotate", "param", "skybox", "ior", "roughness"},
-                 "fresnel": {"mode", "rotate", "param", "skybox", "ior", "roughness"},
-                 "dispersion": {"mode", "rotate", "param", "skybox", "ior", "dispersion", "roughness"}}
-
-
 def _check_options_used(args: argparse.Namespace, names: list[str] | None = None) -> None:
     """ParameterError for an option the technique rendered ignores (``--subdiv`` with relief,
     ``--shadows`` with normal mapping), or every one of ``names`` does (a page's): the image would
     not show it."""
-    from dataclasses import fields
-
-    from .environment import EnvironmentParams
+    from .environment import unused_environment_setting
     from .errors import ParameterError
     from .techniques import PARAMETERS, REGISTRY, get_technique
 
-    default, env = EnvironmentParams(), scene_env(args)
-    changed = [f.name for f in fields(env) if getattr(env, f.name) != getattr(default, f.name)]
     option = {"mode": "--env-mode", "rotate": "--env-rotate", "param": "--env-param", "skybox": "--no-skybox"}
-    if args.envmap is None and changed:   # the environment's options shape what it adds: without one, nothing
-        raise ParameterError(f"{option.get(changed[0], '--' + changed[0])} is about the environment map, and there "
-                             "is none: add --envmap (sky, faces, a folder of six faces or an image), or leave it out")
-    unused = next((name for name in changed if name not in ENV_MODE_USES.get(env.mode, {name})), None)
-    if args.envmap is not None and unused is not None:
-        raise ParameterError(f"--{unused} changes nothing with --env-mode {env.mode}: leave it out, or choose a mode "
-                             f"that uses it ({', '.join(m for m, uses in ENV_MODE_USES.items() if unused in uses)})")
+    problem = unused_environment_setting(scene_env(args), args.envmap is not None, "--envmap", "--env-mode")
+    if problem is not None:
+        name, why = problem
+        raise ParameterError(f"{option.get(name, '--' + name)} {why}")
     techniques = [get_technique(name) for name in names or [args.technique]]
     given = [name for name in PARAMETERS if getattr(args, name) is not None]
     given += ["shadows"] if args.shadows != "none" else []

@@ -398,3 +398,31 @@ class EnvironmentParams:
                 raise ParameterError(f"{flag} must be between {low:g} and {high:g} (got {value!r})")
         if len(self.rotate) != 3 or not all(math.isfinite(float(a)) for a in self.rotate):
             raise ParameterError(f"--env-rotate must be three finite angles x,y,z in degrees (got {self.rotate!r})")
+
+
+# What each --env-mode reads of EnvironmentParams (the skybox is the cube whatever the param).
+ENV_MODE_USES = {"none": {"mode", "rotate", "skybox"},
+                 "reflect": {"mode", "rotate", "param", "skybox", "reflectivity", "roughness"},
+                 "refract": {"mode", "rotate", "param", "skybox", "ior", "roughness"},
+                 "fresnel": {"mode", "rotate", "param", "skybox", "ior", "roughness"},
+                 "dispersion": {"mode", "rotate", "param", "skybox", "ior", "dispersion", "roughness"}}
+
+
+def unused_environment_setting(env: EnvironmentParams, has_envmap: bool, envmap_option: str,
+                               mode_option: str) -> tuple[str, str] | None:
+    """(the field of ``env``, why the image would not show it) for a setting changed from its
+    default that changes nothing: any without an environment map, or one its mode does not read;
+    None when each shows. The options are named as the caller's user writes them."""
+    from dataclasses import fields
+
+    default = EnvironmentParams()
+    changed = [f.name for f in fields(env) if getattr(env, f.name) != getattr(default, f.name)]
+    if not has_envmap and changed:   # the environment's settings shape what it adds: without one, nothing
+        return changed[0], (f"is about the environment map, and there is none: add {envmap_option} (sky, faces, a "
+                            "folder of six faces or an image), or leave it out")
+    unused = next((name for name in changed if name not in ENV_MODE_USES[env.mode]), None)
+    if unused is not None:
+        modes = ", ".join(m for m, uses in ENV_MODE_USES.items() if unused in uses)
+        return unused, (f"changes nothing with {mode_option} {env.mode}: leave it out, or choose a mode that uses "
+                        f"it ({modes})")
+    return None

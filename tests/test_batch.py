@@ -508,3 +508,19 @@ def test_a_relative_output_folder_is_the_working_directory_s_and_the_summary_say
     assert main(["batch", str(jobs / "job.toml"), "--quiet"]) == 0
     assert (work / "out" / "bricks-relief-000.png").is_file() and not (jobs / "out").exists()
     assert capsys.readouterr().out.rstrip().endswith(f"; in {work / 'out'}")
+
+
+def test_a_scene_s_environment_settings_are_render_s(tmp_path, renderer):
+    """A job's envmap could only be a backdrop: env_mode, ior, env_rotate, ... were unknown keys."""
+    from relief_wgpu.environment import EnvironmentParams
+
+    text = BASE.replace('name = "s"', 'name = "s"\nmesh = "sphere"\nenvmap = "sky"\nenv_mode = "fresnel"\n'
+                        'ior = 1.3\nenv_rotate = [0, 30, 0]\nskybox = false')
+    job = load_job(write_job(tmp_path, text.replace("{out}", str(tmp_path / "out"))))
+    wanted = EnvironmentParams(mode="fresnel", ior=1.3, rotate=(0.0, 30.0, 0.0), skybox=False)
+    assert {item.scene.env for item in job.items} == {wanted}
+    for extra, key in (('envmap = "sky"\nenv_mode = "fresnel"\nreflectivity = 0.5', "reflectivity"),
+                       ('env_mode = "reflect"', "env_mode")):
+        bad = BASE.replace('name = "s"', f'name = "s"\n{extra}').replace("{out}", str(tmp_path / "out"))
+        with pytest.raises(ParameterError, match=rf"\[scene\[0\]\.{key}\] (changes nothing|is about the environment)"):
+            load_job(write_job(tmp_path, bad))
