@@ -808,7 +808,7 @@ def build_parser() -> argparse.ArgumentParser:
                                                   "for Slurm arrays, Kubernetes jobs")
     p.add_argument("--assemble", action="store_true", help="render nothing: write the turntables from the PNGs on "
                                                            "disk (after every shard is done)")
-    p.add_argument("--ray", nargs="?", const="", metavar="ADDRESS",
+    p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                    help="render on Ray actors (the [ray] extra): a local cluster, or ADDRESS ('auto': the running one)")
     p.add_argument("--actors", type=_count, help="Ray actors (default: one per GPU of the cluster, else 2)")
     _add_device_options(p)

@@ -113,7 +113,7 @@ def _check_reachable(address: str | None, timeout_s: float = 5.0) -> None:
 def run_ray_job(job: Job, address: str | None = None, actors: int | None = None, resume: bool = False,
                 quiet: bool = False, chunk: int | None = None, adapter: str | None = None, compiler: str | None = None,
                 on_chunk: Callable[[list[object]], None] | None = None) -> RayReport:
-    """Render ``job`` on Ray actors. ``address``: None or "" for a local cluster, else as ``ray.init``
+    """Render ``job`` on Ray actors. ``address``: None, "" or "local" for a local cluster, else as ``ray.init``
     takes it ("auto": the running cluster). ``actors``: default one per GPU of the cluster, else 2.
     ``chunk``: items per request, by default the job split into CHUNKS_PER_ACTOR chunks per actor
     (at most MAX_CHUNK items each). ``on_chunk(busy)`` is called after each finished chunk with the
@@ -136,8 +136,8 @@ def run_ray_job(job: Job, address: str | None = None, actors: int | None = None,
             sigterm = signal.getsignal(signal.SIGTERM)
             _check_reachable(address)
             try:
-                ray.init(address=address or None, include_dashboard=False, log_to_driver=False,
-                         configure_logging=False)
+                ray.init(address=None if address in ("", "local") else address, include_dashboard=False,
+                         log_to_driver=False, configure_logging=False)
             except ConnectionError as exc:   # "auto" with no cluster running, a wrong address
                 raise ParameterError(f"--ray {address}: no Ray cluster there ({str(exc).splitlines()[0]}): start "
                                      "one (`ray start --head`), give its address, or --ray alone for a local one") \

@@ -82,7 +82,7 @@ def test_shards_then_assemble_equal_one_run(tmp_path, renderer, capsys):
     assert main(["batch", str(parted), "--shard", "0/3", "--gif"]) == 2
     assert "--assemble" in capsys.readouterr().err
     assert main(["batch", str(parted), "--shard", "", "--quiet"]) == 2   # an empty $TASK: not the whole job
-    assert "--shard must be I/N" in capsys.readouterr().err
+    assert "--shard is empty" in capsys.readouterr().err
 
 
 def test_turntables_asked_for_on_the_command_line_get_files_of_their_own(tmp_path, capsys):
@@ -296,3 +296,11 @@ def test_an_address_nothing_answers_on_is_refused_at_once(tmp_path, monkeypatch,
     with pytest.raises(ParameterError, match=message):
         ray_batch.run_ray_job(load_job(job_file(tmp_path, tmp_path / "out")), address=address.format(port=port),
                               quiet=True)
+
+
+def test_ray_alone_is_a_local_cluster_not_an_empty_address():
+    """--ray with no address was parsed as "", which the empty-option check then refused."""
+    from relief_wgpu.cli import _empty_option, build_parser
+
+    args = build_parser().parse_args(["batch", "job.toml", "--ray"])
+    assert args.ray == "local" and _empty_option(args) is None
