@@ -208,19 +208,18 @@ class Scene:
 
 
     def _check_albedo_shape(self) -> None:
-        """ParameterError for an --albedo of another shape than the height map (or the square
-        pattern) it covers: the one tile would stretch it (a material set's maps are checked alike)."""
-        if self.albedo is None or self.material is not None:
+        """ParameterError for an --albedo of another shape than the --height map it goes with: the
+        one tile would stretch one of them (a material set's maps are checked alike). Over a
+        pattern, whose only shape is the tile, an albedo of any shape is the user's choice."""
+        if self.albedo is None or self.height is None:
             return
-        albedo = images.image_size(self.albedo)
-        heights = images.image_size(self.height) if self.height is not None else (self.pattern_size,) * 2
+        albedo, heights = images.image_size(self.albedo), images.image_size(self.height)
         if albedo is None or heights is None:
             return
         (w, h), (w0, h0) = albedo, heights
         if abs(w * h0 - w0 * h) > 0.01 * w0 * h:
-            covered = f"the height map '{self.height}'" if self.height is not None else f"the pattern {self.pattern!r}"
-            raise ParameterError(f"--albedo '{self.albedo}' is {w}x{h} and {covered} {w0}x{h0}: both cover the "
-                                 "same tile, so the albedo would be stretched: give maps of one shape")
+            raise ParameterError(f"--albedo '{self.albedo}' is {w}x{h} and the height map '{self.height}' {w0}x{h0}: "
+                                 "both cover the same tile, so one would be stretched: give maps of one shape")
 
 
 @dataclass

@@ -276,18 +276,20 @@ def _check_replaceable(out: Path) -> None:
         return
     if Path.cwd().resolve().is_relative_to(out.resolve()):
         raise ParameterError(f"-o {out}: is the working directory or holds it; give a folder for the page")
-    manifest = out / "manifest.json"
     try:
-        earlier = json.loads(manifest.read_text()).get("generator") == "relief-wgpu web"
-    except (OSError, ValueError, AttributeError):
-        earlier = False
-    if not earlier and any(out.iterdir()):
+        earlier = json.loads((out / "manifest.json").read_text())
+        earlier = earlier if isinstance(earlier, dict) and earlier.get("generator") == "relief-wgpu web" else None
+    except (OSError, ValueError):
+        earlier = None
+    if earlier is None and any(out.iterdir()):
         raise ParameterError(f"-o {out}: holds other files, which the page would replace; give a new or empty "
                              "folder (or one an earlier `relief-wgpu web` wrote)")
     # An earlier page is replaced whole: so nothing else may have been put in its folder since.
+    written = set(earlier.get("files", [])) if earlier is not None else set()
     added = sorted(p.name + ("/" if p.is_dir() else "") for p in out.iterdir() if p.name not in PAGE_ENTRIES)
     added += sorted(f"{folder}/{p.name}" for folder in ("maps", "shaders") if (out / folder).is_dir()
-                    for p in (out / folder).iterdir() if not p.is_file())
+                    for p in (out / folder).iterdir()
+                    if not p.is_file() or (written and f"{folder}/{p.name}" not in written))
     if added:
         raise ParameterError(f"-o {out}: an earlier page, but it holds {', '.join(added[:3])}"
                              f"{', ...' if len(added) > 3 else ''} too, which replacing the page would delete: "
@@ -403,6 +405,9 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
             for name, draw in draws.items()
         ],
     }
+    # what replacing this page may delete (_check_replaceable): the maps and shaders written here
+    manifest["files"] = sorted(p.relative_to(out).as_posix() for folder in ("maps", "shaders")
+                               for p in (out / folder).iterdir())
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
     for page_file in PAGE_FILES:
         shutil.copy(Path(__file__).parent / "web" / page_file, out / page_file)

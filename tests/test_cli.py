@@ -256,8 +256,7 @@ def test_an_albedo_of_another_shape_than_its_heights_is_refused(tmp_path):
     iio.imwrite(tmp_path / "wide.png", np.zeros((24, 40, 3), np.uint8))
     with pytest.raises(ParameterError, match=r"--albedo '.*a\.png' is 64x64 and the height map '.*h\.png' 80x48"):
         Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "a.png")).validated()
-    with pytest.raises(ParameterError, match=r"and the pattern 'bricks' 256x256"):
-        Scene(albedo=str(tmp_path / "wide.png")).validated()
+    Scene(technique="texture", mesh="sphere", albedo=str(tmp_path / "wide.png")).validated()   # an earth map: fine
     Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "wide.png")).validated()   # half the size: resampled
     with pytest.raises(ParameterError, match=r"--height is empty"):
         Scene(height="").validated()

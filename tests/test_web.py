@@ -233,6 +233,14 @@ def test_a_page_is_refused_what_render_refuses(tmp_path, capsys, options, messag
     assert message in capsys.readouterr().err and not out.exists()
 
 
+def test_a_far_mesh_before_a_skybox_is_a_page(tmp_path):
+    """As render draws it: the sky behind a mesh beyond the far plane is still an image."""
+    from relief_wgpu.cli import main
+
+    assert main(["web", "-o", str(tmp_path / "page"), "-t", "texture", "--size", "32", "--eye", "0,300,300",
+                 "--envmap", "sky"]) == 0
+
+
 def test_a_program_the_browser_refuses_is_reported_and_the_techniques_still_run(renderer, root, chrome):
     """A program naga translated but the browser will not compile (here its WGSL spoilt after the
     export) took the whole page down: the page now says why and draws the techniques."""
@@ -327,7 +335,9 @@ def test_the_page_replaces_an_earlier_page_but_no_other_folder(renderer, tmp_pat
     assert [t["name"] for t in json.loads((page / "manifest.json").read_text())["techniques"]] == ["normal"]
     (page / "NOTES.txt").write_text("keep me")   # put in an earlier page's folder: replacing it deleted them
     (page / "maps" / "mine").mkdir()
-    with pytest.raises(ParameterError, match=r"an earlier page, but it holds NOTES\.txt, maps/mine too"):
+    (page / "shaders" / "my_edit.wgsl").write_text("keep me")
+    with pytest.raises(ParameterError, match=r"an earlier page, but it holds NOTES\.txt, maps/mine, "
+                                             r"shaders/my_edit\.wgsl too"):
         export_web(page, scene, ["texture"], renderer=renderer)
     assert (page / "NOTES.txt").read_text() == "keep me"
 
