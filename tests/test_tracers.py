@@ -297,3 +297,16 @@ def test_a_tracer_out_of_iterations_walks_the_rest_of_its_ray(renderer, name):
     assert np.array_equal(np.isnan(uv[..., 0]), np.isnan(truth[..., 0]))
     error = uv_error_texels(uv, truth, 256)
     assert np.nanmax(error) < 0.02, (np.nanmax(error), np.sum(error > 1.0))
+
+
+def test_a_triangle_without_uv_area_keeps_its_hits_near_the_polygon(renderer, tmp_path):
+    """Collinear uvs leave a rounding error for the uv area: its world length per uv unit came out
+    huge, and 1371 of 5356 pixels lay more than a unit behind the quad (up to 106)."""
+    quad = tmp_path / "collinear.obj"
+    quad.write_text("v -0.5 0 -0.5\nv -0.5 0 0.5\nv 0.5 0 0.5\nv 0.5 0 -0.5\nvt 0 0.5\nvt 0 0.5\nvt 1 0.5\n"
+                    "vt 1 0.5\nvn 0 1 0\nf 1/1/1 2/2/1 3/3/1 4/4/1\n")
+    scene = Scene(mesh=str(quad), camera=Camera(eye=(0.3, 0.8, 1.0), width=64, height=64))
+    polygon = renderer.render(replace(scene, technique="texture"), aux=("depth",)).aux["depth"]
+    traced = renderer.render(replace(scene, technique="maxmip"), aux=("depth",)).aux["depth"]
+    behind = traced - polygon
+    assert np.isfinite(behind).sum() > 1000 and np.nanmax(behind) < 0.5, np.nanmax(behind)

@@ -24,10 +24,12 @@ ReliefRay reliefRay(TangentFrame f) {
     ReliefRay ray;
     // The triangle's world area per uv area: one uv unit is one world unit on the standard plane
     // (times the object's scale), about 3 along a UV sphere's equator, 0.5 on a mesh tiled twice.
+    // A triangle whose uvs are (nearly) collinear has no uv area but rounding's: the object's scale.
     vec2 ux = dFdx(texCoordOut), uy = dFdy(texCoordOut);
     float uvArea = abs(ux.x * uy.y - ux.y * uy.x);
     float worldArea = length(cross(dFdx(posWorld), dFdy(posWorld)));
-    ray.worldPerUv = uvArea > 0.0 ? sqrt(worldArea / uvArea) : length(object.modelMatrix[0].xyz);
+    bool mapped = uvArea > 1e-4 * (dot(ux, ux) + dot(uy, uy));
+    ray.worldPerUv = mapped ? sqrt(worldArea / uvArea) : length(object.modelMatrix[0].xyz);
     ray.V = normalize(toTangent(f, frame.eyeWorld.xyz - posWorld));
     // At exactly grazing incidence the slab is infinitely long; clamp to a finite ray.
     float vz = max(ray.V.z, 1e-3);
