@@ -29,14 +29,15 @@ _EXPRESSION_TOKEN = re.compile(
 def program_version(tokens: list[Token]) -> tuple[int, str]:
     """(the #version's number, its profile: "es" for ``100`` or ``300 es``, "compatibility" or
     "core"). Without a #version: 1.10, or GLSL ES 3.00 for a Shadertoy program (one defining
-    mainImage), as Shadertoy compiles it."""
+    mainImage and no main), as Shadertoy compiles it."""
     for token in tokens:
         if token.kind == "pp":
             match = re.match(r"#\s*version\s+(\d+)\s*(\w*)", token.text)
             if match:
                 number, profile = int(match.group(1)), match.group(2)
                 return number, "es" if number == 100 or profile == "es" else profile or "core"
-    if any(t.text == "mainImage" and n.text == "(" for t, n in itertools.pairwise(tokens)):
+    calls = {t.text for t, n in itertools.pairwise(tokens) if n.text == "("}
+    if "mainImage" in calls and "main" not in calls:   # with a main() of its own it is glslViewer's wrapper
         return 300, "es"
     return 110, "core"
 
@@ -159,6 +160,20 @@ def _evaluate(text: str, macros: dict[str, str], where: Token, line_offset: int 
     except (ValueError, ZeroDivisionError) as exc:
         raise ShaderError(f"{where.where()}: cannot evaluate `{text.strip()}` in this #if ({exc})") from None
     return result
+
+
+def integer_constant(text: str, constants: dict[str, int]) -> int | None:
+    """The value of a constant integer expression in the code (a layout location, an array
+    index: ``0``, ``00``, ``0u``, ``(0)``, ``LOC`` with ``#define LOC 0`` or ``const int LOC = 0``),
+    by C's rules; None where it names anything else or is not one."""
+    where = Token("op", text, "<constant>", 1, 1)
+    try:
+        lexed = _lex(text, where)
+        if not lexed or any(kind == "defined" or (kind == "id" and value not in constants) for kind, value in lexed):
+            return None
+        return _evaluate(text, {name: str(value) for name, value in constants.items()}, where)
+    except ShaderError:
+        return None
 
 
 def resolve_conditionals(tokens: list[Token]) -> list[Token]:

@@ -133,17 +133,22 @@ def _check_colour_output(frag: Stage) -> None:
     with an ``out`` of the program's own, either in GLSL ES 3.00 (which has neither), and a
     Shadertoy program declaring an output of its own beside mainImage's."""
     used = frag.colour_builtins
+
+    def named(builtin: str) -> str:   # as the code names it: itself, or a macro that writes it
+        token = used[builtin]
+        return builtin if token.text == builtin else f"{builtin} (through the macro {token.text})"
+
     if len(used) == 2:
-        raise ShaderError(f"{used['gl_FragData'].where()}: gl_FragData and gl_FragColor "
+        raise ShaderError(f"{used['gl_FragData'].where()}: {named('gl_FragData')} and {named('gl_FragColor')} "
                           f"({used['gl_FragColor'].where()}) in one program: GL refuses the mix: write one of them")
-    builtin = next(iter(used.values()), None)
+    builtin = next(iter(used), None)
     if builtin is not None and frag.outputs:
         _, name, token = frag.outputs[0]
-        raise ShaderError(f"{builtin.where()}: {builtin.text} in a program that declares its own output {name!r} "
-                          f"({token.where()}): GL refuses the mix: write {name} instead")
+        raise ShaderError(f"{used[builtin].where()}: {named(builtin)} in a program that declares its own output "
+                          f"{name!r} ({token.where()}): GL refuses the mix: write {name} instead")
     version, profile = program_version(frag.tokens)
     if builtin is not None and profile == "es" and version >= 300:
-        raise ShaderError(f"{builtin.where()}: {builtin.text} is not in GLSL ES {version / 100:.2f}: declare "
+        raise ShaderError(f"{used[builtin].where()}: {named(builtin)} is not in GLSL ES {version / 100:.2f}: declare "
                           "`out vec4 fragColor;` and write that")
     if not frag.has_main and frag.outputs:
         _, name, token = frag.outputs[0]

@@ -9,7 +9,7 @@ import re
 
 from . import mesh as meshes
 from .errors import ShaderError
-from .glsl_conditionals import resolve_conditionals
+from .glsl_conditionals import integer_constant, resolve_conditionals
 from .glsl_declarations import Decl, Item, constant_value, declarator, parse_decl, top_level_items
 from .glsl_interface import ProgramState, Subroutine, Uniform
 from .glsl_lexer import Token, matching, split_top_level, tokenize
@@ -67,6 +67,10 @@ class Stage:
         self.uses_doubles = False
         self.outputs: list[tuple[str, str, Token]] = []    # fragment outputs: (type, name, token)
         self.colour_builtins: dict[str, Token] = {}   # gl_FragColor, gl_FragData: the first use of each
+        # and the macros whose bodies use them (a use where the code names the macro); the macro
+        # being rewritten, if any
+        self.colour_macros: dict[str, str] = {}
+        self._macro: str | None = None
         # (interpolation qualifier, or the mesh attribute of a vertex input; type; name; array; token)
         self.inputs: list[tuple[str, str, str, int | None, Token]] = []
         self.varyings: list[tuple[str, str, str, int | None, Token]] = []  # outputs of the vertex stage
@@ -80,6 +84,7 @@ class Stage:
         self.frag_coord_upper_left = False
         self.frag_coord_integer = False
         self.instances: dict[str, dict[str, str]] = {}   # interface block instance -> member -> varying
+        self.macro_names: set[str] = set()   # every name the program #defines
         self._scan()
 
     # -- first pass: what is declared ---------------------------------------------------------------
@@ -88,6 +93,9 @@ class Stage:
         for item in self.items:
             first = item.tokens[0]
             if item.kind == "pp":
+                named = re.match(r"#\s*define\s+(\w+)", first.text)
+                if named:
+                    self.macro_names.add(named.group(1))
                 define = re.match(r"#\s*define\s+(\w+)\s+(\d+)\s*$", first.text)
                 if define:
                     self.constants[define.group(1)] = int(define.group(2))
@@ -243,7 +251,11 @@ class Stage:
                 # A parameter named as a sampler is the argument, not that sampler: SAMPLE(tex, p)
                 # called with another sampler must sample that one.
                 shadowed = {name.strip() for name in (parameters or "").split(",")}
-                rewritten = self._code(body_tokens, {k: v for k, v in self.samplers.items() if k not in shadowed})
+                self._macro = re.match(r"#\s*define\s+(\w+)", text).group(1)
+                try:
+                    rewritten = self._code(body_tokens, {k: v for k, v in self.samplers.items() if k not in shadowed})
+                finally:
+                    self._macro = None
                 body = " ".join(t.text for t in rewritten)
             return [token.becomes(f"{head} {body}".rstrip())]
         return [token]
@@ -409,14 +421,20 @@ class Stage:
             if array is not None or info is None or info[0] != "f" or info[1] != 1:
                 raise ShaderError(f"{name.where()}: fragment output {name.text!r} must be a float or vecN "
                                   f"(the target is RGBA colour), not {type_name}{'[]' if array else ''}")
-            layout = [t.text for t in decl.layout]
-            for word in ("location", "index"):
-                at = layout.index(word) if word in layout else -1
-                value = layout[at + 2] if 0 <= at < len(layout) - 2 and layout[at + 1] == "=" else "0"
-                if value.rstrip("uU") not in ("0", "0x0"):
-                    raise ShaderError(f"{name.where()}: fragment output {name.text!r} at layout({word} = {value}): "
+            for part in split_top_level(decl.layout[2:-1]):   # layout ( ... )
+                word, *value = [t.text for t in part] or [""]
+                if word not in ("location", "index") or value[:1] != ["="]:
+                    continue
+                text = " ".join(value[1:])
+                number = integer_constant(text, self.constants)
+                if number is None:
+                    raise ShaderError(f"{name.where()}: fragment output {name.text!r} at layout({word} = {text}): "
+                                      f"the dialect cannot tell that {text} is 0, the one colour target's {word}: "
+                                      "write the number")
+                if number != 0:
+                    raise ShaderError(f"{name.where()}: fragment output {name.text!r} at layout({word} = {text}): "
                                       f"the program renders one colour target, which is location 0, index 0 "
-                                      f"(GL's default draw buffer): {word} {value} would not reach the image")
+                                      f"(GL's default draw buffer): {word} {number} would not reach the image")
             self.outputs.append((type_name, name.text, name))
             if len(self.outputs) > 1:
                 first = self.outputs[0][2]
@@ -555,6 +573,8 @@ class Stage:
         while i < len(tokens):
             t = tokens[i]
             after = tokens[i + 1] if i + 1 < len(tokens) else None
+            if t.text in self.colour_macros and self._macro is None:   # the code expands a macro writing gl_FragColor
+                self.colour_builtins.setdefault(self.colour_macros[t.text], t)
             if t.kind == "pp":
                 out.extend(self._directive(t))
             elif t.kind == "num":
@@ -638,15 +658,22 @@ class Stage:
     def _builtin(self, tokens: list[Token], i: int, out: list[Token]) -> int:
         t = tokens[i]
         name = t.text
+        if name in self.macro_names:   # `#define gl_FragColor pc_fragColor` (three.js): the macro's, not GL's
+            out.append(t)
+            return i + 1
         if self.stage == "frag" and name in ("gl_FragColor", "gl_FragData"):
-            self.colour_builtins.setdefault(name, t)
+            if self._macro is not None:
+                self.colour_macros.setdefault(self._macro, name)
+            else:
+                self.colour_builtins.setdefault(name, t)
         if self.stage == "frag" and name == "gl_FragColor":
             out.append(t.becomes("relief_FragColor"))
         elif self.stage == "frag" and name == "gl_FragData":
-            if i + 3 < len(tokens) and tokens[i + 1].text == "[" and tokens[i + 2].text in ("0", "0u") \
-                    and tokens[i + 3].text == "]":
+            close = matching(tokens, i + 1) if i + 1 < len(tokens) and tokens[i + 1].text == "[" else None
+            index = " ".join(x.text for x in tokens[i + 2:close]) if close is not None else ""
+            if close is not None and integer_constant(index, self.constants) == 0:   # [0], [K], [0 + 0]
                 out.append(t.becomes("relief_FragColor"))
-                return i + 4
+                return close + 1
             raise ShaderError(f"{t.where()}: only gl_FragData[0] is supported (the program renders one colour "
                               "target)")
         elif self.stage == "frag" and name == "gl_FragCoord":

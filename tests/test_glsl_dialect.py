@@ -329,3 +329,26 @@ def test_what_glslang_refuses_is_refused_though_naga_would_draw_it(gpu):
     with pytest.raises(ShaderError, match=r"<fragment>:4: glslang: 'constructor' : too many arguments(.|\n)*"
                                           r"the reference GLSL compiler, refuses this"):
         run_program(None, program, uniforms={"v": [0.25, 0.5, 0.75]}, camera=Camera(width=4, height=4), gpu=gpu)
+
+
+@pytest.mark.parametrize("program", [
+    "#define LOC 0\nlayout(location = LOC) out vec4 c;\nvoid main() { c = vec4(1.0); }",
+    "const int L = 0;\nlayout(location = L) out vec4 c;\nvoid main() { c = vec4(1.0); }",
+    "layout(location = 00) out vec4 c;\nvoid main() { c = vec4(1.0); }",
+    "layout(location = (0), index = 0X0) out vec4 c;\nvoid main() { c = vec4(1.0); }",
+    "const int K = 0;\nvoid main() { gl_FragData[K] = vec4(1.0); gl_FragData[0 + 0] = vec4(1.0); }",
+    "layout(location = 0) out highp vec4 pc_fragColor;\n#define gl_FragColor pc_fragColor\n"
+    "void main() { gl_FragColor = vec4(1.0); }",   # three.js's GLSL 3 prelude
+    "out vec4 c;\n#define SETCOL(x) gl_FragColor = x\nvoid main() { c = vec4(1.0); }",   # never expanded
+])
+def test_what_gl_takes_of_a_colour_output_is_taken(tmp_path, program):
+    """Layout values were compared as text ("LOC", "00", "(0)" refused), gl_FragData's index too,
+    and gl_FragColor a macro names or a macro body never expanded counted as GL's."""
+    translate(None, write(tmp_path, "f.frag", "#version 330\n" + program))
+
+
+def test_a_glslviewer_main_around_mainimage_is_desktop_glsl(tmp_path):
+    """A program with no #version defining main() beside mainImage was read as GLSL ES 3.00 (GL_ES
+    defined, gl_FragColor refused): that is glslViewer's wrapper, compiled as desktop GLSL."""
+    translate(None, write(tmp_path, "f.frag", "void mainImage(out vec4 c, in vec2 p) { c = vec4(1.0); }\n"
+                          "void main() { mainImage(gl_FragColor, gl_FragCoord.xy); }\n"))
