@@ -247,7 +247,12 @@ class Stage:
             match = re.match(r"(#\s*define\s+\w+(?:\(([^)]*)\))?)(.*)$", text)
             head, parameters, body = match.group(1), match.group(2), match.group(3)
             if body.strip():
-                body_tokens = tokenize([(token.file, token.line, body)])
+                body_tokens = _texel_fetch_offsets(tokenize([(token.file, token.line, body)]))
+                bare = next((t for t in body_tokens if t.text == "texelFetchOffset"), None)
+                if bare is not None:   # `#define TFO texelFetchOffset`: its calls are out of the dialect's sight
+                    raise ShaderError(f"{bare.where()}: texelFetchOffset named by a macro without its arguments: "
+                                      "the dialect rewrites its calls (both compilers drop the offset), and cannot "
+                                      "see them here: write the call in the macro, or in the code")
                 # A parameter named as a sampler is the argument, not that sampler: SAMPLE(tex, p)
                 # called with another sampler must sample that one.
                 shadowed = {name.strip() for name in (parameters or "").split(",")}

@@ -512,3 +512,21 @@ def test_a_uniform_declared_after_a_subroutine_uniform(gpu):
                "subroutine(Shade) vec4 blue() { return vec4(0, 0, 1, 1); }\nsubroutine uniform Shade shade;\n"
                "uniform float k = 1.0;\nout vec4 result;\nvoid main() { result = k * shade(); }\n")
     assert (draw(gpu, program, size=4, subroutines={"shade": "blue"}) == [0, 0, 255, 255]).all()
+
+
+def test_texel_fetch_offset_in_a_macro_reads_at_its_offset(gpu):
+    """In a #define body the call reached the compilers as written, which drop the offset."""
+    from relief_wgpu.errors import ShaderError
+
+    rng = np.random.default_rng(3)
+    texture = rng.integers(0, 256, (8, 8, 4), dtype=np.uint8)
+    program = "#version 330\nuniform sampler2D t;\nout vec4 c;\n{macro}\nvoid main() {{ c = {call}; }}\n"
+    at = "ivec2(gl_FragCoord.xy)"
+    in_macro = draw(gpu, program.format(macro="#define FETCH(s, q) texelFetchOffset(s, q, 0, ivec2(3, 1))",
+                                        call=f"FETCH(t, {at})"), size=4, textures={"t": texture})
+    moved = draw(gpu, program.format(macro="", call=f"texelFetch(t, {at} + ivec2(3, 1), 0)"), size=4,
+                 textures={"t": texture})
+    assert np.array_equal(in_macro, moved)
+    with pytest.raises(ShaderError, match="texelFetchOffset named by a macro without its arguments"):
+        draw(gpu, program.format(macro="#define TFO texelFetchOffset", call=f"TFO(t, {at}, 0, ivec2(1))"), size=4,
+             textures={"t": texture})
