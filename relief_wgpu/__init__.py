@@ -10,14 +10,13 @@ Typical use::
 
 import sys
 
-from .errors import ReliefError
-
 # The public names are imported on first use (PEP 562), so that the command line's entry point
-# can catch a Ctrl-C that lands while numpy and wgpu load; `from relief_wgpu import Renderer`
-# reads the same as before.
+# can catch a Ctrl-C that lands while any of its modules load (numpy and wgpu take most);
+# `from relief_wgpu import Renderer` reads the same as before.
 _LAZY = {
     "Camera": "camera",
     "Light": "material",
+    "ReliefError": "errors",
     "Renderer": "renderer",
     "RenderResult": "renderer",
     "Scene": "renderer",
