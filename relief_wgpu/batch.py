@@ -508,8 +508,8 @@ def turntables(job: Job, report: Report) -> None:
             stem = turntable_stem(scene_name, technique)
             path = _output_path(job.out_dir, stem, f"--{kind}", f"scene {scene_name}", f".{kind}")   # checked
             if unusable:
-                report.failures.append((str(path), f"{len(unusable)} frame(s) missing, cut short or of another "
-                                                   f"size ({', '.join(unusable[:3])}"
+                report.failures.append((str(path), f"{len(unusable)} frame(s) missing, cut short, or made for "
+                                                   f"other settings or input files ({', '.join(unusable[:3])}"
                                                    f"{', ...' if len(unusable) > 3 else ''}): render them first "
                                                    "(--resume renders just those)"))
                 continue

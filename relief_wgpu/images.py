@@ -59,21 +59,22 @@ def _read_deep_png(path: Path) -> np.ndarray:
 _FOREIGN_COLOUR_MODELS = {"CMYK": "CMYK", "LAB": "CIELAB", "HSV": "HSV", "YCbCr": "YCbCr"}
 
 
-def _pillow_header(path: Path) -> tuple[str, int] | None:
-    """(Pillow mode, EXIF orientation 1 to 8) of an image from its header; None where Pillow cannot
-    open it. The orientation is a camera's or a phone's rotated JPEG's, 1 (as stored) if none."""
+def _pillow_header(path: Path) -> tuple[str, int, int] | None:
+    """(Pillow mode, EXIF orientation 1 to 8, frames) of an image from its header; None where
+    Pillow cannot open it. The orientation is a camera's or a phone's rotated JPEG's, 1 (as
+    stored) if none; frames are a multi-page TIFF's or an animation's, else 1."""
     try:
         from PIL import Image
 
         with Image.open(path) as image:
-            mode = image.mode
+            mode, frames = image.mode, int(getattr(image, "n_frames", 1))
             try:
                 orientation = int(image.getexif().get(0x0112, 1))
             except Exception:   # an unreadable EXIF block: shown as stored, as viewers do
                 orientation = 1
     except Exception:
         return None
-    return mode, orientation if 1 <= orientation <= 8 else 1
+    return mode, orientation if 1 <= orientation <= 8 else 1, frames
 
 
 def check_colour_model(path: Path, label: str) -> int:
@@ -82,7 +83,7 @@ def check_colour_model(path: Path, label: str) -> int:
     header = _pillow_header(path)
     if header is None:
         return 1
-    mode, orientation = header
+    mode, orientation, _ = header
     if mode in _FOREIGN_COLOUR_MODELS:
         raise ImageError(f"{label} is stored as {_FOREIGN_COLOUR_MODELS[mode]}, not RGB or grey: converting it "
                          "needs its colour profile, which only an image editor applies; save it as RGB (sRGB)")
@@ -255,6 +256,8 @@ def image_size(path: PathLike) -> tuple[int, int] | None:
     if len(shape) < 2:
         return None
     header = _pillow_header(Path(path))
+    if header is not None and header[2] > 1:   # a stack: the loaders refuse it, saying so
+        return None
     turned = header is not None and header[1] in (5, 6, 7, 8)   # shown a quarter turn from how it is stored
     return (int(shape[0]), int(shape[1])) if turned else (int(shape[1]), int(shape[0]))
 

@@ -347,8 +347,8 @@ class ProgramRunner:
         names = {t.name for t in interface.textures}
         for name in textures:
             if name not in names:
-                raise ParameterError(f"--texture {name}: the program has no sampler {name!r} (its samplers: "
-                                     f"{', '.join(sorted(names)) or 'none'})")
+                raise ParameterError(f"--texture/--cubemap {name}: the program has no sampler {name!r} (its "
+                                     f"samplers: {', '.join(sorted(names)) or 'none'})")
         bound = {t.name: self.texture(t.name, t.kind, textures.get(t.name), options.srgb, flip=interface.flip_images)
                  for t in interface.textures}
         info = Frame(camera=camera, light=tuple(light), time=time, frame=frame, mouse=mouse,

@@ -188,7 +188,8 @@ def test_turntables_are_not_made_of_frames_another_job_left_or_outside_the_outpu
     bigger = load_job(write_job(tmp_path, JOB.format(out=out).replace("size = 32", "size = 40")))
     report = Report()
     turntables(bigger, report)
-    assert len(report.failures) == 2 and all("of another size" in problem for _, problem in report.failures)
+    assert len(report.failures) == 2
+    assert all("made for other settings or input files" in problem for _, problem in report.failures)
     away = write_job(tmp_path, JOB.format(out=out).replace("gif = true", "gif = false")
                      .replace('name = "bricks"', 'name = "../../away"')
                      .replace("[output]", '[output]\nname = "{technique}{view}"'))
