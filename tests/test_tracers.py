@@ -310,3 +310,42 @@ def test_a_triangle_without_uv_area_keeps_its_hits_near_the_polygon(renderer, tm
     traced = renderer.render(replace(scene, technique="maxmip"), aux=("depth",)).aux["depth"]
     behind = traced - polygon
     assert np.isfinite(behind).sum() > 1000 and np.nanmax(behind) < 0.5, np.nanmax(behind)
+
+
+@pytest.mark.parametrize("light", [(0.0, 0.3, -1.5), (1.5, 0.4, 0.0)])
+def test_an_exact_tracer_s_hard_shadows_miss_no_thin_wall(renderer, tmp_path, light):
+    """The shadow march took 32 samples of a light ray 64 texels long: walls one texel thin fell
+    between them, and their shadows came out striped (46 % of the shadowed pixels lit). The exact
+    tracers now trace the light ray patch by patch; checked against the march's own test (the
+    surface more than SHADOW_BIAS above the ray) sampled 2000 times, on the facets facing the light."""
+    from relief_wgpu.material import Light
+    from relief_wgpu.reference import bilinear
+
+    walls = np.zeros((128, 128), np.float32)
+    walls[:, ::16] = walls[::32, :] = 1.0
+    iio.imwrite(tmp_path / "walls.png", np.round(walls * 65535).astype(np.uint16))
+    camera = Camera(eye=(0.1, 0.9, 0.8), width=96, height=96)
+    scene = Scene(technique="maxmip", height=str(tmp_path / "walls.png"), depth_scale=0.1, camera=camera,
+                  light=Light(position=light))
+    lit = renderer.render(scene, aux=("uv", "depth", "normal"))
+    dark = renderer.render(replace(scene, shadows="hard")).color.astype(int)
+    hits = np.isfinite(lit.aux["uv"][..., 0])
+    uv, normal = np.nan_to_num(lit.aux["uv"]), lit.aux["normal"]
+    shadowed = dark[..., :3].sum(-1) < lit.color[..., :3].astype(int).sum(-1) - 3
+    # the hit in world space, and the light's direction there in tangent space (T, B, N = x, z, y)
+    hit = np.stack([uv[..., 0] - 0.5, -0.1 * (1.0 - bilinear(walls, uv[..., 0], uv[..., 1])), uv[..., 1] - 0.5], -1)
+    to_light = np.asarray(light) - hit
+    to_light /= np.linalg.norm(to_light, axis=-1, keepdims=True)
+    facing = np.nan_to_num(np.sum(normal * to_light, axis=-1)) > 0.2   # where a shadow shows
+    tangent = to_light[..., [0, 2, 1]]
+    up = tangent[..., :2] / np.maximum(tangent[..., 2:], 1e-3) * 0.1
+    depth = 1.0 - bilinear(walls, uv[..., 0], uv[..., 1])
+    occluded = np.zeros(uv.shape[:2], bool)
+    for fraction in np.linspace(0.0, 1.0, 2001)[1:]:
+        t = depth * (1.0 - fraction)
+        q = uv + up * (depth - t)[..., None]
+        occluded |= t - (1.0 - bilinear(walls, q[..., 0], q[..., 1])) > 0.03
+    judged = facing & hits
+    assert judged.sum() > 2000 and (occluded & judged).sum() > 300
+    wrong = (occluded != shadowed) & judged
+    assert wrong.sum() < 0.01 * judged.sum(), (wrong.sum(), (occluded & judged).sum(), judged.sum())

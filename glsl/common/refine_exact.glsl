@@ -28,25 +28,31 @@ float walkPatches(TexelRay r, float ta, float tb) {
     return -1.0;
 }
 
-// The rest of a ray from t (above the surface) walked patch by patch, in pieces the walk covers
-// whole: where a conservative tracer's iteration budget ran out, the exact answer instead of the
-// point it stopped at (which lies above the surface: a false hit, tens of texels off). OFF_TILE
-// where a piece starts off a clamped tile.
-float walkRest(TexelRay r, float t) {
-    float travel = max(abs(r.dx.x), abs(r.dx.y)) * (1.0 - t);
+// The first crossing of the surface between ta and tb (or -1), patch by patch in pieces the walk
+// covers whole; with leaveTile, OFF_TILE where a piece starts off a clamped tile.
+float walkSpan(TexelRay r, float ta, float tb, bool leaveTile) {
+    float travel = max(abs(r.dx.x), abs(r.dx.y)) * (tb - ta);
     int pieces = max(1, int(ceil(travel / float(MAX_BRACKET_PATCHES / 2 - 1))));
-    float dt = (1.0 - t) / float(pieces);
+    float dt = (tb - ta) / float(pieces);
     for (int k = 0; k < pieces; k++) {
-        float a = t + float(k) * dt;
-        if (leftTile(ivec2(floor(r.x0 + a * r.dx)), r.size)) {
+        float a = ta + float(k) * dt;
+        if (leaveTile && leftTile(ivec2(floor(r.x0 + a * r.dx)), r.size)) {
             return OFF_TILE;
         }
-        float hit = walkPatches(r, a, k == pieces - 1 ? 1.0 : a + dt);
+        float hit = walkPatches(r, a, k == pieces - 1 ? tb : a + dt);
         if (hit >= 0.0) {
             return hit;
         }
     }
-    return 1.0;
+    return -1.0;
+}
+
+// The rest of a ray from t (above the surface), walked exactly: where a conservative tracer's
+// iteration budget ran out, the answer instead of the point it stopped at (which lies above the
+// surface: a false hit, tens of texels off).
+float walkRest(TexelRay r, float t) {
+    float hit = walkSpan(r, t, 1.0, true);
+    return hit >= 0.0 ? hit : 1.0;
 }
 
 float exactRefine(ReliefRay ray, Bracket b) {

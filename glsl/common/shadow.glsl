@@ -12,6 +12,10 @@ const float SHADOW_BIAS = 0.03;
 
 // Samples of the light ray at grazing and at normal incidence: the search's steps, unless the
 // technique's steps are not samples (linear_safe's bound whole windows, and would miss walls).
+// An exact tracer (one with the patch map, refine_exact.glsl included) defines SHADOW_EXACT: its
+// hard shadows trace the light ray patch by patch, as its search traces the eye ray; sampled,
+// they missed walls thinner than the samples' spacing (2 texels at 32 samples over 64).
+
 #ifndef SHADOW_MAX_STEPS
 #define SHADOW_MAX_STEPS material.maxSteps
 #define SHADOW_MIN_STEPS material.minSteps
@@ -34,6 +38,16 @@ float selfShadow(TangentFrame f, vec2 hitUv, float hitT, vec3 hitWorld) {
     }
     // Moving up by one slab depth moves uv by L.xy / L.z * depthScale.
     vec2 upDelta = L.xy / max(L.z, 1e-3) * material.depthScale;
+#ifdef SHADOW_EXACT
+    if (RELIEF_SHADOWS == 1) {
+        // What the march tests (the surface more than SHADOW_BIAS above the light ray anywhere) is
+        // whether the light ray raised by the bias meets the surface: traced down from where that
+        // ray enters the slab to above the hit.
+        float top = hitT - SHADOW_BIAS;
+        ReliefRay light = ReliefRay(hitUv + upDelta * top, -upDelta, L, 0.0);
+        return walkSpan(texelRay(light), 0.0, top, false) >= 0.0 ? 0.0 : 1.0;
+    }
+#endif
     int steps = int(round(mix(float(SHADOW_MAX_STEPS), float(SHADOW_MIN_STEPS), L.z)));
     float occlusion = 0.0;
     for (int i = 1; i <= steps; i++) {
