@@ -273,6 +273,8 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
             except ReliefError as exc:
                 given = len(views.get("eyes", []))
                 where = f"views.eyes[{view}]" if view < given else f"views.orbit, view {view - given}"
+                if str(exc).startswith("target "):   # the one target of every view
+                    raise _fail(source, "views.target", str(exc)) from None
                 raise _fail(source, f"scene[{index}] at {where}", in_job_terms(str(exc))) from None
         for technique in techniques:
             try:   # once: what validated() checks does not depend on the camera, checked on its own above

@@ -525,3 +525,10 @@ def test_a_scene_s_environment_settings_are_render_s(tmp_path, renderer):
         bad = BASE.replace('name = "s"', f'name = "s"\n{extra}').replace("{out}", str(tmp_path / "out"))
         with pytest.raises(ParameterError, match=rf"\[scene\[0\]\.{key}\] (changes nothing|is about the environment)"):
             load_job(write_job(tmp_path, bad))
+
+
+def test_a_target_too_far_is_the_target_s_fault(tmp_path):
+    """It was reported at views.eyes[0], which was fine."""
+    text = BASE.replace("eyes = [[0.0, 0.9, 1.1]]", "eyes = [[0.0, 0.9, 1.1]]\ntarget = [0.0, 0.0, 5e6]")
+    with pytest.raises(ParameterError, match=r"\[views\.target\] target \(0\.0, 0\.0, 5000000\.0\) lies beyond"):
+        load_job(write_job(tmp_path, text.replace("{out}", str(tmp_path / "out"))))

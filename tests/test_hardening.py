@@ -96,7 +96,8 @@ def test_numpy_numbers_are_numbers_and_strings_and_bools_are_not(renderer):
     assert EnvironmentParams(ior=np.float32(1.3)).ior == np.float32(1.3)
     assert Light(ambient=np.float32(0.2)).check().ambient == np.float32(0.2)
     assert Camera(fov=np.array(50.0)).fov == 50.0   # a 0-d array is a number
-    for bad, message in (({"fov": "45"}, "camera fov must be a number"), ({"width": True}, "image width must be"),
+    for bad, message in (({"fov": "45"}, "camera fov must be a number"),
+                         ({"width": True}, r"image width \(--size\) must be"),
                          ({"eye": "0,1,1"}, "eye must be three finite numbers"),
                          ({"eye": (True, 1, 1)}, "eye must be three finite numbers")):
         with pytest.raises(ParameterError, match=message):
