@@ -25,6 +25,7 @@ from . import images
 from .camera import is_number
 from .errors import ImageError, ParameterError
 from .gpu import Gpu
+from .material_set import UNREAD_IMAGE_SUFFIXES
 from .textures import mip_chain, rgba16, srgb_to_linear, upload_levels
 
 FACE_NAMES = ("px", "nx", "py", "ny", "pz", "nz")
@@ -142,6 +143,11 @@ def procedural_cube(name: str, size: int = DEFAULT_FACE_SIZE) -> np.ndarray:
     raise ParameterError(f"unknown procedural environment {name!r}; choose {', '.join(PROCEDURAL)} or give a path")
 
 
+# Files a face's name may have that are not the face: notes and the sources images are made from.
+NOT_A_FACE = {".txt", ".md", ".json", ".xml", ".yaml", ".yml", ".toml", ".ini", ".pdf", ".zip",
+              *UNREAD_IMAGE_SUFFIXES}
+
+
 def load_cube_folder(folder: Path) -> np.ndarray:
     """Six square, equally sized images px, nx, py, ny, pz, nz (any imageio format, or OpenEXR: high
     dynamic range) as linear RGB."""
@@ -151,6 +157,8 @@ def load_cube_folder(folder: Path) -> np.ndarray:
         # px.png, or posx.jpg as many cube-map tools name it; not px.bak.png, a copy beside it
         spellings = (name, f"{'pos' if name[0] == 'p' else 'neg'}{name[1]}")
         matches = [p for p in files if p.stem.lower() in spellings]   # any format the reader reads
+        if len(matches) > 1:   # px.png beside its px.psd source or px.txt notes: the image is the face
+            matches = [p for p in matches if p.suffix.lower() not in NOT_A_FACE] or matches
         if not matches:
             raise ImageError(f"environment folder '{folder}' has no {name}.* image: it needs "
                              f"{', '.join(n + '.png' for n in FACE_NAMES)} (+x, -x, +y, -y, +z, -z; posx, negx, ... "
@@ -159,7 +167,7 @@ def load_cube_folder(folder: Path) -> np.ndarray:
         if len(matches) > 1:
             raise ImageError(f"environment folder '{folder}' has {len(matches)} images for the {name} face "
                              f"({', '.join(p.name for p in matches)}): keep one")
-        face = linear_colour(images.as_rgb(images.read_image(matches[0], "cube face")), f"cube face '{matches[0]}'")
+        face = linear_colour(_read_environment(matches[0], "cube face"), f"cube face '{matches[0]}'")
         if face.shape[0] != face.shape[1]:
             raise ImageError(f"cube face '{matches[0]}' is {face.shape[1]}x{face.shape[0]}: faces must be square")
         if faces and face.shape != faces[0].shape:
@@ -229,16 +237,22 @@ def linear_colour(data: np.ndarray, label: str) -> np.ndarray:
     return linear
 
 
-def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:
-    """An equirectangular image (2:1; 8/16-bit sRGB or float linear) as (6, size, size, 3) linear faces."""
-    label = f"environment image '{path}'"
+def _read_environment(path: Path, what: str) -> np.ndarray:
+    """An environment image's pixels (grey repeated into RGB): read_image, with the word on .hdr."""
     if path.suffix.lower() == ".hdr":   # imageio reads Radiance files only through a FreeImage download
-        raise ImageError(f"{label}: Radiance .hdr files cannot be read here (imageio needs a FreeImage download "
-                         "for them): convert it to OpenEXR (.exr), which is read at full range")
-    data = images.read_image(path, "environment image")
-    if data.ndim != 3 or data.shape[2] < 3 or data.shape[1] != 2 * data.shape[0]:
-        raise ImageError(f"{label} must be an RGB equirectangular image twice as wide as high "
-                         f"(got shape {data.shape})")
+        raise ImageError(f"{what} '{path}': Radiance .hdr files cannot be read here (imageio needs a FreeImage "
+                         "download for them): convert it to OpenEXR (.exr), which is read at full range")
+    return images.as_rgb(images.read_image(path, what))
+
+
+def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:
+    """An equirectangular image (2:1; grey or RGB, 8/16-bit sRGB or float linear) as (6, size, size,
+    3) linear faces."""
+    label = f"environment image '{path}'"
+    data = _read_environment(path, "environment image")
+    if data.shape[1] != 2 * data.shape[0]:
+        raise ImageError(f"{label} must be an equirectangular image twice as wide as high "
+                         f"(got {data.shape[1]}x{data.shape[0]})")
     return EquirectToCube(gpu).run(linear_colour(data, label), size)
 
 
@@ -272,11 +286,12 @@ SMALLEST_PREFILTER_FACE = 8   # the roughest level's face size: coarser faces wo
 
 
 def roughness_levels(size: int) -> int:
-    """How many prefiltered levels a cube of face ``size`` gets: halving down to 8x8 faces."""
+    """How many prefiltered levels a cube of face ``size`` gets: halving down to 8x8 faces, and
+    two at least (faces of 8 or less had one, the mirror, so --roughness changed nothing)."""
     levels = 1
     while size >> levels >= SMALLEST_PREFILTER_FACE:
         levels += 1
-    return levels
+    return max(levels, 2) if size >= 2 else 1
 
 
 class GgxPrefilter:

@@ -167,6 +167,9 @@ def test_a_folder_s_faces_are_its_face_names_alone(tmp_path):
     (tmp_path / "readme.txt").write_text("faces")
     faces = load_cube_folder(tmp_path)
     assert np.allclose(faces[:, 0, 0], load_cube_folder(tmp_path)[:, 0, 0]) and faces[0, 0, 0, 0] > 0.5   # red +x
+    (tmp_path / "posx.txt").write_text("notes")   # a face's notes or its source beside it: not a second face
+    (tmp_path / "negy.psd").write_bytes(b"8BPS")
+    assert np.array_equal(load_cube_folder(tmp_path), faces)
     iio.imwrite(tmp_path / "px.jpg", np.zeros((4, 4, 3), np.uint8))
     with pytest.raises(ImageError, match=r"2 images for the px face \(posx\.png, px\.jpg\): keep one"):
         load_cube_folder(tmp_path)
@@ -236,3 +239,20 @@ def test_environments_from_files_are_bounded_and_read_again_when_rewritten(gpu, 
     path = tmp_path / "sky0.png"
     os.utime(path, ns=(os.stat(path).st_mtime_ns + 10**9,) * 2)
     assert renderer.render(scene).color.mean() > images[0].mean() + 20
+
+
+def test_small_cube_faces_still_blur_with_roughness():
+    """Faces of 8x8 got one level, the mirror: --roughness changed nothing."""
+    from relief_wgpu.environment import roughness_levels
+
+    assert roughness_levels(8) == 2 and roughness_levels(4) == 2 and roughness_levels(1) == 1
+    assert roughness_levels(256) == 6
+
+
+def test_a_grey_equirect_image_is_an_environment(gpu, tmp_path):
+    """Grey faces were read and a grey 2:1 image refused as "not twice as wide as high"."""
+    from relief_wgpu.environment import load_environment
+
+    iio.imwrite(tmp_path / "grey.png", np.tile(np.linspace(0, 255, 64).astype(np.uint8), (32, 1)))
+    faces = load_environment(gpu, str(tmp_path / "grey.png"), 8)
+    assert faces.shape == (6, 8, 8, 3) and np.allclose(faces[..., 0], faces[..., 2])

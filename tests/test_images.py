@@ -559,3 +559,20 @@ def test_a_16_bit_colour_png_is_turned_by_its_exif_orientation_too(tmp_path: Pat
     got = images.read_image(path, "normal map")
     assert got.shape == (40, 20, 3) and images.image_size(path) == (20, 40)
     assert np.array_equal(got, np.rot90(stored, -1))   # orientation 6: a quarter turn clockwise
+
+
+def test_a_two_channel_normal_map_gets_its_z_and_one_pointing_inward_is_refused(tmp_path: Path) -> None:
+    """A BC5-style export (blue 0 throughout) was read with z = -1: every normal into the surface."""
+    from relief_wgpu.images import load_normal_map
+
+    rg = np.zeros((8, 8, 3), np.uint8)
+    rg[..., :2] = 128
+    rg[0, 0, 0] = 255   # one tilted texel: x = 1, so z = 0
+    iio.imwrite(tmp_path / "rg.png", rg)
+    normal = load_normal_map(tmp_path / "rg.png", "gl")
+    assert np.allclose(normal[1:, 1:, 2], 1.0, atol=1e-3) and abs(normal[0, 0, 2] - 0.5) < 0.01
+    inward = np.full((8, 8, 3), 128, np.uint8)
+    inward[..., 2] = 40
+    iio.imwrite(tmp_path / "inward.png", inward)
+    with pytest.raises(ImageError, match="most of its normals point into the surface"):
+        load_normal_map(tmp_path / "inward.png", "gl")
