@@ -83,6 +83,9 @@ class ProgramViewer:
         self.frames = 0
         self.error: str | None = None
         self.translation = self._load()
+        # One frame now: what only a draw checks (uniform types, texture files) fails the command
+        # at once, as with -o, not each frame under the window's draw loop.
+        self._render(self.translation)
         self.watched = mtimes(program_files(self.translation))
         self.last_poll = time.perf_counter()
         device = self.gpu.device

@@ -347,6 +347,7 @@ class Viewer:
         self.divider = 0.5          # where the split view divides the window, in window widths
         self.initial_compiler = renderer.compiler   # what r goes back to
         self.initial = scene
+        self.last_drawn = scene   # the scene of the last frame drawn: what a refused change goes back to
         self.scene = scene
         self.renderer = renderer
         self.canvas = canvas
@@ -585,10 +586,11 @@ class Viewer:
             else:
                 target, commands = self.renderer.encode(self.frame_scene(w, h))
                 source = target.color_view
-        except ReliefError as exc:
+        except ReliefError as exc:   # the change that made it: undone, the others kept
             self.say(f"refused: {exc}")
-            self.scene = self.initial
+            self.scene = self.last_drawn
             return
+        self.last_drawn = self.scene
         overlays = (self.hud.update(self.hud_lines(moving), width, height) if self.show_hud else None,
                     self.panel.overlay() if self.panel is not None else None)
         surface = self.context.get_current_texture().create_view()
@@ -602,9 +604,12 @@ class Viewer:
         device.queue.submit([commands, blit] if commands is not None else [blit])
         device._poll_wait()  # so the title's ms/frame is the frame's own cost
         self.frame_ms.append((time.perf_counter() - start) * 1000)
-        for path in self.screenshot_requests:
-            self.save_screenshot(path)
-        self.screenshot_requests.clear()
+        requests, self.screenshot_requests = self.screenshot_requests, []   # each tried once, not every frame
+        for path in requests:
+            try:
+                self.save_screenshot(path)
+            except ReliefError as exc:
+                self.say(f"screenshot refused: {exc}")
         s = self.scene
         ms = self.frame_ms[-1]
         fps = 1000.0 / max(ms, 1e-3)
@@ -728,6 +733,7 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
     canvas.add_event_handler(viewer.on_event, "key_down", "pointer_down", "pointer_up", "pointer_move", "wheel")
     pending = list(keys or [])
     saved: list[str] = []
+    refused: list[ReliefError] = []
     signals = Signals(canvas, loop)
 
     def draw() -> None:
@@ -740,10 +746,13 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
                 return
         viewer.draw()
         if frames is not None and viewer.frames >= frames:
+            canvas.close()   # first: a screenshot refused must not be tried again each frame
             if screenshot:
-                viewer.save_screenshot(screenshot)
-                saved.append(screenshot)
-            canvas.close()
+                try:
+                    viewer.save_screenshot(screenshot)
+                    saved.append(screenshot)
+                except ReliefError as exc:
+                    refused.append(exc)
 
     canvas.request_draw(draw)
     loop.run()
@@ -754,6 +763,8 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
         print(f"relief-wgpu view: {'interrupted' if signals.received == signal.SIGINT else 'terminated'}",
               file=sys.stderr)
         return signals.status
+    if refused:
+        raise ReliefError(f"--screenshot {screenshot}: {refused[0]}")
     if screenshot and not saved:
         raise ReliefError(f"--screenshot {screenshot}: the window closed after {viewer.frames} of {frames} frames "
                           "(a scripted q or Escape): nothing was written")

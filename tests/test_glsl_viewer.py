@@ -101,3 +101,14 @@ def test_view_reloads_when_a_missing_include_is_created(display, tmp_path):
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=60)
+
+
+def test_an_error_only_a_draw_finds_fails_view_at_once(display, tmp_path):
+    """A texture file that is not there (or a well-known uniform of the wrong type) is found by the
+    first draw: under --view it was a traceback every frame over a black window, never ending."""
+    frag = tmp_path / "tex.frag"
+    frag.write_text("#version 330\nuniform sampler2D tex;\nout vec4 c;\nvoid main() { c = texture(tex, vec2(0.5)); }\n")
+    run = subprocess.run([sys.executable, "-m", "relief_wgpu", "glsl", str(frag), "--texture", "tex=nope.png",
+                          "--view", "--size", "32", "--frames", "3"], env={**os.environ, "DISPLAY": display},
+                         capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert run.returncode == 2 and "nope.png' does not exist" in run.stderr and "Traceback" not in run.stderr

@@ -389,3 +389,23 @@ def test_a_technique_beside_compare_is_refused(display):
     """view -t cone --compare relief,texture drew relief and texture: -t was dropped silently."""
     run = view(["-t", "cone", "--compare", "relief,texture", "--frames", "1", "--size", "32", "--no-panel"], display)
     assert run.returncode == 2 and "--compare A,B names both techniques" in run.stderr
+
+
+def test_a_refused_view_keeps_its_settings_and_a_refused_screenshot_ends_the_run(display, tmp_path):
+    """m turned the cylinder into the plane, beyond --far: the error view's refusal put every
+    setting back to the start (depth 0.1 became 0.08 again), and the --screenshot the renderer
+    refused was tried again every frame, a traceback each, until killed."""
+    run = view(["--mesh", "cylinder", "--far", "0.8", "--size", "64", "--no-panel", "--keys", "n,+,s,m,x,x,+",
+                "--frames", "8"], display)
+    assert run.returncode == 0, run.stderr
+    assert "refused: the mesh lies" in run.stdout and "depth scale: 0.125" in run.stdout
+    shot = tmp_path / "end.png"
+    run = view(["--mesh", "cylinder", "--far", "0.8", "--size", "64", "--no-panel", "--keys", "m", "--frames", "2",
+                "--screenshot", str(shot)], display)
+    assert run.returncode == 2 and "--screenshot" in run.stderr and "beyond the far plane" in run.stderr
+    assert run.stderr.count("Traceback") == 0 and not shot.exists()
+
+
+def test_environment_options_without_an_environment_are_refused(display):
+    run = view(["--env-mode", "reflect", "--frames", "1", "--size", "16"], display)
+    assert run.returncode == 2 and "--env-mode is about the environment map" in run.stderr
