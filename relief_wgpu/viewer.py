@@ -638,13 +638,31 @@ class Viewer:
     def analysis_image(self, width: int, height: int) -> np.ndarray:
         """The error view (the uv error against the exact reference, rendered twice and read back)
         or the heat map (the per-pixel fetch counts, --aux steps) of the current view."""
-        scene = self.frame_scene(width, height)
-        if self.error_mode:
-            error = self.renderer.render(scene, aux=("error",)).aux["error"]
-            mean, p95, disagree = error_stats(error)
-            self.error_summary = f"error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}"
-            return error_image(error)
-        return heat_image(self.renderer.render(scene, aux=("steps",)).aux["steps"])
+        scenes = [self.frame_scene(width, height)]
+        if self.compare:   # each half its own technique's, as the split view shows them
+            scenes.append(replace(scenes[0], technique=self.compare))
+        pictures, summaries = [], []
+        for scene in scenes:
+            if self.error_mode:
+                error = self.renderer.render(scene, aux=("error",)).aux["error"]
+                mean, p95, disagree = error_stats(error)
+                named = f"{scene.technique} " if self.compare else ""
+                summaries.append(f"{named}error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}")
+                pictures.append(error_image(error))
+            else:
+                pictures.append(heat_image(self.renderer.render(scene, aux=("steps",)).aux["steps"]))
+        if summaries:
+            self.error_summary = " | ".join(summaries)
+        return self.split_image(*pictures) if self.compare else pictures[0]
+
+    def split_image(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        """The split view of two images: ``left`` up to the divider, ``right`` after it, the
+        divider's column white, as the window draws it."""
+        width = left.shape[1]
+        column = divider_column(self.divider, width)
+        image = np.where((np.arange(width) > column)[None, :, None], right, left)
+        image[:, column] = 255
+        return image
 
     def screenshot_image(self, width: int, height: int) -> np.ndarray:
         """The current view at ``width`` x ``height``, rendered as `render` would (the split view: A
@@ -655,9 +673,7 @@ class Viewer:
         image = self.renderer.render(self.frame_scene(width, height)).color
         if self.compare:
             right = self.renderer.render(replace(self.frame_scene(width, height), technique=self.compare)).color
-            column = divider_column(self.divider, width)
-            image = np.where((np.arange(width) > column)[None, :, None], right, image)
-            image[:, column] = 255
+            image = self.split_image(image, right)
         return image
 
     def save_screenshot(self, path: str) -> None:

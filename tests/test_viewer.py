@@ -409,3 +409,20 @@ def test_a_refused_view_keeps_its_settings_and_a_refused_screenshot_ends_the_run
 def test_environment_options_without_an_environment_are_refused(display):
     run = view(["--env-mode", "reflect", "--frames", "1", "--size", "16"], display)
     assert run.returncode == 2 and "--env-mode is about the environment map" in run.stderr
+
+
+def test_the_split_view_s_error_view_shows_each_half_s_own_error(renderer):
+    """--compare linear,relief with x showed linear's error across the window and its numbers only."""
+    from dataclasses import replace
+
+    from relief_wgpu.error_view import error_image
+    from relief_wgpu.viewer import Viewer
+
+    scene = Scene(technique="linear", camera=Camera(width=64, height=64))
+    viewer = Viewer(scene, renderer, _FakeCanvas(), compare="relief")
+    viewer.error_mode = True
+    image = viewer.analysis_image(64, 64)
+    halves = [error_image(renderer.render(replace(scene, technique=t), aux=("error",)).aux["error"])
+              for t in ("linear", "relief")]
+    assert np.array_equal(image[:, :32], halves[0][:, :32]) and np.array_equal(image[:, 33:], halves[1][:, 33:])
+    assert "linear error" in viewer.error_summary and "| relief error" in viewer.error_summary
