@@ -425,28 +425,31 @@ class Viewer:
         """Apply one key press."""
         s = self.scene
         names = [t.name for t in REGISTRY]
+        # the techniques on screen: a key that changes either half of the split view applies
+        shown = [get_technique(s.technique)] + ([get_technique(self.compare)] if self.compare else [])
+        drawn, s_ = " and ".join(t.name for t in shown), "s" if len(shown) == 1 else ""   # "a draws", "a and b draw"
         if key in ("n", "b"):
             self._set(technique=self._cycle(names, s.technique, 1 if key == "n" else -1))
             self.say(f"technique: {self.scene.technique}")
-        elif key in ("+", "=", "-") and not get_technique(s.technique).uses("depth_scale"):
-            self.say(f"depth scale: {s.technique} draws no relief")
+        elif key in ("+", "=", "-") and not any(t.uses("depth_scale") for t in shown):
+            self.say(f"depth scale: {drawn} draw{s_} no relief")
         elif key in ("+", "=", "-"):
             value = s.value("depth_scale")
             # from 0, + starts again at a hundredth (a product of 0 stays 0)
             value = value * (0.8 if key == "-" else 1.25) if value > 0 else (0.0 if key == "-" else 0.01)
             self._set(depth_scale=round(min(value, PARAMETERS["depth_scale"].high), 5))
             self.say(f"depth scale: {self.scene.value('depth_scale'):g}")
-        elif key in ("]", "[") and "steps" not in get_technique(s.technique).parameters:
-            budget = next((p for p in ("iters", "refine") if p in get_technique(s.technique).parameters), None)
-            self.say(f"steps: {s.technique} has no linear search"
+        elif key in ("]", "[") and not any("steps" in t.parameters for t in shown):
+            budget = next((p for t in shown for p in ("iters", "refine") if p in t.parameters), None)
+            self.say(f"steps: {drawn} {'has' if s_ else 'have'} no linear search"
                      + (f" (its budget is --{budget}: the panel sets it)" if budget else ""))
         elif key in ("]", "["):
             steps = int(s.value("steps"))
             steps = min(steps * 2, 1024) if key == "]" else max(steps // 2, 1)
             self._set(steps=steps, min_steps=min(int(s.value("min_steps")), steps))
             self.say(f"steps: {self.scene.value('min_steps')}..{self.scene.value('steps')}")
-        elif key == "s" and not get_technique(s.technique).uses("shadows"):
-            self.say(f"shadows: {s.technique} draws no self-shadows")
+        elif key == "s" and not any(t.uses("shadows") for t in shown):
+            self.say(f"shadows: {drawn} draw{s_} no self-shadows")
         elif key == "s":
             self._set(shadows=self._cycle(SHADOW_MODES, s.shadows))
             self.say(f"shadows: {self.scene.shadows}")

@@ -426,3 +426,19 @@ def test_the_split_view_s_error_view_shows_each_half_s_own_error(renderer):
               for t in ("linear", "relief")]
     assert np.array_equal(image[:, :32], halves[0][:, :32]) and np.array_equal(image[:, 33:], halves[1][:, 33:])
     assert "linear error" in viewer.error_summary and "| relief error" in viewer.error_summary
+
+
+def test_the_split_view_s_keys_change_what_either_half_draws(renderer, capsys):
+    """--compare texture,relief: +, ] and s were refused as "texture draws no relief", and relief's
+    half could not be changed."""
+    from relief_wgpu.viewer import Viewer
+
+    viewer = Viewer(Scene(technique="texture", camera=Camera(width=64, height=64)), renderer, _FakeCanvas(),
+                    compare="relief")
+    for key in ("+", "]", "s"):
+        viewer.on_key(key)
+    said = capsys.readouterr().out
+    assert "depth scale: 0.1" in said and "steps: 8..64" in said and "shadows: hard" in said, said
+    Viewer(Scene(technique="texture", camera=Camera(width=64, height=64)), renderer, _FakeCanvas(),
+           compare="normal").on_key("s")
+    assert "shadows: texture and normal draw no self-shadows" in capsys.readouterr().out
