@@ -753,9 +753,12 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
     pending = list(keys or [])
     saved: list[str] = []
     refused: list[ReliefError] = []
+    ended: list[bool] = []
     signals = Signals(canvas, loop)
 
     def draw() -> None:
+        if ended:   # the last frame is drawn; the window is closing
+            return
         if not signals.installed:
             signals.install()
             print("relief-wgpu view: window open (Esc or q closes it, h lists the keys)", flush=True)
@@ -764,14 +767,15 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
             if canvas.get_closed():   # a scripted q or Escape: no frame into a window that has gone
                 return
         viewer.draw()
-        if frames is not None and viewer.frames >= frames:
-            canvas.close()   # first: a screenshot refused must not be tried again each frame
+        if frames is not None and viewer.frames >= frames and not ended:
+            ended.append(True)   # once: a screenshot the renderer refuses is not tried again each frame
             if screenshot:
                 try:
                     viewer.save_screenshot(screenshot)
                     saved.append(screenshot)
                 except ReliefError as exc:
                     refused.append(exc)
+            canvas.close()
 
     canvas.request_draw(draw)
     loop.run()
