@@ -6,7 +6,6 @@
 #include "common/varyings.glsl"
 #include "common/relief_ray.glsl"
 #include "common/search_cone.glsl"
-#define SHADOW_EXACT   // hard shadows traced as the eye ray is (shadow.glsl)
 #include "common/relief_finish.glsl"
 
 void main() {

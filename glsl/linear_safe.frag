@@ -8,7 +8,6 @@
 #include "common/varyings.glsl"
 #include "common/relief_ray.glsl"
 #include "common/search_safe.glsl"
-#define SHADOW_EXACT
 // Its steps bound the max-mip's windows and it is exact at 6 and 3; its soft shadows sample the
 // light ray, at relief's default steps (with 6 and 3 they missed whole walls).
 #define SHADOW_MAX_STEPS 32

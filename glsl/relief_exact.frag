@@ -8,7 +8,6 @@
 #include "common/relief_ray.glsl"
 #include "common/search_linear.glsl"
 #include "common/refine_exact.glsl"
-#define SHADOW_EXACT   // hard shadows traced as the eye ray is (shadow.glsl)
 #include "common/relief_finish.glsl"
 
 void main() {

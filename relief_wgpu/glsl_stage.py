@@ -96,9 +96,10 @@ class Stage:
                 named = re.match(r"#\s*define\s+(\w+)", first.text)
                 if named:
                     self.macro_names.add(named.group(1))
-                define = re.match(r"#\s*define\s+(\w+)\s+(\d+)\s*$", first.text)
-                if define:
-                    self.constants[define.group(1)] = int(define.group(2))
+                define = re.match(r"#\s*define\s+(\w+)\s+(\w+)\s*$", first.text)
+                value = integer_constant(define.group(2), {}) if define else None   # 8, 010, 0x8, 8u
+                if value is not None:
+                    self.constants[define.group(1)] = value
                 if re.match(r"#\s*include\s*<", first.text):   # left unexpanded: only "x" is read
                     raise ShaderError(f"{first.where()}: #include <...> looks in include paths, and a program has "
                                       "none: write #include \"...\" with the path relative to this file")
@@ -122,8 +123,9 @@ class Stage:
                 if "const" in words and decl.type.text in ("int", "uint"):
                     for part in decl.declarators:
                         name, _, init = declarator(part)
-                        if len(init) == 1 and init[0].kind == "num":
-                            self.constants[name.text] = int(init[0].text.rstrip("uU"), 0)
+                        value = integer_constant(init[0].text, {}) if len(init) == 1 else None
+                        if value is not None:
+                            self.constants[name.text] = value
 
     def _function_name(self, tokens: list[Token]) -> Token:
         for k, token in enumerate(tokens):
@@ -170,11 +172,8 @@ class Stage:
         if not tokens:
             raise ShaderError(f"{name.where()}: {name.text!r} needs an explicit array length here")
         text = " ".join(t.text for t in tokens)
-        if len(tokens) == 1 and tokens[0].kind == "num":
-            value = int(tokens[0].text.rstrip("uU"), 0)
-        elif len(tokens) == 1 and tokens[0].text in self.constants:
-            value = self.constants[tokens[0].text]
-        else:
+        value = integer_constant(text, self.constants)   # 4, 010 (C's octal), N, N + 1
+        if value is None:
             raise ShaderError(f"{name.where()}: array length {text!r} of {name.text!r} must be a number or a "
                               "constant defined before it")
         if value < 1:

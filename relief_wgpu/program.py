@@ -186,11 +186,12 @@ class ProgramRunner:
             key = (source.key, compiler)
             if key not in self._modules:
                 try:
-                    self._modules[key] = shaders.create_module(self.gpu.device, source, compiler)
+                    module = shaders.create_module(self.gpu.device, source, compiler)
                 except shaders.ShaderError as exc:
                     raise _with_glslang_hint(exc, source, compiler) from exc.__cause__
-                if compiler == "naga":
+                if compiler == "naga":   # before the module is kept: a second run must not find it
                     _check_with_glslang(source)
+                self._modules[key] = module
             out.append(self._modules[key])
         return out[0], out[1]
 

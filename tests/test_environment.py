@@ -157,7 +157,7 @@ def test_planar_maps_resample_the_cube():
 def test_a_folder_s_faces_are_its_face_names_alone(tmp_path):
     """px.bak.png beside px.png was taken for +x (the first of px.*, sorted); px.png and px.jpg: one of
     them, silently. posx, negx, ... are read as px, nx, ..."""
-    from relief_wgpu.environment import FACE_NAMES, load_cube_folder
+    from relief_wgpu.environment import FACE_NAMES, linear_colour, load_cube_folder
 
     for name, colour in zip(FACE_NAMES, FACE_COLOURS, strict=True):
         long = f"{'pos' if name[0] == 'p' else 'neg'}{name[1]}"
@@ -166,7 +166,8 @@ def test_a_folder_s_faces_are_its_face_names_alone(tmp_path):
     iio.imwrite(tmp_path / "posx.bak.png", np.zeros((4, 4, 3), np.uint8))
     (tmp_path / "readme.txt").write_text("faces")
     faces = load_cube_folder(tmp_path)
-    assert np.allclose(faces[:, 0, 0], load_cube_folder(tmp_path)[:, 0, 0]) and faces[0, 0, 0, 0] > 0.5   # red +x
+    expected = linear_colour(np.array(FACE_COLOURS, np.uint8)[:, None, :], "faces")[:, 0]
+    assert np.allclose(faces[:, 0, 0], expected, atol=1e-6)   # each face where its name says, posx.png at +x
     (tmp_path / "posx.txt").write_text("notes")   # a face's notes or its source beside it: not a second face
     (tmp_path / "negy.psd").write_bytes(b"8BPS")
     assert np.array_equal(load_cube_folder(tmp_path), faces)

@@ -326,9 +326,10 @@ def test_what_glslang_refuses_is_refused_though_naga_would_draw_it(gpu):
     """naga's front end takes vec4(0.5, v3, 1.0), five components, and drops the last: an image
     GL would never draw (GL: "constructor: too many arguments")."""
     program = "#version 330\nuniform vec3 v;\nout vec4 o;\nvoid main() { o = vec4(0.5, v, 1.0); }\n"
-    with pytest.raises(ShaderError, match=r"<fragment>:4: glslang: 'constructor' : too many arguments(.|\n)*"
-                                          r"the reference GLSL compiler, refuses this"):
-        run_program(None, program, uniforms={"v": [0.25, 0.5, 0.75]}, camera=Camera(width=4, height=4), gpu=gpu)
+    for _ in range(2):   # and again: the refused module was kept, and the second run drew it
+        with pytest.raises(ShaderError, match=r"<fragment>:4: glslang: 'constructor' : too many arguments(.|\n)*"
+                                              r"the reference GLSL compiler, refuses this"):
+            run_program(None, program, uniforms={"v": [0.25, 0.5, 0.75]}, camera=Camera(width=4, height=4), gpu=gpu)
 
 
 @pytest.mark.parametrize("program", [
@@ -352,3 +353,12 @@ def test_a_glslviewer_main_around_mainimage_is_desktop_glsl(tmp_path):
     defined, gl_FragColor refused): that is glslViewer's wrapper, compiled as desktop GLSL."""
     translate(None, write(tmp_path, "f.frag", "void mainImage(out vec4 c, in vec2 p) { c = vec4(1.0); }\n"
                           "void main() { mainImage(gl_FragColor, gl_FragCoord.xy); }\n"))
+
+
+def test_octal_array_lengths_are_c_s(tmp_path):
+    """const int L = 010 raised a raw ValueError (int("010", 0)); #define N 010 was read as 10."""
+    for program in ("const int L = 010;\nuniform float x[L];", "uniform float x[010];",
+                    "#define N 010\nuniform float x[N];"):
+        fragment = translate(None, write(tmp_path, "f.frag", f"#version 330\n{program}\nout vec4 c;\n"
+                                                             "void main() { c = vec4(x[7]); }\n")).fragment.text
+        assert "float x[8];" in fragment, fragment

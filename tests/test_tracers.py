@@ -286,16 +286,16 @@ def test_linear_safe_s_shadows_are_max_mip_s(renderer, tmp_path):
     assert (reference != safe).sum() < 0.02 * reference.sum(), ((reference != safe).sum(), reference.sum())
 
 
-@pytest.mark.parametrize("name", ["sphere", "cone"])
+@pytest.mark.parametrize("name", ["sphere", "cone", "maxmip"])
 def test_a_tracer_out_of_iterations_walks_the_rest_of_its_ray(renderer, name):
     """sphere and cone returned where their 64 iterations ran out, above the surface: on deep
     relief tens of texels off, and hits where the ray left the tile (sphere: 127 pixels more than
     a texel off at depth scale 1)."""
     scene = Scene(pattern="bricks", depth_scale=1.0, camera=Camera(eye=(0.9, 0.3, 0.9), width=64, height=64))
-    truth = renderer.render(replace(scene, technique="maxmip"), aux=("uv",)).aux["uv"]
-    uv = renderer.render(replace(scene, technique=name), aux=("uv",)).aux["uv"]
+    truth = renderer.render(replace(scene, technique="linear_safe"), aux=("uv",)).aux["uv"]   # no budget to spend
+    uv = renderer.render(replace(scene, technique=name, iters=4), aux=("uv",)).aux["uv"]   # spent everywhere
     assert np.array_equal(np.isnan(uv[..., 0]), np.isnan(truth[..., 0]))
-    error = uv_error_texels(uv, truth, 256)
+    error = uv_error_texels(uv, truth, (256, 256))
     assert np.nanmax(error) < 0.02, (np.nanmax(error), np.sum(error > 1.0))
 
 
@@ -309,11 +309,12 @@ def test_a_triangle_without_uv_area_keeps_its_hits_near_the_polygon(renderer, tm
     polygon = renderer.render(replace(scene, technique="texture"), aux=("depth",)).aux["depth"]
     traced = renderer.render(replace(scene, technique="maxmip"), aux=("depth",)).aux["depth"]
     behind = traced - polygon
-    assert np.isfinite(behind).sum() > 1000 and np.nanmax(behind) < 0.5, np.nanmax(behind)
+    assert np.isfinite(behind).sum() > 1000 and np.nanmax(behind) < 0.3, np.nanmax(behind)
 
 
 @pytest.mark.parametrize("light", [(0.0, 0.3, -1.5), (1.5, 0.4, 0.0)])
-def test_an_exact_tracer_s_hard_shadows_miss_no_thin_wall(renderer, tmp_path, light):
+@pytest.mark.parametrize("technique", ["maxmip", "linear_safe", "cone", "sphere", "relief_exact"])
+def test_an_exact_tracer_s_hard_shadows_miss_no_thin_wall(renderer, tmp_path, light, technique):
     """The shadow march took 32 samples of a light ray 64 texels long: walls one texel thin fell
     between them, and their shadows came out striped (46 % of the shadowed pixels lit). The exact
     tracers now trace the light ray patch by patch; checked against the march's own test (the
@@ -325,7 +326,7 @@ def test_an_exact_tracer_s_hard_shadows_miss_no_thin_wall(renderer, tmp_path, li
     walls[:, ::16] = walls[::32, :] = 1.0
     iio.imwrite(tmp_path / "walls.png", np.round(walls * 65535).astype(np.uint16))
     camera = Camera(eye=(0.1, 0.9, 0.8), width=96, height=96)
-    scene = Scene(technique="maxmip", height=str(tmp_path / "walls.png"), depth_scale=0.1, camera=camera,
+    scene = Scene(technique=technique, height=str(tmp_path / "walls.png"), depth_scale=0.1, camera=camera,
                   light=Light(position=light))
     lit = renderer.render(scene, aux=("uv", "depth", "normal"))
     dark = renderer.render(replace(scene, shadows="hard")).color.astype(int)

@@ -7,6 +7,9 @@
 // What the linear search skipped before the bracket stays skipped (relief's hit/miss).
 #include "common/texel_ray.glsl"
 
+// What includes this has the patch map: its hard shadows are traced exactly too (shadow.glsl).
+#define SHADOW_EXACT
+
 // Patches are the cells between texel centres: patch p spans texel coordinates [p + 0.5, p + 1.5).
 const int MAX_BRACKET_PATCHES = 64;
 
@@ -28,13 +31,21 @@ float walkPatches(TexelRay r, float ta, float tb) {
     return -1.0;
 }
 
+// A long walk's bound: MAX_WALK_PIECES walks of MAX_BRACKET_PATCHES patches, about 500 texels of
+// travel. (A ray grazing a tiled map may cross thousands; a CPU rasteriser's group runs as long
+// as its longest lane, and past this the frame would stall.)
+const int MAX_WALK_PIECES = 16;
+
 // The first crossing of the surface between ta and tb (or -1), patch by patch in pieces the walk
-// covers whole; with leaveTile, OFF_TILE where a piece starts off a clamped tile.
-float walkSpan(TexelRay r, float ta, float tb, bool leaveTile) {
+// covers whole, at most MAX_WALK_PIECES of them: `reached` is where the walk ended (tb, or short of
+// it). With leaveTile, OFF_TILE where a piece starts off a clamped tile.
+float walkSpan(TexelRay r, float ta, float tb, bool leaveTile, out float reached) {
     float travel = max(abs(r.dx.x), abs(r.dx.y)) * (tb - ta);
     int pieces = max(1, int(ceil(travel / float(MAX_BRACKET_PATCHES / 2 - 1))));
     float dt = (tb - ta) / float(pieces);
-    for (int k = 0; k < pieces; k++) {
+    int walked = min(pieces, MAX_WALK_PIECES);
+    reached = walked == pieces ? tb : ta + float(walked) * dt;
+    for (int k = 0; k < walked; k++) {
         float a = ta + float(k) * dt;
         if (leaveTile && leftTile(ivec2(floor(r.x0 + a * r.dx)), r.size)) {
             return OFF_TILE;
@@ -47,12 +58,16 @@ float walkSpan(TexelRay r, float ta, float tb, bool leaveTile) {
     return -1.0;
 }
 
-// The rest of a ray from t (above the surface), walked exactly: where a conservative tracer's
-// iteration budget ran out, the answer instead of the point it stopped at (which lies above the
-// surface: a false hit, tens of texels off).
+// Where a conservative tracer stopped at t, above the surface (its iteration budget spent, or
+// t = 1: the floor): the rest of the ray walked exactly, instead of t itself as a false hit tens
+// of texels off. A ray too long for the walk's bound ends where the walk did, as it used to.
 float walkRest(TexelRay r, float t) {
-    float hit = walkSpan(r, t, 1.0, true);
-    return hit >= 0.0 ? hit : 1.0;
+    if (t >= 1.0) {
+        return 1.0;
+    }
+    float reached;
+    float hit = walkSpan(r, t, 1.0, true, reached);
+    return hit >= 0.0 ? hit : reached;
 }
 
 float exactRefine(ReliefRay ray, Bracket b) {

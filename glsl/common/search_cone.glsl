@@ -56,6 +56,5 @@ float coneSearch(ReliefRay ray, int budget) {
             return t;
         }
     }
-    // The budget ran out above the surface (long grazing rays, deep relief): walk the rest exactly.
-    return t < 1.0 ? walkRest(r, t) : 1.0;
+    return walkRest(r, t);   // the budget ran out above the surface (long grazing rays, deep relief)
 }

@@ -79,6 +79,5 @@ float maxmipSearch(ReliefRay ray, int budget) {
         }
         level = min(1, top);
     }
-    // The budget ran out above the surface (long grazing rays, deep relief): walk the rest exactly.
-    return t < 1.0 ? walkRest(r, t) : 1.0;
+    return walkRest(r, t);   // the budget ran out above the surface (long grazing rays, deep relief)
 }

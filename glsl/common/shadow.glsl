@@ -12,8 +12,8 @@ const float SHADOW_BIAS = 0.03;
 
 // Samples of the light ray at grazing and at normal incidence: the search's steps, unless the
 // technique's steps are not samples (linear_safe's bound whole windows, and would miss walls).
-// An exact tracer (one with the patch map, refine_exact.glsl included) defines SHADOW_EXACT: its
-// hard shadows trace the light ray patch by patch, as its search traces the eye ray; sampled,
+// An exact tracer (one with the patch map) includes refine_exact.glsl, which defines SHADOW_EXACT:
+// its hard shadows trace the light ray patch by patch, as its search traces the eye ray; sampled,
 // they missed walls thinner than the samples' spacing (2 texels at 32 samples over 64).
 
 #ifndef SHADOW_MAX_STEPS
@@ -45,7 +45,8 @@ float selfShadow(TangentFrame f, vec2 hitUv, float hitT, vec3 hitWorld) {
         // ray enters the slab to above the hit.
         float top = hitT - SHADOW_BIAS;
         ReliefRay light = ReliefRay(hitUv + upDelta * top, -upDelta, L, 0.0);
-        return walkSpan(texelRay(light), 0.0, top, false) >= 0.0 ? 0.0 : 1.0;
+        float reached;   // a light ray too long for the walk's bound is lit beyond it
+        return walkSpan(texelRay(light), 0.0, top, false, reached) >= 0.0 ? 0.0 : 1.0;
     }
 #endif
     int steps = int(round(mix(float(SHADOW_MAX_STEPS), float(SHADOW_MIN_STEPS), L.z)));
