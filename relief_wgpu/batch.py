@@ -18,6 +18,7 @@ out with it); ``--assemble`` writes the turntables from the PNGs on disk once ev
 from __future__ import annotations
 
 import hashlib
+import io
 import math
 import os
 import re
@@ -423,17 +424,19 @@ def item_state(item: Item, aux: tuple[str, ...]) -> str:
     if not item.path.is_file():
         return "missing"
     camera = item.scene.camera
-    if images.image_size(item.path) != (camera.width, camera.height) or not _ends_whole(item.path) \
-            or images.png_text(item.path).get(DIGEST_KEY) != item_digest(item):
+    if images.image_size(item.path) != (camera.width, camera.height) or not _ends_whole(item.path):
+        return "stale"
+    text = images.png_text(item.path)
+    if text.get(DIGEST_KEY) != item_digest(item):
         return "stale"
     if not aux:
         return "done"
-    npz = item.path.with_suffix(".npz")
     try:
         # the npz written with this PNG (not one an earlier run left), holding the job's buffers
-        if hashlib.sha256(npz.read_bytes()).hexdigest() != images.png_text(item.path).get(AUX_KEY):
+        data = item.path.with_suffix(".npz").read_bytes()
+        if hashlib.sha256(data).hexdigest() != text.get(AUX_KEY):
             return "stale"
-        with np.load(npz) as saved:   # the archive's directory, not its arrays
+        with np.load(io.BytesIO(data)) as saved:   # the archive's directory, not its arrays
             return "done" if set(saved.files) == set(aux) else "stale"
     except Exception:   # missing, cut short or not an npz: rendered again
         return "stale"

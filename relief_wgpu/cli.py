@@ -204,24 +204,29 @@ def scene_from_args(args: argparse.Namespace) -> object:
     return scene
 
 
-# What each --env-mode reads of the environment's options besides the map, its rotation and
-# parameterisation and the skybox (glsl/common/environment.glsl applyEnvironment).
 # The command-line options of EnvironmentParams fields not named --FIELD.
 ENV_FLAGS = {"mode": "--env-mode", "rotate": "--env-rotate", "param": "--env-param", "skybox": "--no-skybox"}
+
+
+def _check_environment_used(args: argparse.Namespace) -> None:
+    """ParameterError for an environment option the image would not show (no --envmap, or an
+    --env-mode that does not read it)."""
+    from .environment import unused_environment_setting
+
+    problem = unused_environment_setting(scene_env(args), args.envmap is not None, "--envmap", "--env-mode")
+    if problem is not None:
+        name, why = problem
+        raise ParameterError(f"{ENV_FLAGS.get(name, '--' + name)} {why}")
 
 
 def _check_options_used(args: argparse.Namespace, names: list[str] | None = None) -> None:
     """ParameterError for an option the technique rendered ignores (``--subdiv`` with relief,
     ``--shadows`` with normal mapping), or every one of ``names`` does (a page's): the image would
     not show it."""
-    from .environment import unused_environment_setting
     from .errors import ParameterError
     from .techniques import PARAMETERS, REGISTRY, get_technique
 
-    problem = unused_environment_setting(scene_env(args), args.envmap is not None, "--envmap", "--env-mode")
-    if problem is not None:
-        name, why = problem
-        raise ParameterError(f"{ENV_FLAGS.get(name, '--' + name)} {why}")
+    _check_environment_used(args)
     techniques = [get_technique(name) for name in names or [args.technique]]
     given = [name for name in PARAMETERS if getattr(args, name) is not None]
     given += ["shadows"] if args.shadows != "none" else []
@@ -473,11 +478,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     args.technique = args.technique or DEFAULT_TECHNIQUE
     scene = scene_from_args(args)
     if args.envmap is None:   # keys switch techniques and modes, but add no environment map
-        from .environment import unused_environment_setting
-
-        problem = unused_environment_setting(scene_env(args), False, "--envmap", "--env-mode")
-        if problem is not None:
-            raise ParameterError(f"{ENV_FLAGS.get(problem[0], '--' + problem[0])} {problem[1]}")
+        _check_environment_used(args)
     keys = viewer.scripted_keys(args.keys)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     # a scene that cannot render (a corrupt mesh or map) fails now, not on every frame of the window

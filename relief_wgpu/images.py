@@ -582,9 +582,10 @@ def save_npz(path: PathLike, **arrays: np.ndarray) -> str:
     def write(tmp: str) -> None:
         buffer = io.BytesIO()   # a file object, not a name: np.savez would append ".npz" to a name
         np.savez_compressed(buffer, **arrays)
-        digest.update(buffer.getvalue())
+        data = buffer.getvalue()
+        digest.update(data)
         with open(tmp, "wb") as f:
-            f.write(buffer.getvalue())
+            f.write(data)
 
     atomic_write(path, ".npz", write)
     return digest.hexdigest()

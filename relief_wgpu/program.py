@@ -139,7 +139,11 @@ def _with_glslang_hint(error: ShaderError, source: shaders.Source, compiler: str
     """``error`` of naga, saying so where glslang compiles the same stage: naga's GLSL front end
     lacks some of GLSL (mat2 members, nested struct layouts, matrixCompMult), which is not the
     program's fault."""
-    if compiler != "naga" or not shaders.glslang_accepts(source):
+    if compiler != "naga" or shutil.which("glslangValidator") is None:
+        return error
+    try:
+        shaders.spirv(source)   # cached on disk, as the check of what naga compiles is
+    except shaders.ShaderError:
         return error
     return ShaderError(f"{error}\n    (glslang compiles this stage: naga's GLSL front end lacks it; run it with "
                        "--compiler glslang)")

@@ -198,28 +198,12 @@ class Scene:
                             ("mesh", self.mesh if meshes.is_obj(self.mesh) else None)):
             if value is not None and not Path(value).exists():
                 raise ImageError(f"{what} '{value}' does not exist: check the path")
-        self._check_albedo_shape()
         position = np.asarray(self.position, dtype=object)
         numbers = position.shape == (3,) and all(is_number(v) for v in (self.scale, *position))
         if not (numbers and math.isfinite(self.scale) and self.scale > 0 and all(math.isfinite(v) for v in position)):
             raise ParameterError(f"object scale must be a number > 0 and position three finite numbers (got "
                                  f"{self.scale!r}, {self.position!r})")
         return self
-
-
-    def _check_albedo_shape(self) -> None:
-        """ParameterError for an --albedo of another shape than the --height map it goes with: the
-        one tile would stretch one of them (a material set's maps are checked alike). Over a
-        pattern, whose only shape is the tile, an albedo of any shape is the user's choice."""
-        if self.albedo is None or self.height is None:
-            return
-        albedo, heights = images.image_size(self.albedo), images.image_size(self.height)
-        if albedo is None or heights is None:
-            return
-        (w, h), (w0, h0) = albedo, heights
-        if abs(w * h0 - w0 * h) > 0.01 * w0 * h:
-            raise ParameterError(f"--albedo '{self.albedo}' is {w}x{h} and the height map '{self.height}' {w0}x{h0}: "
-                                 "both cover the same tile, so one would be stretched: give maps of one shape")
 
 
 @dataclass
@@ -600,6 +584,11 @@ class Renderer:
             height, albedo = pattern.height, pattern.albedo
         if albedo_file:
             albedo = images.load_albedo(albedo_file, max_size=max_size)
+            if scene.height and abs(albedo.shape[1] * height.shape[0] - height.shape[1] * albedo.shape[0]) > \
+                    0.01 * height.shape[1] * albedo.shape[0]:   # over a pattern, any shape is the user's choice
+                raise ParameterError(f"--albedo '{albedo_file}' is {albedo.shape[1]}x{albedo.shape[0]} and the height "
+                                     f"map '{height_file}' {height.shape[1]}x{height.shape[0]}: both cover the same "
+                                     "tile, so one would be stretched: give maps of one shape")
         if albedo is None:
             albedo = np.full((*height.shape, 4), 200, np.uint8)  # a neutral light grey
             albedo[..., 3] = 255

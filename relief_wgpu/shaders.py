@@ -349,11 +349,6 @@ def _glslang(source: Source) -> tuple[bytes | None, str]:
         return (out.read_bytes() if ok else None), proc.stdout + proc.stderr
 
 
-def glslang_accepts(source: Source) -> bool:
-    """Whether glslangValidator is installed and compiles ``source``."""
-    return shutil.which("glslangValidator") is not None and _glslang(source)[0] is not None
-
-
 def spirv(source: Source) -> bytes:
     """SPIR-V for ``source`` from glslangValidator, cached on disk."""
     cached = _spirv_path(source)

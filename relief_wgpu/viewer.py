@@ -767,7 +767,7 @@ def run(scene: Scene, renderer: Renderer, frames: int | None = None, screenshot:
             if canvas.get_closed():   # a scripted q or Escape: no frame into a window that has gone
                 return
         viewer.draw()
-        if frames is not None and viewer.frames >= frames and not ended:
+        if frames is not None and viewer.frames >= frames:
             ended.append(True)   # once: a screenshot the renderer refuses is not tried again each frame
             if screenshot:
                 try:

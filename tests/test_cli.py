@@ -243,21 +243,24 @@ def test_an_empty_option_is_refused_not_taken_as_not_given(tmp_path, monkeypatch
     assert not list(tmp_path.iterdir())
 
 
-def test_an_albedo_of_another_shape_than_its_heights_is_refused(tmp_path):
+def test_an_albedo_of_another_shape_than_its_heights_is_refused(tmp_path, renderer):
     """--height 80x48 with --albedo 64x64 stretched the albedo over the tile (a material .toml of
     the same two files was refused)."""
     import imageio.v3 as iio
 
+    from relief_wgpu import Camera
     from relief_wgpu.errors import ParameterError
     from relief_wgpu.renderer import Scene
 
     iio.imwrite(tmp_path / "h.png", np.zeros((48, 80), np.uint8))
     iio.imwrite(tmp_path / "a.png", np.zeros((64, 64, 3), np.uint8))
     iio.imwrite(tmp_path / "wide.png", np.zeros((24, 40, 3), np.uint8))
+    small = Camera(width=8, height=8)
     with pytest.raises(ParameterError, match=r"--albedo '.*a\.png' is 64x64 and the height map '.*h\.png' 80x48"):
-        Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "a.png")).validated()
-    Scene(technique="texture", mesh="sphere", albedo=str(tmp_path / "wide.png")).validated()   # an earth map: fine
-    Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "wide.png")).validated()   # half the size: resampled
+        renderer.render(Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "a.png"), camera=small))
+    renderer.render(Scene(technique="texture", mesh="sphere", albedo=str(tmp_path / "wide.png"), camera=small,
+                          pattern="flat"))   # an earth map over a pattern: fine
+    renderer.render(Scene(height=str(tmp_path / "h.png"), albedo=str(tmp_path / "wide.png"), camera=small))
     with pytest.raises(ParameterError, match=r"--height is empty"):
         Scene(height="").validated()
 
