@@ -261,7 +261,6 @@ def _copy(name: str, stored: str, convert: str, array: int | None) -> str:
     return f"{name} = {convert.format(stored)};"
 
 
-# A rectangle texture is read as GL reads one: in texels, clamped to its edge, one level.
 # A rectangle texture as GL samples it by default: LINEAR at texel coordinates, CLAMP_TO_EDGE,
 # one level. Filtered here from four texel fetches, as the program's sampler may repeat.
 RECT_HELPERS = """vec4 relief_rect(texture2D t, sampler s, vec2 p) {

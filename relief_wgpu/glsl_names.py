@@ -60,9 +60,8 @@ DOUBLE_TYPES = {"double": "float", **{f"dvec{n}": f"vec{n}" for n in (2, 3, 4)},
 # The fixed-function built-ins of GLSL 1.10-1.20 that map onto the project's well-known inputs.
 # GLSL 1.10's fixed-function matrices, each with its Inverse, Transpose and InverseTranspose.
 COMPAT_MATRICES = ("gl_ModelViewMatrix", "gl_ProjectionMatrix", "gl_ModelViewProjectionMatrix")
-COMPAT_UNIFORMS = {**{f"{m}{v}": "mat4" for m in COMPAT_MATRICES for v in ("", "Inverse", "Transpose",
-                                                                            "InverseTranspose")},
-                   "gl_NormalMatrix": "mat3"}
+COMPAT_VARIANTS = ("", "Inverse", "Transpose", "InverseTranspose")
+COMPAT_UNIFORMS = {**{f"{m}{v}": "mat4" for m in COMPAT_MATRICES for v in COMPAT_VARIANTS}, "gl_NormalMatrix": "mat3"}
 COMPAT_ATTRIBUTES = {"gl_Vertex": ("vp", "vec4"), "gl_Normal": ("norm", "vec3"),
                      "gl_MultiTexCoord0": ("texCoord", "vec4")}
 # A fragment-only program (Shadertoy, glslViewer style) may read these from the full-screen triangle.

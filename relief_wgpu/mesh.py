@@ -771,8 +771,8 @@ def _obj_index(where: str, tok: str, count: int, kind: str) -> int:
     # Negative indices count back from the most recent element, so they must
     # be resolved against the count at this line, not the file's final count.
     resolved = i - 1 if i > 0 else count + i
-    statement = {"vertex": "v", "texture coordinate": "vt", "normal": "vn"}[kind]
     if count == 0:
+        statement = {"vertex": "v", "texture coordinate": "vt", "normal": "vn"}[kind]
         raise MeshError(f"{where}: the face names a {kind} ({tok}), and no '{statement}' line comes before it: "
                         f"add the '{statement}' lines, or leave the index out of the face")
     if i == 0 or not 0 <= resolved < count:

@@ -14,6 +14,7 @@ import numpy as np
 
 from .camera import Camera
 from .environment import rotation
+from .glsl_names import COMPAT_MATRICES, COMPAT_VARIANTS
 
 COURSE_DEPTH_SCALE = 0.08   # the slides' alpha: depth scale in texel units of the height map
 COURSE_LIGHT = (0.6, 1.2, 0.9)
@@ -124,11 +125,10 @@ WELL_KNOWN: dict[str, Entry] = {
     "iSampleRate": _fixed("float", lambda f: 44100.0),   # Shadertoy's sound rate
     # the GLSL 1.10 fixed-function matrices, as the dialect names them
     **{f"relief_{name}{variant}": _matrix(lambda f, get=get, apply=apply: apply(get(f)))
-       for name, get in (("gl_ModelViewMatrix", lambda f: f.model_view),
-                         ("gl_ProjectionMatrix", lambda f: f.gl_projection),
-                         ("gl_ModelViewProjectionMatrix", lambda f: f.gl_projection @ f.model_view))
-       for variant, apply in (("", lambda m: m), ("Inverse", np.linalg.inv), ("Transpose", np.transpose),
-                              ("InverseTranspose", lambda m: np.linalg.inv(m).T))},
+       for name, get in zip(COMPAT_MATRICES, (lambda f: f.model_view, lambda f: f.gl_projection,
+                                              lambda f: f.gl_projection @ f.model_view), strict=True)
+       for variant, apply in zip(COMPAT_VARIANTS, (lambda m: m, np.linalg.inv, np.transpose,
+                                                   lambda m: np.linalg.inv(m).T), strict=True)},
     "relief_gl_NormalMatrix": _matrix(_normal_matrix),
     "relief_viewport": _fixed("vec2", lambda f: (f.camera.width, f.camera.height)),
 }
