@@ -57,10 +57,36 @@ def __dir__() -> list[str]:
 
 def run_cli() -> int:
     """The ``relief-wgpu`` command (cli.main), with a Ctrl-C while its modules load reported as
-    one during the command is: a line and status 130, not a traceback."""
+    one during the command is: a line and status 130, not a traceback. Once the command is done
+    the process exits at once (:func:`exit_now`)."""
     try:
         from .cli import main
     except KeyboardInterrupt:
         print("relief-wgpu: interrupted", file=sys.stderr)
         return 130
-    return main()
+    return exit_now(main())
+
+
+def exit_now(status: int) -> int:
+    """End the process with ``status`` the way the interpreter does, less its finalisation.
+
+    After the atexit handlers (Ray's shutdown, logging's flush, weakref finalisers) the interpreter
+    tears down every module and object; for a command that used the GPU that is wgpu releasing
+    each object and lavapipe its device, JIT and threads: 0.11-0.13 s of a 1 s cold render,
+    measured. Every output file is written and closed by then, so nothing of it is needed.
+    Returns ``status`` (without exiting) where a thread that is not a daemon is still running:
+    the interpreter waits for those.
+    """
+    import atexit
+    import os
+    import threading
+
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        return status
+    atexit._run_exitfuncs()   # the interpreter's own step before the finalisation skipped here
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:   # the reader went away: as main() answers it mid-command
+            status = 141
+    os._exit(status)

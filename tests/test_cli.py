@@ -207,6 +207,42 @@ def test_a_reader_that_goes_away_ends_the_command_without_a_traceback():
     assert run.returncode == 141 and "Traceback" not in run.stderr, run.stderr
 
 
+# The command's process skips the interpreter's finalisation (relief_wgpu.exit_now), but not what
+# comes before it: atexit handlers, the flush of buffered output, the wait for non-daemon threads.
+EXIT_NOW = r"""
+import atexit, sys, threading, time
+import relief_wgpu
+class Finalised:
+    def __del__(self):
+        print("finalised", flush=True)
+kept = Finalised()
+atexit.register(lambda: print("atexit", flush=True))
+if sys.argv.pop(1) == "thread":
+    def wait_for_the_exit():
+        while threading.main_thread().is_alive():
+            time.sleep(0.01)
+        print("thread done", flush=True)
+    threading.Thread(target=wait_for_the_exit).start()
+sys.stdout.write("buffered ")   # no newline, no flush: still in the buffer when the command ends
+sys.exit(relief_wgpu.run_cli())
+"""
+
+
+@pytest.mark.parametrize(("thread", "after"), [
+    ("none", "atexit\n"),   # the finalisation skipped: no "finalised"
+    ("thread", "thread done\natexit\nfinalised\n"),   # the interpreter's own exit, which waits for it
+])
+def test_the_command_exits_at_once_after_its_atexit_handlers_and_output(thread, after):
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-c", EXIT_NOW, thread, "techniques", "--json"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and run.stdout.startswith("buffered "), run.stderr
+    listing, end = json.JSONDecoder().raw_decode(run.stdout, len("buffered "))
+    assert listing and run.stdout[end:].lstrip("\n") == after, run.stdout[end:]
+
+
 # A Ctrl-C that lands while the command's modules load: the import of the command line itself,
 # or one its parser makes (the viewer's key list).
 CTRL_C_WHILE_LOADING = r"""
