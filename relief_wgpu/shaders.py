@@ -138,18 +138,17 @@ def expand_includes(path: Path, root: Path) -> tuple[list[str], list[tuple[str, 
         except OSError as exc:
             raise ShaderError(f"{where}: cannot read {display(file)!r}: {exc.strerror or exc}") from exc
         done.add(file)
+        shown = display(file)
         for number, line in enumerate(text.splitlines(), start=1):
             match = _INCLUDE.match(line)
             if match:
                 target = (root / match.group(1)).resolve()
                 if not target.is_file():
-                    raise ShaderError(
-                        f"{display(file)}:{number}: unknown include {match.group(1)!r} (looked in {root})"
-                    )
-                expand(target, (*stack, file), f"{display(file)}:{number}")
+                    raise ShaderError(f"{shown}:{number}: unknown include {match.group(1)!r} (looked in {root})")
+                expand(target, (*stack, file), f"{shown}:{number}")
                 continue
             lines.append(line)
-            origins.append((display(file), number))
+            origins.append((shown, number))
 
     expand(path.resolve(), (), display(path))
     return lines, origins, display(path)

@@ -429,7 +429,24 @@ def _layout(ffi) -> list:
     return layout + sorted(unions)
 
 
+TYPE_STRINGS = ["WGPUTextureDescriptor *", "WGPURenderPipelineDescriptor *", "WGPUBindGroupEntry[]", "uint32_t *",
+                "WGPUColorTargetState *", "WGPUStringView", "void(*)(WGPUMapAsyncStatus)"]
+
+
+def _types(ffi) -> list:
+    """What the type strings are in ``ffi``: each one's C type, and a struct's size and fields."""
+    described = []
+    for name in TYPE_STRINGS:
+        ctype = ffi.typeof(name)
+        target = ctype.item if ctype.kind in ("pointer", "array") else ctype
+        fields = [(f, t.type.cname, t.offset) for f, t in target.fields or ()] if target.kind == "struct" else None
+        described.append((ffi.getctype(ctype), fields, ffi.sizeof(target) if target.kind == "struct" else None))
+    return described
+
+
 def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(tmp_path, monkeypatch):
+    import atexit
+
     import cffi
     from cffi import cparser
     from wgpu.backends.wgpu_native._ffi import get_wgpu_header
@@ -441,22 +458,31 @@ def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(
     header = get_wgpu_header()
     first = cffi.FFI()
     first.cdef(header)
-    kept = parsed_path(header, [])
+    kept = parsed_path(header)
     assert kept.is_file() and [p.name for p in kept.parent.iterdir()] == [kept.name]
+    described = _types(first)   # parsed by this process first: kept with the header when it exits
+    atexit.unregister(first._parser._relief_types.save)
+    first._parser._relief_types.save()
 
     def no_parser():
-        raise AssertionError("the header was parsed again")
+        raise AssertionError("parsed again")
 
     with monkeypatch.context() as m:
         m.setattr(cparser, "_get_parser", no_parser)
         second = cffi.FFI()
         second.cdef(header)
+        assert _types(second) == described   # the types read back, still their structs' (by identity)
     assert _layout(second) == _layout(first)
+    plain = cffi.FFI()
+    plain.cdef(header + "\n")   # not kept: another header (and the only way to a plain parse here)
+    assert _types(plain) == described and _layout(plain) == _layout(first)
+    atexit.unregister(plain._parser._relief_types.save)
 
     kept.write_bytes(kept.read_bytes()[:1000])   # cut short, as by a killed process
     third = cffi.FFI()
     third.cdef(header)
-    assert _layout(third) == _layout(first)
+    assert _layout(third) == _layout(first) and _types(third) == described
+    atexit.unregister(third._parser._relief_types.save)
     assert kept.stat().st_size > 100_000   # parsed again and replaced
 
     kept.chmod(0o666)   # others could have written it: not loaded (a pickle runs code), parsed again
