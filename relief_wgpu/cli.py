@@ -223,21 +223,26 @@ def _check_options_used(args: argparse.Namespace, names: list[str] | None = None
     """ParameterError for an option the technique rendered ignores (``--subdiv`` with relief,
     ``--shadows`` with normal mapping), or every one of ``names`` does (a page's): the image would
     not show it."""
-    from .errors import ParameterError
-    from .techniques import PARAMETERS, REGISTRY, get_technique
+    from .techniques import PARAMETERS
 
     _check_environment_used(args)
-    techniques = [get_technique(name) for name in names or [args.technique]]
+    names = names or [args.technique]
     given = [name for name in PARAMETERS if getattr(args, name) is not None]
     given += ["shadows"] if args.shadows != "none" else []
-    context = {"shadows": args.shadows != "none", "mesh": args.mesh}
     for name in given:
-        if not any(technique.uses(name, **context) for technique in techniques):
-            users = ", ".join(t.name for t in REGISTRY if t.uses(name, **context))
-            where = f" on this mesh ({args.mesh})" if name == "subdiv" and args.mesh not in ("plane", "grid") else ""
-            named = ", ".join(t.name for t in techniques)
-            raise ParameterError(f"--{name.replace('_', '-')} changes nothing in {named}{where}: leave it out, or "
-                                 f"render a technique that uses it ({users or 'displacement, on the plane'})")
+        where = f" on this mesh ({args.mesh})" if name == "subdiv" and args.mesh not in ("plane", "grid") else ""
+        _refuse_unused(name, names, where, shadows=args.shadows != "none", mesh=args.mesh)
+
+
+def _refuse_unused(option: str, names: list[str], where: str = "", **context: object) -> None:
+    """ParameterError for ``--option`` when none of the techniques ``names`` uses it
+    (Technique.uses, with ``context``): the image would not show it."""
+    from .techniques import REGISTRY, get_technique
+
+    if not any(get_technique(name).uses(option, **context) for name in names):
+        users = ", ".join(t.name for t in REGISTRY if t.uses(option, **context))
+        raise ParameterError(f"--{option.replace('_', '-')} changes nothing in {', '.join(names)}{where}: leave it "
+                             f"out, or add a technique that uses it ({users or 'displacement, on the plane'})")
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -350,16 +355,6 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_steps_used(steps: int | None, names: list[str]) -> None:
-    """ParameterError for --steps when none of ``names`` has a search it would set."""
-    from .techniques import REGISTRY, get_technique
-
-    if steps is not None and not any(get_technique(name).uses("steps") for name in names):
-        users = ", ".join(t.name for t in REGISTRY if t.uses("steps"))
-        raise ParameterError(f"--steps changes nothing in {', '.join(names)}: leave it out, or add a technique "
-                             f"with a linear search ({users})")
-
-
 def cmd_accuracy(args: argparse.Namespace) -> int:
     """Per-technique uv error against the CPU reference, at three views on two patterns."""
     from . import accuracy, patterns
@@ -367,7 +362,8 @@ def cmd_accuracy(args: argparse.Namespace) -> int:
 
     names = technique_list(args.techniques, "--techniques", accuracy.accuracy_techniques())
     pattern_list = name_list(args.patterns, "--patterns", patterns.check_pattern_name, "pattern")   # before any renders
-    _check_steps_used(args.steps, names)
+    if args.steps is not None:
+        _refuse_unused("steps", names)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     if args.json:
         from . import images
@@ -505,9 +501,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     from .techniques import REGISTRY
 
     names = technique_list(args.techniques, "--techniques", [t.name for t in REGISTRY])
-    if args.shadows != "none" and not any(get_technique(name).uses("shadows") for name in names):
-        raise ParameterError(f"--shadows changes none of {', '.join(names)}: leave it out, or compare techniques "
-                             "that trace self-shadows (the parallax and search families)")
+    if args.shadows != "none":
+        _refuse_unused("shadows", names)
     images.check_png_output(args.output)
     if args.eye is not None and not any(args.eye):
         raise ParameterError("--eye 0,0,0 is the point compare looks at: put the eye somewhere else")
@@ -541,7 +536,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         if args.json and Path(args.json).resolve() == Path(args.plot).resolve():
             raise ParameterError(f"--json and --plot both name '{args.plot}': the plot would replace the table")
     names = technique_list(args.techniques, "--techniques", [t.name for t in REGISTRY])
-    _check_steps_used(args.steps, names)
+    if args.steps is not None:
+        _refuse_unused("steps", names)
     renderer = Renderer(adapter=args.adapter, compiler=args.compiler)
     camera = accuracy.view_camera(args.angle, args.size)
     floor = Floor(renderer)

@@ -51,7 +51,7 @@ def test_render_writes_png_and_aux(tmp_path):
         (["--mesh", "blob"], "blob"),
         (["--aux", "colour"], "unknown aux buffer 'colour'"),
         (["--eye", "0,0,0"], "eye and target coincide"),
-        (["-t", "relief", "--subdiv", "64"], "--subdiv changes nothing in relief: leave it out, or render a "
+        (["-t", "relief", "--subdiv", "64"], "--subdiv changes nothing in relief: leave it out, or add a "
                                              "technique that uses it (displacement)"),   # was silently ignored
         (["-t", "normal", "--shadows", "soft"], "--shadows changes nothing in normal"),
         (["-t", "displacement", "--mesh", "sphere", "--subdiv", "8"], "--subdiv changes nothing in displacement on "
@@ -184,7 +184,7 @@ def test_a_technique_list_takes_spaces_after_its_commas():
     (["compare", "--techniques", "", "-o", "c.png"], "--techniques is empty"),   # was the whole registry
     (["compare", "--techniques", ",", "-o", "c.png"], "--techniques names no technique"),
     (["accuracy", "--patterns", "bricks, noise,bricks"], "--patterns names 'bricks' twice"),   # rows twice; ' noise'
-    (["compare", "--techniques", "texture,normal", "--shadows", "hard", "-o", "c.png"], "--shadows changes none of"),
+    (["compare", "--techniques", "texture,normal", "--shadows", "hard", "-o", "c.png"], "--shadows changes nothing in texture, normal: leave"),
 ])
 def test_lists_of_names_are_read_alike_everywhere(tmp_path, monkeypatch, capsys, argv, message):
     monkeypatch.chdir(tmp_path)
