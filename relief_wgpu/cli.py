@@ -667,7 +667,7 @@ def cmd_web(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     _check_options_used(args, names)
     problems = [depth_range_problem(replace(scene, technique=name).validated()) for name in names]
-    if all(problems) and not (scene.envmap is not None and scene.env.skybox):   # as render refuses a blank image
+    if all(problems) and not scene.shows_skybox:   # as render refuses a blank image
         raise ParameterError(problems[0])
     program, options = None, None
     if args.program:

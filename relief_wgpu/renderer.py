@@ -117,6 +117,11 @@ class Scene:
         return float(self.value("tiling")) != 1.0 or meshes.uvs_leave_unit_square(self.mesh)
 
     @property
+    def shows_skybox(self) -> bool:
+        """Whether the environment map is drawn behind the scene (a blank image is not empty then)."""
+        return self.envmap is not None and self.env.skybox
+
+    @property
     def clamps_to_tile(self) -> bool:
         """Whether rays that leave the tile miss: the standard plane, tiled or not (DESIGN §3: a hit
         outside u, v in [0, 1] misses; its maps may repeat inside it)."""
@@ -849,7 +854,7 @@ class Renderer:
             depth_stencil_attachment=target.depth_attachment(clear),
         )
         self._set_groups(rpass, material)
-        if scene.envmap is not None and scene.env.skybox and clear:
+        if scene.shows_skybox and clear:
             rpass.set_pipeline(self.skybox_pipeline(aux))
             rpass.draw(3)
         if is_deferred:
@@ -890,8 +895,7 @@ class Renderer:
             raise ParameterError(f"render takes a Scene or a non-empty list of Scenes (got {scene!r})")
         scenes = [item.validated() for item in scenes]   # before the box test reads their model matrices
         outside = [depth_range_problem(replace(item, camera=scenes[0].camera)) for item in scenes]
-        skybox = scenes[0].envmap is not None and scenes[0].env.skybox
-        if all(outside) and not skybox:   # not one object between the near and far planes: an empty image
+        if all(outside) and not scenes[0].shows_skybox:   # no object between the near and far planes: empty
             raise ParameterError(outside[0])
         for k, item in enumerate(scenes):
             target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0, aux=bool(aux))

@@ -322,7 +322,7 @@ def _export(out: Path, scene: Scene, techniques: list[str] | None, renderer: Ren
             if f"shaders/{shader}.wgsl" not in files.values():
                 sources.append(replace(shaders.preprocess(path, defines if kind == "fragment" else None), name=shader))
             files[(name, stage)] = f"shaders/{shader}.wgsl"
-    skybox = scene.envmap is not None and scene.env.skybox
+    skybox = scene.shows_skybox
     if skybox:
         for stage, path in (("vertex", "skybox.vert"), ("fragment", "skybox.frag")):
             sources.append(replace(shaders.preprocess(path, aux_defines(False)), name=f"skybox.{stage}"))

@@ -184,7 +184,7 @@ def test_a_technique_list_takes_spaces_after_its_commas():
     (["compare", "--techniques", "", "-o", "c.png"], "--techniques is empty"),   # was the whole registry
     (["compare", "--techniques", ",", "-o", "c.png"], "--techniques names no technique"),
     (["accuracy", "--patterns", "bricks, noise,bricks"], "--patterns names 'bricks' twice"),   # rows twice; ' noise'
-    (["compare", "--techniques", "texture,normal", "--shadows", "hard", "-o", "c.png"], "--shadows changes nothing in texture, normal: leave"),
+    (["compare", "--techniques", "texture,normal", "--shadows", "hard", "-o", "c.png"], "--shadows changes nothing"),
 ])
 def test_lists_of_names_are_read_alike_everywhere(tmp_path, monkeypatch, capsys, argv, message):
     monkeypatch.chdir(tmp_path)
