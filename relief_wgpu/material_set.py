@@ -54,11 +54,11 @@ _PACKED_LETTERS = {"a": "ao", "o": "ao", "r": "roughness", "m": "metallic"}
 CHANNEL_NAMES = ("red", "green", "blue", "alpha")
 PACKED = "packed"   # classify()'s kind for a file that holds several maps
 # Words that say nothing about the map: resolutions and file-format tags (ambientCG's "1K-PNG").
-_NOISE = re.compile(r"^(\d+k|\d+px|\d+x\d+|\d+|\d+bits?|\d+bpc|lod\d*|png|jpg|jpeg|exr|tif|tiff)$")
-# The noise words that say nothing of which set a file is: resolutions, formats, bit depths, LODs
-# (a set's own number, Poly Haven's "brick_wall_001", tells two sets apart).
-_NOT_A_SET = re.compile(r"^(\d+k|\d+px|\d+x\d+|64|128|256|512|1024|2048|4096|8192|16384|\d+bits?|\d+bpc|lod\d*|png|jpg|"
-                        r"jpeg|exr|tif|tiff)$")
+_TAGS = r"\d+k|\d+px|\d+x\d+|\d+bits?|\d+bpc|lod\d*|png|jpg|jpeg|exr|tif|tiff"
+_NOISE = re.compile(rf"^({_TAGS}|\d+)$")
+# The noise words that say nothing of which set a file is: not every number, as a set's own
+# (Poly Haven's "brick_wall_001") tells two sets apart, but a power-of-two resolution does.
+_NOT_A_SET = re.compile(rf"^({_TAGS}|64|128|256|512|1024|2048|4096|8192|16384)$")
 # A word before a map word that makes it another map than ours: glTF's and Blender's
 # "specular_color", "emission_color", "clearcoat_normal", "sheen_roughness".
 _QUALIFIERS = {"specular", "sheen", "subsurface", "sss", "emission", "emissive", "clearcoat", "coat",
