@@ -97,6 +97,25 @@ def test_a_live_parameter_repacks_the_material_block(page, renderer):
     assert difference(coarse, default)[0] > 4 * MEAN_TOLERANCE
 
 
+def test_the_step_sliders_keep_min_steps_at_most_steps(page):
+    """render refuses --min-steps above --steps and the viewer keeps them in order; the page's
+    sliders let min_steps pass steps, a search whose count ran the wrong way with the angle."""
+    moved = page.evaluate("""() => {
+        window.relief.show('linear');
+        const slider = (name) => [...document.querySelectorAll('#parameters label')]
+            .find(l => l.textContent.startsWith(name + ' = ')).querySelector('input');
+        const move = (name, value) => { const s = slider(name); s.value = value;
+                                        s.dispatchEvent(new Event('input')); };
+        const m = window.relief.manifest.techniques.find(t => t.name === 'linear').material;
+        move('steps', 4);
+        const down = [m.minSteps[0], m.maxSteps[0], slider('min_steps').value];
+        move('min_steps', 40);
+        const up = [m.minSteps[0], m.maxSteps[0], slider('steps').value];
+        move('steps', 32); move('min_steps', 8);
+        return [down, up]; }""")
+    assert moved == [[4, 4, "4"], [40, 40, "40"]]
+
+
 def test_the_manifest_carries_the_renderers_layouts(page):
     """The page binds by the manifest's names: they must be the shaders' own, binding by binding
     (glsl/common/bindings.glsl), whatever the Python tables say."""

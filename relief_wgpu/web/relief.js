@@ -475,6 +475,13 @@ function show(name) {
     document.getElementById("about").textContent = `${technique.description} (${technique.paper})`;
     const box = document.getElementById("parameters");
     box.replaceChildren();
+    const sliders = {};
+    const set = (name, value) => {
+        const { input, text, field } = sliders[name];
+        input.value = value;
+        technique.material[field] = [Number(value)];
+        text.textContent = `${name} = ${value}`;
+    };
     for (const p of technique.parameters) {
         const label = document.createElement("label");
         const field = manifest.materialFields[p.name];
@@ -486,9 +493,15 @@ function show(name) {
                 max: Math.min(p.high, 256), step: p.integer ? 1 : "any", value: p.value });
             const text = document.createElement("span");
             text.textContent = `${p.name} = ${p.value}`;
+            sliders[p.name] = { input, text, field };
             input.addEventListener("input", () => {
-                technique.material[field] = [Number(input.value)];
-                text.textContent = `${p.name} = ${input.value}`;
+                set(p.name, input.value);
+                // min_steps (normal incidence) is at most steps (grazing), as render refuses and the
+                // viewer keeps it: the slider moved takes the other with it
+                const [low, high] = [sliders.min_steps, sliders.steps];
+                if (low && high && Number(low.input.value) > Number(high.input.value)) {
+                    set(p.name === "steps" ? "min_steps" : "steps", input.value);
+                }
                 requestAnimationFrame(draw);
             });
             label.append(text, input);
