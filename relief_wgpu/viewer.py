@@ -456,7 +456,10 @@ class Viewer:
         elif key == "m":
             self._set(mesh=self._cycle([m for m in MESH_NAMES if m != "grid"], s.mesh if s.mesh != "grid" else "plane"))
             self.say(f"mesh: {self.scene.mesh}")
-        elif key == "t" and s.pattern is not None:
+        elif key == "t" and s.pattern is None:
+            self.say(f"pattern: none to cycle, the maps are {s.material or s.height}'s (start without --height or "
+                     "--material to cycle the built-in patterns)")
+        elif key == "t":
             self._set(pattern=self._cycle(pattern_names(), s.pattern))
             self.say(f"pattern: {self.scene.pattern}")
         elif key == "e":

@@ -7,12 +7,14 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import imageio.v3 as iio
 import numpy as np
 import pytest
 from conftest import image_difference
 
+from relief_wgpu import images
 from relief_wgpu.camera import Camera
 from relief_wgpu.renderer import Scene
 
@@ -158,6 +160,11 @@ def test_keys_on_what_they_cannot_change_say_so(renderer, capsys, tmp_path):
     assert viewer.scene.mesh == "plane"
     viewer.on_key("]")
     assert viewer.scene.steps is None and "cone has no linear search" in capsys.readouterr().out
+    height = tmp_path / "h.png"
+    images.save_png(height, np.full((8, 8), 128, np.uint8))
+    viewer.scene = replace(viewer.scene, pattern=None, height=str(height))
+    viewer.on_key("t")   # said nothing: the key cycles the built-in patterns, and a height map is given
+    assert viewer.scene.pattern is None and f"none to cycle, the maps are {height}'s" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(("sig", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["Ctrl-C", "SIGTERM"])
