@@ -135,6 +135,15 @@ class ProgramDraw:
     textures: list[tuple[int, object, str]]
 
 
+class NagaLacksError(ShaderError):
+    """naga refused a stage glslang compiles; ``naga_message`` is naga's own error."""
+
+    def __init__(self, naga_message: str) -> None:
+        super().__init__(f"{naga_message}\n    (glslang compiles this stage: naga's GLSL front end lacks it; run it "
+                         "with --compiler glslang)")
+        self.naga_message = naga_message
+
+
 def _with_glslang_hint(error: ShaderError, source: shaders.Source, compiler: str) -> ShaderError:
     """``error`` of naga, saying so where glslang compiles the same stage: naga's GLSL front end
     lacks some of GLSL (mat2 members, nested struct layouts, matrixCompMult), which is not the
@@ -145,8 +154,7 @@ def _with_glslang_hint(error: ShaderError, source: shaders.Source, compiler: str
         shaders.spirv(source)   # cached on disk, as the check of what naga compiles is
     except shaders.ShaderError:
         return error
-    return ShaderError(f"{error}\n    (glslang compiles this stage: naga's GLSL front end lacks it; run it with "
-                       "--compiler glslang)")
+    return NagaLacksError(str(error))
 
 
 def _check_with_glslang(source: shaders.Source) -> None:

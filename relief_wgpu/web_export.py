@@ -138,11 +138,15 @@ def _program(out: Path, gpu: Gpu, program: ProgramArgs, camera: Camera,
     runs it (its uniforms, textures, subroutines and light), and its two translated
     sources to turn into WGSL."""
     from .glsl_dialect import translate as dialect
-    from .program import runner_for
+    from .program import NagaLacksError, runner_for
 
     translation = dialect(program.vertex, program.fragment, program.subroutines)
-    draw = runner_for(gpu).prepare(translation, camera, options, program.uniforms, program.textures,
-                                   light=program.light, time=program.time)
+    try:
+        draw = runner_for(gpu).prepare(translation, camera, options, program.uniforms, program.textures,
+                                       light=program.light, time=program.time)
+    except NagaLacksError as exc:   # --compiler glslang would not help: the browser translates with naga
+        raise ShaderError(f"{exc.naga_message}\n    (glslang compiles this stage, but the page translates it "
+                          "with naga, in the browser: reword it for naga's GLSL front end)") from None
     blocks = {}
     for stage, binding in (("vert", 0), ("frag", 1)):
         if stage in draw.blocks:

@@ -225,6 +225,20 @@ def test_the_command_line_exports_a_program_with_its_light_mesh_and_a_readable_f
     assert np.array([0.6, 1.6, 0.9], np.float32).tobytes() in (out / "maps" / "program-block-0.bin").read_bytes()
 
 
+def test_a_program_only_nagas_front_end_lacks_is_not_sent_to_glslang_for_a_page(tmp_path, capsys):
+    """The page translates the program with naga in the browser: `--compiler glslang`, the hint
+    `glsl` gives, changed nothing there."""
+    from relief_wgpu.cli import main
+
+    fragment = tmp_path / "m.frag"
+    fragment.write_text("void main() { mat2 a = mat2(1.0); gl_FragColor = vec4(matrixCompMult(a, a)[0], 0.0, 1.0); }\n")
+    out = tmp_path / "page"
+    assert main(["web", "-o", str(out), "-t", "texture", "--size", "32", "--program", str(fragment)]) == 2
+    err = capsys.readouterr().err
+    assert "matrixCompMult" in err and "reword it for naga's GLSL front end" in err and "--compiler" not in err
+    assert not out.exists()
+
+
 def test_program_options_without_a_program_are_refused(tmp_path, capsys):
     """--srgb, --cull and the rest change only a --program's draw: without one they were ignored."""
     from relief_wgpu.cli import main
