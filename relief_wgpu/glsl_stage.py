@@ -737,6 +737,7 @@ def split_slots(name: str, type_name: str, array: int | None) -> list[tuple[str,
     return slots
 
 
+SHADERTOY_HEADER = "<shadertoy inputs>"   # the file name of the declarations Shadertoy's header would make
 SHADERTOY_INPUTS = {"iResolution": "vec3", "iTime": "float", "iTimeDelta": "float", "iFrame": "int",
                     "iFrameRate": "float", "iMouse": "vec4", "iDate": "vec4", "iChannelResolution": "vec3[4]",
                     "iSampleRate": "float",
@@ -763,7 +764,7 @@ def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
     header: list[Token] = []
     for k, name in enumerate(missing):
         kind, _, array = SHADERTOY_INPUTS[name].partition("[")
-        header.append(Token("pp", f"uniform {kind} {name}{'[' + array if array else ''};", "<shadertoy inputs>",
+        header.append(Token("pp", f"uniform {kind} {name}{'[' + array if array else ''};", SHADERTOY_HEADER,
                             k + 1, 1))
     # right after #version: before the program's macros too, so that a macro body naming a channel
     # is read with that channel a sampler

@@ -33,6 +33,7 @@ from .camera import Camera
 from .errors import ImageError, ParameterError, ShaderError
 from .glsl_dialect import Translation, translate
 from .glsl_interface import Interface
+from .glsl_stage import SHADERTOY_HEADER
 from .gpu import COLOR_FORMAT, DEPTH_FORMAT, Gpu, get_gpu, read_texture
 from .lru import LruCache, texture_bytes
 from .precompute import normal_map_reference
@@ -157,6 +158,23 @@ def _with_glslang_hint(error: ShaderError, source: shaders.Source, compiler: str
     return NagaLacksError(str(error))
 
 
+def _with_channel_hint(error: ShaderError, source: shaders.Source) -> ShaderError:
+    """``error``, with what is likely wrong where the line it quotes reads a Shadertoy channel the
+    program does not declare: the dialect declares it a sampler2D, as Shadertoy declares a channel
+    an image is bound to, so ``texture(iChannel1, direction)`` meets no such function."""
+    said, *quoted = str(error).splitlines()
+    if not quoted or not re.search(r"Unknown function 'texture|'texture\w*' : no matching overloaded", said):
+        return error
+    implicit = {name for (file, _), text in zip(source.line_map, source.text.splitlines(), strict=False)
+                if file == SHADERTOY_HEADER for name in re.findall(r"\brelief_tex_(iChannel[0-3])\b", text)}
+    used = sorted(name for name in implicit if re.search(rf"\b{name}\b", quoted[0]))
+    if not used:
+        return error
+    name = used[0]
+    return ShaderError(f"{error}\n    ({name} is Shadertoy's sampler2D unless the program declares it; for a cube map, "
+                       f"declare `uniform samplerCube {name};` and give --cubemap {name}=SPEC)")
+
+
 def _check_with_glslang(source: shaders.Source) -> None:
     """ShaderError where glslang, the reference compiler, refuses a stage naga compiled: naga's
     front end takes some GL errors (``vec4(0.5, v3, 1.0)``: it drops the argument too many) and
@@ -200,7 +218,7 @@ class ProgramRunner:
                 try:
                     module = shaders.create_module(self.gpu.device, source, compiler)
                 except shaders.ShaderError as exc:
-                    raise _with_glslang_hint(exc, source, compiler) from exc.__cause__
+                    raise _with_channel_hint(_with_glslang_hint(exc, source, compiler), source) from exc.__cause__
                 if compiler == "naga":   # before the module is kept: a second run must not find it
                     _check_with_glslang(source)
                 self._modules[key] = module

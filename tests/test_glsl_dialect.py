@@ -94,6 +94,15 @@ def test_a_texture_error_names_the_sampler_and_a_cube_map_for_a_2d_sampler_says_
     shadertoy = "void mainImage(out vec4 c, in vec2 f) { c = texture(iChannel0, vec3(f, -1.0).xy); }\n"
     with pytest.raises(ParameterError, match=r"Shadertoy's iChannels are 2-D unless the program declares them"):
         run_program(None, shadertoy, textures={"iChannel0": "faces"}, gpu=gpu)
+    # a channel read as a cube map with no texture given: naga's "Unknown function 'texture'" alone
+    as_cube = "void mainImage(out vec4 c, in vec2 f) { c = texture(iChannel1, vec3(f, 1.0)) * 0.5; }\n"
+    for compiler in ("naga", "glslang"):
+        with pytest.raises(ShaderError, match=r"iChannel1 is Shadertoy's sampler2D unless the program declares it; "
+                                              r"for a cube map, declare `uniform samplerCube iChannel1;`"):
+            run_program(None, as_cube, compiler=compiler, gpu=gpu)
+    with pytest.raises(ShaderError) as other:   # another mistake on a channel's line: no such hint
+        run_program(None, "void mainImage(out vec4 c, in vec2 f) { c = texture(iChannel1, f) * nope; }\n", gpu=gpu)
+    assert "samplerCube" not in str(other.value)
 
 
 @pytest.mark.parametrize(("vertex", "fragment", "expected"), [
