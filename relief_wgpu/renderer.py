@@ -909,21 +909,26 @@ class Renderer:
             arrays = _aux_arrays((target.read_copied(1, 4, np.float32), target.read_copied(2, 4, np.float32)),
                                  buffers)
         if "error" in aux:
-            arrays["error"] = self._uv_error(scenes, arrays["uv"])
+            if len(scenes) != 1:
+                raise ParameterError("the error aux buffer is measured on one scene at a time")
+            arrays["error"] = self.uv_errors(scenes, [arrays["uv"]])[0]
             if "uv" not in aux:
                 del arrays["uv"]
         return RenderResult(color, arrays)
 
-    def _uv_error(self, scenes: list[Scene], uv: np.ndarray) -> np.ndarray:
-        """The error aux: ``uv`` against the exact tracer's uv for the same view."""
-        if len(scenes) != 1:
-            raise ParameterError("the error aux buffer is measured on one scene at a time")
-        scene = scenes[0]
-        reference = self.render(replace(scene, technique=REFERENCE_TECHNIQUE, steps=None, min_steps=None),
-                                aux=("uv",)).aux["uv"]
-        width, height = self._sources(scene.validated()).size
-        tiling = float(scene.value("tiling"))
-        return uv_error_texels(uv, reference, (width * tiling, height * tiling))
+    def uv_errors(self, scenes: list[Scene], uvs: list[np.ndarray]) -> list[np.ndarray]:
+        """The error aux of each scene: its ``uv`` (aux buffer) against the exact tracer's for the
+        same view, in texels; scenes that differ only in technique share one reference render."""
+        references: dict[Scene, np.ndarray] = {}
+        errors = []
+        for scene, uv in zip(scenes, uvs, strict=True):
+            view = replace(scene, technique=REFERENCE_TECHNIQUE, steps=None, min_steps=None, refine=None, iters=None)
+            if view not in references:
+                references[view] = self.render(view, aux=("uv",)).aux["uv"]
+            width, height = self._sources(scene.validated()).size
+            tiling = float(scene.value("tiling"))
+            errors.append(uv_error_texels(uv, references[view], (width * tiling, height * tiling)))
+        return errors
 
 
 PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid

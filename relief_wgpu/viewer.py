@@ -647,18 +647,18 @@ class Viewer:
         scenes = [self.frame_scene(width, height)]
         if self.compare:   # each half its own technique's, as the split view shows them
             scenes.append(replace(scenes[0], technique=self.compare))
-        pictures, summaries = [], []
-        for scene in scenes:
-            if self.error_mode:
-                error = self.renderer.render(scene, aux=("error",)).aux["error"]
+        if self.error_mode:   # one reference render for both halves
+            uvs = [self.renderer.render(scene, aux=("uv",)).aux["uv"] for scene in scenes]
+            errors = self.renderer.uv_errors(scenes, uvs)
+            pictures = [error_image(error) for error in errors]
+            summaries = []
+            for scene, error in zip(scenes, errors, strict=True):
                 mean, p95, disagree = error_stats(error)
                 named = f"{scene.technique} " if self.compare else ""
                 summaries.append(f"{named}error {mean:.3f} texel mean, p95 {p95:.3f}, hit/miss {disagree:.2%}")
-                pictures.append(error_image(error))
-            else:
-                pictures.append(heat_image(self.renderer.render(scene, aux=("steps",)).aux["steps"]))
-        if summaries:
             self.error_summary = " | ".join(summaries)
+        else:
+            pictures = [heat_image(self.renderer.render(scene, aux=("steps",)).aux["steps"]) for scene in scenes]
         return self.split_image(*pictures) if self.compare else pictures[0]
 
     def split_image(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:

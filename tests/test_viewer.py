@@ -428,7 +428,12 @@ def test_the_split_view_s_error_view_shows_each_half_s_own_error(renderer):
     scene = Scene(technique="linear", camera=Camera(width=64, height=64))
     viewer = Viewer(scene, renderer, _FakeCanvas(), compare="relief")
     viewer.error_mode = True
-    image = viewer.analysis_image(64, 64)
+    drawn = []
+    render = renderer.render
+    with pytest.MonkeyPatch.context() as m:
+        m.setattr(renderer, "render", lambda scene, aux=(): drawn.append(scene.technique) or render(scene, aux))
+        image = viewer.analysis_image(64, 64)
+    assert sorted(drawn) == ["linear", "maxmip", "relief"]   # the reference once, for both halves
     halves = [error_image(renderer.render(replace(scene, technique=t), aux=("error",)).aux["error"])
               for t in ("linear", "relief")]
     assert np.array_equal(image[:, :32], halves[0][:, :32]) and np.array_equal(image[:, 33:], halves[1][:, 33:])
