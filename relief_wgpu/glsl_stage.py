@@ -11,6 +11,7 @@ from . import mesh as meshes
 from .errors import ShaderError
 from .glsl_conditionals import integer_constant, resolve_conditionals
 from .glsl_declarations import Decl, Item, constant_value, declarator, parse_decl, top_level_items
+from .glsl_evaluation import evaluation_order, side_effect_names
 from .glsl_interface import ProgramState, Subroutine, Uniform
 from .glsl_lexer import Token, matching, split_top_level, tokenize
 from .glsl_names import (
@@ -86,6 +87,10 @@ class Stage:
         self.instances: dict[str, dict[str, str]] = {}   # interface block instance -> member -> varying
         self.macro_names: set[str] = set()   # every name the program #defines
         self._scan()
+        effects = side_effect_names(self.tokens, self.functions)
+        for item in self.items:
+            if item.kind == "func":
+                item.tokens = evaluation_order(item.tokens, effects)
 
     # -- first pass: what is declared ---------------------------------------------------------------
 

@@ -296,6 +296,45 @@ def test_what_only_nagas_front_end_lacks_says_to_use_glslang(gpu):
     assert "glslang compiles" not in str(refused.value)
 
 
+SHORT_CIRCUIT = """float calls = 0.0;
+bool count() { calls += 1.0; return true; }
+#define BUMP (j++ > 0)
+void main() {
+    int j = 0, k = 0;
+    bool a = gl_FragCoord.x < 0.0 && (j++ > 0);      // false && ...: j stays 0
+    bool b = gl_FragCoord.x > 0.0 || (j++ > 0);      // true || ...: j stays 0
+    bool c = (false && count()) || (true || count()) || count();   // no call at all
+    bool d = gl_FragCoord.x > 0.0 && count() && count() || count();   // two calls
+    bool e = a || BUMP;                                 // j becomes 1 (a is false)
+    bool f = !(k > 0) ^^ (k == 0) && BUMP;             // ^^ evaluates both sides; && then bumps j to 2
+    gl_FragColor = vec4(float(j) / 255.0, calls / 255.0, float(a || b || e || f) / 255.0, 1.0);
+}
+"""
+
+
+@pytest.mark.parametrize("compiler", ["naga", "glslang"])
+def test_and_and_or_evaluate_their_right_operand_only_when_it_decides(gpu, compiler):
+    """naga's front end evaluated both operands of && and ||: every j++ and call above ran."""
+    from relief_wgpu.program import run_program
+
+    image = run_program(None, SHORT_CIRCUIT, compiler=compiler, gpu=gpu, camera=Camera(width=4, height=4)).color
+    assert image[0, 0].tolist() == [2, 2, 1, 255]
+
+
+def test_only_operands_with_a_side_effect_are_rewritten_and_a_compound_target_with_one_is_refused(gpu):
+    from relief_wgpu.glsl_dialect import translate
+    from relief_wgpu.program import run_program
+
+    pure = "uniform float u;\nvoid main() { bool p = u > 0.5 && u < 0.75 || abs(u) > 2.0; gl_FragColor = vec4(p); }\n"
+    assert "u > 0.5 && u < 0.75 || abs(u) > 2.0" in translate(None, pure).fragment.text
+    twice = "int i = 0;\nfloat a[3];\nvoid main() {\n  a[i++] += 0.5;\n  gl_FragColor = vec4(a[0]);\n}\n"
+    with pytest.raises(ShaderError, match=r":4:\d+: a\[i\+\+\] \+=: naga evaluates the target of \+= twice"):
+        run_program(None, twice, gpu=gpu)
+    once = ("int i = 0;\nfloat a[3];\n"
+            "void main() { a[i++] = 0.5; a[i] += 0.25; gl_FragColor = vec4(a[0], a[1], 0, 1); }\n")
+    assert run_program(None, once, gpu=gpu, camera=Camera(width=4, height=4)).color[0, 0].tolist() == [128, 64, 0, 255]
+
+
 def test_a_struct_varying_is_refused_in_words_of_its_own(gpu):
     """glslang said "'location' : overlapping use of location 1", on a line with no location."""
     from relief_wgpu.errors import ShaderError

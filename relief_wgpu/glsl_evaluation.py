@@ -1,0 +1,136 @@
+"""What GLSL evaluates once, or not at all, that naga's GLSL front end evaluates anyway.
+
+GLSL's ``&&`` and ``||`` evaluate their right operand only when the left one does not decide
+(GLSL 4.60 §5.9, as in C). naga evaluates both: a right operand with a side effect (``j++``, an
+assignment, a call of one of the program's own functions, which may write a global or an out
+parameter) took effect when it must not, and the image was silently wrong. Such an operand is
+rewritten as a conditional, which naga evaluates lazily: ``a && b`` as ``((a) ? (b) : false)``,
+``a || b`` as ``((a) ? true : (b))``; operands without side effects are left as they are.
+
+naga also evaluates a compound assignment's target twice (a load, then a store): ``arr[i++] += x``
+incremented ``i`` twice. An expression has no rewrite for that which keeps its value, so such a
+target is refused (for both compilers: a program's translation is the same for each), saying
+what to write instead. glslang does both as GLSL says; the rewrite changes nothing there.
+"""
+
+from __future__ import annotations
+
+import re
+
+from .errors import ShaderError
+from .glsl_lexer import Token, matching, tokenize
+
+COMPOUND = {"+=", "-=", "*=", "/=", "%=", "<<=", ">>=", "&=", "|=", "^="}
+_ASSIGNMENTS = {"=", *COMPOUND}
+# Where an expression of one nesting level ends: && and || bind tighter than all of these.
+_BOUNDARIES = {";", ",", "?", ":", "{", "}", *_ASSIGNMENTS}
+_STATEMENT_WORDS = {"return", "if", "else", "while", "for", "do", "switch", "case", "default"}
+_DEFINE = re.compile(r"#\s*define\s+([A-Za-z_]\w*)(\([^)]*\))?(.*)", re.DOTALL)
+
+Unit = Token | list[Token]   # a token, or a whole bracketed group
+
+
+def side_effect_names(tokens: list[Token], functions: set[str]) -> set[str]:
+    """The names a call or use of which may have a side effect: the program's own ``functions``
+    (a built-in function has none) and the macros of ``tokens`` whose bodies may."""
+    effects = set(functions)
+    for token in tokens:
+        match = _DEFINE.match(token.text) if token.kind == "pp" else None
+        if match and _has_effect(tokenize([(token.file, token.line, match.group(3))]), effects):
+            effects.add(match.group(1))
+    return effects
+
+
+def evaluation_order(tokens: list[Token], effects: set[str]) -> list[Token]:
+    """``tokens`` (a function) with every ``&&`` and ``||`` whose right operand may have a side
+    effect made a conditional; ShaderError for a compound assignment whose target's index has
+    one. ``effects``: side_effect_names()."""
+    return _level(tokens, effects)
+
+
+def _is(unit: Unit, *texts: str) -> bool:
+    return isinstance(unit, Token) and unit.kind == "op" and unit.text in texts
+
+
+def _flat(units: list[Unit]) -> list[Token]:
+    return [t for unit in units for t in (unit if isinstance(unit, list) else [unit])]
+
+
+def _has_effect(tokens: list[Token], effects: set[str]) -> bool:
+    return any((t.kind == "op" and t.text in ("++", "--", *_ASSIGNMENTS)) or (t.kind == "id" and t.text in effects)
+               for t in tokens)
+
+
+def _level(tokens: list[Token], effects: set[str]) -> list[Token]:
+    """One nesting level: its expressions (between boundaries) rewritten, and each group in them."""
+    out: list[Token] = []
+    run: list[Unit] = []
+    i = 0
+    while i < len(tokens):
+        t = tokens[i]
+        if t.kind == "op" and t.text in "([{":
+            close = matching(tokens, i)
+            group = [t, *_level(tokens[i + 1:close], effects), tokens[close]]
+            if t.text == "{":   # a block or an initialiser list: statements or expressions of their own
+                out += _expression(run, effects) + group
+                run = []
+            else:
+                run.append(group)
+            i = close + 1
+            continue
+        if t.kind == "pp" or (t.kind == "op" and t.text in _BOUNDARIES) or (t.kind == "id" and t.text in
+                                                                               _STATEMENT_WORDS):
+            if t.kind == "op" and t.text in COMPOUND:
+                _refuse_effect_in_target(run, t, effects)
+            out += [*_expression(run, effects), t]
+            run = []
+        else:
+            run.append(t)
+        i += 1
+    return out + _expression(run, effects)
+
+
+def _refuse_effect_in_target(target: list[Unit], at: Token, effects: set[str]) -> None:
+    """ShaderError where an index of ``target`` (an lvalue) has a side effect."""
+    for unit in target:
+        if isinstance(unit, list) and unit[0].text == "[" and _has_effect(unit[1:-1], effects):
+            shown = "".join(t.text for t in _flat(target))
+            raise ShaderError(f"{at.where()}: {shown} {at.text}: naga evaluates the target of {at.text} twice, so "
+                              "the side effect in its index would happen twice: take the index into a variable "
+                              "first (int k = ...; then use [k])")
+
+
+def _expression(units: list[Unit], effects: set[str]) -> list[Token]:
+    """One expression's tokens, its short-circuit operators with a side effect on the right made
+    conditionals (|| binds loosest, then ^^, which evaluates both sides anyway, then &&)."""
+    if not any(_is(u, "&&", "||") for u in units):
+        return _flat(units)
+    return _chain(units, "||", lambda operand: _chain(operand, "^^", lambda piece: _chain(piece, "&&", _flat, effects),
+                                                      effects), effects)
+
+
+def _chain(units: list[Unit], operator: str, inner, effects: set[str]) -> list[Token]:
+    operands: list[list[Unit]] = [[]]
+    signs: list[Token] = []
+    for unit in units:
+        if _is(unit, operator):
+            operands.append([])
+            signs.append(unit)
+        else:
+            operands[-1].append(unit)
+    result = inner(operands[0])
+    for sign, operand in zip(signs, operands[1:], strict=True):
+        right = inner(operand)
+        if operator == "^^" or not _has_effect(_flat(operand), effects):
+            result = [*result, sign, *right]
+            continue
+        when_true, when_false = (right, [sign.becomes("false", "id")]) if operator == "&&" else (
+            [sign.becomes("true", "id")], right)
+        result = [*_ops(sign, "(("), *result, *_ops(sign, ")?("), *when_true, *_ops(sign, "):("), *when_false,
+                  *_ops(sign, "))")]
+    return result
+
+
+def _ops(at: Token, texts: str) -> list[Token]:
+    """One-character operator tokens at ``at``'s origin (so that a message maps back to it)."""
+    return [at.becomes(text, "op") for text in texts]
