@@ -247,6 +247,13 @@ class Stage:
         word = re.match(r"#\s*(\w*)", text).group(1)
         if word in ("version", "extension", "line", "pragma", ""):
             return []
+        named = re.match(r"(#\s*(?:define|undef)\s+)(\w+)", text)
+        if named and named.group(2) in RESERVED_NAMES:
+            # A macro named as a word the dialect writes (`#define texture2D texture`, three.js's) would
+            # rewrite its declarations (`uniform texture2D relief_tex_map;`): it is renamed, as any
+            # other use of the word is, and the calls it stood for are rewritten already.
+            text = named.group(1) + safe(named.group(2)) + text[named.end():]
+            token = token.becomes(text)
         if word == "define":
             match = re.match(r"(#\s*define\s+\w+(?:\(([^)]*)\))?)(.*)$", text)
             head, parameters, body = match.group(1), match.group(2), match.group(3)

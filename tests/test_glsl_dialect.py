@@ -296,6 +296,24 @@ def test_what_only_nagas_front_end_lacks_says_to_use_glslang(gpu):
     assert "glslang compiles" not in str(refused.value)
 
 
+def test_a_macro_named_as_a_word_the_dialect_writes_leaves_its_declarations_alone(gpu):
+    """three.js's WebGL 2 prefix (`#define texture2D texture`) rewrote the dialect's own
+    `uniform texture2D relief_tex_map;`: naga "variable qualifier", glslang a syntax error."""
+    from relief_wgpu.program import run_program
+
+    texel = np.zeros((4, 4, 4), np.uint8)
+    texel[..., 0], texel[..., 1], texel[..., 3] = np.arange(4)[None, :] * 60, np.arange(4)[:, None] * 60, 255
+    head = "#version 300 es\nout highp vec4 c;\n#define gl_FragColor c\n"
+    body = "uniform sampler2D map;\nvoid main() {{ gl_FragColor = {call}(map, gl_FragCoord.xy / 4.0); }}\n"
+    plain = run_program(None, head + body.format(call="texture"), textures={"map": texel}, gpu=gpu,
+                        camera=Camera(width=4, height=4)).color
+    for compiler in ("naga", "glslang"):
+        macros = "#define texture2D texture\n#define sampler my_sampler\n"
+        prefixed = run_program(None, head + macros + body.format(call="texture2D"), textures={"map": texel},
+                               compiler=compiler, gpu=gpu, camera=Camera(width=4, height=4)).color
+        assert np.array_equal(prefixed, plain) and plain[..., 0].std() > 10, compiler
+
+
 SHORT_CIRCUIT = """float calls = 0.0;
 bool count() { calls += 1.0; return true; }
 #define BUMP (j++ > 0)
