@@ -27,6 +27,7 @@ from .glsl_names import (
     INTERPOLATION,
     LEGACY_CALLS,
     PRECISION,
+    QUALIFIERS,
     RECT_CALLS,
     RESERVED_NAMES,
     SAMPLERS,
@@ -60,6 +61,7 @@ class Stage:
         self.originals = tuple((file, tuple(rows)) for file, rows in files.items())
         if not self.tokens:
             raise ShaderError(f"{display}: the file is empty: is this a GLSL program?")
+        _refuse_declaring_macros(self.tokens)
         self.items = top_level_items(self.tokens)
         self.constants: dict[str, int] = {}
         self.samplers: dict[str, str] = {}        # global sampler name -> kind
@@ -785,6 +787,44 @@ def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
     for token in header:  # tokenised again so the dialect reads them as declarations
         body += tokenize([(token.file, token.line, token.text)])
     return tokens[:first] + body + tokens[first:]
+
+
+# What a macro's body may write that the dialect must see itself: qualifiers (uniform, in, out,
+# attribute, varying...), samplers, and whole declarations or functions.
+_DECLARING = {*QUALIFIERS, *SAMPLERS, "layout", "struct", "main", "precision", "{", ";"}
+
+
+def _refuse_declaring_macros(tokens: list[Token]) -> None:
+    """ShaderError where a macro of the program's own writes a declaration outside any function
+    (``#define DECLS uniform float foo;``, ``FN(one, 0.5)`` writing a function): the dialect reads
+    declarations before macros expand, and a uniform, input or function it does not see fails
+    later with a message that names none of it ("no main", "uniform blocks require a binding").
+    A macro named as a GLSL word (three.js's ``#define attribute in``) is read as that word."""
+    macros: dict[str, tuple[Token, set[str]]] = {}   # name -> (its #define, its body's words)
+    depth = 0
+    in_precision = False   # `precision PREC float;` goes whole: what PREC writes does not matter
+    for token in tokens:
+        if depth == 0 and token.text in ("precision", ";"):
+            in_precision = token.text == "precision"
+        if in_precision:
+            continue
+        if token.kind == "pp":
+            match = re.match(r"#\s*(define|undef)\s+([A-Za-z_]\w*)(\([^)]*\))?(.*)", token.text, re.DOTALL)
+            if match and match.group(1) == "undef":
+                macros.pop(match.group(2), None)
+            elif match and match.group(2) not in QUALIFIERS | RESERVED_NAMES:
+                body = {t.text for t in tokenize([(token.file, token.line, match.group(4))])}
+                if body & _DECLARING:
+                    macros[match.group(2)] = (token, body)
+            continue
+        depth += (token.text == "{") - (token.text == "}") if token.kind == "op" else 0
+        if depth == 0 and token.kind == "id" and token.text in macros:
+            define, body = macros[token.text]
+            what = ("a struct" if "struct" in body else "a function" if body & {"{", "main"} else
+                    "a uniform" if "uniform" in body else "a qualifier" if body <= QUALIFIERS else "a declaration")
+            raise ShaderError(f"{token.where()}: {token.text} is a macro that writes {what} ({define.where()}): the "
+                              "dialect reads a program's declarations before its macros expand, and cannot see this "
+                              "one: write it out")
 
 
 def _texel_fetch_offsets(tokens: list[Token]) -> list[Token]:

@@ -3,6 +3,7 @@ compilers and for the dialect itself; std140 layout; the ``glsl`` command's bad 
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -312,6 +313,35 @@ def test_a_macro_named_as_a_word_the_dialect_writes_leaves_its_declarations_alon
         prefixed = run_program(None, head + macros + body.format(call="texture2D"), textures={"map": texel},
                                compiler=compiler, gpu=gpu, camera=Camera(width=4, height=4)).color
         assert np.array_equal(prefixed, plain) and plain[..., 0].std() > 10, compiler
+
+
+@pytest.mark.parametrize(("program", "message"), [
+    ("#define FN(name, val) float name() { return val; }\nFN(one, 0.5)\nvoid main() { gl_FragColor = vec4(one()); }",
+     ":2:1: FN is a macro that writes a function (<fragment>:1:1)"),   # was: no `void main()` found
+    ("#define DECLS uniform float foo;\nDECLS\nvoid main() { gl_FragColor = vec4(foo); }",
+     ":2:1: DECLS is a macro that writes a uniform"),   # was naga's "uniform/buffer blocks require layout(binding=X)"
+    ("#define MAIN void main()\nMAIN { gl_FragColor = vec4(1.0); }", ":2:1: MAIN is a macro that writes a function"),
+    ("#define PREC highp\nuniform PREC float w;\nvoid main() { gl_FragColor = vec4(w); }",
+     ":2:9: PREC is a macro that writes a qualifier"),   # was: unexpected 'w' after 'float'
+])
+def test_a_macro_that_writes_a_declaration_is_refused_saying_so(program, message):
+    from relief_wgpu.glsl_dialect import translate
+
+    with pytest.raises(ShaderError, match="^<fragment>" + re.escape(message) + ".*before its macros expand"):
+        translate(None, program + "\n")
+
+
+def test_macros_the_dialect_reads_through_still_work(gpu):
+    """A macro in a function, a constant, three.js's `#define attribute in`, a precision statement."""
+    from relief_wgpu.program import run_program
+
+    vertex = ("#define attribute in\n#define varying out\nattribute vec3 position;\nvarying float v;\n"
+              "void main() { v = 0.5; gl_Position = vec4(position.xz * 2.0, 0.0, 1.0); }\n")
+    fragment = ("#define PREC highp\nprecision PREC float;\n#define N 2\n#define HALF(x) ((x) * 0.5)\n"
+                "#define varying in\nvarying float v;\nuniform float w[N];\n"
+                "void main() { gl_FragColor = vec4(HALF(w[1]), v, 0.0, 1.0); }\n")
+    image = run_program(vertex, fragment, uniforms={"w": [0.0, 0.5]}, gpu=gpu, camera=Camera(width=4, height=4)).color
+    assert image[2, 2].tolist() == [64, 128, 0, 255]
 
 
 SHORT_CIRCUIT = """float calls = 0.0;
