@@ -179,7 +179,8 @@ def integer_constant(text: str, constants: dict[str, int]) -> int | None:
 def resolve_conditionals(tokens: list[Token]) -> list[Token]:
     """``tokens`` with only the branches GL would compile, and no #if/#ifdef/#else/#endif."""
     version, profile = program_version(tokens)
-    macros: dict[str, str] = {"__VERSION__": str(version)}
+    # __FILE__ is GLSL's source string number: 0 for one string, until #line N M sets it to M
+    macros: dict[str, str] = {"__VERSION__": str(version), "__FILE__": "0"}
     if profile == "es":   # GLSL ES defines GL_ES, and fragment shaders' high precision
         macros.update(GL_ES="1", GL_FRAGMENT_PRECISION_HIGH="1")
     elif version >= 150:   # every desktop profile defines GL_core_profile; compatibility adds its own
@@ -200,6 +201,8 @@ def resolve_conditionals(tokens: list[Token]) -> list[Token]:
                     token = token.becomes(str(version), "num")
                 elif token.text == "__LINE__":   # the program's line (as #line sets it), not the dialect's
                     token = token.becomes(str(token.line + line_offset), "num")
+                elif token.text == "__FILE__":
+                    token = token.becomes(macros["__FILE__"], "num")
                 out.append(token)
             continue
         match = _DIRECTIVE.match(token.text)
@@ -225,6 +228,8 @@ def resolve_conditionals(tokens: list[Token]) -> list[Token]:
         elif live():
             if word == "line" and rest.split() and rest.split()[0].isdigit():   # the next line is that number
                 line_offset = int(rest.split()[0]) - (token.line + 1)
+                if len(rest.split()) > 1 and rest.split()[1].isdigit():
+                    macros["__FILE__"] = str(int(rest.split()[1]))
             if word == "define":
                 definition = re.match(r"(\w+)(\([^)]*\))?\s*(.*)$", rest)
                 if definition and not definition.group(2):

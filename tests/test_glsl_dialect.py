@@ -344,6 +344,16 @@ def test_macros_the_dialect_reads_through_still_work(gpu):
     assert image[2, 2].tolist() == [64, 128, 0, 255]
 
 
+def test_file_is_the_source_string_number_as_line_sets_it(gpu):
+    """__FILE__ was left to naga: UnknownVariable("__FILE__")."""
+    from relief_wgpu.program import run_program
+
+    program = ("#if __FILE__ == 0\n#define FIRST 1.0\n#endif\nfloat before() { return float(__FILE__); }\n"
+               "#line 20 3\nvoid main() { gl_FragColor = vec4(FIRST, before(), float(__FILE__) / 255.0, 1.0); }\n")
+    image = run_program(None, program, gpu=gpu, camera=Camera(width=4, height=4)).color
+    assert image[0, 0].tolist() == [255, 0, 3, 255]
+
+
 SHORT_CIRCUIT = """float calls = 0.0;
 bool count() { calls += 1.0; return true; }
 #define BUMP (j++ > 0)
