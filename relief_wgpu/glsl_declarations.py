@@ -161,7 +161,8 @@ def constant_value(tokens: list[Token], name: Token, structs: set[str]) -> objec
 
     def fail() -> ShaderError:
         return ShaderError(f"{name.where()}: the initialiser of uniform {name.text!r} ({text}) must be numbers "
-                           "(1.0 / 4.0 too), true/false or constructors of them (vec3(1.0, 0.5, 0.0))")
+                           "(1.0 / 4.0 too), true/false or constructors of them (vec3(1.0, 0.5, 0.0)), not names of "
+                           f"constants or macros; or leave it out and give --uniform {name.text}=VALUE")
 
     def parse(level: int = 0) -> object:
         """Sums of products of numbers (1.0 / 4.0), or one constructor: what a GLSL constant
