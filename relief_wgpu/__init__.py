@@ -8,6 +8,7 @@ Typical use::
     result.color                              # (H, W, 4) uint8, sRGB
 """
 
+import contextlib
 import sys
 
 # The public names are imported on first use (PEP 562), so that the command line's entry point
@@ -74,19 +75,26 @@ def exit_now(status: int) -> int:
     tears down every module and object; for a command that used the GPU that is wgpu releasing
     each object and lavapipe its device, JIT and threads: 0.11-0.13 s of a 1 s cold render,
     measured. Every output file is written and closed by then, so nothing of it is needed.
-    Returns ``status`` (without exiting) where a thread that is not a daemon is still running:
-    the interpreter waits for those.
+    Returns ``status`` (without exiting) where the interpreter has more to do after the command:
+    wait for a thread that is not a daemon, or report to a profiler, tracer or debugger that runs
+    the command (``python -m cProfile -m relief_wgpu``), or prompt (``python -i``).
     """
     import atexit
     import os
     import threading
 
-    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()) or (
+            sys.getprofile() is not None or sys.gettrace() is not None or sys.flags.interactive):
         return status
     atexit._run_exitfuncs()   # the interpreter's own step before the finalisation skipped here
     for stream in (sys.stdout, sys.stderr):
         try:
-            stream.flush()
+            if stream is not None:   # None: the descriptor was closed (`>&-`)
+                stream.flush()
         except BrokenPipeError:   # the reader went away: as main() answers it mid-command
             status = 141
+        except OSError as exc:   # a full disk: the interpreter's own exit status for a failed flush
+            with contextlib.suppress(OSError, AttributeError):
+                print(f"relief-wgpu: error: could not write the output ({exc.strerror})", file=sys.stderr)
+            status = 120
     os._exit(status)

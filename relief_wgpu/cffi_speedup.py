@@ -32,14 +32,16 @@ import pickle
 import re
 import sys
 import tempfile
+import warnings
 import weakref
 from pathlib import Path
 
 _WORD = re.compile(r"[A-Za-z_]\w*")
 SHORT = 512   # type strings are short; whole cdef sources are left alone
 CACHED = 16_384   # sources this long are headers worth keeping parsed on disk
-_STATE_FORMAT = "parser state and types 1"   # in the key: a change of what the file holds is a new file
+_STATE_FORMAT = "parser state and types 2"   # in the key: a change of what the file holds is a new file
 _NOT_KEPT = "_structnode2type"   # a weak map from pycparser's nodes, empty once the parse is done
+_WARNINGS = "_relief_warnings"   # in the kept state: what the parse warned of (a global variable in cdef)
 
 
 def install() -> bool:
@@ -116,12 +118,19 @@ class _KeptTypes:
                 state, types = pickle.loads(kept)
                 if isinstance(state, dict) and isinstance(types, dict):
                     _restore(parser, state)
+                    for message, category in state.get(_WARNINGS, ()):   # what the parse said, said again
+                        warnings.warn(message, category, stacklevel=4)
                     return cls(path, kept, types, parse_type)
             except Exception:  # damaged (cut short by a killed process): parsed and replaced below
                 pass
-        parse_source(parser, csource, *options)
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            parse_source(parser, csource, *options)
+        for warning in said:   # as the parse would have said them, kept to say again on every load
+            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
         try:
-            kept = pickle.dumps((_state(parser), {}), protocol=pickle.HIGHEST_PROTOCOL)
+            state = {**_state(parser), _WARNINGS: [(str(w.message), w.category) for w in said]}
+            kept = pickle.dumps((state, {}), protocol=pickle.HIGHEST_PROTOCOL)
         except Exception:  # a cffi whose models do not pickle: parsed each time
             return None
         _write(path, kept)
@@ -138,7 +147,8 @@ class _KeptTypes:
         """Rewrite the file with this process's new types, each parsed again against a fresh copy
         of the kept state (the live one's structs are marked complete by the backend by now). A
         string that declares something as it is parsed (``struct Undeclared *``) is left out: it
-        would change the header's state."""
+        would change the header's state; so is one with an anonymous struct, which takes the next
+        of the parser's numbers (``struct $214``) each time it is parsed."""
         from cffi import cparser
 
         try:
@@ -146,9 +156,9 @@ class _KeptTypes:
             scratch = cparser.Parser()
             _restore(scratch, state)
             for cdecl in self.new:
-                before = len(state["_declarations"])
+                before = len(state["_declarations"]), scratch._anonymous_counter
                 result = self._parse_type(scratch, cdecl)
-                if len(state["_declarations"]) != before:
+                if (len(state["_declarations"]), scratch._anonymous_counter) != before:
                     state, types = pickle.loads(self.kept)   # undone: without the new declaration
                     _restore(scratch, state)
                     continue
@@ -163,7 +173,7 @@ def _state(parser) -> dict:
 
 
 def _restore(parser, state: dict) -> None:
-    vars(parser).update(state)
+    vars(parser).update({k: v for k, v in state.items() if k != _WARNINGS})
     setattr(parser, _NOT_KEPT, weakref.WeakKeyDictionary())
 
 

@@ -7,6 +7,8 @@ message without a traceback and exits with status 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
 import math
 import os
@@ -980,6 +982,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Python would report the broken pipe again while flushing stdout at exit: point it at nothing.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except OSError as exc:   # output to a full disk (files are written atomically and say so themselves)
+        if exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EIO):
+            raise
+        with contextlib.suppress(OSError):
+            print(f"relief-wgpu: error: could not write the output ({exc.strerror})", file=sys.stderr)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # nor again at exit
+        return 120
     finally:
         _running = False
         if previous is not None:

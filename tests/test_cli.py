@@ -243,6 +243,39 @@ def test_the_command_exits_at_once_after_its_atexit_handlers_and_output(thread, 
     assert listing and run.stdout[end:].lstrip("\n") == after, run.stdout[end:]
 
 
+@pytest.mark.parametrize("buffered", [True, False])
+def test_closed_or_full_output_ends_the_command_with_a_line_not_a_traceback(tmp_path, buffered):
+    """Found from outside: with stdout or stderr closed (`>&-`) the fast exit failed on None's
+    flush (status 1); on /dev/full it printed a traceback from the flush, or from print() itself
+    when PYTHONUNBUFFERED is set."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONUNBUFFERED": "" if buffered else "1"}
+    command = [sys.executable, "-m", "relief_wgpu", "techniques", "--json"]
+    for closed in (1, 2):
+        run = subprocess.run(command, preexec_fn=lambda fd=closed: os.close(fd), capture_output=False, env=env,
+                             stdin=subprocess.DEVNULL, stdout=None if closed == 1 else subprocess.DEVNULL,
+                             stderr=subprocess.PIPE if closed == 1 else None, timeout=120)
+        assert run.returncode == 0, (closed, run.stderr)
+    with open("/dev/full", "w") as full:
+        run = subprocess.run(command, stdout=full, stderr=subprocess.PIPE, text=True, env=env, timeout=120)
+    assert run.returncode == 120 and run.stderr == "relief-wgpu: error: could not write the output (No space left on " \
+                                                  "device)\n", run.stderr
+
+
+def test_a_profiler_that_runs_the_command_still_gets_its_report(tmp_path):
+    """`python -m cProfile -o FILE -m relief_wgpu ...` wrote no FILE: the fast exit ended cProfile too."""
+    import subprocess
+    import sys
+
+    profile = tmp_path / "profile.out"
+    run = subprocess.run([sys.executable, "-m", "cProfile", "-o", str(profile), "-m", "relief_wgpu", "techniques"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and profile.stat().st_size > 1000, run.stderr
+
+
 # A Ctrl-C that lands while the command's modules load: the import of the command line itself,
 # or one its parser makes (the viewer's key list).
 CTRL_C_WHILE_LOADING = r"""

@@ -444,6 +444,32 @@ def _types(ffi) -> list:
     return described
 
 
+def test_a_kept_parse_warns_as_the_parse_did_and_numbers_anonymous_structs_anew(tmp_path, monkeypatch):
+    """A library user's own header: cffi's "Global variable" warning came from the first process
+    only, and two anonymous structs parsed from the kept file were both `struct $N`."""
+    import atexit
+
+    import cffi
+
+    from relief_wgpu.cffi_speedup import install
+
+    assert install()
+    monkeypatch.setenv("RELIEF_WGPU_CACHE", str(tmp_path))
+    header = "\n".join(f"typedef struct {{ int a{i}; }} T{i};" for i in range(800)) + "\nint myglobal;\n"
+    described = []
+    for strings in (["struct { int a; } *"], ["struct { int a; } *", "struct { long b; } *"]):   # parsed, read back
+        ffi = cffi.FFI()
+        with pytest.warns(UserWarning, match="Global variable 'myglobal'"):
+            ffi.cdef(header)
+        kept = ffi._parser._relief_types
+        names = {ffi.typeof(string).cname for string in strings}
+        assert len(names) == len(strings), names   # another process's struct $1 is not this one's
+        described.append((ffi.sizeof("T799"), ffi.typeof("T5 *").item.fields[0][0]))
+        atexit.unregister(kept.save)
+        kept.save()
+    assert described == [(4, "a5")] * 2
+
+
 def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(tmp_path, monkeypatch):
     import atexit
 
