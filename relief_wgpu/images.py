@@ -442,9 +442,10 @@ def new_mode(folder: bool = False) -> int:
     return (0o777 if folder else 0o666) & ~mask
 
 
-TEMP_GLOB = ".*.tmp.*"   # the temporary files atomic_write makes
-# Who writes a temporary file, in its name: ".NAME.HOST-PID.XXXX.tmp.png".
-_TEMP_OWNER = re.compile(r"\.(?P<host>[A-Za-z0-9-]+)-(?P<pid>\d+)\.[^.]+\.tmp")
+TEMP_GLOB = ".*.tmp.*"   # the temporary files atomic_write makes (and others': _TEMP_NAME tells them apart)
+# A temporary file of ours, and who writes it, in its name: ".NAME.HOST-PID.XXXXXXXX.tmp.png" (a
+# page's build folder: ".tmp.d"), the Xs mkstemp's. Anything else the glob finds is the user's.
+_TEMP_NAME = re.compile(r"^\..+\.(?P<host>[A-Za-z0-9-]+)-(?P<pid>\d+)\.[a-z0-9_]{8}\.tmp(?P<suffix>\.[A-Za-z0-9]+)?$")
 # A temporary file of another machine's process counts as left over after this long: a write
 # takes seconds, and that process cannot be asked whether it is still running.
 FOREIGN_TEMPORARY_AGE_S = 3600.0
@@ -472,8 +473,10 @@ def _running(pid: int) -> bool:
 def _left_over(path: Path) -> bool:
     """Whether temporary file ``path`` is no write in progress: its process (on this machine) has
     ended, or it is another machine's and old. Shards of one job may share a folder."""
-    owner = _TEMP_OWNER.search(path.name)
-    if owner and owner["host"] == _host():
+    owner = _TEMP_NAME.match(path.name)
+    if owner is None:
+        return False
+    if owner["host"] == _host():
         return int(owner["pid"]) == os.getpid() or not _running(int(owner["pid"]))
     with contextlib.suppress(OSError):
         return time.time() - path.stat().st_mtime > FOREIGN_TEMPORARY_AGE_S
@@ -486,14 +489,18 @@ def remove_stale_temporaries(folder: PathLike, stopped: Collection[tuple[str, in
     have stopped (a killed Ray actor, perhaps on another machine); returns how many."""
     count = 0
     for stale in Path(folder).glob(TEMP_GLOB):
-        owner = _TEMP_OWNER.search(stale.name)
-        if (owner and (owner["host"], int(owner["pid"])) in stopped) or _left_over(stale):
+        owner = _TEMP_NAME.match(stale.name)
+        if owner is None:   # a hidden file or folder of the user's that the glob also finds
+            continue
+        if (owner["host"], int(owner["pid"])) in stopped or _left_over(stale):
             with contextlib.suppress(OSError):
-                if stale.is_dir() and not stale.is_symlink():   # a page's build folder (web_export)
-                    shutil.rmtree(stale)
+                if stale.is_dir() and not stale.is_symlink():
+                    if owner["suffix"] == ".d":   # a page's build folder (web_export), nothing else
+                        shutil.rmtree(stale)
+                        count += 1
                 else:
                     stale.unlink()
-                count += 1
+                    count += 1
     return count
 
 
@@ -505,7 +512,7 @@ def atomic_write(path: PathLike, suffix: str, write: Callable[[str], None]) -> N
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
         # ".NAME.HOST-PID.XXXX.tmp.png": hidden, recognisable as a leftover (TEMP_GLOB) and whose it
-        # is (_TEMP_OWNER), the format's suffix last
+        # is (_TEMP_NAME), the format's suffix last
         fd, tmp = tempfile.mkstemp(suffix=f".tmp{suffix}", prefix=f".{p.name}.{_host()}-{os.getpid()}.",
                                    dir=p.parent)
     except OSError as exc:

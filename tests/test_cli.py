@@ -160,6 +160,7 @@ def test_precompute_fills_the_cache_a_second_run_reads(tmp_path, monkeypatch, ca
 
 def test_render_removes_what_a_killed_render_left_beside_its_output(tmp_path):
     """atomic_write's temporary file stays where a render was killed outright (kill -9)."""
+    import os
     import subprocess
     import sys
 
@@ -169,8 +170,16 @@ def test_render_removes_what_a_killed_render_left_beside_its_output(tmp_path):
     ended.wait()
     left = tmp_path / f".x.png.{images._host()}-{ended.pid}.k2j4h5g6.tmp.png"
     left.write_bytes(b"partial")
+    # the user's own hidden files the pattern's glob also finds, old: a batch deleted them, folders whole
+    (tmp_path / ".session.tmp.d" / "keep").mkdir(parents=True)
+    (tmp_path / ".notes.tmp.md").write_text("precious")
+    (tmp_path / f".y.png.{images._host()}-{ended.pid}.notmkstemp.tmp.d").mkdir()   # not 8 characters
+    for path in tmp_path.iterdir():
+        os.utime(path, (0, 0))
     assert main(["render", "-o", str(tmp_path / "x.png"), "--size", "16"]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".notes.tmp.md", ".session.tmp.d",
+                                                          f".y.png.{images._host()}-{ended.pid}.notmkstemp.tmp.d",
+                                                          "x.png"]
 
 
 def test_a_technique_list_takes_spaces_after_its_commas():

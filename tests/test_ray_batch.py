@@ -159,7 +159,7 @@ def test_a_killed_actors_items_are_finished_by_the_others(cluster, tmp_path, loc
         if busy and not killed:
             # As if killed mid-write: a temporary file of its own is left (this waits for its chunk).
             host, pid = cluster.get(busy[0].process.remote())[2:]
-            (out / f".bricks-relief-0.png.{host}-{pid}.x1y2.tmp.png").write_bytes(b"half")
+            (out / f".bricks-relief-0.png.{host}-{pid}.x1y2z3w4.tmp.png").write_bytes(b"half")
             cluster.kill(busy[0])
             killed.append(busy[0])
 

@@ -414,7 +414,7 @@ def test_a_full_disk_and_a_killed_export_leave_one_clear_error_and_nothing_for_t
     # What a kill between the two renames leaves: no page, the old one aside, the new one built.
     host, _ = images.temp_owner()
     dead = 2 ** 22 + 17   # no such process
-    for kind in ("aside", "built"):
+    for kind in ("aside123", "built456"):   # mkdtemp's 8 characters
         shutil.copytree(page, tmp_path / f".page.{host}-{dead}.{kind}.tmp.d")
     shutil.rmtree(page)
     export_web(page, scene, ["normal"], renderer=renderer)
