@@ -429,8 +429,8 @@ def item_state(item: Item, aux: tuple[str, ...]) -> str:
     text = images.png_text(item.path)
     if text.get(DIGEST_KEY) != item_digest(item):
         return "stale"
-    if not aux:
-        return "done"
+    if not aux:   # an npz beside it is an earlier run's, of other parameters: written again, and removed
+        return "stale" if item.path.with_suffix(".npz").exists() else "done"
     try:
         # the npz written with this PNG (not one an earlier run left), holding the job's buffers
         data = item.path.with_suffix(".npz").read_bytes()
@@ -525,12 +525,16 @@ def turntables(job: Job, report: Report) -> None:
 
 
 def write_item(item: Item, digest: str, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:
-    """Write an item's files, each atomically: the npz of its aux buffers, then its PNG (so an item
-    whose PNG exists is complete), holding ``digest`` (item_digest, taken before the render read
-    the files it stamps) and the npz's hash. The writers make missing folders."""
+    """Write an item's files, each atomically: the npz of its aux buffers (or, with none, remove
+    an earlier run's), then its PNG (so an item whose PNG exists is complete), holding ``digest``
+    (item_digest, taken before the render read the files it stamps) and the npz's hash. The
+    writers make missing folders."""
     text = {DIGEST_KEY: digest}
+    npz = item.path.with_suffix(".npz")
     if arrays:
-        text[AUX_KEY] = images.save_npz(item.path.with_suffix(".npz"), **arrays)
+        text[AUX_KEY] = images.save_npz(npz, **arrays)
+    else:   # an earlier run's aux buffers, of other parameters, would read as this image's
+        npz.unlink(missing_ok=True)
     images.save_png(item.path, color, text=text)
 
 

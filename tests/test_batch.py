@@ -113,7 +113,14 @@ def test_resume_renders_again_an_item_whose_npz_an_earlier_run_left(tmp_path, re
     text = JOB.format(out=out).replace("gif = true", "gif = false")
     run_job(load_job(write_job(tmp_path, text)), renderer, quiet=True)
     bigger = text.replace("size = 32", "size = 40")
-    run_job(load_job(write_job(tmp_path, bigger.replace('aux = ["uv"]', "aux = []"))), renderer, quiet=True)
+    without = load_job(write_job(tmp_path, bigger.replace('aux = ["uv"]', "aux = []")))
+    run_job(without, renderer, quiet=True)   # the npz beside a PNG of other parameters read as its buffers
+    assert not list(out.glob("*.npz"))
+    np.savez(out / "bricks-relief-001.npz", uv=np.zeros((40, 40, 2)))   # and one a copy brought back
+    report = run_job(without, renderer, resume=True, quiet=True)
+    assert (report.written, report.skipped, report.stale) == (1, 5, 1) and not list(out.glob("*.npz"))
+    run_job(load_job(write_job(tmp_path, text)), renderer, quiet=True)
+    run_job(without, renderer, resume=True, quiet=True)
     report = run_job(load_job(write_job(tmp_path, bigger)), renderer, resume=True, quiet=True)
     assert (report.written, report.skipped, report.stale) == (6, 0, 6)
     assert np.load(out / "bricks-relief-000.npz")["uv"].shape == (40, 40, 2)
