@@ -504,24 +504,45 @@ def turntables(job: Job, report: Report) -> None:
     kinds = turntable_kinds(job)
     if not kinds:
         return
-    import imageio.v3 as iio
-
     for (scene_name, technique), items in _turntable_frames(job).items():
+        paths = [_output_path(job.out_dir, turntable_stem(scene_name, technique), f"--{kind}", f"scene {scene_name}",
+                              f".{kind}") for kind in kinds]   # checked
         # as --resume judges them: a frame of another size (an edited job) or cut short is not one
-        unusable = [item.path.name for item in items if item_state(item, ()) != "done"]
-        for kind in kinds:
-            stem = turntable_stem(scene_name, technique)
-            path = _output_path(job.out_dir, stem, f"--{kind}", f"scene {scene_name}", f".{kind}")   # checked
-            if unusable:
-                report.failures.append((str(path), f"{len(unusable)} frame(s) missing, cut short, or made for "
-                                                   f"other settings or input files ({', '.join(unusable[:3])}"
-                                                   f"{', ...' if len(unusable) > 3 else ''}): render them first "
-                                                   "(--resume renders just those)"))
-                continue
+        unusable = [item.path.name for item in items if item_state(item, job.aux) != "done"]
+        if unusable:
+            problem = (f"{len(unusable)} frame(s) missing, cut short, or made for other settings or input files "
+                       f"({', '.join(unusable[:3])}{', ...' if len(unusable) > 3 else ''}): render them first "
+                       "(--resume renders just those)")
+            report.failures += [(str(path), problem) for path in paths]
+            continue
+        try:
+            frames = [_frame(item) for item in items]
+        except OSError as exc:
+            frames, changed = [], [f"{exc.filename}: {exc.strerror}"]
+        else:
+            changed = [item.path.name for item, frame in zip(items, frames, strict=True) if frame is None]
+        if changed:
+            problem = (f"{', '.join(changed[:3])} changed as the turntable was made (another run writing into the "
+                       "folder?): run it again")
+            report.failures += [(str(path), problem) for path in paths]
+            continue
+        for path in paths:
             try:
-                save_turntable(path, [iio.imread(item.path) for item in items])
+                save_turntable(path, frames)
             except ReliefError as exc:
                 report.failures.append((str(path), str(exc)))
+
+
+def _frame(item: Item) -> np.ndarray | None:
+    """An item's image as a turntable frame, decoded from the same bytes its digest is read from
+    (None if they are not this item's): a run writing into the folder between item_state() and
+    the decode put another job's frames into the turntable."""
+    import imageio.v3 as iio
+
+    data = item.path.read_bytes()
+    if images.png_text(io.BytesIO(data)).get(DIGEST_KEY) != item_digest(item):
+        return None
+    return iio.imread(data)
 
 
 def write_item(item: Item, digest: str, color: np.ndarray, arrays: dict[str, np.ndarray]) -> None:

@@ -205,6 +205,32 @@ def test_turntables_are_not_made_of_frames_another_job_left_or_outside_the_outpu
     assert not list(tmp_path.glob("away*"))
 
 
+def test_a_frame_another_run_rewrites_as_the_turntable_is_made_is_not_taken(tmp_path, renderer, monkeypatch):
+    """Found from outside: the frames were checked, then read again from disk; a job writing into the
+    same folder in between put its frames into this job's GIF, which reported 0 failed."""
+    from relief_wgpu import batch
+
+    out = tmp_path / "out"
+    job = load_job(write_job(tmp_path, JOB.format(out=out)))
+    run_job(job, renderer, quiet=True)
+    other = load_job(write_job(tmp_path, JOB.format(out=tmp_path / "other").replace('pattern = "bricks"',
+                                                                                  'pattern = "tiles"')))
+    run_job(other, renderer, quiet=True)
+    checked = batch.item_state
+
+    def then_overwritten(item, aux):
+        state = checked(item, aux)
+        if item.path.name == "bricks-relief-002.png":   # the group's last check: the other job writes now
+            (out / "bricks-relief-000.png").write_bytes((tmp_path / "other" / "bricks-relief-000.png").read_bytes())
+        return state
+
+    monkeypatch.setattr(batch, "item_state", then_overwritten)
+    report = batch.Report()
+    batch.turntables(job, report)
+    assert [(Path(path).name, "bricks-relief-000.png changed as the turntable was made" in problem)
+            for path, problem in report.failures] == [("bricks-relief.gif", True)]
+
+
 def test_a_job_for_other_workers_names_its_files_absolutely(tmp_path, monkeypatch):
     """Ray actors run in the folder the cluster was started from: a relative dir or height map
     went there (16 written, the folder the summary named empty)."""
