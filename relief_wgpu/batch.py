@@ -213,7 +213,9 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
     output = _table(data.get("output", {}), OUTPUT_KEYS, source, "output")
     views = _table(data.get("views", {}), VIEWS_KEYS, source, "views")
     out_dir = Path(output.get("dir", "out/batch")).expanduser()   # "~/renders": the shell expands it on a command line
-    template = output.get("name", "{scene}-{technique}-{view:03d}")
+    template = output.get("name")
+    if template is not None:
+        _check_template(template, source)
     width, height = _size(output.get("size", 256), source)
     aux_names = output.get("aux", [])
     if not all(isinstance(a, str) for a in aux_names):
@@ -240,6 +242,8 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
         _table(table, SCENE_KEYS, source, f"scene[{index}]")
     target = _vec3(views.get("target", [0.0, 0.0, 0.0]), source, "views.target")
     eyes = _views(views, source, target)
+    if template is None:   # views numbered to sort in order: 000-999, then as wide as the count needs
+        template = f"{{scene}}-{{technique}}-{{view:0{max(3, len(str(len(eyes) - 1)))}d}}"
     own = output.get("gif", False), output.get("mp4", False)
     job = Job([], aux, own[0] or gif, own[1] or mp4, out_dir, file_turntables=any(own))
     names: dict[str, str] = {}
@@ -414,6 +418,26 @@ def item_digest(item: Item) -> str:
     parts = (__version__, repr(scene), environment_key(scene.envmap),
              [(str(path), images.file_stamp(path)) for path in files if path is not None])
     return hashlib.sha256(repr(parts).encode()).hexdigest()
+
+
+def _check_template(template: object, source: str) -> None:
+    """ParameterError unless ``template`` names its fields plainly: {scene}, {technique}, {view},
+    with a format ({view:03d}); an attribute ({scene.upper}) gave a name with a memory address in
+    it, another in every process, so --resume, --assemble and shards never found the files."""
+    import string
+
+    if not isinstance(template, str):
+        raise _fail(source, "output.name", f"must be a string (got {template!r})")
+    try:
+        fields = [(name, spec, conversion) for _, name, spec, conversion in string.Formatter().parse(template)
+                  if name is not None]
+    except ValueError as exc:
+        raise _fail(source, "output.name", f"bad template {template!r}: {exc}") from None
+    for name, spec, conversion in fields:
+        if name not in ("scene", "technique", "view") or conversion or "{" in spec:
+            shown = "{" + name + (f"!{conversion}" if conversion else "") + (f":{spec}" if spec else "") + "}"
+            raise _fail(source, "output.name", f"bad template {template!r}: {shown} is not a field: write {{scene}}, "
+                        "{technique} or {view}, with a format if you like ({view:03d})")
 
 
 def item_state(item: Item, aux: tuple[str, ...]) -> str:

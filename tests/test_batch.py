@@ -231,6 +231,14 @@ def test_a_frame_another_run_rewrites_as_the_turntable_is_made_is_not_taken(tmp_
             for path, problem in report.failures] == [("bricks-relief.gif", True)]
 
 
+def test_the_default_names_sort_in_view_order_past_a_thousand_views(tmp_path):
+    """{view:03d} gave view 1000 a name that sorts before view 999's."""
+    text = 'techniques = ["texture"]\n' + BASE.replace("eyes = [[0.0, 0.9, 1.1]]", "orbit = { count = 1001 }")
+    names = [item.path.name for item in load_job(write_job(tmp_path, text.replace("{out}", "out"))).items]
+    assert names[:2] == ["s-texture-0000.png", "s-texture-0001.png"] and sorted(names) == names
+    assert load_job(write_job(tmp_path, BASE.replace("{out}", "out"))).items[0].path.name == "s-texture-000.png"
+
+
 def test_a_job_for_other_workers_names_its_files_absolutely(tmp_path, monkeypatch):
     """Ray actors run in the folder the cluster was started from: a relative dir or height map
     went there (16 written, the folder the summary named empty)."""
@@ -344,6 +352,9 @@ BAD_JOBS = [
         (BASE + "orbit = { count = true }\n", r"\[views\.orbit\.count\] must be a whole number"),
         (BASE + "orbit = { count = 2, radius = false }\n", r"\[views\.orbit\.radius\] must be a number"),
         (BASE.replace("size = 16", 'size = 16\nname = "all"'), r"\[output\.name\] 'all' gives 'all\.png' to two"),
+        # a name with a memory address in it, another in every process: --resume never found the files
+        (BASE.replace("size = 16", 'size = 16\nname = "{scene.upper}-{view}"'),
+         r"\[output\.name\] bad template .*: \{scene\.upper\} is not a field: write \{scene\}, \{technique\} or"),
         (BASE.replace("size = 16", 'size = 16\nname = "../{scene}-{technique}-{view}"'),
          r"\[output\.name\] puts '\.\./s-texture-0\.png' outside the output folder"),
         (BASE.replace("size = 16", 'size = 16\nname = "{technique}-{view}"\ngif = true')
