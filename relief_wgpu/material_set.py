@@ -36,13 +36,16 @@ _KIND_WORDS: dict[tuple[str, ...], str] = {
     **{(w,): "albedo" for w in ("albedo", "basecolor", "diffuse", "diff", "col", "color", "colour")},
     ("base", "color"): "albedo",
     ("base", "colour"): "albedo",
-    **{(w,): "height" for w in ("height", "disp", "displacement", "depth")},
+    **{(w,): "height" for w in ("height", "disp", "displacement", "depth", "bump")},
     **{(w,): "normal" for w in ("normal", "nor", "nrm", "normals")},
     **{(w,): "roughness" for w in ("roughness", "rough")},
     **{(w,): "ao" for w in ("ao", "occlusion", "ambientocclusion")},
     ("ambient", "occlusion"): "ao",
     **{(w,): "metallic" for w in ("metallic", "metalness", "metal")},
 }
+# Unreal's (and Fab's) suffixes of a texture named T_NAME_SUFFIX: single letters, read as map
+# words only in names with that prefix ("wall_n" elsewhere names no map); its _N is DirectX's.
+_UNREAL_WORDS = {"bc": "albedo", "d": "albedo", "n": "normal", "h": "height", "r": "roughness", "m": "metallic"}
 _CONVENTION_WORDS: dict[tuple[str, ...], str] = {
     **{(w,): "gl" for w in ("gl", "ogl", "opengl")}, **{(w,): "dx" for w in ("dx", "directx")},
     # as camelCase splits Substance's "Normal_OpenGL" and "Normal_DirectX"
@@ -122,6 +125,9 @@ def classify(path: Path, base: tuple[str, ...] = (), qualifiers: bool = True) ->
             return None  # "_gl" after anything but a normal map's word
         convention = convention[0]
     last = _kind_at_end(words)
+    if last is None and _unreal_kind(path, words):
+        last = _unreal_kind(path, words), 1
+        convention = "dx" if last[0] == "normal" else convention   # Unreal's normals are DirectX's (green down)
     qualified = qualifiers and last is not None and last[0] in _QUALIFIED_KINDS and len(words) > last[1] \
         and words[-last[1] - 1] in _QUALIFIERS
     if last is None or qualified:
@@ -148,7 +154,16 @@ def _map_words_start(path: Path) -> int:
     if layout is not None:   # glTF's camelCase names: a word per map
         return max(end - len(layout), 0)
     kind = _kind_at_end(words[:end])
+    if kind is None and _unreal_kind(path, words[:end]):
+        return end - 1
     return end - kind[1] if kind else end
+
+
+def _unreal_kind(path: Path, words: list[str]) -> str | None:
+    """The map an Unreal-style name's suffix names (T_Wall_N: T_, a name, the suffix), else None."""
+    if path.stem.startswith(("T_", "t_")) and words and words[-1] in _UNREAL_WORDS and len(_tokens(path.stem)) > 2:
+        return _UNREAL_WORDS[words[-1]]
+    return None
 
 
 def set_words(paths: list[Path]) -> tuple[str, ...]:
@@ -312,6 +327,14 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
                 want = convention or "gl"
                 candidates = [(p, c) for p, c in candidates if c == want]
                 notes.append(f"(both conventions present: took the {want.upper()} one)")
+        if kind == "height" and len(candidates) > 1:
+            # Megascans ship a displacement and a bump map, both heights: the bump only where there is no other
+            bumps = [(p, c) for p, c in candidates if _tokens(p.stem)[-1:] == ["bump"] or
+                     name_words(p.stem)[-1:] == ["bump"]]
+            if bumps and len(bumps) < len(candidates):
+                candidates = [pc for pc in candidates if pc not in bumps]
+                notes.append(f"ignored: {', '.join(p.name for p, _ in bumps)} (a bump map, and the set has a "
+                             "displacement map)")
         if len(candidates) > 1:
             names = ", ".join(p.name for p, _ in candidates)
             raise ParameterError(f"material '{folder}': {len(candidates)} files could be the {kind} map ({names}): "

@@ -134,6 +134,13 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("x_clearcoat_normal_gl.png", None),
     ("x_disp_16bit.png", ("height", None)),  # a bit depth says nothing about the map
     ("pjuf2_4K_Normal_LOD0.jpg", ("normal", None)),   # Quixel's level of detail after the map word
+    ("T_Wall_BC.png", ("albedo", None)),     # Unreal's and Fab's suffixes, after a T_ prefix only: ignored,
+    ("T_Wall_N.png", ("normal", "dx")),      # beside a T_Wall_ORM that was read, they left a flat grey plane
+    ("T_Wall_H.png", ("height", None)),
+    ("T_Brick_Old_D.png", ("albedo", None)),
+    ("wall_n.png", None),
+    ("T_N.png", None),
+    ("rock_Bump.png", ("height", None)),     # Quixel's bump map is a height map
 ])
 def test_file_names_decide_the_map(name, expected):
     assert classify(Path(name)) == expected
@@ -148,9 +155,12 @@ def test_a_set_named_for_a_map_word_is_read_whole(tmp_path):
     assert {kind: getattr(found, kind).name for kind in names} == names and not found.channels
 
 
-@pytest.mark.parametrize("names", [POLY_HAVEN, AMBIENT_CG], ids=["polyhaven", "ambientcg"])
+UNREAL = {"albedo": "T_Wall_BC.png", "height": "T_Wall_H.png", "normal": "T_Wall_N.png", "roughness": "T_Wall_R.png"}
+
+
+@pytest.mark.parametrize("names", [POLY_HAVEN, AMBIENT_CG, UNREAL], ids=["polyhaven", "ambientcg", "unreal"])
 def test_a_downloaded_set_is_found_whole(tmp_path, names):
-    convention = "dx" if "NormalDX" in names["normal"] else "gl"
+    convention = "dx" if "NormalDX" in names["normal"] or names["normal"].startswith("T_") else "gl"
     folder = write_set(tmp_path / "set", names, convention=convention)
     (folder / "preview.jpg").write_bytes(b"")   # asset libraries ship previews: ignored, and said so
     found = find_material(folder)
@@ -159,6 +169,16 @@ def test_a_downloaded_set_is_found_whole(tmp_path, names):
     assert found.normal_convention == convention and not found.invert
     text = found.describe()
     assert all(name in text for name in names.values()) and "ignored: preview.jpg" in text
+
+
+def test_a_bump_map_is_the_height_where_the_set_has_no_displacement_map(tmp_path):
+    """Megascans ship both: two candidates for the height would stop every such set."""
+    alone = find_material(write_set(tmp_path / "a", {"albedo": "rock_Albedo.png", "height": "rock_Bump.png"}))
+    assert alone.height.name == "rock_Bump.png"
+    both = write_set(tmp_path / "b", {"albedo": "rock_Albedo.png", "height": "rock_Displacement.png"})
+    write_set(both, {"height": "rock_Bump.png"})
+    found = find_material(both)
+    assert found.height.name == "rock_Displacement.png" and "ignored: rock_Bump.png (a bump map" in found.describe()
 
 
 def test_both_conventions_present_takes_the_one_asked_for(tmp_path):
