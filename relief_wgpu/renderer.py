@@ -135,9 +135,18 @@ class Scene:
         return model
 
     def value(self, name: str) -> float:
-        """Parameter ``name``: the scene's value, else the technique's default."""
+        """Parameter ``name``: the scene's value, else the technique's default; where one bound of
+        the linear search is given, the other's default makes room for it (``--steps 4`` alone
+        searches 4 steps at every angle, not a refusal of the --min-steps no one gave)."""
         given = getattr(self, name)
-        return get_technique(self.technique).default(name) if given is None else given
+        if given is not None:
+            return given
+        default = get_technique(self.technique).default(name)
+        if name == "min_steps" and self.steps is not None and default is not None:
+            return min(default, self.steps)
+        if name == "steps" and self.min_steps is not None and default is not None:
+            return max(default, self.min_steps)
+        return default
 
     def material_set(self) -> MaterialSet | None:
         """The files of ``material`` and the role of each (None without a material)."""
@@ -192,7 +201,8 @@ class Scene:
                 self.value("min_steps") > self.value("steps")):
             raise ParameterError(f"--min-steps {self.value('min_steps')} is more than --steps {self.value('steps')}: "
                                  "the search takes --min-steps at normal incidence, rising to --steps at grazing; "
-                                 f"give --steps {self.value('min_steps')} or more")
+                                 f"give --steps {self.value('min_steps')} or more, or --min-steps {self.value('steps')} "
+                                 "or less")
         if self.shadows not in SHADOW_MODES:
             raise ParameterError(f"--shadows must be one of {', '.join(SHADOW_MODES)} (got {self.shadows!r})")
         if self.height is None and self.pattern is None and self.material is None:

@@ -158,3 +158,13 @@ def test_a_map_rewritten_again_and_again_keeps_one_version_in_memory(tmp_path):
     other = Scene(technique="cone", pattern="bumps", camera=Camera(width=32, height=32))
     renderer.render(other)
     assert len(renderer._source_cache) == 2 and len(renderer._shared_maps) == 2 and len(renderer._materials) == 2
+
+
+def test_one_bound_of_the_linear_search_given_moves_the_others_default(renderer):
+    """`--steps 4` alone was refused: "--min-steps 8 is more than --steps 4", a --min-steps no one gave."""
+    camera = small_camera()
+    cases = (({"steps": 4}, {"steps": 4, "min_steps": 4}), ({"min_steps": 40}, {"steps": 40, "min_steps": 40}))
+    for given, both in cases:
+        alone = renderer.render(Scene(technique="relief", camera=camera, **given)).color
+        assert np.array_equal(alone, renderer.render(Scene(technique="relief", camera=camera, **both)).color), given
+    assert Scene(technique="relief", steps=40).value("min_steps") == 8   # room enough: the default stands
