@@ -12,6 +12,7 @@ import errno
 import json
 import math
 import os
+import re
 import shlex
 import statistics
 import sys
@@ -938,6 +939,29 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise Terminated
 
 
+_NUMBERS = re.compile(r"-[\d.][^,]*(,[^,]+)+")   # "-1.2,0.25,-0.4": a vector whose first number is negative
+
+
+def _negative_vectors(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``argv`` with ``--eye -1.2,0.25,-0.4`` as ``--eye=-1.2,0.25,-0.4``: argparse takes a value
+    that starts with '-' and is not one number for an option, and said "--eye: expected one
+    argument"."""
+    takes_vector = {option for command in [parser, *_subcommands(parser)] for action in command._actions
+                    if getattr(action.type, "__name__", "") == "_vector" for option in action.option_strings}
+    out: list[str] = []
+    for text in argv:
+        if out and out[-1] in takes_vector and _NUMBERS.fullmatch(text):
+            out[-1] = f"{out[-1]}={text}"
+        else:
+            out.append(text)
+    return out
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    return [command for action in parser._actions if isinstance(action, argparse._SubParsersAction)
+            for command in action.choices.values()]
+
+
 def _empty_option(args: argparse.Namespace) -> str | None:
     """The first option (or argument) given as an empty or blank string, as ``--name``."""
     for name, value in vars(args).items():
@@ -955,7 +979,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     global _running, _deferred, _previous_handler
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        args = parser.parse_args(_negative_vectors(parser, list(sys.argv[1:] if argv is None else argv)))
     except KeyboardInterrupt:   # the parser imports what its choices list
         print("relief-wgpu: interrupted", file=sys.stderr)
         return 130

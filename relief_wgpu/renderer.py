@@ -199,10 +199,10 @@ class Scene:
                 PARAMETERS[name].check(getattr(self, name))
         if {"steps", "min_steps"} <= set(get_technique(self.technique).parameters) and (
                 self.value("min_steps") > self.value("steps")):
-            raise ParameterError(f"--min-steps {self.value('min_steps')} is more than --steps {self.value('steps')}: "
-                                 "the search takes --min-steps at normal incidence, rising to --steps at grazing; "
-                                 f"give --steps {self.value('min_steps')} or more, or --min-steps {self.value('steps')} "
-                                 "or less")
+            low, high = self.value("min_steps"), self.value("steps")
+            raise ParameterError(f"--min-steps {low} is more than --steps {high}: the search takes --min-steps at "
+                                 f"normal incidence, rising to --steps at grazing; give --steps {low} or more, or "
+                                 f"--min-steps {high} or less")
         if self.shadows not in SHADOW_MODES:
             raise ParameterError(f"--shadows must be one of {', '.join(SHADOW_MODES)} (got {self.shadows!r})")
         if self.height is None and self.pattern is None and self.material is None:

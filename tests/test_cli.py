@@ -182,6 +182,19 @@ def test_render_removes_what_a_killed_render_left_beside_its_output(tmp_path):
                                                           "x.png"]
 
 
+def test_a_vector_that_starts_negative_is_a_value_not_an_option(tmp_path, capsys):
+    """`--eye -1.2,0.25,-0.4` printed the usage and "--eye: expected one argument"."""
+    from relief_wgpu.cli import _negative_vectors, build_parser
+
+    parser = build_parser()
+    argv = ["render", "--eye", "-1.2,0.25,-0.4", "--light", "-1,1,1", "--depth-scale", "-0.1", "-o", "x.png"]
+    args = parser.parse_args(_negative_vectors(parser, argv))
+    assert (args.eye, args.light, args.depth_scale) == ((-1.2, 0.25, -0.4), (-1.0, 1.0, 1.0), -0.1)
+    glsl = parser.parse_args(_negative_vectors(parser, ["glsl", "f.frag", "-o", "x.png", "--eye", "-1,2,3"]))
+    assert glsl.eye == (-1.0, 2.0, 3.0)
+    assert main(["render", "--eye", "-1.2,0.25,-0.4", "-o", str(tmp_path / "x.png"), "--size", "16"]) == 0
+
+
 def test_a_technique_list_takes_spaces_after_its_commas():
     from relief_wgpu.cli import technique_list
 
