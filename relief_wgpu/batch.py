@@ -34,13 +34,13 @@ import numpy as np
 
 from . import __version__, images
 from .camera import Camera, parse_size
-from .environment import PROCEDURAL, EnvironmentParams, unused_environment_setting
+from .environment import PROCEDURAL, EnvironmentParams, check_environment, unused_environment_setting
 from .errors import ParameterError, ReliefError
 from .material import Light
 from .material_set import MAP_KINDS
 from .mesh import is_obj
 from .progress import Progress
-from .renderer import Renderer, Scene, check_aux, environment_key
+from .renderer import Renderer, Scene, check_aux, depth_range_problem, environment_key
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 NUMBER, WHOLE, TEXT, FLAG, TABLE, LIST = "a number", "a whole number", "a string", "true or false", "a table", \
@@ -284,10 +284,17 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
         for technique in techniques:
             try:   # once: what validated() checks does not depend on the camera, checked on its own above
                 validated = Scene(technique=technique, camera=cameras[0], **fields).validated()
+                if validated.envmap is not None:   # a name or path (a renderer's own probes are not a job's)
+                    check_environment(str(validated.envmap))
             except ReliefError as exc:
                 raise _fail(source, f"scene[{index}]", in_job_terms(str(exc))) from None
             for view, camera in enumerate(cameras):
                 scene = replace(validated, camera=camera)
+                problem = depth_range_problem(scene)
+                if problem and not scene.shows_skybox:   # as render refuses an empty image: before any renders
+                    given = len(views.get("eyes", []))
+                    where = f"views.eyes[{view}]" if view < given else f"views.orbit, view {view - given}"
+                    raise _fail(source, f"scene[{index}] at {where}", in_job_terms(problem))
                 try:
                     stem = template.format(scene=name, technique=technique, view=view)
                 except (KeyError, ValueError, IndexError, AttributeError) as exc:

@@ -148,10 +148,10 @@ NOT_A_FACE = {".txt", ".md", ".json", ".xml", ".yaml", ".yml", ".toml", ".ini", 
               *UNREAD_IMAGE_SUFFIXES}
 
 
-def load_cube_folder(folder: Path) -> np.ndarray:
-    """Six square, equally sized images px, nx, py, ny, pz, nz (any imageio format, or OpenEXR: high
-    dynamic range) as linear RGB."""
-    faces = []
+def face_files(folder: Path) -> list[Path]:
+    """The six face images of a cube-map folder, px nx py ny pz nz; ImageError for a face missing
+    or given twice."""
+    found = []
     files = [p for p in sorted(folder.iterdir()) if p.is_file() and not p.name.startswith(".")]
     for name in FACE_NAMES:
         # px.png, or posx.jpg as many cube-map tools name it; not px.bak.png, a copy beside it
@@ -167,11 +167,20 @@ def load_cube_folder(folder: Path) -> np.ndarray:
         if len(matches) > 1:
             raise ImageError(f"environment folder '{folder}' has {len(matches)} images for the {name} face "
                              f"({', '.join(p.name for p in matches)}): keep one")
-        face = linear_colour(_read_environment(matches[0], "cube face"), f"cube face '{matches[0]}'")
+        found.append(matches[0])
+    return found
+
+
+def load_cube_folder(folder: Path) -> np.ndarray:
+    """Six square, equally sized images px, nx, py, ny, pz, nz (any imageio format, or OpenEXR: high
+    dynamic range) as linear RGB."""
+    faces = []
+    for path in face_files(folder):
+        face = linear_colour(_read_environment(path, "cube face"), f"cube face '{path}'")
         if face.shape[0] != face.shape[1]:
-            raise ImageError(f"cube face '{matches[0]}' is {face.shape[1]}x{face.shape[0]}: faces must be square")
+            raise ImageError(f"cube face '{path}' is {face.shape[1]}x{face.shape[0]}: faces must be square")
         if faces and face.shape != faces[0].shape:
-            raise ImageError(f"cube face '{matches[0]}' is {face.shape[1]}x{face.shape[0]}, the others "
+            raise ImageError(f"cube face '{path}' is {face.shape[1]}x{face.shape[0]}, the others "
                              f"{faces[0].shape[1]}x{faces[0].shape[0]}: all six must have one size")
         faces.append(face)
     return np.stack(faces)
@@ -256,17 +265,26 @@ def load_equirect(gpu: Gpu, path: Path, size: int) -> np.ndarray:
     return EquirectToCube(gpu).run(linear_colour(data, label), size)
 
 
+def check_environment(spec: str) -> None:
+    """ImageError unless ``spec`` is an environment: a procedural one's name, a folder with its six
+    faces, or a file (what the files hold is read when it loads)."""
+    if spec in PROCEDURAL:
+        return
+    path = Path(spec)
+    if path.is_dir():
+        face_files(path)
+    elif not path.is_file():
+        raise ImageError(f"environment '{spec}' is neither {' nor '.join(PROCEDURAL)}, a folder of six faces, nor an "
+                         "image file: check the path")
+
+
 def load_environment(gpu: Gpu, spec: str, size: int = DEFAULT_FACE_SIZE) -> np.ndarray:
     """(6, n, n, 3) linear faces from ``spec``: 'sky', 'faces', a folder of six images, or an equirect image."""
+    check_environment(spec)
     if spec in PROCEDURAL:
         return procedural_cube(spec, size)
     path = Path(spec)
-    if path.is_dir():
-        return load_cube_folder(path)
-    if path.is_file():
-        return load_equirect(gpu, path, size)
-    raise ImageError(f"environment '{spec}' is neither {' nor '.join(PROCEDURAL)}, a folder of six faces, nor an "
-                     "image file: check the path")
+    return load_cube_folder(path) if path.is_dir() else load_equirect(gpu, path, size)
 
 
 def upload_planar(gpu: Gpu, image: np.ndarray) -> object:

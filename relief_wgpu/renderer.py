@@ -213,6 +213,12 @@ class Scene:
                             ("mesh", self.mesh if meshes.is_obj(self.mesh) else None)):
             if value is not None and not Path(value).exists():
                 raise ImageError(f"{what} '{value}' does not exist: check the path")
+            if value is not None and Path(value).is_dir():
+                kind = "an OBJ" if what == "mesh" else "an image"
+                raise ImageError(f"{what} '{value}' is a directory: give the path of {kind} file")
+        if not meshes.is_obj(self.mesh) and self.mesh not in meshes.MESH_NAMES:
+            raise ParameterError(f"unknown mesh {self.mesh!r}: use one of {', '.join(meshes.MESH_NAMES)} or a path to "
+                                 "a .obj file")
         position = np.asarray(self.position, dtype=object)
         numbers = position.shape == (3,) and all(is_number(v) for v in (self.scale, *position))
         if not (numbers and math.isfinite(self.scale) and self.scale > 0 and all(math.isfinite(v) for v in position)):

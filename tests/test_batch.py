@@ -392,6 +392,13 @@ BAD_JOBS = [
         (BASE.replace("[[0.0, 0.9, 1.1]]", "[[0.0, 0.9, 1.1], [0.0, 2.0, 0.0]]"),
          r"\[scene\[0\] at views\.eyes\[1\]\] the view direction is parallel .* --eye is \[views\] eyes"),
         (BASE.replace('name = "s"\n', 'name = "s"\n[scene.views]\neyes = []\n'), r"\[scene\[0\]\.views\] unknown key"),
+        # refused as each item rendered, after the rest of the job had (exit 1), where render refuses them at once
+        (BASE.replace('name = "s"', 'name = "s"\nmesh = "Sphere"'), r"\[scene\[0\]\] unknown mesh 'Sphere'"),
+        (BASE.replace('name = "s"', 'name = "s"\nenvmap = "Sky"'), r"\[scene\[0\]\] environment 'Sky' is neither"),
+        (BASE.replace("eyes = [[0.0, 0.9, 1.1]]", "orbit = { count = 2, height = -0.5 }"),
+         r"\[scene\[0\] at views\.orbit, view 0\] the eye is below the plane"),
+        (BASE.replace("[[0.0, 0.9, 1.1]]", "[[0.0, 0.9, 1.1], [0.0, 300, 300]]"),
+         r"\[scene\[0\] at views\.eyes\[1\]\] the mesh lies .* beyond the far plane at 100"),
         ('techniques = ["normal", "displacement"]\n' + BASE.replace('name = "s"', 'name = "s"\nshadows = "soft"'),
          r"\[scene\[0\]\.shadows\] no technique of this job uses it \(it is a parameter of parallax, "),
 ]
