@@ -84,7 +84,9 @@ def _table(value: object, keys: dict[str, str], source: str, where: str) -> dict
     for key, item in value.items():
         name = f"{where}.{key}" if where else key
         if key not in keys:
-            raise _fail(source, name, f"unknown key; {where or 'the job'} has {', '.join(keys)}")
+            # TOML puts every key after a [table] line into that table: `techniques` belongs above the first
+            misplaced = f": {key} goes at the top, before the first [table]" if where and key in TOP_KEYS else ""
+            raise _fail(source, name, f"unknown key; {where or 'the job'} has {', '.join(keys)}{misplaced}")
         if not _is(item, keys[key]):
             also = ", not empty and without control characters" if keys[key] == TEXT and isinstance(item, str) else ""
             raise _fail(source, name, f"must be {keys[key]}{also} (got {item!r})")
@@ -202,7 +204,9 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
     source = str(path)
     try:
         with open(path, "rb") as f:
-            data = tomllib.load(f)
+            raw = f.read()
+        # Notepad and PowerShell 5 begin UTF-8 with a byte-order mark, which TOML does not allow
+        data = tomllib.loads(raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8"))
     except OSError as exc:
         raise ParameterError(f"job file '{source}' cannot be read: {exc.strerror or exc}") from exc
     except UnicodeDecodeError as exc:

@@ -309,6 +309,13 @@ def test_malformed_job_files_name_the_key_or_line(tmp_path, text, message):
         load_job(write_job(tmp_path, text))
 
 
+def test_a_job_file_saved_with_a_byte_order_mark_is_read(tmp_path, renderer):
+    """Notepad's and PowerShell 5's UTF-8: "not valid TOML: Invalid statement (at line 1, column 1)"."""
+    path = tmp_path / "job.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + BASE.replace("{out}", str(tmp_path / "out")).encode())
+    assert [item.path.name for item in load_job(path).items][:1] == ["s-texture-000.png"]
+
+
 def test_toml_errors_carry_the_line(tmp_path):
     with pytest.raises(ParameterError, match="line 2"):
         load_job(write_job(tmp_path, 'techniques = ["a"]\nsize = = 3\n'))
@@ -345,7 +352,8 @@ BASE = '[output]\ndir = "{out}"\nsize = 16\n[[scene]]\nname = "s"\n[views]\neyes
 # (job file text, what the one-line message must say): also listed in docs/bad-input.md
 BAD_JOBS = [
         # the format as an old docstring showed it: `techniques` after [views] belongs to [views]
-        (BASE + 'techniques = ["relief"]\n', r"\[views\.techniques\] unknown key"),
+        (BASE + 'techniques = ["relief"]\n', r"\[views\.techniques\] unknown key; .*: techniques goes at the top, "
+                                             r"before the first \[table\]"),
         (BASE.replace("size = 16", "sise = 64"), r"\[output\.sise\] unknown key"),
         (BASE + "orbits = { count = 2 }\n", r"\[views\.orbits\] unknown key"),
         (BASE.replace("size = 16", 'size = 16\ngif = "no"'), r"\[output\.gif\] must be true or false"),
