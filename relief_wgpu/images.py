@@ -101,6 +101,11 @@ def _oriented(arr: np.ndarray, orientation: int) -> np.ndarray:
     return np.ascontiguousarray(arr[::-1 if flip_rows else 1, ::-1 if flip_cols else 1])
 
 
+# How far outside [0, 1] a float image's values may stray and be taken as 0 and 1: a float
+# exporter's rounding (-1e-7), not a scale of another range.
+FLOAT_SLACK = 1e-5
+
+
 def _is_exr(path: Path) -> bool:
     try:
         with open(path, "rb") as f:
@@ -119,13 +124,21 @@ def _read_exr(path: Path, label: str) -> np.ndarray:
                          "'relief-wgpu[exr]' (or save it as a 16-bit PNG)") from None
     with OpenEXR.File(str(path), separate_channels=True) as exr:
         channels = {name: channel.pixels for name, channel in exr.channels().items()}
+    integers = sorted(name for name, pixels in channels.items() if np.issubdtype(pixels.dtype, np.integer))
+    if integers:   # UINT channels: object IDs or masks, whose white level is nothing's
+        raise ImageError(f"{label} has 32-bit integer channels ({', '.join(integers)}), as an ID or mask pass "
+                         "has: export the map as HALF or FLOAT channels")
     rgba = [c for c in "RGBA" if c in channels]
     if rgba[:3] == ["R", "G", "B"]:
         return np.stack([channels[c] for c in rgba], axis=-1).astype(np.float32)
+    if set(channels) == {"Y", "A"}:   # grey and alpha, as a grey PNG with alpha
+        return np.stack([channels["Y"], channels["A"]], axis=-1).astype(np.float32)
     if len(channels) == 1:
         return next(iter(channels.values())).astype(np.float32)
-    raise ImageError(f"{label} has the channels {', '.join(sorted(channels))}: an image with R, G, B (and A) or "
-                     "with one channel is needed: export that layer alone")
+    layered = any("." in name for name in channels)   # "diffuse.R": a render's passes in one file
+    layers = "; a file of several layers (name.R, ...): export that layer alone" if layered else ""
+    raise ImageError(f"{label} has the channels {', '.join(sorted(channels))}: R, G, B (and A), Y (and A), or one "
+                     f"channel are read{layers}")
 
 
 def read_image(path: PathLike, what: str, max_size: int = DEFAULT_MAX_SIZE) -> np.ndarray:
@@ -225,12 +238,12 @@ def _to_unit(arr: np.ndarray, label: str) -> np.ndarray:
         if not np.all(np.isfinite(values)):
             raise ImageError(f"{label} contains NaN or infinite values: fix the image")
         lo, hi = float(values.min()), float(values.max())
-        if lo < 0.0 or hi > 1.0:
+        if lo < -FLOAT_SLACK or hi > 1.0 + FLOAT_SLACK:
             raise ImageError(
                 f"{label} is a floating-point image with values in "
                 f"[{lo:g}, {hi:g}]; they must lie in [0, 1]: rescale it"
             )
-        return values
+        return np.clip(values, 0.0, 1.0)
     raise ImageError(f"{label} has unsupported pixel type {arr.dtype}: save it as an 8- or 16-bit PNG")
 
 

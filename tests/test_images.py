@@ -488,6 +488,19 @@ def test_an_exr_of_many_layers_or_out_of_range_says_what_to_do(tmp_path: Path) -
     bright = write_exr(tmp_path / "bright.exr", {"Y": ones * 3.0})
     with pytest.raises(ImageError, match=r"bright.exr' is a floating-point image with values in \[3, 3\]"):
         load_height(bright)
+    # found from outside: each of these read as another fault, or refused for a float exporter's rounding
+    ids = write_exr(tmp_path / "ids.exr", {"Y": np.arange(16, dtype=np.uint32).reshape(4, 4) * 60})
+    with pytest.raises(ImageError, match=r"ids.exr' has 32-bit integer channels \(Y\), as an ID or mask pass"):
+        load_height(ids)   # was "a floating-point image with values in [0, 900]"
+    grey_alpha = write_exr(tmp_path / "ya.exr", {"Y": ones * 0.25, "A": ones})
+    assert np.allclose(load_height(grey_alpha), 0.25)   # was "has the channels A, Y: ... export that layer alone"
+    rounded = ones * 0.5
+    rounded[0, 0], rounded[0, 1] = -1e-7, 1.0 + 1e-7
+    assert load_height(write_exr(tmp_path / "rounded.exr", {"Y": rounded}))[0, :2].tolist() == [0.0, 1.0]
+    odd = write_exr(tmp_path / "odd.exr", {"Z": ones, "V": ones})
+    with pytest.raises(ImageError, match=r"odd.exr' has the channels V, Z: R, G, B \(and A\), Y \(and A\), or one "
+                                         r"channel are read$"):
+        load_height(odd)
 
 
 def test_an_exr_without_the_extra_names_it(tmp_path: Path, monkeypatch) -> None:
