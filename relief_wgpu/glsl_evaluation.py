@@ -30,14 +30,32 @@ _DEFINE = re.compile(r"#\s*define\s+([A-Za-z_]\w*)(\([^)]*\))?(.*)", re.DOTALL)
 Unit = Token | list[Token]   # a token, or a whole bracketed group
 
 
-def side_effect_names(tokens: list[Token], functions: set[str]) -> set[str]:
-    """The names a call or use of which may have a side effect: the program's own ``functions``
-    (a built-in function has none) and the macros of ``tokens`` whose bodies may."""
-    effects = set(functions)
-    for token in tokens:
-        match = _DEFINE.match(token.text) if token.kind == "pp" else None
-        if match and _has_effect(tokenize([(token.file, token.line, match.group(3))]), effects):
-            effects.add(match.group(1))
+def side_effect_names(functions: dict[str, list[Token]], globals_: set[str], tokens: list[Token]) -> set[str]:
+    """The names a call or use of which may have a side effect: those of ``functions`` (name ->
+    its definitions' tokens) with an out or inout parameter, or whose body may write one of
+    ``globals_`` (one of its names and an assignment, ++ or --), or discards, or calls such a
+    function; and the macros of ``tokens`` whose bodies may. A built-in function has none."""
+    effects: set[str] = set()
+    changed = True
+    while changed:   # a function that calls one with a side effect has one
+        changed = False
+        for name, body in functions.items():
+            if name in effects:
+                continue
+            words = {t.text for t in body if t.kind == "id"}
+            writes = any(t.kind == "op" and t.text in ("++", "--", *_ASSIGNMENTS) for t in body)
+            if words & {"out", "inout", "discard"} or (writes and words & globals_) or words & effects:
+                effects.add(name)
+                changed = True
+    defines = [(t, _DEFINE.match(t.text)) for t in tokens if t.kind == "pp" and _DEFINE.match(t.text)]
+    changed = True
+    while changed:   # a macro naming one (defined later in the file, too) has one
+        changed = False
+        for token, match in defines:
+            if match.group(1) not in effects and _has_effect(tokenize([(token.file, token.line, match.group(3))]),
+                                                           effects):
+                effects.add(match.group(1))
+                changed = True
     return effects
 
 

@@ -89,10 +89,10 @@ class Stage:
         self.instances: dict[str, dict[str, str]] = {}   # interface block instance -> member -> varying
         self.macro_names: set[str] = set()   # every name the program #defines
         self._scan()
-        effects = side_effect_names(self.tokens, self.functions)
+        self.effects = side_effect_names(*self._writable(), self.tokens)
         for item in self.items:
             if item.kind == "func":
-                item.tokens = evaluation_order(item.tokens, effects)
+                item.tokens = evaluation_order(item.tokens, self.effects)
 
     # -- first pass: what is declared ---------------------------------------------------------------
 
@@ -133,6 +133,24 @@ class Stage:
                         value = integer_constant(init[0].text, {}) if len(init) == 1 else None
                         if value is not None:
                             self.constants[name.text] = value
+
+    def _writable(self) -> tuple[dict[str, list[Token]], set[str]]:
+        """The program's functions (name -> the tokens of its definitions) and the names a
+        function may write outside itself: the globals that are not uniforms or constants, and
+        the built-in outputs (glsl_evaluation.side_effect_names)."""
+        functions: dict[str, list[Token]] = {}
+        names = {"gl_FragColor", "gl_FragData", "gl_FragDepth", "gl_Position", "gl_PointSize"}
+        for item in self.items:
+            if item.kind == "func":
+                functions.setdefault(self._function_name(item.tokens).text, []).extend(item.tokens)
+            elif item.kind == "decl" and item.tokens[0].text not in ("precision", "subroutine"):
+                try:   # a declaration the dialect refuses is refused where it is rewritten, in its own words
+                    decl = parse_decl(item.tokens)
+                    if decl is not None and not {q.text for q in decl.qualifiers} & {"uniform", "const"}:
+                        names.update(declarator(part)[0].text for part in decl.declarators)
+                except ShaderError:   # one it cannot take apart (`CONST float J`): any of its names may be one
+                    names.update(t.text for t in item.tokens if t.kind == "id")
+        return functions, names
 
     def _function_name(self, tokens: list[Token]) -> Token:
         for k, token in enumerate(tokens):
@@ -260,7 +278,9 @@ class Stage:
             match = re.match(r"(#\s*define\s+\w+(?:\(([^)]*)\))?)(.*)$", text)
             head, parameters, body = match.group(1), match.group(2), match.group(3)
             if body.strip():
-                body_tokens = _texel_fetch_offsets(tokenize([(token.file, token.line, body)]))
+                # a macro's && and || too: `#define TRY(x) (x > 0.0 && f())` is expanded after the dialect
+                body_tokens = evaluation_order(_texel_fetch_offsets(tokenize([(token.file, token.line, body)])),
+                                               self.effects)
                 bare = next((t for t in body_tokens if t.text == "texelFetchOffset"), None)
                 if bare is not None:   # `#define TFO texelFetchOffset`: its calls are out of the dialect's sight
                     raise ShaderError(f"{bare.where()}: texelFetchOffset named by a macro without its arguments: "
@@ -789,42 +809,67 @@ def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
     return tokens[:first] + body + tokens[first:]
 
 
-# What a macro's body may write that the dialect must see itself: qualifiers (uniform, in, out,
-# attribute, varying...), samplers, and whole declarations or functions.
-_DECLARING = {*QUALIFIERS, *SAMPLERS, "layout", "struct", "main", "precision", "{", ";"}
+# What a macro's body may write that the dialect must see itself: an interface declaration's
+# qualifiers, samplers, layouts, a struct, a function, a whole declaration.
+_INTERFACE = {"uniform", "in", "out", "attribute", "varying", "buffer", "shared"}
+_DECLARING = {*_INTERFACE, *INTERPOLATION, "centroid", "patch", "sample", "layout", *SAMPLERS, "struct", "main",
+              "{", ";"}
 
 
 def _refuse_declaring_macros(tokens: list[Token]) -> None:
-    """ShaderError where a macro of the program's own writes a declaration outside any function
-    (``#define DECLS uniform float foo;``, ``FN(one, 0.5)`` writing a function): the dialect reads
-    declarations before macros expand, and a uniform, input or function it does not see fails
-    later with a message that names none of it ("no main", "uniform blocks require a binding").
-    A macro named as a GLSL word (three.js's ``#define attribute in``) is read as that word."""
-    macros: dict[str, tuple[Token, set[str]]] = {}   # name -> (its #define, its body's words)
-    depth = 0
+    """ShaderError where a macro of the program's own writes what the dialect must read of a
+    declaration outside any function (``#define DECLS uniform float foo;``, ``FN(one, 0.5)``
+    writing a function, ``OUT vec4 c;``), or a qualifier inside an interface declaration
+    (``uniform PREC float w;``): the dialect reads declarations before macros expand, and what it
+    does not see fails later in words that name none of it ("no main", "uniform blocks require a
+    binding", "unexpected 'w'"). A macro of qualifiers in a parameter list, a function's return type
+    or a constant (``INOUT``, ``PREC``, ``CONST``) is left to the compiler, which expands it; one
+    named as a GLSL word (three.js's ``#define attribute in``) is read as that word."""
+    macros: dict[str, tuple[Token, set[str]]] = {}   # name -> (its #define, its body's words outside parentheses)
+    braces = parens = 0
+    statement: list[Token] = []   # the words of the top-level declaration being read
+    pending: list[Token] = []     # uses in it of macros that write only qualifiers
     in_precision = False   # `precision PREC float;` goes whole: what PREC writes does not matter
     for token in tokens:
-        if depth == 0 and token.text in ("precision", ";"):
-            in_precision = token.text == "precision"
-        if in_precision:
-            continue
         if token.kind == "pp":
             match = re.match(r"#\s*(define|undef)\s+([A-Za-z_]\w*)(\([^)]*\))?(.*)", token.text, re.DOTALL)
             if match and match.group(1) == "undef":
                 macros.pop(match.group(2), None)
             elif match and match.group(2) not in QUALIFIERS | RESERVED_NAMES:
-                body = {t.text for t in tokenize([(token.file, token.line, match.group(4))])}
-                if body & _DECLARING:
-                    macros[match.group(2)] = (token, body)
+                depth, words = 0, set()
+                for t in tokenize([(token.file, token.line, match.group(4))]):
+                    depth += (t.text in "([") - (t.text in ")]") if t.kind == "op" else 0
+                    if depth == 0:
+                        words.add(t.text)
+                macros[match.group(2)] = (token, words)
             continue
-        depth += (token.text == "{") - (token.text == "}") if token.kind == "op" else 0
-        if depth == 0 and token.kind == "id" and token.text in macros:
-            define, body = macros[token.text]
+        top = braces == 0 and parens == 0
+        if token.kind == "op":
+            braces += (token.text == "{") - (token.text == "}")
+            parens += (token.text in "([") - (token.text in ")]")
+        if not top:
+            continue
+        if token.text in (";", "{", "}"):   # the declaration ends: a qualifier macro in an interface one fails
+            if pending and {t.text for t in statement} & _INTERFACE:
+                _refuse_macro(pending[0], "a qualifier", macros[pending[0].text][0])
+            statement, pending, in_precision = [], [], False
+            continue
+        in_precision = in_precision or token.text == "precision"
+        statement.append(token)
+        if token.kind != "id" or token.text not in macros or in_precision:
+            continue
+        define, body = macros[token.text]
+        if body & _DECLARING:
             what = ("a struct" if "struct" in body else "a function" if body & {"{", "main"} else
-                    "a uniform" if "uniform" in body else "a qualifier" if body <= QUALIFIERS else "a declaration")
-            raise ShaderError(f"{token.where()}: {token.text} is a macro that writes {what} ({define.where()}): the "
-                              "dialect reads a program's declarations before its macros expand, and cannot see this "
-                              "one: write it out")
+                    "a uniform" if "uniform" in body else "a declaration")
+            _refuse_macro(token, what, define)
+        if body and body <= QUALIFIERS:
+            pending.append(token)
+
+
+def _refuse_macro(use: Token, what: str, define: Token) -> None:
+    raise ShaderError(f"{use.where()}: {use.text} is a macro that writes {what} ({define.where()}): the dialect reads "
+                      "a program's declarations before its macros expand, and cannot see this one: write it out")
 
 
 def _texel_fetch_offsets(tokens: list[Token]) -> list[Token]:

@@ -354,6 +354,30 @@ def test_file_is_the_source_string_number_as_line_sets_it(gpu):
     assert image[0, 0].tolist() == [255, 0, 3, 255]
 
 
+@pytest.mark.parametrize("program", [
+    # qualifier macros in a parameter list, a return type, a constant: refused for a while, found from outside
+    "#define INOUT inout\nvoid bump(INOUT float x) { x += 0.5; }\n"
+    "void main() { float v = 0.0; bump(v); gl_FragColor = vec4(v, 0.0, 0.0, 1.0); }",
+    "#define FN_ARGS(T) (in T a, in T b)\nfloat add FN_ARGS(float) { return a + b; }\n"
+    "void main() { gl_FragColor = vec4(add(0.25, 0.25), 0.0, 0.0, 1.0); }",
+    "#define CONST const\nCONST float J = 0.5;\nvoid main() { gl_FragColor = vec4(J, 0.0, 0.0, 1.0); }",
+    "#define PREC highp\nconst PREC float K = 0.5;\nPREC float half_(float x) { return x * K; }\n"
+    "void main() { gl_FragColor = vec4(half_(1.0), 0.0, 0.0, 1.0); }",
+    # a pure function in a compound assignment's index: evaluated twice, harmlessly
+    "int next(int i) { return i + 1; }\n"
+    "void main() { float a[2]; a[0] = 0.0; a[1] = 0.0; a[next(0)] += 0.5; gl_FragColor = vec4(a[1], a[0], 0, 1); }",
+    # && in a macro's body, and a macro chain defined in the other order: their f() ran
+    "float n = 0.0;\nbool f() { n += 1.0; return true; }\n#define TRY(x) (x > 0.0 && f())\n#define G F()\n#define F f\n"
+    "void main() { bool r = TRY(-1.0) || (false && G); gl_FragColor = vec4(0.5 + n, float(r), 0.0, 1.0); }",
+])
+def test_programs_the_dialect_leaves_to_the_compiler_render_as_gl_would(gpu, program):
+    from relief_wgpu.program import run_program
+
+    for compiler in ("naga", "glslang"):
+        image = run_program(None, program + "\n", compiler=compiler, gpu=gpu, camera=Camera(width=4, height=4)).color
+        assert image[0, 0].tolist() == [128, 0, 0, 255], compiler
+
+
 SHORT_CIRCUIT = """float calls = 0.0;
 bool count() { calls += 1.0; return true; }
 #define BUMP (j++ > 0)
