@@ -46,6 +46,7 @@ _KIND_WORDS: dict[tuple[str, ...], str] = {
 # Unreal's (and Fab's) suffixes of a texture named T_NAME_SUFFIX: single letters, read as map
 # words only in names with that prefix ("wall_n" elsewhere names no map); its _N is DirectX's.
 _UNREAL_WORDS = {"bc": "albedo", "d": "albedo", "n": "normal", "h": "height", "r": "roughness", "m": "metallic"}
+_UNREAL_SUFFIXES = {word.upper() for word in _UNREAL_WORDS}
 _CONVENTION_WORDS: dict[tuple[str, ...], str] = {
     **{(w,): "gl" for w in ("gl", "ogl", "opengl")}, **{(w,): "dx" for w in ("dx", "directx")},
     # as camelCase splits Substance's "Normal_OpenGL" and "Normal_DirectX"
@@ -124,6 +125,8 @@ def classify(path: Path, base: tuple[str, ...] = (), qualifiers: bool = True) ->
         if not words or _KIND_WORDS.get((words[-1],)) != "normal":
             return None  # "_gl" after anything but a normal map's word
         convention = convention[0]
+    if words[-2:] == ["normal", "bump"]:   # Megascans' NormalBump: a normal map with the bump in it, not read
+        return None
     last = _kind_at_end(words)
     if last is None and _unreal_kind(path, words):
         last = _unreal_kind(path, words), 1
@@ -160,8 +163,12 @@ def _map_words_start(path: Path) -> int:
 
 
 def _unreal_kind(path: Path, words: list[str]) -> str | None:
-    """The map an Unreal-style name's suffix names (T_Wall_N: T_, a name, the suffix), else None."""
-    if path.stem.startswith(("T_", "t_")) and words and words[-1] in _UNREAL_WORDS and len(_tokens(path.stem)) > 2:
+    """The map an Unreal-style name's suffix names (T_Wall_N: T_, a name, the suffix in capitals,
+    as Unreal's style guide writes them: t_shirt_m and T_rex_preview_d are no maps), else None."""
+    parts = path.stem.split("_")
+    while len(parts) > 3 and _NOISE.match(parts[-1].lower()):   # T_Wall_N_4K
+        parts.pop()
+    if len(parts) >= 3 and parts[0] == "T" and parts[-1] in _UNREAL_SUFFIXES and words and words[-1] in _UNREAL_WORDS:
         return _UNREAL_WORDS[words[-1]]
     return None
 

@@ -140,7 +140,12 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("T_Brick_Old_D.png", ("albedo", None)),
     ("wall_n.png", None),
     ("T_N.png", None),
+    ("t_shirt_m.png", None),                 # in capitals after T_, as Unreal's style guide writes them
+    ("T_rex_preview_d.png", None),
+    ("T_Wall_N_4K.png", ("normal", "dx")),
     ("rock_Bump.png", ("height", None)),     # Quixel's bump map is a height map
+    ("rock_4K_NormalBump.jpg", None),        # ... and its NormalBump a normal map with the bump in it: not
+    ("rock_4K_NormalBump_LOD0.jpg", None),   # the height (it was, for a day: its RGB the relief)
 ])
 def test_file_names_decide_the_map(name, expected):
     assert classify(Path(name)) == expected
