@@ -434,7 +434,8 @@ def item_digest(item: Item) -> str:
 def _check_template(template: object, source: str) -> None:
     """ParameterError unless ``template`` names its fields plainly: {scene}, {technique}, {view},
     with a format ({view:03d}); an attribute ({scene.upper}) gave a name with a memory address in
-    it, another in every process, so --resume, --assemble and shards never found the files."""
+    it, another in every process, so --resume, --assemble and shards never found the files, and
+    {view:c} a character code (a NUL, a newline, a '/')."""
     import string
 
     if not isinstance(template, str):
@@ -445,7 +446,7 @@ def _check_template(template: object, source: str) -> None:
     except ValueError as exc:
         raise _fail(source, "output.name", f"bad template {template!r}: {exc}") from None
     for name, spec, conversion in fields:
-        if name not in ("scene", "technique", "view") or conversion or "{" in spec:
+        if name not in ("scene", "technique", "view") or conversion or "{" in spec or spec.endswith("c"):
             shown = "{" + name + (f"!{conversion}" if conversion else "") + (f":{spec}" if spec else "") + "}"
             raise _fail(source, "output.name", f"bad template {template!r}: {shown} is not a field: write {{scene}}, "
                         "{technique} or {view}, with a format if you like ({view:03d})")
@@ -545,9 +546,9 @@ def turntables(job: Job, report: Report) -> None:
         # as --resume judges them: a frame of another size (an edited job) or cut short is not one
         unusable = [item.path.name for item in items if item_state(item, job.aux) != "done"]
         if unusable:
-            problem = (f"{len(unusable)} frame(s) missing, cut short, or made for other settings or input files "
-                       f"({', '.join(unusable[:3])}{', ...' if len(unusable) > 3 else ''}): render them first "
-                       "(--resume renders just those)")
+            named = ", ".join(unusable[:3]) + (", ..." if len(unusable) > 3 else "")
+            problem = (f"{len(unusable)} frame(s) missing, cut short, made for other settings or input files, or "
+                       f"beside an npz another run left ({named}): render them first (--resume renders just those)")
             report.failures += [(str(path), problem) for path in paths]
             continue
         try:

@@ -257,9 +257,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     scene = scene_from_args(args)
     _check_options_used(args)
     output = args.output
-    images.check_png_output(output)
-    if Path(output).parent.is_dir():   # what a render killed mid-write (kill -9) left there
-        images.remove_stale_temporaries(Path(output).parent)
+    images.check_png_output(output)   # and what a render killed mid-write (kill -9) left beside it
     npz = output[:-4] + ".npz"
     if aux:
         images.check_writable(npz)
@@ -590,6 +588,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     """Render a job file (or one shard of it, or on Ray); exit 1 when any item failed."""
+    from . import images
     from .batch import Report, failure_lines, load_job, parse_shard, prepare_output, run_job, shard, turntables
     from .renderer import Renderer
 
@@ -608,6 +607,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         if not (job.gif or job.mp4):
             raise ParameterError("--assemble writes turntables: the job file asks for none; add --gif or --mp4")
         report = Report()
+        if job.out_dir.is_dir():   # a killed --assemble's turntable, half written
+            images.remove_stale_temporaries(job.out_dir)
         turntables(job, report)
         print(f"assembled the turntables of {args.job} from {job.out_dir}: {len(report.failures)} failed")
     else:
@@ -939,7 +940,8 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise Terminated
 
 
-_NUMBERS = re.compile(r"-[\d.][^,]*(,[^,]+)+")   # "-1.2,0.25,-0.4": a vector whose first number is negative
+# "-1.2,0.25,-0.4" (and "-nan,1,1", for _vector's own message): a vector whose first number is negative
+_NUMBERS = re.compile(r"-(?:[\d.]|nan|inf)[^,]*(,[^,]+)+", re.IGNORECASE)
 
 
 def _negative_vectors(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:

@@ -398,10 +398,13 @@ def file_stamp(path: PathLike | None) -> tuple[int, int, int, int] | None:
 
 def check_png_output(path: PathLike, option: str = "-o/--output") -> None:
     """ParameterError unless ``path`` names a .png file (the only format the writers make), then
-    :func:`check_writable`."""
+    :func:`check_writable`; and the temporary files killed writes left in its folder go (a command
+    killed outright, kill -9, leaves its atomic_write's)."""
     if not str(path).lower().endswith(".png"):
         raise ParameterError(f"{option} must be a .png file (got {str(path)!r})")
     check_writable(path)
+    if Path(path).parent.is_dir():
+        remove_stale_temporaries(Path(path).parent)
 
 
 def check_writable(path: PathLike) -> None:

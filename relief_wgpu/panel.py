@@ -21,6 +21,7 @@ import numpy as np
 
 from .mesh import MESH_NAMES
 from .patterns import pattern_names
+from .renderer import in_order
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 WIDTH = 260
@@ -122,7 +123,7 @@ class Panel:
                 changed, new = imgui.slider_float(label, float(value), float(p.low), float(p.high))
             self._remember(name)
             if changed:
-                v.apply(**{name: new})
+                v.apply(**in_order(v.scene, name, new))
         meshes = [m for m in MESH_NAMES if m != "grid"]
         if v.scene.mesh in meshes:
             changed, index = imgui.combo("mesh", meshes.index(v.scene.mesh), meshes)

@@ -227,6 +227,18 @@ class Scene:
         return self
 
 
+def in_order(scene: Scene, name: str, value: float) -> dict[str, float]:
+    """The change of parameter ``name`` to ``value``, with the linear search's other bound moved
+    along where it would pass it (min_steps at most steps), as the web page's sliders do: the
+    scene would refuse the pair."""
+    changes = {name: value}
+    if name == "steps" and "min_steps" in get_technique(scene.technique).parameters:
+        changes["min_steps"] = min(int(scene.value("min_steps")), int(value))
+    elif name == "min_steps" and scene.value("steps") < value:
+        changes["steps"] = value
+    return changes
+
+
 @dataclass
 class RenderResult:
     """A rendered frame: sRGB colour and, when asked for, the aux buffers of DESIGN §3."""

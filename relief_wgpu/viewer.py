@@ -29,7 +29,7 @@ from .gpu import COLOR_FORMAT
 from .material import SHADOW_MODES
 from .mesh import MESH_NAMES
 from .patterns import pattern_names
-from .renderer import REFERENCE_TECHNIQUE, Renderer, Scene
+from .renderer import REFERENCE_TECHNIQUE, Renderer, Scene, in_order
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 KEYS = {
@@ -445,8 +445,7 @@ class Viewer:
                      + (f" (its budget is --{budget}: the panel sets it)" if budget else ""))
         elif key in ("]", "["):
             steps = int(s.value("steps"))
-            steps = min(steps * 2, 1024) if key == "]" else max(steps // 2, 1)
-            self._set(steps=steps, min_steps=min(int(s.value("min_steps")), steps))
+            self._set(**in_order(s, "steps", min(steps * 2, 1024) if key == "]" else max(steps // 2, 1)))
             self.say(f"steps: {self.scene.value('min_steps')}..{self.scene.value('steps')}")
         elif key == "s" and not any(t.uses("shadows") for t in shown):
             self.say(f"shadows: {drawn} draw{s_} no self-shadows")

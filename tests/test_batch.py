@@ -363,6 +363,8 @@ BAD_JOBS = [
         # a name with a memory address in it, another in every process: --resume never found the files
         (BASE.replace("size = 16", 'size = 16\nname = "{scene.upper}-{view}"'),
          r"\[output\.name\] bad template .*: \{scene\.upper\} is not a field: write \{scene\}, \{technique\} or"),
+        # a character code: a NUL crashed the run, a newline or '/' made other names
+        (BASE.replace("size = 16", 'size = 16\nname = "{scene}-{view:c}"'), r"\{view:c\} is not a field"),
         (BASE.replace("size = 16", 'size = 16\nname = "../{scene}-{technique}-{view}"'),
          r"\[output\.name\] puts '\.\./s-texture-0\.png' outside the output folder"),
         (BASE.replace("size = 16", 'size = 16\nname = "{technique}-{view}"\ngif = true')

@@ -168,3 +168,19 @@ def test_one_bound_of_the_linear_search_given_moves_the_others_default(renderer)
         alone = renderer.render(Scene(technique="relief", camera=camera, **given)).color
         assert np.array_equal(alone, renderer.render(Scene(technique="relief", camera=camera, **both)).color), given
     assert Scene(technique="relief", steps=40).value("min_steps") == 8   # room enough: the default stands
+
+
+def test_moving_one_bound_of_the_linear_search_moves_the_other_along():
+    """The viewer's panel refused a steps slider dragged below min_steps; its keys and the web page
+    moved min_steps along (found from outside)."""
+    from relief_wgpu.renderer import in_order
+
+    both = Scene(technique="relief", steps=32, min_steps=8)
+    assert in_order(both, "steps", 4) == {"steps": 4, "min_steps": 4}
+    assert in_order(both, "min_steps", 40) == {"min_steps": 40, "steps": 40}
+    assert in_order(both, "steps", 16) == {"steps": 16, "min_steps": 8}
+    assert in_order(Scene(technique="cone"), "iters", 8) == {"iters": 8}
+    from dataclasses import replace
+
+    for name, value in (("steps", 4), ("min_steps", 40)):
+        replace(both, **in_order(both, name, value)).validated()
