@@ -2,8 +2,8 @@
 
 GLSL's ``&&`` and ``||`` evaluate their right operand only when the left one does not decide
 (GLSL 4.60 §5.9, as in C). naga evaluates both: a right operand with a side effect (``j++``, an
-assignment, a call of one of the program's own functions, which may write a global or an out
-parameter) took effect when it must not, and the image was silently wrong. Such an operand is
+assignment, a call of a function of the program's that writes a global, an output or an out
+parameter, or discards) took effect when it must not, and the image was silently wrong. Such an operand is
 rewritten as a conditional, which naga evaluates lazily: ``a && b`` as ``((a) ? (b) : false)``,
 ``a || b`` as ``((a) ? true : (b))``; operands without side effects are left as they are.
 
@@ -59,13 +59,6 @@ def side_effect_names(functions: dict[str, list[Token]], globals_: set[str], tok
     return effects
 
 
-def evaluation_order(tokens: list[Token], effects: set[str]) -> list[Token]:
-    """``tokens`` (a function) with every ``&&`` and ``||`` whose right operand may have a side
-    effect made a conditional; ShaderError for a compound assignment whose target's index has
-    one. ``effects``: side_effect_names()."""
-    return _level(tokens, effects)
-
-
 def _is(unit: Unit, *texts: str) -> bool:
     return isinstance(unit, Token) and unit.kind == "op" and unit.text in texts
 
@@ -79,8 +72,11 @@ def _has_effect(tokens: list[Token], effects: set[str]) -> bool:
                for t in tokens)
 
 
-def _level(tokens: list[Token], effects: set[str]) -> list[Token]:
-    """One nesting level: its expressions (between boundaries) rewritten, and each group in them."""
+def evaluation_order(tokens: list[Token], effects: set[str]) -> list[Token]:
+    """``tokens`` (a function, a macro's body) with every ``&&`` and ``||`` whose right operand may
+    have a side effect made a conditional; ShaderError for a compound assignment whose target's
+    index has one. ``effects``: side_effect_names(). Each nesting level's expressions (between
+    boundaries) are rewritten, and each group in them."""
     out: list[Token] = []
     run: list[Unit] = []
     i = 0
@@ -88,7 +84,7 @@ def _level(tokens: list[Token], effects: set[str]) -> list[Token]:
         t = tokens[i]
         if t.kind == "op" and t.text in "([{":
             close = matching(tokens, i)
-            group = [t, *_level(tokens[i + 1:close], effects), tokens[close]]
+            group = [t, *evaluation_order(tokens[i + 1:close], effects), tokens[close]]
             if t.text == "{":   # a block or an initialiser list: statements or expressions of their own
                 out += _expression(run, effects) + group
                 run = []
