@@ -280,11 +280,9 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
                                       height=height, near=float(table.get("near", Camera.near)),
                                       far=float(table.get("far", Camera.far))))
             except ReliefError as exc:
-                given = len(views.get("eyes", []))
-                where = f"views.eyes[{view}]" if view < given else f"views.orbit, view {view - given}"
                 if str(exc).startswith("target "):   # the one target of every view
                     raise _fail(source, "views.target", str(exc)) from None
-                raise _fail(source, f"scene[{index}] at {where}", in_job_terms(str(exc))) from None
+                raise _fail(source, f"scene[{index}] at {_view_key(views, view)}", in_job_terms(str(exc))) from None
         for technique in techniques:
             try:   # once: what validated() checks does not depend on the camera, checked on its own above
                 validated = Scene(technique=technique, camera=cameras[0], **fields).validated()
@@ -296,9 +294,7 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
                 scene = replace(validated, camera=camera)
                 problem = depth_range_problem(scene)
                 if problem and not scene.shows_skybox:   # as render refuses an empty image: before any renders
-                    given = len(views.get("eyes", []))
-                    where = f"views.eyes[{view}]" if view < given else f"views.orbit, view {view - given}"
-                    raise _fail(source, f"scene[{index}] at {where}", in_job_terms(problem))
+                    raise _fail(source, f"scene[{index}] at {_view_key(views, view)}", in_job_terms(problem))
                 try:
                     stem = template.format(scene=name, technique=technique, view=view)
                 except (KeyError, ValueError, IndexError, AttributeError) as exc:
@@ -429,6 +425,12 @@ def item_digest(item: Item) -> str:
     parts = (__version__, repr(scene), environment_key(scene.envmap),
              [(str(path), images.file_stamp(path)) for path in files if path is not None])
     return hashlib.sha256(repr(parts).encode()).hexdigest()
+
+
+def _view_key(views: dict, view: int) -> str:
+    """Where in the job file view number ``view`` comes from: [views] eyes first, then the orbit's."""
+    given = len(views.get("eyes", []))
+    return f"views.eyes[{view}]" if view < given else f"views.orbit, view {view - given}"
 
 
 def _check_template(template: object, source: str) -> None:
