@@ -238,7 +238,8 @@ def resolve_conditionals(tokens: list[Token]) -> list[Token]:
                     macros[definition.group(1)] = "1"   # function-like: defined, not evaluable
             elif word == "undef":
                 macros.pop(rest.strip(), None)
-            out.append(token.becomes(re.sub(r"\b__VERSION__\b", str(version), token.text)))
+            text = re.sub(r"\b__VERSION__\b", str(version), token.text)
+            out.append(token.becomes(re.sub(r"\b__FILE__\b", macros["__FILE__"], text) if word == "define" else text))
     if stack:
         raise ShaderError(f"{stack[-1][3].where()}: this #{_DIRECTIVE.match(stack[-1][3].text).group(1)} is never "
                           "closed by #endif")

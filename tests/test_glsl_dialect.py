@@ -349,9 +349,11 @@ def test_file_is_the_source_string_number_as_line_sets_it(gpu):
     from relief_wgpu.program import run_program
 
     program = ("#if __FILE__ == 0\n#define FIRST 1.0\n#endif\nfloat before() { return float(__FILE__); }\n"
-               "#line 20 3\nvoid main() { gl_FragColor = vec4(FIRST, before(), float(__FILE__) / 255.0, 1.0); }\n")
+               "#line 20 3\n#define WHERE(x) (x + __FILE__)\n"
+               "void main() {\n"
+               "    gl_FragColor = vec4(FIRST, before(), float(__FILE__) / 255.0, float(WHERE(1)) / 255.0);\n}\n")
     image = run_program(None, program, gpu=gpu, camera=Camera(width=4, height=4)).color
-    assert image[0, 0].tolist() == [255, 0, 3, 255]
+    assert image[0, 0].tolist() == [255, 0, 3, 4]
 
 
 @pytest.mark.parametrize("program", [
