@@ -248,6 +248,22 @@ def _refuse_unused(option: str, names: list[str], where: str = "", **context: ob
                              f"out, or add a technique that uses it ({users or 'displacement, on the plane'})")
 
 
+COARSE_MESH = 4096   # vertices: fewer, and per-vertex displacement shows little of a height map
+
+
+def _note_coarse_mesh(scene: object) -> None:
+    """A note where per-vertex displacement would move a coarse OBJ's few vertices: a two-triangle
+    quad renders flat, and nothing said why (the plane's grid is subdivided, an OBJ is not)."""
+    from .mesh import is_obj, make_mesh
+    from .techniques import get_technique
+
+    if get_technique(scene.technique).per_vertex and is_obj(scene.mesh):
+        count = len(make_mesh(scene.mesh).positions)
+        if count < COARSE_MESH:
+            print(f"note: {scene.technique} moves the mesh's own vertices, and {scene.mesh} has {count}: it shows "
+                  "little of the relief; give a finer mesh, or --mesh plane (its grid is subdivided)", file=sys.stderr)
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     """Render one image (and aux buffers) to files."""
     from . import images
@@ -256,6 +272,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     aux = check_aux(tuple(a for a in (args.aux or "").split(",") if a))
     scene = scene_from_args(args)
     _check_options_used(args)
+    _note_coarse_mesh(scene)
     output = args.output
     images.check_png_output(output)   # and what a render killed mid-write (kill -9) left beside it
     npz = output[:-4] + ".npz"

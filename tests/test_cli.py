@@ -195,6 +195,17 @@ def test_a_vector_that_starts_negative_is_a_value_not_an_option(tmp_path, capsys
     assert main(["render", "--eye", "-1.2,0.25,-0.4", "-o", str(tmp_path / "x.png"), "--size", "16"]) == 0
 
 
+def test_displacement_of_a_coarse_obj_says_it_shows_little_of_the_relief(tmp_path, capsys):
+    """A two-triangle OBJ displaced per vertex is a flat quad, and nothing said why (found from outside)."""
+    quad = tmp_path / "quad.obj"
+    quad.write_text("v -0.5 0 0.5\nv 0.5 0 0.5\nv 0.5 0 -0.5\nv -0.5 0 -0.5\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                    "f 1/1 2/2 3/3 4/4\n")
+    for technique, noted in (("displacement", True), ("relief", False)):
+        out = str(tmp_path / "q.png")
+        assert main(["render", "-t", technique, "--mesh", str(quad), "-o", out, "--size", "16"]) == 0
+        assert ("has 4: it shows little of the relief" in capsys.readouterr().err) == noted, technique
+
+
 def test_a_technique_list_takes_spaces_after_its_commas():
     from relief_wgpu.cli import technique_list
 
