@@ -32,6 +32,7 @@ import pickle
 import re
 import sys
 import tempfile
+import time
 import warnings
 import weakref
 from pathlib import Path
@@ -213,6 +214,10 @@ def _write(path: Path, data: bytes) -> None:
     tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+        for left in path.parent.glob(f".{path.name}.*.tmp"):   # a killed process's: a write takes milliseconds
+            with contextlib.suppress(OSError):
+                if time.time() - left.stat().st_mtime > 3600:
+                    left.unlink()
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
         with os.fdopen(fd, "wb") as f:
             f.write(data)

@@ -472,6 +472,7 @@ def test_a_kept_parse_warns_as_the_parse_did_and_numbers_anonymous_structs_anew(
 
 def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(tmp_path, monkeypatch):
     import atexit
+    import os
 
     import cffi
     from cffi import cparser
@@ -504,12 +505,15 @@ def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(
     assert _types(plain) == described and _layout(plain) == _layout(first)
     atexit.unregister(plain._parser._relief_types.save)
 
+    left = kept.parent / f".{kept.name}.k2j4h5g6.tmp"   # a killed process's write, an hour old: swept
+    left.write_bytes(b"half")
+    os.utime(left, (0, 0))
     kept.write_bytes(kept.read_bytes()[:1000])   # cut short, as by a killed process
     third = cffi.FFI()
     third.cdef(header)
     assert _layout(third) == _layout(first) and _types(third) == described
     atexit.unregister(third._parser._relief_types.save)
-    assert kept.stat().st_size > 100_000   # parsed again and replaced
+    assert kept.stat().st_size > 100_000 and not left.exists()   # parsed again and replaced
 
     kept.chmod(0o666)   # others could have written it: not loaded (a pickle runs code), parsed again
     parses = []
