@@ -448,7 +448,8 @@ def _check_template(template: object, source: str) -> None:
     except ValueError as exc:
         raise _fail(source, "output.name", f"bad template {template!r}: {exc}") from None
     for name, spec, conversion in fields:
-        if name not in ("scene", "technique", "view") or conversion or "{" in spec or spec.endswith("c"):
+        if name not in ("scene", "technique", "view") or conversion not in (None, "s") or "{" in spec or (
+                spec.endswith("c")):
             shown = "{" + name + (f"!{conversion}" if conversion else "") + (f":{spec}" if spec else "") + "}"
             raise _fail(source, "output.name", f"bad template {template!r}: {shown} is not a field: write {{scene}}, "
                         "{technique} or {view}, with a format if you like ({view:03d})")

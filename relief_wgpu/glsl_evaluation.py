@@ -15,6 +15,7 @@ what to write instead. glslang does both as GLSL says; the rewrite changes nothi
 
 from __future__ import annotations
 
+import itertools
 import re
 
 from .errors import ShaderError
@@ -32,31 +33,52 @@ Unit = Token | list[Token]   # a token, or a whole bracketed group
 
 def side_effect_names(functions: dict[str, list[Token]], globals_: set[str], tokens: list[Token]) -> set[str]:
     """The names a call or use of which may have a side effect: those of ``functions`` (name ->
-    its definitions' tokens) with an out or inout parameter, or whose body may write one of
-    ``globals_`` (one of its names and an assignment, ++ or --), or discards, or calls such a
-    function; and the macros of ``tokens`` whose bodies may. A built-in function has none."""
+    its definitions' tokens) with an out or inout parameter, or that discard, or assign to one of
+    ``globals_`` not shadowed by a local of theirs, or call such a function or macro; and the
+    macros of ``tokens`` whose bodies may. A built-in function has none."""
+    defines = [(t, m) for t in tokens if t.kind == "pp" and (m := _DEFINE.match(t.text))]
+    bodies = {m.group(1): tokenize([(t.file, t.line, m.group(3))]) for t, m in defines}
     effects: set[str] = set()
     changed = True
-    while changed:   # a function that calls one with a side effect has one
+    while changed:   # to a fixed point: functions and macros may name each other, in any order
         changed = False
         for name, body in functions.items():
-            if name in effects:
-                continue
             words = {t.text for t in body if t.kind == "id"}
-            writes = any(t.kind == "op" and t.text in ("++", "--", *_ASSIGNMENTS) for t in body)
-            if words & {"out", "inout", "discard"} or (writes and words & globals_) or words & effects:
+            if name not in effects and (words & {"out", "inout", "discard"} or words & effects or
+                                        _written(body) & (globals_ - _locals(body))):
                 effects.add(name)
                 changed = True
-    defines = [(t, _DEFINE.match(t.text)) for t in tokens if t.kind == "pp" and _DEFINE.match(t.text)]
-    changed = True
-    while changed:   # a macro naming one (defined later in the file, too) has one
-        changed = False
-        for token, match in defines:
-            if match.group(1) not in effects and _has_effect(tokenize([(token.file, token.line, match.group(3))]),
-                                                           effects):
-                effects.add(match.group(1))
+        for name, body in bodies.items():
+            if name not in effects and _has_effect(body, effects):
+                effects.add(name)
                 changed = True
     return effects
+
+
+def _locals(body: list[Token]) -> set[str]:
+    """The names a function declares (its parameters and locals): an identifier right after a
+    type's (or a qualifier's) word, `float t`."""
+    return {b.text for a, b in itertools.pairwise(body) if a.kind == "id" and b.kind == "id"}
+
+
+def _written(body: list[Token]) -> set[str]:
+    """The names a function assigns to or steps (``g = ...``, ``a[i].x += ...``, ``g++``): each
+    lvalue's first identifier."""
+    written = set()
+    for k, t in enumerate(body):
+        if t.kind != "op" or t.text not in ("++", "--", *_ASSIGNMENTS):
+            continue
+        if t.text in ("++", "--") and k + 1 < len(body) and body[k + 1].kind == "id":
+            written.add(body[k + 1].text)   # ++g
+            continue
+        j, depth = k - 1, 0   # back over the lvalue: g, g[i], g.x, g[i].y
+        while j >= 0 and (depth or body[j].text not in (";", "{", "}", "(", ",", "?", ":", "=")):
+            depth += (body[j].text in ")]") - (body[j].text in "([")
+            j -= 1
+        root = next((u for u in body[j + 1:k] if u.kind == "id"), None)
+        if root is not None:
+            written.add(root.text)
+    return written
 
 
 def _is(unit: Unit, *texts: str) -> bool:

@@ -810,10 +810,10 @@ def _shadertoy_inputs(tokens: list[Token]) -> list[Token]:
 
 
 # What a macro's body may write that the dialect must see itself: an interface declaration's
-# qualifiers, samplers, layouts, a struct, a function, a whole declaration.
+# qualifiers, samplers, layouts, main (and a function: a body with `) {`). A struct or plain
+# globals it writes are the compiler's to expand.
 _INTERFACE = {"uniform", "in", "out", "attribute", "varying", "buffer", "shared"}
-_DECLARING = {*_INTERFACE, *INTERPOLATION, "centroid", "patch", "sample", "layout", *SAMPLERS, "struct", "main",
-              "{", ";"}
+_DECLARING = {*_INTERFACE, *INTERPOLATION, "centroid", "patch", "sample", "layout", *SAMPLERS, "main"}
 
 
 def _refuse_declaring_macros(tokens: list[Token]) -> None:
@@ -836,11 +836,14 @@ def _refuse_declaring_macros(tokens: list[Token]) -> None:
             if match and match.group(1) == "undef":
                 macros.pop(match.group(2), None)
             elif match and match.group(2) not in QUALIFIERS | RESERVED_NAMES:
-                depth, words = 0, set()
-                for t in tokenize([(token.file, token.line, match.group(4))]):
+                depth, words, body = 0, set(), tokenize([(token.file, token.line, match.group(4))])
+                for t in body:
                     depth += (t.text in "([") - (t.text in ")]") if t.kind == "op" else 0
                     if depth == 0:
                         words.add(t.text)
+                words.discard("{")   # a struct's braces are the compiler's; a function's (`) {`) are not
+                if any(a.text == ")" and b.text == "{" for a, b in itertools.pairwise(body)):
+                    words.add("{")   # the dialect must find every function's name
                 macros[match.group(2)] = (token, words)
             continue
         top = braces == 0 and parens == 0
@@ -859,9 +862,9 @@ def _refuse_declaring_macros(tokens: list[Token]) -> None:
         if token.kind != "id" or token.text not in macros or in_precision:
             continue
         define, body = macros[token.text]
-        if body & _DECLARING:
-            what = ("a struct" if "struct" in body else "a function" if body & {"{", "main"} else
-                    "a uniform" if "uniform" in body else "a declaration")
+        if body & (_DECLARING | {"{"}):
+            what = ("a function" if body & {"{", "main"} else "a uniform" if "uniform" in body else
+                    "a declaration")
             _refuse_macro(token, what, define)
         if body and body <= QUALIFIERS:
             pending.append(token)

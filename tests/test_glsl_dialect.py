@@ -368,6 +368,14 @@ def test_file_is_the_source_string_number_as_line_sets_it(gpu):
     # a pure function in a compound assignment's index: evaluated twice, harmlessly
     "int next(int i) { return i + 1; }\n"
     "void main() { float a[2]; a[0] = 0.0; a[1] = 0.0; a[next(0)] += 0.5; gl_FragColor = vec4(a[1], a[0], 0, 1); }",
+    # a local named as a global is no write to it; a struct or plain globals a macro writes are the compiler's
+    "float t = 0.25;\nint idx(float x) { float t = x; t *= 2.0; return int(t); }\n"
+    "#define RAY struct Ray { float o; };\nRAY\n#define GLOBALS float acc; float cnt;\nGLOBALS\n"
+    "void main() { float a[2]; a[0] = 0.0; a[1] = 0.0; a[idx(0.5)] += 0.5; Ray r = Ray(a[1]);\n"
+    "  gl_FragColor = vec4(r.o, 0.0, 0.0, 1.0); }",
+    # a function whose only write is through a macro: its && ran it
+    "float G = 0.0;\n#define BUMP(v) G += v\nbool g() { BUMP(1.0); return true; }\n"
+    "void main() { bool f = false; bool r = f && g(); gl_FragColor = vec4(0.5 + G, float(r), 0.0, 1.0); }",
     # && in a macro's body, and a macro chain defined in the other order: their f() ran
     "float n = 0.0;\nbool f() { n += 1.0; return true; }\n#define TRY(x) (x > 0.0 && f())\n#define G F()\n#define F f\n"
     "void main() { bool r = TRY(-1.0) || (false && G); gl_FragColor = vec4(0.5 + n, float(r), 0.0, 1.0); }",
