@@ -351,6 +351,8 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
             normal_convention = convention or named_convention
             if convention and named_convention and convention != named_convention:
                 notes.append(f"(--normal-convention {convention} overrides the name's {named_convention})")
+    if "height" in chosen and name_words(chosen["height"].stem)[-1:] == ["bump"]:
+        _check_bump_is_grey(folder, chosen["height"])
     channels = _packed_maps(folder, packed, chosen, notes)
     if unnamed:
         notes.append(f"ignored: {', '.join(p.name for p in unnamed)} (no map kind in the name)")
@@ -365,6 +367,19 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
                      + ("; --height-invert adds nothing to that)" if invert else ")"))
     return _checked(MaterialSet(folder, invert=invert or depth_named, normal_convention=normal_convention,
                                 channels=channels, notes=tuple(notes), **chosen))
+
+
+def _check_bump_is_grey(folder: Path, path: Path) -> None:
+    """ImageError where a map named *_bump holds colours: Megascans' bump map is a grey height, but
+    Unity's _BumpMap and many packs' *_bump are normal maps, whose red channel would be the relief."""
+    data = images.read_image(path, "bump map")
+    if data.ndim == 3 and data.shape[2] >= 3:
+        rgb = data[..., :3].astype(np.float64)
+        if np.abs(rgb - rgb.mean(axis=2, keepdims=True)).max() > 0.02 * float(np.iinfo(data.dtype).max
+                                                                              if data.dtype.kind == "u" else 1.0):
+            raise ImageError(f"material '{folder}': '{path.name}' is named a bump map (a height) but holds colours, as "
+                             "a normal map does: rename it *_normal_gl or *_normal_dx, or name its role in a material "
+                             ".toml (docs/materials.md)")
 
 
 def _set_name(path: Path) -> tuple[str, ...]:

@@ -186,6 +186,13 @@ def test_a_bump_map_is_the_height_where_the_set_has_no_displacement_map(tmp_path
     assert found.height.name == "rock_Displacement.png" and "ignored: rock_Bump.png (a bump map" in found.describe()
 
 
+def test_a_bump_map_in_colours_is_a_normal_map_and_stops(tmp_path):
+    """Unity's _BumpMap and many packs' *_bump are normal maps: the red channel became the relief."""
+    folder = write_set(tmp_path / "nb", {"albedo": "rock_albedo.png", "normal": "rock_bump.png"})
+    with pytest.raises(ImageError, match=r"'rock_bump\.png' is named a bump map \(a height\) but holds colours"):
+        find_material(folder)
+
+
 def test_both_conventions_present_takes_the_one_asked_for(tmp_path):
     folder = write_set(tmp_path / "set", {"height": "a_disp.png", "normal": "a_nor_gl.png"})
     write_set(folder, {"normal": "a_nor_dx.png"}, convention="dx")
