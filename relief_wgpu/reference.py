@@ -4,14 +4,18 @@ The surface is P(u, v) = (u − 0.5, −s·(1 − H(u, v)), v − 0.5) with H bi
 ((i + 0.5)/W, (j + 0.5)/H), clamp-to-edge). A camera ray enters the relief where it crosses the
 polygon (y = 0) inside the tile; from there it is marched in steps of at most ``step_texels``
 texels of uv travel until it first falls below the surface, and the bracketing interval is then
-bisected to float64 precision. Along one step the ray sees at most a quadratic of the bilinear
-patch it is in, so an eighth-texel step can only miss a feature narrower than that
-where the ray grazes it; :func:`trace` with a smaller step converges to the same answer, which
-the tests check. A ray that leaves the tile before hitting misses, as on the GPU.
+bisected to float64 precision. A step is cut where the ray crosses a patch border (one texel at
+most: a border per axis), and along each piece the ray's height above the bilinear patch is a
+quadratic, known exactly from three samples: the first piece whose quadratic reaches the surface
+holds the first hit, so no crossing is missed however thin (an earlier version sampled the step
+ends only, and a ray dipping below a crest between two samples, 0.015-0.09 texel long, was
+counted a miss or a later hit: error charged to exact tracers). A ray that leaves the tile before
+hitting misses, as on the GPU.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,10 +49,34 @@ def bilinear(height: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return top * (1 - fy) + bottom * fy
 
 
+def _first_dip(gap, a: np.ndarray, b: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whether the ray reaches the surface along [a, b], a piece within one patch on which ``gap``
+    is a quadratic, and where a bracket from a (above) ends on or below it with one crossing
+    between: its lowest point where it is convex, else b."""
+    fa, fm, fb = gap(a, rows), gap(0.5 * (a + b), rows), gap(b, rows)
+    curve, slope = 2.0 * fa - 4.0 * fm + 2.0 * fb, -3.0 * fa + 4.0 * fm - fb   # f(s) = fa + slope s + curve s^2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = np.where(curve > 0, np.clip(-slope / (2.0 * curve), 0.0, 1.0), 1.0)
+    lowest = fa + slope * vertex + curve * vertex ** 2
+    return (lowest <= TOUCH) & (b > a), a + vertex * (b - a)
+
+
+def _border(x0: np.ndarray, x1: np.ndarray, t0: np.ndarray, t1: np.ndarray) -> np.ndarray:
+    """Where between t0 and t1 the texel coordinate going from x0 to x1 crosses an integer (a
+    patch border; one at most), else t0."""
+    k = np.maximum(np.floor(x0), np.floor(x1))
+    crosses = np.floor(x0) != np.floor(x1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(crosses, t0 + (k - x0) / (x1 - x0) * (t1 - t0), t0)
+
+
 def trace(
-    height: np.ndarray, depth_scale: float, camera: Camera, step_texels: float = 0.125, bisections: int = 40
+    height: np.ndarray, depth_scale: float, camera: Camera, step_texels: float = 0.5, bisections: int = 40
 ) -> ReferenceHits:
-    """First hit of every camera ray with the relief surface of ``height`` on the standard plane."""
+    """First hit of every camera ray with the relief surface of ``height`` on the standard plane
+    (``step_texels`` at most 1: a step crosses one patch border per axis at most)."""
+    if not 0 < step_texels <= 1:
+        raise ValueError(f"step_texels must be in (0, 1] (got {step_texels})")
     h = np.asarray(height, np.float64)
     texels = max(h.shape)
     origin, dirs = camera.rays()
@@ -86,17 +114,28 @@ def trace(
     at_top = gap(t_top, rows) <= TOUCH
     lo[at_top] = hi[at_top] = t_top[at_top]
     active = active[~at_top]
+    rows_h, cols_h = h.shape
     k = 0
     while active.size:
         k += 1
-        t = t_top[active] + k * dt[active]
+        t0, t = t_prev[active], t_top[active] + k * dt[active]
         r = rows[active]
-        below = gap(t, r) <= TOUCH
-        # A ray that leaves the tile above the surface never comes back: a miss. One that is
-        # below at the first sample outside crossed in between; bisection tells where.
+        p0, p1 = origin + t0[:, None] * d[r], origin + t[:, None] * d[r]
+        splits = np.sort(np.stack([t0, _border((p0[:, 0] + 0.5) * cols_h - 0.5, (p1[:, 0] + 0.5) * cols_h - 0.5, t0, t),
+                                   _border((p0[:, 2] + 0.5) * rows_h - 0.5, (p1[:, 2] + 0.5) * rows_h - 0.5, t0, t),
+                                   t]), axis=0)
+        below = np.zeros(active.size, bool)
+        start, end = np.full(active.size, np.nan), np.full(active.size, np.nan)
+        for a, b in itertools.pairwise(splits):   # the step's pieces, one patch each, in order
+            dips, bracket_end = _first_dip(gap, a, b, r)
+            first = dips & ~below
+            start[first], end[first] = a[first], bracket_end[first]
+            below |= dips
+        # A ray that leaves the tile above the surface never comes back: a miss. One that meets
+        # it in a step that ends outside crossed in between; bisection tells where.
         left = ~below & ~inside(t, r)
         hit = active[below]
-        lo[hit], hi[hit] = t_prev[hit], t[below]
+        lo[hit], hi[hit] = start[below], end[below]
         t_prev[active] = t
         done = below | left | (k >= n_steps[active])
         active = active[~done]

@@ -41,7 +41,7 @@ def test_bilinear_matches_texel_centres_and_clamps():
 
 
 def test_march_is_converged():
-    """A march four times finer changes (almost) nothing: the default eighth-texel march is converged."""
+    """A march four times finer changes (almost) nothing: the default march is converged."""
     cam = Camera(eye=(0.0, 0.65, 1.1), width=96, height=96)
     height = patterns.make_pattern("bricks", 128).height
     coarse = reference.trace(height, 0.08, cam)
@@ -50,3 +50,16 @@ def test_march_is_converged():
     error = np.linalg.norm(coarse.uv[both] - fine.uv[both], axis=-1) * 128
     assert np.mean(np.isnan(coarse.uv[..., 0]) != np.isnan(fine.uv[..., 0])) < 1e-3
     assert np.mean(error > 1e-3) < 2e-3   # grazing pixels on thin brick edges, 7 of 4555 here
+
+
+def test_a_thin_crossing_between_two_samples_is_found():
+    """Found from outside: the reference sampled every eighth of a texel, so a ray dipping below a
+    crest between two samples was a miss or a later hit, charged to the exact tracers as their
+    error (a 1x300 noise map: 0.158 texel mean). Each patch's quadratic is now solved: the answer
+    does not depend on the step."""
+    height = np.random.default_rng(7).random((1, 300))
+    cam = Camera(eye=(0.0, 0.12, 1.2), target=(0.0, 0.0, 0.2), width=64, height=64)
+    default = reference.trace(height, 0.08, cam)
+    fine = reference.trace(height, 0.08, cam, step_texels=0.05)
+    assert np.array_equal(default.uv, fine.uv, equal_nan=True)
+    assert (~np.isnan(default.uv[..., 0])).sum() > 300
