@@ -106,10 +106,13 @@ class Technique:
             "paper": self.paper,
             "vertex": f"glsl/{self.vertex}",
             "fragment": f"glsl/{self.fragment}",
+            **({"deferred": f"glsl/{self.deferred}"} if self.deferred else {}),   # on the grid: depth, then this
             "maps": list(self.maps),
             "parameters": {
-                p: {"default": self.default(p), "low": PARAMETERS[p].low, "high": PARAMETERS[p].high,
-                    "help": PARAMETERS[p].help}
+                # an automatic parameter's default is what decides it ("from the screen footprint"),
+                # as the Markdown table says, not the number a caller gets without a scene
+                p: {"default": PARAMETERS[p].automatic or self.default(p), "low": PARAMETERS[p].low,
+                    "high": PARAMETERS[p].high, "help": PARAMETERS[p].help}
                 for p in self.parameters
             },
         }

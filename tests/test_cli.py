@@ -23,6 +23,10 @@ def test_techniques_json_lists_the_registry(capsys):
     assert main(["techniques", "--json"]) == 0
     listed = json.loads(capsys.readouterr().out)
     assert [t["name"] for t in listed] == [t.name for t in REGISTRY]
+    # as the Markdown table says (found from outside: the JSON said 256 and normal.frag alone)
+    displacement = next(t for t in listed if t["name"] == "displacement")
+    assert displacement["parameters"]["subdiv"]["default"] == "from the screen footprint"
+    assert displacement["deferred"] == "glsl/displacement_grid.frag"
 
 
 def test_render_writes_png_and_aux(tmp_path):
