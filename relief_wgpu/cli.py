@@ -50,14 +50,15 @@ def _count(text: str) -> int:
 
 
 def _view_angle(text: str) -> float:
-    """An angle from the surface normal, degrees in [0, 90): at 90 the view is edge-on."""
+    """An angle from the surface normal, degrees in (0, 90): at 0 the view looks straight down the
+    camera's up (+y, DESIGN §3), at 90 the plane is edge-on."""
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected degrees, got {text!r}") from None
-    if not (math.isfinite(value) and 0.0 <= value < 90.0):
-        raise argparse.ArgumentTypeError(f"must be at least 0 and below 90 degrees (at 90 the plane is edge-on; "
-                                         f"got {text})")
+    if not (math.isfinite(value) and 0.0 < value < 90.0):
+        raise argparse.ArgumentTypeError(f"must be above 0 and below 90 degrees (at 0 the view looks straight down "
+                                         f"the camera's up, +y: give 0.1; at 90 the plane is edge-on; got {text})")
     return value
 
 

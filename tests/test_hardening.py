@@ -26,7 +26,9 @@ BAD_COMMAND_LINES = [
     ("a two-number eye", ["render", "--eye", "1,2"], "expected three numbers"),
     ("no search steps", ["accuracy", "--steps", "0"], "--steps: must be at least 1"),
     ("no bench steps", ["bench", "--steps", "0"], "--steps: must be at least 1"),
-    ("an edge-on bench view", ["bench", "--angle", "90"], "must be at least 0 and below 90 degrees"),
+    ("an edge-on bench view", ["bench", "--angle", "90"], "must be above 0 and below 90 degrees"),
+    # it was refused with a message about --eye, which bench does not have
+    ("a bench view straight down", ["bench", "--angle", "0"], "at 0 the view looks straight down the camera's up"),
     ("no timed frames", ["bench", "--repeats", "0"], "--repeats: must be at least 1"),
     ("a zero-pixel compare tile", ["compare", "--size", "0"], "--size: must be at least 1"),
     ("--height-invert without a height map", ["render", "--height-invert"], "--height-invert inverts a height map"),
