@@ -81,6 +81,8 @@ def name_list(text: str, option: str, check: Callable[[str], object], what: str 
     names = [name.strip() for name in text.split(",")]
     if not any(names):
         raise ParameterError(f"{option} names no {what}: give one or more, comma-separated")
+    if not all(names):   # "texture," or "a,,b": "unknown technique ''" named nothing to fix
+        raise ParameterError(f"{option} {text!r} has an empty name between its commas: drop the extra comma")
     for name in names:
         check(name)
     twice = next((name for name in names if names.count(name) > 1), None)

@@ -220,6 +220,8 @@ def test_a_technique_list_takes_spaces_after_its_commas():
 @pytest.mark.parametrize(("argv", "message"), [
     (["compare", "--techniques", "", "-o", "c.png"], "--techniques is empty"),   # was the whole registry
     (["compare", "--techniques", ",", "-o", "c.png"], "--techniques names no technique"),
+    (["accuracy", "--techniques", "relief,", "--no-timing"], "--techniques 'relief,' has an empty name between"),
+    (["bench", "--techniques", "texture,,relief"], "has an empty name between its commas"),
     (["accuracy", "--patterns", "bricks, noise,bricks"], "--patterns names 'bricks' twice"),   # rows twice; ' noise'
     (["compare", "--techniques", "texture,normal", "--shadows", "hard", "-o", "c.png"], "--shadows changes nothing"),
 ])
