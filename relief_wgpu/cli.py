@@ -594,6 +594,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     for r in rows:
         print(f"{r['technique']:<15}{r['ms']:>9.2f}{r['x_floor']:>8.1f}{r['mean_steps']:>11.1f}"
               f"{r['mean_texels']:>11.3f}{r['p95_texels']:>10.3f}{r['disagree']:>9.2%}")
+    if all(math.isnan(r["mean_texels"]) for r in rows):   # nan rows said nothing of why
+        print(f"note: no pixel centre of this {args.size}x{args.size} view at {args.angle:g} deg hits the relief in "
+              "both a technique and the reference, so there is no error to measure: give a larger --size or a "
+              "smaller --angle", file=sys.stderr)
     result = {"device": renderer.gpu.name, "size": args.size, "pattern": maps, "albedo": args.albedo,
               "angle": args.angle, "steps": args.steps, "repeats": args.repeats, "floor_ms": floor_ms,
               "techniques": rows}

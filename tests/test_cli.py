@@ -132,6 +132,13 @@ def test_compare_draws_a_labelled_grid_in_registry_order(tmp_path, capsys):
     assert [line.split()[0] for line in lines[:3]] == ["texture", "relief", "maxmip"]
 
 
+def test_bench_says_why_a_view_has_no_error_to_measure(capsys):
+    """At 8x8 and 89.9 degrees no pixel centre sees the tile: every row read nan without a word."""
+    for angle, noted in ((89.9, True), (60.0, False)):
+        assert main(["bench", "--size", "8", "--repeats", "1", "--techniques", "maxmip", "--angle", str(angle)]) == 0
+        assert ("no pixel centre of this 8x8 view" in capsys.readouterr().err) == noted, angle
+
+
 def test_bench_writes_json_with_the_floor_and_ratios(tmp_path):
     out = tmp_path / "bench.json"
     assert main(["bench", "--size", "32", "--repeats", "2", "--techniques", "normal,relief", "--json", str(out)]) == 0
