@@ -426,7 +426,11 @@ def cmd_precompute(args: argparse.Namespace) -> int:
         if args.pattern_size is not None:
             raise ParameterError("--pattern-size sizes a --pattern: a --height map has its own size")
         height, name = images.load_height(args.height, max_size=max_size), args.height
+        if args.height_invert:   # as the renderer inverts it, so that its render finds these maps
+            height = 1.0 - height
     else:
+        if args.height_invert:
+            raise ParameterError("--height-invert inverts a height map file: give one with --height FILE")
         name = args.pattern or "bricks"
         height = patterns.make_pattern(name, args.pattern_size or 256).height
     texture = upload_height(gpu, height)
@@ -877,6 +881,8 @@ def build_parser() -> argparse.ArgumentParser:
     source.add_argument("--height", help="height map image")
     source.add_argument("--pattern", help="procedural pattern name (default bricks)")
     p.add_argument("--pattern-size", type=_count, help="texels per side of a --pattern (default 256)")
+    p.add_argument("--height-invert", action="store_true",
+                   help="the --height file is a depth map (white = deep), as render's --height-invert reads it")
     p.add_argument("--tiled", action="store_true", help="also build the maps for tiled (repeating) use")
     p.add_argument("--depth-scale", type=float, default=0.08, help="depth scale of the distance map (uv units)")
     p.add_argument("--slices", type=_count, default=16, help="depth slices of the distance map")

@@ -169,6 +169,22 @@ def test_precompute_fills_the_cache_a_second_run_reads(tmp_path, monkeypatch, ca
     assert capsys.readouterr().out.count(": cached in") == 3
 
 
+def test_precompute_builds_an_inverted_height_maps_as_render_reads_them(tmp_path, monkeypatch, capsys):
+    """precompute had no --height-invert: a depth map's maps could not be built ahead (found from outside)."""
+    import imageio.v3 as iio
+
+    monkeypatch.setenv("RELIEF_WGPU_CACHE", str(tmp_path / "cache"))
+    depth = tmp_path / "depth.png"
+    iio.imwrite(depth, (np.indices((32, 32)).sum(0) * 4 % 256).astype(np.uint8))
+    assert main(["precompute", "--height", str(depth), "--height-invert", "--slices", "4"]) == 0
+    kept = set((tmp_path / "cache" / "maps").iterdir())
+    render = ["render", "-t", "maxmip", "--height", str(depth), "-o", str(tmp_path / "x.png"), "--size", "16"]
+    assert main([*render, "--height-invert"]) == 0 and set((tmp_path / "cache" / "maps").iterdir()) == kept
+    assert main(render) == 0 and len(set((tmp_path / "cache" / "maps").iterdir()) - kept) == 1   # not inverted: others
+    assert main(["precompute", "--pattern", "bumps", "--height-invert"]) == 2
+    assert "--height-invert inverts a height map file" in capsys.readouterr().err
+
+
 def test_render_removes_what_a_killed_render_left_beside_its_output(tmp_path):
     """atomic_write's temporary file stays where a render was killed outright (kill -9)."""
     import os
