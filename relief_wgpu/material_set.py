@@ -44,7 +44,8 @@ _KIND_WORDS: dict[tuple[str, ...], str] = {
     **{(w,): "metallic" for w in ("metallic", "metalness", "metal")},
 }
 # Unreal's (and Fab's) suffixes of a texture named T_NAME_SUFFIX: single letters, read as map
-# words only in names with that prefix ("wall_n" elsewhere names no map); its _N is DirectX's.
+# words only in names with that prefix ("wall_n" elsewhere names no map). Its _N says no convention
+# (Fab's sets are for other engines too): asked for, as for any normal map that does not say.
 _UNREAL_WORDS = {"bc": "albedo", "d": "albedo", "n": "normal", "h": "height", "r": "roughness", "m": "metallic"}
 _UNREAL_SUFFIXES = {word.upper() for word in _UNREAL_WORDS}
 _CONVENTION_WORDS: dict[tuple[str, ...], str] = {
@@ -130,7 +131,6 @@ def classify(path: Path, base: tuple[str, ...] = (), qualifiers: bool = True) ->
     last = _kind_at_end(words)
     if last is None and _unreal_kind(path, words):
         last = _unreal_kind(path, words), 1
-        convention = "dx" if last[0] == "normal" else convention   # Unreal's normals are DirectX's (green down)
     qualified = qualifiers and last is not None and last[0] in _QUALIFIED_KINDS and len(words) > last[1] \
         and words[-last[1] - 1] in _QUALIFIERS
     if last is None or qualified:

@@ -135,14 +135,14 @@ AMBIENT_CG = {"albedo": "Bricks076_1K-PNG_Color.png", "height": "Bricks076_1K-PN
     ("x_disp_16bit.png", ("height", None)),  # a bit depth says nothing about the map
     ("pjuf2_4K_Normal_LOD0.jpg", ("normal", None)),   # Quixel's level of detail after the map word
     ("T_Wall_BC.png", ("albedo", None)),     # Unreal's and Fab's suffixes, after a T_ prefix only: ignored,
-    ("T_Wall_N.png", ("normal", "dx")),      # beside a T_Wall_ORM that was read, they left a flat grey plane
+    ("T_Wall_N.png", ("normal", None)),      # beside a T_Wall_ORM that was read, they left a flat grey plane
     ("T_Wall_H.png", ("height", None)),
     ("T_Brick_Old_D.png", ("albedo", None)),
     ("wall_n.png", None),
     ("T_N.png", None),
     ("t_shirt_m.png", None),                 # in capitals after T_, as Unreal's style guide writes them
     ("T_rex_preview_d.png", None),
-    ("T_Wall_N_4K.png", ("normal", "dx")),
+    ("T_Wall_N_4K.png", ("normal", None)),   # (the convention asked for, as of T_Wall_Normal: Fab's are for any engine)
     ("rock_Bump.png", ("height", None)),     # Quixel's bump map is a height map
     ("rock_4K_NormalBump.jpg", None),        # ... and its NormalBump a normal map with the bump in it: not
     ("rock_4K_NormalBump_LOD0.jpg", None),   # the height (it was, for a day: its RGB the relief)
@@ -168,7 +168,8 @@ def test_a_downloaded_set_is_found_whole(tmp_path, names):
     convention = "dx" if "NormalDX" in names["normal"] or names["normal"].startswith("T_") else "gl"
     folder = write_set(tmp_path / "set", names, convention=convention)
     (folder / "preview.jpg").write_bytes(b"")   # asset libraries ship previews: ignored, and said so
-    found = find_material(folder)
+    asked = "dx" if names["normal"].startswith("T_") else None   # Unreal's _N says no convention: given
+    found = find_material(folder, normal_convention=asked)
     for kind, name in names.items():
         assert getattr(found, kind).name == name
     assert found.normal_convention == convention and not found.invert
