@@ -57,8 +57,9 @@ def side_effect_names(functions: dict[str, list[Token]], globals_: set[str], tok
 
 def _locals(body: list[Token]) -> set[str]:
     """The names a function declares (its parameters and locals): an identifier right after a
-    type's (or a qualifier's) word, `float t`."""
-    return {b.text for a, b in itertools.pairwise(body) if a.kind == "id" and b.kind == "id"}
+    type's (or a qualifier's) word, `float t`; not one after a statement's word (`return g`, `else g = 1`)."""
+    return {b.text for a, b in itertools.pairwise(body)
+            if a.kind == "id" and b.kind == "id" and a.text not in _STATEMENT_WORDS}
 
 
 def _written(body: list[Token]) -> set[str]:
@@ -71,10 +72,19 @@ def _written(body: list[Token]) -> set[str]:
         if t.text in ("++", "--") and k + 1 < len(body) and body[k + 1].kind == "id":
             written.add(body[k + 1].text)   # ++g
             continue
-        j, depth = k - 1, 0   # back over the lvalue: g, g[i], g.x, g[i].y
-        while j >= 0 and (depth or body[j].text not in (";", "{", "}", "(", ",", "?", ":", "=")):
-            depth += (body[j].text in ")]") - (body[j].text in "([")
-            j -= 1
+        j = k - 1   # back over the lvalue only: g, g[i], g.x, g[i].y (not `if (b)` or `else` before it)
+        while j >= 0:
+            if body[j].text == "]":
+                depth = 0
+                while j >= 0:   # to its "["
+                    depth += (body[j].text == "]") - (body[j].text == "[")
+                    j -= 1
+                    if depth == 0:
+                        break
+            elif (body[j].kind == "id" and body[j].text not in _STATEMENT_WORDS) or body[j].text == ".":
+                j -= 1
+            else:
+                break
         root = next((u for u in body[j + 1:k] if u.kind == "id"), None)
         if root is not None:
             written.add(root.text)

@@ -373,6 +373,9 @@ def test_file_is_the_source_string_number_as_line_sets_it(gpu):
     "#define RAY struct Ray { float o; };\nRAY\n#define GLOBALS float acc; float cnt;\nGLOBALS\n"
     "void main() { float a[2]; a[0] = 0.0; a[1] = 0.0; a[idx(0.5)] += 0.5; Ray r = Ray(a[1]);\n"
     "  gl_FragColor = vec4(r.o, 0.0, 0.0, 1.0); }",
+    # a write to a global the function also returns (`return G`, `else G = ...`: not a local's declaration)
+    "float G = 0.0;\nbool g(bool b) { if (b) G = 0.5; else G = 1.0; return G > 0.0; }\n"
+    "void main() { bool r = false && g(true); gl_FragColor = vec4(0.5 + G, float(r), 0.0, 1.0); }",
     # a function whose only write is through a macro: its && ran it
     "float G = 0.0;\n#define BUMP(v) G += v\nbool g() { BUMP(1.0); return true; }\n"
     "void main() { bool f = false; bool r = f && g(); gl_FragColor = vec4(0.5 + G, float(r), 0.0, 1.0); }",
