@@ -153,18 +153,21 @@ class _KeptTypes:
         from cffi import cparser
 
         try:
-            state, types = pickle.loads(self.kept)
             scratch = cparser.Parser()
+            state, _ = pickle.loads(self.kept)
             _restore(scratch, state)
-            for cdecl in self.new:
+            keep = []
+            for cdecl in self.new:   # a first pass on a scratch copy: which strings change nothing
                 before = len(state["_declarations"]), scratch._anonymous_counter
-                result = self._parse_type(scratch, cdecl)
-                if (len(state["_declarations"]), scratch._anonymous_counter) != before:
-                    state, types = pickle.loads(self.kept)   # undone: without the new declaration
-                    _restore(scratch, state)
-                    continue
-                types[cdecl] = result
-            _write(self.path, pickle.dumps((state, types), protocol=pickle.HIGHEST_PROTOCOL))
+                self._parse_type(scratch, cdecl)
+                if (len(state["_declarations"]), scratch._anonymous_counter) == before:
+                    keep.append(cdecl)
+            state, types = pickle.loads(self.kept)   # then those alone, on a fresh one
+            _restore(scratch, state)
+            declared = len(state["_declarations"]), scratch._anonymous_counter
+            types.update({cdecl: self._parse_type(scratch, cdecl) for cdecl in keep})
+            if (len(state["_declarations"]), scratch._anonymous_counter) == declared:   # else one leant on another
+                _write(self.path, pickle.dumps((state, types), protocol=pickle.HIGHEST_PROTOCOL))
         except Exception:  # a type that no longer parses, a read-only cache: nothing kept
             pass
 

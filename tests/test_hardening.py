@@ -472,6 +472,29 @@ def test_a_kept_parse_warns_as_the_parse_did_and_numbers_anonymous_structs_anew(
     assert described == [(4, "a5")] * 2
 
 
+def test_a_type_string_that_declares_something_leaves_the_others_kept(tmp_path, monkeypatch):
+    """The save undid every type parsed before one it had to leave out (`struct Undeclared *`)."""
+    import atexit
+    import pickle
+
+    import cffi
+    from wgpu.backends.wgpu_native._ffi import get_wgpu_header
+
+    from relief_wgpu.cffi_speedup import install, parsed_path
+
+    assert install()
+    monkeypatch.setenv("RELIEF_WGPU_CACHE", str(tmp_path))
+    ffi = cffi.FFI()
+    ffi.cdef(get_wgpu_header())
+    for cdecl in ("WGPUTextureDescriptor *", "struct Undeclared *", "WGPUBindGroupEntry[]"):
+        ffi.typeof(cdecl)
+    kept = ffi._parser._relief_types
+    atexit.unregister(kept.save)
+    kept.save()
+    _, types = pickle.loads(parsed_path(get_wgpu_header()).read_bytes())
+    assert set(types) == {"WGPUTextureDescriptor *", "WGPUBindGroupEntry[]"}
+
+
 def test_the_parsed_wgpu_header_is_kept_on_disk_and_read_back_as_the_same_types(tmp_path, monkeypatch):
     import atexit
     import os
