@@ -230,11 +230,11 @@ class Scene:
 def in_order(scene: Scene, name: str, value: float) -> dict[str, float]:
     """The change of parameter ``name`` to ``value``, with the linear search's other bound moved
     along where it would pass it (min_steps at most steps), as the web page's sliders do: the
-    scene would refuse the pair."""
+    scene would refuse the pair. A bound not given moves out of the way by itself (Scene.value)."""
     changes = {name: value}
-    if name == "steps" and "min_steps" in get_technique(scene.technique).parameters:
-        changes["min_steps"] = min(int(scene.value("min_steps")), int(value))
-    elif name == "min_steps" and scene.value("steps") < value:
+    if name == "steps" and scene.min_steps is not None and scene.min_steps > value:
+        changes["min_steps"] = value
+    elif name == "min_steps" and scene.steps is not None and scene.steps < value:
         changes["steps"] = value
     return changes
 
@@ -947,15 +947,17 @@ class Renderer:
     def uv_errors(self, scenes: list[Scene], uvs: list[np.ndarray]) -> list[np.ndarray]:
         """The error aux of each scene: its ``uv`` (aux buffer) against the exact tracer's for the
         same view, in texels; scenes that differ only in technique share one reference render."""
-        references: dict[Scene, np.ndarray] = {}
+        references: list[tuple[Scene, np.ndarray]] = []   # by equality: a Scene may hold lists, unhashable
         errors = []
         for scene, uv in zip(scenes, uvs, strict=True):
             view = replace(scene, technique=REFERENCE_TECHNIQUE, steps=None, min_steps=None, refine=None, iters=None)
-            if view not in references:
-                references[view] = self.render(view, aux=("uv",)).aux["uv"]
+            reference = next((kept for seen, kept in references if seen == view), None)
+            if reference is None:
+                reference = self.render(view, aux=("uv",)).aux["uv"]
+                references.append((view, reference))
             width, height = self._sources(scene.validated()).size
             tiling = float(scene.value("tiling"))
-            errors.append(uv_error_texels(uv, references[view], (width * tiling, height * tiling)))
+            errors.append(uv_error_texels(uv, reference, (width * tiling, height * tiling)))
         return errors
 
 

@@ -170,7 +170,7 @@ def test_one_bound_of_the_linear_search_given_moves_the_others_default(renderer)
     assert Scene(technique="relief", steps=40).value("min_steps") == 8   # room enough: the default stands
 
 
-def test_moving_one_bound_of_the_linear_search_moves_the_other_along():
+def test_moving_one_bound_of_the_linear_search_moves_the_other_along(renderer):
     """The viewer's panel refused a steps slider dragged below min_steps; its keys and the web page
     moved min_steps along (found from outside)."""
     from relief_wgpu.renderer import in_order
@@ -178,8 +178,13 @@ def test_moving_one_bound_of_the_linear_search_moves_the_other_along():
     both = Scene(technique="relief", steps=32, min_steps=8)
     assert in_order(both, "steps", 4) == {"steps": 4, "min_steps": 4}
     assert in_order(both, "min_steps", 40) == {"min_steps": 40, "steps": 40}
-    assert in_order(both, "steps", 16) == {"steps": 16, "min_steps": 8}
+    assert in_order(both, "steps", 16) == {"steps": 16}
+    assert in_order(Scene(technique="relief"), "steps", 4) == {"steps": 4}   # the default moves by itself: `[` to
+    assert Scene(technique="relief", steps=4).value("min_steps") == 4          # 4 then `]` to 8 left min_steps at 4
     assert in_order(Scene(technique="cone"), "iters", 8) == {"iters": 8}
+    errors = renderer.uv_errors   # a Scene of lists was a TypeError (unhashable)
+    listed = Scene(technique="relief", position=[0.0, 0.0, 0.0], camera=small_camera())
+    assert errors([listed], [np.zeros((small_camera().height, small_camera().width, 2), np.float32)])[0].shape
     from dataclasses import replace
 
     for name, value in (("steps", 4), ("min_steps", 40)):
