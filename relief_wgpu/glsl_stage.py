@@ -214,6 +214,24 @@ class Stage:
         out: list[Token] = []
         block_at: int | None = None
         pending_subroutines: list[tuple[Subroutine, Token]] = []
+
+        def move_dispatch(at: Token) -> None:
+            """The DISPATCH marker after what is written so far (the block's place kept)."""
+            nonlocal block_at
+            old = next((k for k, t in enumerate(out) if t.text == DISPATCH), None)
+            if old is not None:
+                del out[old]
+                if block_at is not None and old < block_at:   # it stood before the block: one place up
+                    block_at -= 1
+            out.append(at.becomes(DISPATCH, "pp"))
+
+        def open_block(at: Token) -> None:
+            """The BLOCK marker here, at the stage's first uniform (or subroutine selector)."""
+            nonlocal block_at
+            if block_at is None:
+                block_at = len(out)
+                out.append(at.becomes(BLOCK, "pp"))
+
         for item in self.items:
             first = item.tokens[0]
             if item.kind == "pp":
@@ -223,7 +241,7 @@ class Stage:
             elif item.kind in ("func", "proto"):
                 out.extend(self._function(item))
                 if first.text == "subroutine":
-                    out = [t for t in out if t.text != DISPATCH] + [first.becomes(DISPATCH, "pp")]
+                    move_dispatch(first)
             else:
                 decl = parse_decl(item.tokens)
                 if decl is None or first.text == "precision":
@@ -231,15 +249,11 @@ class Stage:
                 words = [q.text for q in decl.qualifiers]
                 if first.text == "subroutine":
                     self._subroutine_decl(item.tokens, pending_subroutines)
-                    out = [t for t in out if t.text != DISPATCH]
-                    if item.tokens[1].text == "uniform" and block_at is None:   # its selector is in the block
-                        block_at = len(out)
-                        out.append(first.becomes(BLOCK, "pp"))
-                    out.append(first.becomes(DISPATCH, "pp"))
+                    if item.tokens[1].text == "uniform":   # its selector is in the block
+                        open_block(first)
+                    move_dispatch(first)
                 elif "uniform" in words:
-                    if block_at is None:
-                        block_at = len(out)
-                        out.append(first.becomes(BLOCK, "pp"))
+                    open_block(first)
                     out.extend(self._uniform(decl))
                     if decl.body is not None and decl.declarators:  # its struct goes above the block
                         code = self._block_struct(decl)

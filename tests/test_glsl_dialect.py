@@ -505,3 +505,16 @@ def test_octal_array_lengths_are_c_s(tmp_path):
         fragment = translate(None, write(tmp_path, "f.frag", f"#version 330\n{program}\nout vec4 c;\n"
                                                              "void main() { c = vec4(x[7]); }\n")).fragment.text
         assert "float x[8];" in fragment, fragment
+
+
+def test_a_struct_after_a_subroutine_uniform_goes_above_the_block_that_uses_it():
+    """The dispatcher's marker, moved past the block, left the block's place one too far: every
+    struct after it was written below the uniform block whose member it types."""
+    from relief_wgpu.glsl_dialect import translate
+
+    program = ("#version 400\nsubroutine vec3 Shade(vec3 c);\n"
+               "subroutine(Shade) vec3 red(vec3 c) { return vec3(1.0, 0.0, 0.0); }\nuniform float k;\n"
+               "subroutine uniform Shade shade;\nstruct L { vec3 colour; };\nuniform L light;\nout vec4 o;\n"
+               "void main() { o = vec4(shade(light.colour) * k, 1.0); }\n")
+    text = translate(None, program).fragment.text
+    assert text.index("struct L") < text.index("uniform relief_FragmentUniforms") < text.index("L light;")
