@@ -283,11 +283,14 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
                 if str(exc).startswith("target "):   # the one target of every view
                     raise _fail(source, "views.target", str(exc)) from None
                 raise _fail(source, f"scene[{index}] at {_view_key(views, view)}", in_job_terms(str(exc))) from None
+        if isinstance(fields.get("envmap"), str):   # a name or path (a renderer's own probes are not a job's)
+            try:
+                check_environment(fields["envmap"])
+            except ReliefError as exc:
+                raise _fail(source, f"scene[{index}]", in_job_terms(str(exc))) from None
         for technique in techniques:
             try:   # once: what validated() checks does not depend on the camera, checked on its own above
                 validated = Scene(technique=technique, camera=cameras[0], **fields).validated()
-                if validated.envmap is not None:   # a name or path (a renderer's own probes are not a job's)
-                    check_environment(str(validated.envmap))
             except ReliefError as exc:
                 raise _fail(source, f"scene[{index}]", in_job_terms(str(exc))) from None
             for view, camera in enumerate(cameras):

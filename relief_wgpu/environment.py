@@ -280,11 +280,13 @@ def check_environment(spec: str) -> None:
 
 def load_environment(gpu: Gpu, spec: str, size: int = DEFAULT_FACE_SIZE) -> np.ndarray:
     """(6, n, n, 3) linear faces from ``spec``: 'sky', 'faces', a folder of six images, or an equirect image."""
-    check_environment(spec)
     if spec in PROCEDURAL:
         return procedural_cube(spec, size)
     path = Path(spec)
-    return load_cube_folder(path) if path.is_dir() else load_equirect(gpu, path, size)
+    if path.is_dir():
+        return load_cube_folder(path)   # its faces found once, there
+    check_environment(spec)
+    return load_equirect(gpu, path, size)
 
 
 def upload_planar(gpu: Gpu, image: np.ndarray) -> object:

@@ -129,8 +129,8 @@ def classify(path: Path, base: tuple[str, ...] = (), qualifiers: bool = True) ->
     if words[-2:] == ["normal", "bump"]:   # Megascans' NormalBump: a normal map with the bump in it, not read
         return None
     last = _kind_at_end(words)
-    if last is None and _unreal_kind(path, words):
-        last = _unreal_kind(path, words), 1
+    if last is None and (unreal := _unreal_kind(path, words)):
+        last = unreal, 1
     qualified = qualifiers and last is not None and last[0] in _QUALIFIED_KINDS and len(words) > last[1] \
         and words[-last[1] - 1] in _QUALIFIERS
     if last is None or qualified:
@@ -336,8 +336,7 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
                 notes.append(f"(both conventions present: took the {want.upper()} one)")
         if kind == "height" and len(candidates) > 1:
             # Megascans ship a displacement and a bump map, both heights: the bump only where there is no other
-            bumps = [(p, c) for p, c in candidates if _tokens(p.stem)[-1:] == ["bump"] or
-                     name_words(p.stem)[-1:] == ["bump"]]
+            bumps = [(p, c) for p, c in candidates if _is_bump(p)]
             if bumps and len(bumps) < len(candidates):
                 candidates = [pc for pc in candidates if pc not in bumps]
                 notes.append(f"ignored: {', '.join(p.name for p, _ in bumps)} (a bump map, and the set has a "
@@ -351,7 +350,7 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
             normal_convention = convention or named_convention
             if convention and named_convention and convention != named_convention:
                 notes.append(f"(--normal-convention {convention} overrides the name's {named_convention})")
-    if "height" in chosen and name_words(chosen["height"].stem)[-1:] == ["bump"]:
+    if "height" in chosen and _is_bump(chosen["height"]):
         _check_bump_is_grey(folder, chosen["height"])
     channels = _packed_maps(folder, packed, chosen, notes)
     if unnamed:
@@ -367,6 +366,11 @@ def _from_folder(folder: Path, invert: bool, convention: str | None) -> Material
                      + ("; --height-invert adds nothing to that)" if invert else ")"))
     return _checked(MaterialSet(folder, invert=invert or depth_named, normal_convention=normal_convention,
                                 channels=channels, notes=tuple(notes), **chosen))
+
+
+def _is_bump(path: Path) -> bool:
+    """Whether a height map's name calls it a bump map (Megascans' *_Bump)."""
+    return name_words(path.stem)[-1:] == ["bump"]
 
 
 def _check_bump_is_grey(folder: Path, path: Path) -> None:
