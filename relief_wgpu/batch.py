@@ -40,7 +40,7 @@ from .material import Light
 from .material_set import MAP_KINDS
 from .mesh import is_obj
 from .progress import Progress
-from .renderer import Renderer, Scene, check_aux, depth_range_problem, environment_key
+from .renderer import Renderer, Scene, check_aux, empty_image_problem, environment_key
 from .techniques import PARAMETERS, REGISTRY, get_technique
 
 NUMBER, WHOLE, TEXT, FLAG, TABLE, LIST = "a number", "a whole number", "a string", "true or false", "a table", \
@@ -295,8 +295,8 @@ def load_job(path: str | Path, gif: bool = False, mp4: bool = False) -> Job:
                 raise _fail(source, f"scene[{index}]", in_job_terms(str(exc))) from None
             for view, camera in enumerate(cameras):
                 scene = replace(validated, camera=camera)
-                problem = depth_range_problem(scene)
-                if problem and not scene.shows_skybox:   # as render refuses an empty image: before any renders
+                problem = empty_image_problem([scene])   # as render refuses it, before anything renders
+                if problem:
                     raise _fail(source, f"scene[{index}] at {_view_key(views, view)}", in_job_terms(problem))
                 try:
                     stem = template.format(scene=name, technique=technique, view=view)

@@ -689,7 +689,7 @@ def cmd_web(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from .material import Light
-    from .renderer import depth_range_problem
+    from .renderer import empty_image_problem
     from .techniques import REGISTRY
     from .web_export import export_web
 
@@ -698,9 +698,9 @@ def cmd_web(args: argparse.Namespace) -> int:
     given_light, args.light = args.light, args.light or Light().position   # None: not given
     scene = scene_from_args(args)
     _check_options_used(args, names)
-    problems = [depth_range_problem(replace(scene, technique=name).validated()) for name in names]
-    if all(problems) and not scene.shows_skybox:   # as render refuses a blank image
-        raise ParameterError(problems[0])
+    empty = empty_image_problem([replace(scene, technique=name).validated() for name in names])
+    if empty:   # every technique's page would be blank: as render refuses it
+        raise ParameterError(empty)
     program, options = None, None
     if args.program:
         from .glsl_command import program_args, program_options

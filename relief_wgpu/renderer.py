@@ -922,9 +922,9 @@ class Renderer:
         if not scenes or not all(isinstance(item, Scene) for item in scenes):
             raise ParameterError(f"render takes a Scene or a non-empty list of Scenes (got {scene!r})")
         scenes = [item.validated() for item in scenes]   # before the box test reads their model matrices
-        outside = [depth_range_problem(replace(item, camera=scenes[0].camera)) for item in scenes]
-        if all(outside) and not scenes[0].shows_skybox:   # no object between the near and far planes: empty
-            raise ParameterError(outside[0])
+        empty = empty_image_problem([replace(item, camera=scenes[0].camera) for item in scenes])
+        if empty:
+            raise ParameterError(empty)
         for k, item in enumerate(scenes):
             target, commands = self.encode(replace(item, camera=scenes[0].camera), clear=k == 0, aux=bool(aux))
             last = k == len(scenes) - 1
@@ -964,6 +964,14 @@ class Renderer:
 PIXELS_PER_VERTEX = 3   # grid spacing on screen of a footprint-sized displacement grid
 GRID_STEP = 32          # grid sizes are multiples of this, so a moving camera reuses a few meshes
 MIN_GRID = 64           # below this the mortar of a 256² brick map smears even in small images
+
+
+def empty_image_problem(scenes: list[Scene]) -> str | None:
+    """Why an image of ``scenes`` (validated; the first's skybox counts) would show nothing: the
+    first one's depth_range_problem when every scene has one and no skybox is drawn behind them;
+    else None. render refuses such an image, and batch and web before they render anything."""
+    problems = [depth_range_problem(scene) for scene in scenes]
+    return problems[0] if all(problems) and not scenes[0].shows_skybox else None
 
 
 def depth_range_problem(scene: Scene) -> str | None:
