@@ -103,8 +103,10 @@ class Stage:
                 named = re.match(r"#\s*define\s+(\w+)", first.text)
                 if named:
                     self.macro_names.add(named.group(1))
-                define = re.match(r"#\s*define\s+(\w+)\s+(\w+)\s*$", first.text)
-                value = integer_constant(define.group(2), {}) if define else None   # 8, 010, 0x8, 8u
+                # 8, 010, 0x8, 8u, (N + 1) of constants before it: one word, or all in parentheses, where
+                # its value is what its text gives wherever it stands (N + 1 in M * 2 is not (N + 1) * 2)
+                define = re.match(r"#\s*define\s+(\w+)\s+(\w+|\(.*\))\s*$", first.text, re.DOTALL)
+                value = integer_constant(define.group(2), self.constants) if define else None
                 if value is not None:
                     self.constants[define.group(1)] = value
                 if re.match(r"#\s*include\s*<", first.text):   # left unexpanded: only "x" is read
@@ -130,7 +132,7 @@ class Stage:
                 if "const" in words and decl.type.text in ("int", "uint"):
                     for part in decl.declarators:
                         name, _, init = declarator(part)
-                        value = integer_constant(init[0].text, {}) if len(init) == 1 else None
+                        value = integer_constant(" ".join(t.text for t in init), self.constants) if init else None
                         if value is not None:
                             self.constants[name.text] = value
 

@@ -518,3 +518,16 @@ def test_a_struct_after_a_subroutine_uniform_goes_above_the_block_that_uses_it()
                "void main() { o = vec4(shade(light.colour) * k, 1.0); }\n")
     text = translate(None, program).fragment.text
     assert text.index("struct L") < text.index("uniform relief_FragmentUniforms") < text.index("L light;")
+
+
+def test_array_lengths_take_constant_expressions_and_parenthesised_macros(gpu):
+    """`const int K = 2 * 2;` and `#define M (N + 1)` were "not a constant defined before it"."""
+    from relief_wgpu.program import run_program
+
+    program = ("#define N (2)\n#define M (N + 1)\nconst int K = 2 * 2;\nuniform float w[M];\nfloat a[K];\n"
+               "void main() { a[3] = 0.25; gl_FragColor = vec4(w[2], a[3], 0.0, 1.0); }\n")
+    image = run_program(None, program, uniforms={"w": [0.0, 0.0, 0.5]}, gpu=gpu, camera=Camera(width=4, height=4))
+    assert image.color[0, 0].tolist() == [128, 64, 0, 255]
+    bare = "#define N 2\n#define M N + 1\nuniform float w[M * 2];\nvoid main() { gl_FragColor = vec4(w[0]); }\n"
+    with pytest.raises(ShaderError, match="must be a number or a constant defined before it"):
+        run_program(None, bare, gpu=gpu)   # N + 1 * 2 by the text, (N + 1) * 2 by a value: not taken
