@@ -458,18 +458,18 @@ def _check_template(template: object, source: str) -> None:
                         "{technique} or {view}, with a format if you like ({view:03d})")
 
 
-def item_state(item: Item, aux: tuple[str, ...]) -> str:
+def item_state(item: Item, aux: tuple[str, ...], digest: str | None = None) -> str:
     """"done" when ``item``'s files are all there, whole, and are this job's (its PNG the camera's
-    size and of this item's digest and, when the job has aux buffers, its npz holding exactly
-    those); "stale" when its PNG is there but they are not (the job or its input files were edited
-    since, or a copy was cut short); else "missing"."""
+    size and of this item's digest, ``digest`` where the caller took it, and, when the job has aux
+    buffers, its npz holding exactly those); "stale" when its PNG is there but they are not (the
+    job or its input files were edited since, or a copy was cut short); else "missing"."""
     if not item.path.is_file():
         return "missing"
     camera = item.scene.camera
     if images.image_size(item.path) != (camera.width, camera.height) or not _ends_whole(item.path):
         return "stale"
     text = images.png_text(item.path)
-    if text.get(DIGEST_KEY) != item_digest(item):
+    if text.get(DIGEST_KEY) != (digest or item_digest(item)):
         return "stale"
     if not aux:   # an npz beside it is an earlier run's, of other parameters: written again, and removed
         return "stale" if item.path.with_suffix(".npz").exists() else "done"
@@ -549,8 +549,10 @@ def turntables(job: Job, report: Report) -> None:
     for (scene_name, technique), items in _turntable_frames(job).items():
         paths = [_output_path(job.out_dir, turntable_stem(scene_name, technique), f"--{kind}", f"scene {scene_name}",
                               f".{kind}") for kind in kinds]   # checked
+        digests = [item_digest(item) for item in items]   # once: it stamps every input file
         # as --resume judges them: a frame of another size (an edited job) or cut short is not one
-        unusable = [item.path.name for item in items if item_state(item, job.aux) != "done"]
+        unusable = [item.path.name for item, digest in zip(items, digests, strict=True)
+                    if item_state(item, job.aux, digest) != "done"]
         if unusable:
             named = ", ".join(unusable[:3]) + (", ..." if len(unusable) > 3 else "")
             problem = (f"{len(unusable)} frame(s) missing, cut short, made for other settings or input files, or "
@@ -558,7 +560,7 @@ def turntables(job: Job, report: Report) -> None:
             report.failures += [(str(path), problem) for path in paths]
             continue
         try:
-            frames = [_frame(item) for item in items]
+            frames = [_frame(item, digest) for item, digest in zip(items, digests, strict=True)]
         except OSError as exc:
             frames, changed = [], [f"{exc.filename}: {exc.strerror}"]
         else:
@@ -575,14 +577,14 @@ def turntables(job: Job, report: Report) -> None:
                 report.failures.append((str(path), str(exc)))
 
 
-def _frame(item: Item) -> np.ndarray | None:
-    """An item's image as a turntable frame, decoded from the same bytes its digest is read from
-    (None if they are not this item's): a run writing into the folder between item_state() and
-    the decode put another job's frames into the turntable."""
+def _frame(item: Item, digest: str) -> np.ndarray | None:
+    """An item's image as a turntable frame, decoded from the same bytes its ``digest`` is read
+    from (None if they are not this item's): a run writing into the folder between item_state()
+    and the decode put another job's frames into the turntable."""
     import imageio.v3 as iio
 
     data = item.path.read_bytes()
-    if images.png_text(io.BytesIO(data)).get(DIGEST_KEY) != item_digest(item):
+    if images.png_text(io.BytesIO(data)).get(DIGEST_KEY) != digest:
         return None
     return iio.imread(data)
 

@@ -218,8 +218,8 @@ def test_a_frame_another_run_rewrites_as_the_turntable_is_made_is_not_taken(tmp_
     run_job(other, renderer, quiet=True)
     checked = batch.item_state
 
-    def then_overwritten(item, aux):
-        state = checked(item, aux)
+    def then_overwritten(item, aux, digest=None):
+        state = checked(item, aux, digest)
         if item.path.name == "bricks-relief-002.png":   # the group's last check: the other job writes now
             (out / "bricks-relief-000.png").write_bytes((tmp_path / "other" / "bricks-relief-000.png").read_bytes())
         return state
