@@ -49,11 +49,11 @@ def bilinear(height: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return top * (1 - fy) + bottom * fy
 
 
-def _first_dip(gap, a: np.ndarray, b: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Whether the ray reaches the surface along [a, b], a piece within one patch on which ``gap``
-    is a quadratic, and where a bracket from a (above) ends on or below it with one crossing
-    between: its lowest point where it is convex, else b."""
-    fa, fm, fb = gap(a, rows), gap(0.5 * (a + b), rows), gap(b, rows)
+def _first_dip(a: np.ndarray, b: np.ndarray, fa: np.ndarray, fm: np.ndarray,
+               fb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whether the ray reaches the surface along [a, b], a piece within one patch on which the gap
+    is a quadratic (fa, fm, fb at a, the middle and b), and where a bracket from a (above) ends on
+    or below it with one crossing between: its lowest point where it is convex, else b."""
     curve, slope = 2.0 * fa - 4.0 * fm + 2.0 * fb, -3.0 * fa + 4.0 * fm - fb   # f(s) = fa + slope s + curve s^2
     with np.errstate(divide="ignore", invalid="ignore"):
         vertex = np.where(curve > 0, np.clip(-slope / (2.0 * curve), 0.0, 1.0), 1.0)
@@ -126,8 +126,10 @@ def trace(
                                    t]), axis=0)
         below = np.zeros(active.size, bool)
         start, end = np.full(active.size, np.nan), np.full(active.size, np.nan)
-        for a, b in itertools.pairwise(splits):   # the step's pieces, one patch each, in order
-            dips, bracket_end = _first_dip(gap, a, b, r)
+        at = [gap(t_split, r) for t_split in splits]   # the pieces' ends, each shared by two pieces
+        for (a, b), (fa, fb) in zip(itertools.pairwise(splits), itertools.pairwise(at), strict=True):
+            # the step's pieces, one patch each, in order
+            dips, bracket_end = _first_dip(a, b, fa, gap(0.5 * (a + b), r), fb)
             first = dips & ~below
             start[first], end[first] = a[first], bracket_end[first]
             below |= dips
