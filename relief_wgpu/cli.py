@@ -979,7 +979,7 @@ def _negative_vectors(parser: argparse.ArgumentParser, argv: list[str]) -> list[
     that starts with '-' and is not one number for an option, and said "--eye: expected one
     argument"."""
     takes_vector = {option for command in [parser, *_subcommands(parser)] for action in command._actions
-                    if getattr(action.type, "__name__", "") == "_vector" for option in action.option_strings}
+                    if action.type is _vector for option in action.option_strings}
     out: list[str] = []
     for text in argv:
         if out and out[-1] in takes_vector and _NUMBERS.fullmatch(text):
