@@ -149,11 +149,7 @@ def _with_glslang_hint(error: ShaderError, source: shaders.Source, compiler: str
     """``error`` of naga, saying so where glslang compiles the same stage: naga's GLSL front end
     lacks some of GLSL (mat2 members, nested struct layouts, matrixCompMult), which is not the
     program's fault."""
-    if compiler != "naga" or shutil.which("glslangValidator") is None:
-        return error
-    try:
-        shaders.spirv(source)   # cached on disk, as the check of what naga compiles is
-    except shaders.ShaderError:
+    if compiler != "naga" or _glslang_refusal(source) is not ACCEPTED:
         return error
     return NagaLacksError(str(error))
 
@@ -180,13 +176,25 @@ def _check_with_glslang(source: shaders.Source) -> None:
     front end takes some GL errors (``vec4(0.5, v3, 1.0)``: it drops the argument too many) and
     renders them. Its SPIR-V is cached, so a program is checked once; without glslangValidator,
     naga's word stands."""
+    refusal = _glslang_refusal(source)
+    if isinstance(refusal, ShaderError):
+        raise ShaderError(f"{refusal}\n    (glslang, the reference GLSL compiler, refuses this, and so would GL; "
+                          "naga would have drawn it)")
+
+
+ACCEPTED = "accepted"   # _glslang_refusal's word for a stage glslang compiles
+
+
+def _glslang_refusal(source: shaders.Source) -> ShaderError | str | None:
+    """What glslang says of ``source``: its ShaderError, ACCEPTED, or None where glslangValidator is
+    not installed. Its SPIR-V is cached on disk, so a stage is compiled once for both questions."""
     if shutil.which("glslangValidator") is None:
-        return
+        return None
     try:
         shaders.spirv(source)
-    except shaders.ShaderError as exc:
-        raise shaders.ShaderError(f"{exc}\n    (glslang, the reference GLSL compiler, refuses this, and so "
-                                  "would GL; naga would have drawn it)") from None
+    except ShaderError as exc:
+        return exc
+    return ACCEPTED
 
 
 @dataclass
